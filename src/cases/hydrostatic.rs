@@ -1,0 +1,175 @@
+//! Hydrostatic column (paper section 4.1, Fig. 1-3): a fluid column of height H on a solid
+//! bottom, periodic at the sides, starting from a lattice at exactly rho0 and at rest.
+//!
+//! References: the hydrostatic pressure `p = rho0 g (H - y)`; Tait's steady density
+//! `rho(p)` (the inverse of eq. 9), whose linearised mean offset is `g H / (2 c^2)` (NOTES.md).
+//!
+//! Damping defaults: at alpha = 0.02 a Tait column barely damps its lowest sloshing mode
+//! (period 4H/c), so the case defaults to alpha = 0.1 and ramps gravity in over 0.5 s
+//! (PySPH's hydrostatic tank uses alpha = 0.24 and a 1 s ramp); both are parameters.
+
+use std::path::Path;
+
+use super::{equation_of_state, integrator, viscosity, CaseObserver, Setup};
+use crate::config::{Config, HydrostaticCase};
+use crate::error::{Error, Result};
+use crate::scores::Scores;
+use crate::sph::eos::Tait;
+use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
+
+/// Speed of sound of the case (m/s).
+pub fn sound_speed(case: &HydrostaticCase) -> f64 {
+    if case.sound_speed > 0.0 {
+        case.sound_speed
+    } else {
+        case.c_factor * (case.gravity * case.height).sqrt()
+    }
+}
+
+/// Builds the column: `round(W/dp)` by `round(H/dp)` fluid particles on a lattice offset by
+/// dp/2 from the bottom (y = 0) and the periodic sides, and `wall_layers` rows of wall
+/// particles below y = 0.
+pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
+    let dp = case.dp;
+    let h = config.h();
+    let c = sound_speed(case);
+    let rho0 = config.eos.rho0;
+    let nx = (case.width / dp).round().max(1.0) as usize;
+    let ny = (case.height / dp).round().max(1.0) as usize;
+    let mut particles = Particles::default();
+    for j in 0..ny {
+        for i in 0..nx {
+            particles.push((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp, rho0, true);
+        }
+    }
+    for layer in 0..case.wall_layers {
+        for i in 0..nx {
+            particles.push(
+                (i as f64 + 0.5) * dp,
+                -(layer as f64 + 0.5) * dp,
+                rho0,
+                false,
+            );
+        }
+    }
+    let width = nx as f64 * dp;
+    let height = ny as f64 * dp;
+    let params = SimParams {
+        h,
+        mass: rho0 * dp * dp,
+        rho0,
+        sound_speed: c,
+        gravity: [0.0, -case.gravity],
+        gravity_ramp: case.gravity_ramp,
+        cfl: config.numerics.cfl,
+        skin: config.numerics.neighbour_skin * h,
+        integrator: integrator(config),
+        periodicity: Periodicity {
+            x: Some(PeriodicAxis {
+                origin: 0.0,
+                length: width,
+            }),
+            y: None,
+        },
+        bounds: Bounds {
+            xmin: f64::NEG_INFINITY,
+            xmax: f64::INFINITY,
+            ymin: -(case.wall_layers as f64) * dp,
+            ymax: 3.0 * height,
+        },
+    };
+    let sim = Simulation::new(
+        params,
+        particles,
+        equation_of_state(config, c, h),
+        viscosity(config, c, h),
+    );
+    Ok(Setup {
+        sim,
+        observer: Box::new(HydrostaticObserver {
+            height,
+            dp,
+            gravity: case.gravity,
+            tait: Tait::new(rho0, c, config.eos.gamma),
+        }),
+    })
+}
+
+struct HydrostaticObserver {
+    /// Fluid height of the lattice (m).
+    height: f64,
+    dp: f64,
+    gravity: f64,
+    tait: Tait,
+}
+
+impl HydrostaticObserver {
+    fn analytic_pressure(&self, y: f64) -> f64 {
+        self.tait.rho0 * self.gravity * (self.height - y)
+    }
+}
+
+impl CaseObserver for HydrostaticObserver {
+    /// `pressure_error`: RMS of `p - rho0 g (H - y)` over fluid particles at the end, divided
+    /// by `rho0 g H`; and `profile.csv`, the density and pressure along the vertical (Fig. 3).
+    fn finish(
+        &mut self,
+        sim: &mut Simulation,
+        scores: &mut Scores,
+        out: Option<&Path>,
+    ) -> Result<()> {
+        sim.refresh_forces();
+        let p = &sim.particles;
+        let (mut sum_sq, mut n) = (0.0, 0usize);
+        let bins = (self.height / self.dp).round() as usize;
+        let mut rho_sum = vec![0.0; bins];
+        let mut p_sum = vec![0.0; bins];
+        let mut count = vec![0usize; bins];
+        for i in 0..p.len() {
+            if !p.fluid[i] {
+                continue;
+            }
+            let err = p.p[i] - self.analytic_pressure(p.y[i]);
+            sum_sq += err * err;
+            n += 1;
+            let bin = (p.y[i] / self.dp).floor();
+            if bin >= 0.0 && (bin as usize) < bins {
+                let b = bin as usize;
+                rho_sum[b] += p.rho[i];
+                p_sum[b] += p.p[i];
+                count[b] += 1;
+            }
+        }
+        let scale = self.tait.rho0 * self.gravity * self.height;
+        scores.pressure_error = Some((sum_sq / n.max(1) as f64).sqrt() / scale);
+        if let Some(dir) = out {
+            let path = dir.join("profile.csv");
+            let mut w = csv::Writer::from_path(&path).map_err(|e| Error::csv(&path, e))?;
+            let header = [
+                "y",
+                "particles",
+                "density",
+                "pressure",
+                "pressure_analytic",
+                "density_tait_analytic",
+            ];
+            w.write_record(header).map_err(|e| Error::csv(&path, e))?;
+            for b in 0..bins {
+                let y = (b as f64 + 0.5) * self.dp;
+                let pa = self.analytic_pressure(y);
+                let k = count[b].max(1) as f64;
+                let row = [
+                    format!("{y}"),
+                    count[b].to_string(),
+                    format!("{}", rho_sum[b] / k),
+                    format!("{}", p_sum[b] / k),
+                    format!("{pa}"),
+                    format!("{}", self.tait.density_of(pa)),
+                ];
+                w.write_record(&row).map_err(|e| Error::csv(&path, e))?;
+            }
+            w.flush().map_err(|e| Error::io(&path, e))?;
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,74 @@
+//! Test cases as parameterised data: each builds its initial particles and simulation parameters
+//! from a [`Config`], and observes what is particular to it (profiles, probes, fronts) through a
+//! [`CaseObserver`].
+
+pub mod hydrostatic;
+
+use std::path::Path;
+
+use crate::config::{CaseConfig, Config, EosModel, IntegratorName, ViscosityModel};
+use crate::error::Result;
+use crate::scores::Scores;
+use crate::sph::eos::{pid, EquationOfState, Pid, Tait};
+use crate::sph::viscosity::{Artificial, Laminar};
+use crate::sph::{Integrator, Simulation, Viscosity};
+
+/// What a case observes beyond the common time series and scores.
+pub trait CaseObserver: Send {
+    /// Extra columns of `timeseries.csv`.
+    fn columns(&self) -> Vec<String> {
+        Vec::new()
+    }
+
+    /// Values of the extra columns for the current state, in the order of `columns`.
+    fn sample(&mut self, _sim: &Simulation, _row: &mut Vec<f64>) {}
+
+    /// At the end of a run: case scores, and case files into `out` when given.
+    fn finish(&mut self, sim: &mut Simulation, scores: &mut Scores, out: Option<&Path>)
+        -> Result<()>;
+}
+
+/// A case ready to run.
+pub struct Setup {
+    pub sim: Simulation,
+    pub observer: Box<dyn CaseObserver>,
+}
+
+/// Builds the case a configuration names.
+pub fn build(config: &Config) -> Result<Setup> {
+    match &config.case {
+        CaseConfig::Hydrostatic(case) => hydrostatic::build(config, case),
+    }
+}
+
+/// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m).
+pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfState> {
+    let e = &config.eos;
+    let tait = Tait::new(e.rho0, c, e.gamma);
+    match e.model {
+        EosModel::Tait => Box::new(tait),
+        EosModel::Pid => Box::new(Pid::new(
+            tait,
+            e.ki_factor * pid::default_ki(c, h),
+            e.kd_factor * pid::default_kd(c, h),
+        )),
+    }
+}
+
+/// The viscosity model of a run.
+pub fn viscosity(config: &Config, c: f64, h: f64) -> Viscosity {
+    let v = &config.viscosity;
+    match v.model {
+        ViscosityModel::None => Viscosity::None,
+        ViscosityModel::Artificial => Viscosity::Artificial(Artificial::new(v.alpha, c, h)),
+        ViscosityModel::Laminar => Viscosity::Laminar(Laminar::new(v.nu, h)),
+    }
+}
+
+/// The integrator a configuration names.
+pub fn integrator(config: &Config) -> Integrator {
+    match config.numerics.integrator {
+        IntegratorName::Symplectic => Integrator::Symplectic,
+        IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+    }
+}

@@ -1,0 +1,130 @@
+//! Unit and meaning of every parameter path, for `pidsph list` and for messages.
+//! A unit test checks that this table and the configuration structs name the same paths.
+
+/// Documentation of one parameter path.
+#[derive(Debug, Clone, Copy)]
+pub struct ParamDoc {
+    pub path: &'static str,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+}
+
+const fn doc(path: &'static str, unit: &'static str, meaning: &'static str) -> ParamDoc {
+    ParamDoc {
+        path,
+        unit,
+        meaning,
+    }
+}
+
+const COMMON: &[ParamDoc] = &[
+    doc("eos.model", "-", "equation of state: tait (eq. 9) or pid (eq. 19-20)"),
+    doc("eos.rho0", "kg/m^3", "reference density rho0"),
+    doc("eos.gamma", "-", "Tait exponent gamma (eq. 9)"),
+    doc(
+        "eos.ki_factor",
+        "-",
+        "integral gain K_i as a multiple of the paper's 1e-3 c^3/h (eq. 18)",
+    ),
+    doc(
+        "eos.kd_factor",
+        "-",
+        "derivative gain K_d as a multiple of the paper's c h (eq. 18)",
+    ),
+    doc(
+        "viscosity.model",
+        "-",
+        "none, artificial (Monaghan 1992) or laminar (Morris et al. 1997)",
+    ),
+    doc("viscosity.alpha", "-", "artificial viscosity coefficient alpha"),
+    doc("viscosity.nu", "m^2/s", "kinematic viscosity of the laminar model"),
+    doc(
+        "numerics.integrator",
+        "-",
+        "symplectic (predictor-corrector, stable for every EOS) or paper-verlet (eq. 10-11)",
+    ),
+    doc("numerics.cfl", "-", "CFL number of the adaptive time step (eq. 12), in (0, 1]"),
+    doc("numerics.end_time", "s", "simulated time"),
+    doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp"),
+    doc(
+        "numerics.neighbour_skin",
+        "h",
+        "Verlet-list skin: pairs closer than 2h + skin are listed; the list is rebuilt when particles may have moved skin/2",
+    ),
+    doc(
+        "numerics.max_steps",
+        "-",
+        "stop after this many steps (0: no limit), for smoke runs",
+    ),
+    doc(
+        "numerics.max_density_error",
+        "-",
+        "the run is unstable once max |rho/rho0 - 1| exceeds this",
+    ),
+    doc(
+        "numerics.min_dt_fraction",
+        "-",
+        "the run is unstable once dt falls below this fraction of CFL h/c",
+    ),
+    doc(
+        "scoring.window_fraction",
+        "-",
+        "scores average over this last fraction of the simulated time, in (0, 1]",
+    ),
+    doc("output.interval", "s", "time between rows of timeseries.csv"),
+];
+
+const HYDROSTATIC: &[ParamDoc] = &[
+    doc("case.height", "m", "fluid height H"),
+    doc("case.width", "m", "periodic width of the column"),
+    doc("case.dp", "m", "particle spacing dp"),
+    doc("case.c_factor", "-", "speed of sound c = c_factor sqrt(g H)"),
+    doc(
+        "case.sound_speed",
+        "m/s",
+        "absolute speed of sound; 0 means c_factor sqrt(g H)",
+    ),
+    doc("case.gravity", "m/s^2", "gravitational acceleration, downwards"),
+    doc(
+        "case.gravity_ramp",
+        "s",
+        "gravity ramps in as (1 - cos(pi t/T))/2 over this time; 0: at once",
+    ),
+    doc(
+        "case.wall_layers",
+        "-",
+        "layers of dynamic-boundary wall particles under the fluid",
+    ),
+];
+
+/// The documented parameters of a case (its own, then the common ones).
+pub fn param_docs(case: &str) -> Vec<ParamDoc> {
+    let own: &[ParamDoc] = match case {
+        "hydrostatic" => HYDROSTATIC,
+        _ => &[],
+    };
+    own.iter().chain(COMMON).copied().collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{leaf_paths, Config, CASE_NAMES};
+
+    #[test]
+    fn every_parameter_is_documented_and_every_doc_exists() {
+        for case in CASE_NAMES {
+            let table = Config::defaults(case).unwrap().to_table();
+            let mut paths: Vec<String> = leaf_paths(&table)
+                .into_iter()
+                .map(|(p, _)| p)
+                .filter(|p| p != "case.name")
+                .collect();
+            let mut documented: Vec<String> =
+                param_docs(case).iter().map(|d| d.path.to_string()).collect();
+            paths.sort();
+            documented.sort();
+            assert_eq!(paths, documented, "case {case}");
+        }
+    }
+}

@@ -1,0 +1,287 @@
+//! The run configuration: every parameter of one run, addressed by dotted paths
+//! (`eos.ki_factor`, `case.dp`, `numerics.end_time`, ...).
+//!
+//! A configuration is resolved in one way for the command line and for studies alike
+//! ([`Config::resolve`]): the chosen case's defaults, then `path = value` settings in order, then
+//! deserialisation into the typed structs below (unknown keys refused) and range validation.
+//! Every error names the parameter and what would be valid.
+
+mod docs;
+mod paths;
+mod validate;
+
+use serde::{Deserialize, Serialize};
+
+use crate::error::Result;
+
+pub use docs::{param_docs, ParamDoc};
+pub use paths::{leaf_paths, parse_setting, Setting};
+
+/// The fully resolved configuration of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub case: CaseConfig,
+    pub eos: EosConfig,
+    pub viscosity: ViscosityConfig,
+    pub numerics: NumericsConfig,
+    pub scoring: ScoringConfig,
+    pub output: OutputConfig,
+}
+
+/// The test case and its geometry (`case.name` selects it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "name", rename_all = "lowercase")]
+pub enum CaseConfig {
+    Hydrostatic(HydrostaticCase),
+}
+
+/// The names of all cases, for messages and `pidsph list`.
+pub const CASE_NAMES: &[&str] = &["hydrostatic"];
+
+impl CaseConfig {
+    pub fn name(&self) -> &'static str {
+        match self {
+            CaseConfig::Hydrostatic(_) => "hydrostatic",
+        }
+    }
+
+    /// Particle spacing dp (m).
+    pub fn dp(&self) -> f64 {
+        match self {
+            CaseConfig::Hydrostatic(c) => c.dp,
+        }
+    }
+}
+
+/// Hydrostatic column: periodic sides, solid bottom (paper section 4.1, Fig. 1-3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HydrostaticCase {
+    /// Fluid height H (m).
+    pub height: f64,
+    /// Periodic width W (m).
+    pub width: f64,
+    /// Particle spacing dp (m).
+    pub dp: f64,
+    /// Speed of sound as a multiple of `sqrt(g H)`.
+    pub c_factor: f64,
+    /// Absolute speed of sound (m/s); 0 means `c_factor sqrt(g H)`.
+    pub sound_speed: f64,
+    /// Gravitational acceleration (m/s^2), downwards.
+    pub gravity: f64,
+    /// Time over which gravity ramps in (s); 0 switches it on at once.
+    pub gravity_ramp: f64,
+    /// Layers of wall particles under the fluid.
+    pub wall_layers: u32,
+}
+
+/// Equation of state (`eos.model`) and its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EosConfig {
+    pub model: EosModel,
+    /// Reference density rho0 (kg/m^3).
+    pub rho0: f64,
+    /// Tait exponent gamma (-).
+    pub gamma: f64,
+    /// `K_i` as a multiple of the paper's `1e-3 c^3 / h` (eq. 18).
+    pub ki_factor: f64,
+    /// `K_d` as a multiple of the paper's `c h` (eq. 18).
+    pub kd_factor: f64,
+}
+
+/// Equations of state by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EosModel {
+    /// Tait's equation, eq. 9.
+    Tait,
+    /// Tait plus integral and derivative terms, eq. 19-20.
+    Pid,
+}
+
+pub const EOS_NAMES: &[&str] = &["tait", "pid"];
+
+/// Viscosity model (`viscosity.model`) and its parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViscosityConfig {
+    pub model: ViscosityModel,
+    /// Artificial viscosity coefficient alpha (-).
+    pub alpha: f64,
+    /// Kinematic viscosity nu of the laminar model (m^2/s).
+    pub nu: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ViscosityModel {
+    None,
+    Artificial,
+    Laminar,
+}
+
+pub const VISCOSITY_NAMES: &[&str] = &["none", "artificial", "laminar"];
+
+/// Numerical parameters.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsConfig {
+    pub integrator: IntegratorName,
+    /// CFL number of eq. 12.
+    pub cfl: f64,
+    /// Simulated time (s).
+    pub end_time: f64,
+    /// `h = coefh sqrt(2) dp`.
+    pub coefh: f64,
+    /// Verlet-list skin in units of h.
+    pub neighbour_skin: f64,
+    /// Stop after this many steps (0: no limit); for smoke runs.
+    pub max_steps: u64,
+    /// A run is unstable once `max_i |rho_i/rho0 - 1|` exceeds this.
+    pub max_density_error: f64,
+    /// A run is unstable once dt falls below this fraction of `CFL h / c`.
+    pub min_dt_fraction: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum IntegratorName {
+    Symplectic,
+    PaperVerlet,
+}
+
+pub const INTEGRATOR_NAMES: &[&str] = &["symplectic", "paper-verlet"];
+
+/// How a run is scored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScoringConfig {
+    /// The scoring window: this last fraction of the simulated time.
+    pub window_fraction: f64,
+}
+
+/// What a run writes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputConfig {
+    /// Interval between rows of `timeseries.csv` (s).
+    pub interval: f64,
+}
+
+impl Config {
+    /// The defaults of a case, by name.
+    pub fn defaults(case: &str) -> Result<Config> {
+        let numerics = NumericsConfig {
+            integrator: IntegratorName::Symplectic,
+            cfl: 0.2,
+            end_time: 1.0,
+            coefh: 1.0,
+            neighbour_skin: 0.25,
+            max_steps: 0,
+            max_density_error: 0.3,
+            min_dt_fraction: 1e-3,
+        };
+        let eos = EosConfig {
+            model: EosModel::Pid,
+            rho0: 1000.0,
+            gamma: 7.0,
+            ki_factor: 1.0,
+            kd_factor: 1.0,
+        };
+        let viscosity = ViscosityConfig {
+            model: ViscosityModel::Artificial,
+            alpha: 0.02,
+            nu: 1e-6,
+        };
+        match case {
+            "hydrostatic" => Ok(Config {
+                case: CaseConfig::Hydrostatic(HydrostaticCase {
+                    height: 1.0,
+                    width: 0.2,
+                    dp: 0.02,
+                    c_factor: 10.0,
+                    sound_speed: 0.0,
+                    gravity: 9.81,
+                    gravity_ramp: 0.5,
+                    wall_layers: 3,
+                }),
+                eos,
+                viscosity: ViscosityConfig {
+                    alpha: 0.1,
+                    ..viscosity
+                },
+                numerics: NumericsConfig {
+                    end_time: 6.0,
+                    ..numerics
+                },
+                scoring: ScoringConfig {
+                    window_fraction: 0.25,
+                },
+                output: OutputConfig { interval: 0.01 },
+            }),
+            other => Err(crate::input_error!(
+                "unknown case `{other}`; valid cases: {}",
+                CASE_NAMES.join(", ")
+            )),
+        }
+    }
+
+    /// The case's defaults with `settings` applied in order, checked. A setting of `case.name`
+    /// chooses the case (whose defaults the other settings then modify).
+    pub fn resolve(case: &str, settings: &[Setting]) -> Result<Config> {
+        let case = settings
+            .iter()
+            .rev()
+            .find(|s| s.path == "case.name")
+            .map(|s| match &s.value {
+                toml::Value::String(name) => Ok(name.as_str()),
+                other => Err(crate::input_error!(
+                    "parameter `case.name`: expected a case name ({}), got {other}",
+                    CASE_NAMES.join(", ")
+                )),
+            })
+            .transpose()?
+            .unwrap_or(case);
+        let defaults = Config::defaults(case)?;
+        let mut table = defaults.to_table();
+        for s in settings.iter().filter(|s| s.path != "case.name") {
+            paths::set(&mut table, s)?;
+        }
+        let config: Config = toml::Value::Table(table)
+            .try_into()
+            .map_err(|e: toml::de::Error| crate::input_error!("{}", e.message().trim()))?;
+        config.validate()?;
+        Ok(config)
+    }
+
+    /// The configuration as a TOML table (the form settings are applied to).
+    pub fn to_table(&self) -> toml::Table {
+        match toml::Table::try_from(self) {
+            Ok(t) => t,
+            Err(e) => unreachable!("a Config always serialises: {e}"),
+        }
+    }
+
+    /// The configuration as TOML text, canonical: the same configuration gives the same text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(&self.to_table()).unwrap_or_default()
+    }
+
+    /// A stable identifier of the configuration: 16 hex digits of the FNV-1a hash of its
+    /// canonical TOML text.
+    pub fn run_id(&self) -> String {
+        let mut hash: u64 = 0xcbf29ce484222325;
+        for b in self.to_toml().bytes() {
+            hash ^= b as u64;
+            hash = hash.wrapping_mul(0x100000001b3);
+        }
+        format!("{hash:016x}")
+    }
+
+    /// Smoothing length `h = coefh sqrt(2) dp` (m).
+    pub fn h(&self) -> f64 {
+        self.numerics.coefh * std::f64::consts::SQRT_2 * self.case.dp()
+    }
+}

@@ -1,0 +1,27 @@
+//! # pidsph
+//!
+//! A workbench for weakly compressible SPH with a PID-controlled equation of state
+//! (B. Havasi-Tóth, "Improving the incompressibility condition of the explicit SPH method using
+//! the control theory"; errata in `shared/paper/NOTES.md`).
+//!
+//! Data flow: a [`config::Config`] (case defaults plus `path = value` settings) is run by
+//! [`run::run`], which builds the case ([`cases`]), steps the SPH core ([`sph`]) and scores the
+//! run ([`scores`]), writing tables through [`output`].
+//!
+//! - [`sph`]: the embedded 2D core (kernel, particles, neighbour search, EOS, viscosity,
+//!   integrators). It knows nothing of files or studies.
+//! - [`cases`]: the hydrostatic column (and, later, the dam break) as parameterised data.
+//! - [`config`]: the run configuration, its parameter paths, defaults, docs and validation.
+//! - [`scores`]: metrics over the scoring window and the stability verdict.
+//! - [`run`]: one run, its observers and output files.
+//! - [`output`]: CSV writing that never leaves a half-written table looking complete.
+
+pub mod cases;
+pub mod config;
+pub mod error;
+pub mod output;
+pub mod run;
+pub mod scores;
+pub mod sph;
+
+pub use error::{Error, Result};

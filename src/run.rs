@@ -1,0 +1,150 @@
+//! One run: a pure function of its resolved [`Config`]. Builds the case, steps the simulation to
+//! `numerics.end_time` under the stability watch, and feeds the observers: the time series, the
+//! scoring window and the case's own measurements.
+
+use std::path::Path;
+use std::time::Instant;
+
+use crate::cases;
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
+use crate::scores::{instability, Scores, Status, WindowStats, SCORE_COLUMNS};
+use crate::sph::{Simulation, StepStats};
+
+/// The columns of `timeseries.csv` common to every case.
+pub const TIMESERIES_COLUMNS: &[&str] = &[
+    "t",
+    "mean_density",
+    "density_error_mean",
+    "density_error_max",
+    "div_rms",
+    "kinetic_energy",
+];
+
+/// Where a run reports its progress: called now and then with the simulated time (s).
+pub type Progress<'a> = &'a (dyn Fn(f64) + Sync);
+
+/// Runs one configuration. With `out`, writes `timeseries.csv` as it goes, the case's files at
+/// the end and `summary.csv` last (so a folder without `summary.csv` is an incomplete run).
+pub fn run(config: &Config, out: Option<&Path>, progress: Option<Progress>) -> Result<Scores> {
+    let started = Instant::now();
+    let cases::Setup {
+        mut sim,
+        mut observer,
+    } = cases::build(config)?;
+    let mut scores = Scores::empty();
+    scores.particles = sim.particles.len();
+
+    let mut series = match out {
+        Some(dir) => {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            // A rerun into the same folder must not leave an old summary looking current.
+            let summary = dir.join("summary.csv");
+            if summary.exists() {
+                std::fs::remove_file(&summary).map_err(|e| Error::io(&summary, e))?;
+            }
+            write_text_atomic(&dir.join("config.toml"), &config.to_toml())?;
+            let mut header: Vec<String> =
+                TIMESERIES_COLUMNS.iter().map(|s| s.to_string()).collect();
+            header.extend(observer.columns());
+            Some(Table::create(&dir.join("timeseries.csv"), &header)?)
+        }
+        None => None,
+    };
+
+    let end = config.numerics.end_time;
+    let interval = config.output.interval;
+    let max_steps = config.numerics.max_steps;
+    let mut window = WindowStats::new(end * (1.0 - config.scoring.window_fraction));
+    let mut next_row = 0u64;
+    let mut row = Vec::new();
+    let mut write_row = |sim: &Simulation,
+                         stats: &StepStats,
+                         observer: &mut dyn cases::CaseObserver,
+                         series: &mut Option<Table>|
+     -> Result<()> {
+        if let Some(table) = series {
+            row.clear();
+            row.extend([
+                sim.time,
+                stats.mean_density,
+                stats.density_error_mean,
+                stats.density_error_max,
+                stats.div_rms,
+                stats.kinetic_energy,
+            ]);
+            observer.sample(sim, &mut row);
+            table.write_row(row.iter().map(|&v| num(v)))?;
+        }
+        Ok(())
+    };
+    let initial = *sim.stats();
+    write_row(&sim, &initial, observer.as_mut(), &mut series)?;
+    next_row += 1;
+    let mut last_progress = Instant::now();
+
+    while sim.time < end && (max_steps == 0 || sim.steps < max_steps) {
+        let stats = sim.step();
+        if let Some(reason) = instability(config, &sim, &stats) {
+            scores.status = Status::Unstable;
+            scores.status_reason = reason;
+            scores.status_time = Some(sim.time);
+            write_row(&sim, &stats, observer.as_mut(), &mut series)?;
+            break;
+        }
+        window.add(sim.time, sim.dt, &stats);
+        if sim.time >= next_row as f64 * interval || sim.time >= end {
+            write_row(&sim, &stats, observer.as_mut(), &mut series)?;
+            next_row = (sim.time / interval).floor() as u64 + 1;
+        }
+        if let Some(report) = progress {
+            if last_progress.elapsed().as_millis() >= 200 {
+                report(sim.time);
+                last_progress = Instant::now();
+            }
+        }
+    }
+    if scores.status == Status::Ok {
+        scores.status_time = Some(sim.time);
+    }
+    window.fill(&mut scores);
+    if scores.status == Status::Ok {
+        observer.finish(&mut sim, &mut scores, out)?;
+    }
+    scores.steps = sim.steps;
+    scores.sim_time = sim.time;
+    scores.mean_dt = if sim.steps > 0 {
+        sim.time / sim.steps as f64
+    } else {
+        0.0
+    };
+    scores.wall_s = started.elapsed().as_secs_f64();
+    if let Some(dir) = out {
+        if let Some(table) = series.as_mut() {
+            table.flush()?;
+        }
+        write_csv_atomic(
+            &dir.join("summary.csv"),
+            &summary_header(&[]),
+            &[summary_row(&config.run_id(), &[], &scores)],
+        )?;
+    }
+    Ok(scores)
+}
+
+/// Header of a summary or runs table: `run_id`, the varied parameters, the scores.
+pub fn summary_header(varied: &[String]) -> Vec<String> {
+    std::iter::once("run_id".to_string())
+        .chain(varied.iter().cloned())
+        .chain(SCORE_COLUMNS.iter().map(|s| s.to_string()))
+        .collect()
+}
+
+/// One row of a summary or runs table.
+pub fn summary_row(run_id: &str, varied_values: &[String], scores: &Scores) -> Vec<String> {
+    std::iter::once(run_id.to_string())
+        .chain(varied_values.iter().cloned())
+        .chain(scores.cells())
+        .collect()
+}

@@ -1,0 +1,234 @@
+//! Scores of a run (the column names are a contract, DESIGN.md) and the stability verdict.
+
+use crate::config::Config;
+use crate::sph::{Simulation, StepStats};
+
+/// Outcome class of a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Status {
+    Ok,
+    /// Stopped early by the stability watch; a result, not an error.
+    Unstable,
+    /// The run itself failed (a panic or an error), recorded with its message.
+    Failed,
+}
+
+impl Status {
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::Unstable => "unstable",
+            Status::Failed => "failed",
+        }
+    }
+}
+
+/// The scores of one run. `None` is "not applicable" or "not reached" (an empty CSV cell).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Scores {
+    pub status: Status,
+    pub status_reason: String,
+    /// Simulated time at which the status was decided (s).
+    pub status_time: Option<f64>,
+    pub density_error_mean: Option<f64>,
+    pub density_error_max: Option<f64>,
+    pub mean_density_offset: Option<f64>,
+    pub div_rms: Option<f64>,
+    pub density_oscillation: Option<f64>,
+    pub pressure_error: Option<f64>,
+    pub front_error: Option<f64>,
+    pub particles: usize,
+    pub steps: u64,
+    pub mean_dt: f64,
+    pub sim_time: f64,
+    pub wall_s: f64,
+}
+
+/// Column names of the scores, in table order (after `run_id` and the varied parameters).
+pub const SCORE_COLUMNS: &[&str] = &[
+    "status",
+    "status_reason",
+    "status_time",
+    "density_error_mean",
+    "density_error_max",
+    "mean_density_offset",
+    "div_rms",
+    "density_oscillation",
+    "pressure_error",
+    "front_error",
+    "particles",
+    "steps",
+    "mean_dt",
+    "sim_time",
+    "wall_s",
+];
+
+fn cell(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:e}")).unwrap_or_default()
+}
+
+impl Scores {
+    /// Scores of a run that has not started: status ok, nothing measured.
+    pub fn empty() -> Self {
+        Scores {
+            status: Status::Ok,
+            status_reason: String::new(),
+            status_time: None,
+            density_error_mean: None,
+            density_error_max: None,
+            mean_density_offset: None,
+            div_rms: None,
+            density_oscillation: None,
+            pressure_error: None,
+            front_error: None,
+            particles: 0,
+            steps: 0,
+            mean_dt: 0.0,
+            sim_time: 0.0,
+            wall_s: 0.0,
+        }
+    }
+
+    /// The values of [`SCORE_COLUMNS`], as CSV cells.
+    pub fn cells(&self) -> Vec<String> {
+        vec![
+            self.status.as_str().to_string(),
+            self.status_reason.clone(),
+            cell(self.status_time),
+            cell(self.density_error_mean),
+            cell(self.density_error_max),
+            cell(self.mean_density_offset),
+            cell(self.div_rms),
+            cell(self.density_oscillation),
+            cell(self.pressure_error),
+            cell(self.front_error),
+            self.particles.to_string(),
+            self.steps.to_string(),
+            format!("{:e}", self.mean_dt),
+            format!("{:e}", self.sim_time),
+            format!("{:.3}", self.wall_s),
+        ]
+    }
+}
+
+/// Time-weighted statistics of the step statistics over the scoring window.
+#[derive(Debug, Clone, Default)]
+pub struct WindowStats {
+    /// Start of the window (s).
+    pub start: f64,
+    weight: f64,
+    err_mean: f64,
+    err_max: f64,
+    div_rms: f64,
+    /// Weighted running mean and sum of squared deviations of `mean_density - 1` (West 1979).
+    offset_mean: f64,
+    offset_m2: f64,
+}
+
+impl WindowStats {
+    pub fn new(start: f64) -> Self {
+        Self {
+            start,
+            ..Default::default()
+        }
+    }
+
+    /// Adds the state after a step ending at `t` of length `dt`.
+    pub fn add(&mut self, t: f64, dt: f64, s: &StepStats) {
+        if t < self.start || dt <= 0.0 {
+            return;
+        }
+        self.weight += dt;
+        let w = dt / self.weight;
+        self.err_mean += w * (s.density_error_mean - self.err_mean);
+        self.err_max = self.err_max.max(s.density_error_max);
+        self.div_rms += w * (s.div_rms - self.div_rms);
+        let offset = s.mean_density - 1.0;
+        let delta = offset - self.offset_mean;
+        self.offset_mean += w * delta;
+        self.offset_m2 += dt * delta * (offset - self.offset_mean);
+    }
+
+    /// Writes the window scores; leaves them `None` when the window was never reached.
+    pub fn fill(&self, scores: &mut Scores) {
+        if self.weight <= 0.0 {
+            return;
+        }
+        scores.density_error_mean = Some(self.err_mean);
+        scores.density_error_max = Some(self.err_max);
+        scores.mean_density_offset = Some(self.offset_mean);
+        scores.div_rms = Some(self.div_rms);
+        scores.density_oscillation = Some((self.offset_m2 / self.weight).max(0.0).sqrt());
+    }
+}
+
+/// The stability watch: why the state after a step is unstable, if it is.
+pub fn instability(config: &Config, sim: &Simulation, s: &StepStats) -> Option<String> {
+    let n = &config.numerics;
+    if s.non_finite {
+        return Some("non-finite position, velocity or density (NaN or infinity)".into());
+    }
+    if s.outside > 0 {
+        return Some(format!("{} fluid particle(s) left the domain", s.outside));
+    }
+    if s.density_error_max > n.max_density_error {
+        return Some(format!(
+            "density error {:.3} exceeds numerics.max_density_error = {}",
+            s.density_error_max, n.max_density_error
+        ));
+    }
+    if sim.dt < n.min_dt_fraction * sim.dt_cap() {
+        return Some(format!(
+            "time step collapsed to {:.3e} s (below numerics.min_dt_fraction = {} of CFL h/c)",
+            sim.dt, n.min_dt_fraction
+        ));
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stats(mean_density: f64) -> StepStats {
+        StepStats {
+            mean_density,
+            density_error_mean: (mean_density - 1.0).abs(),
+            density_error_max: 2.0 * (mean_density - 1.0).abs(),
+            ..Default::default()
+        }
+    }
+
+    /// The weighted statistics equal a brute-force computation with unequal weights.
+    #[test]
+    fn window_statistics_match_brute_force() {
+        let samples: Vec<(f64, f64, f64)> = (0..50)
+            .map(|k| {
+                let t = 0.1 * k as f64;
+                let dt = 0.05 + 0.01 * (k % 7) as f64;
+                (t, dt, 1.0 + 1e-3 * (0.7 * k as f64).sin() + 2e-4)
+            })
+            .collect();
+        let mut w = WindowStats::new(2.0);
+        for &(t, dt, m) in &samples {
+            w.add(t, dt, &stats(m));
+        }
+        let inside: Vec<_> = samples.iter().filter(|s| s.0 >= 2.0).collect();
+        let total: f64 = inside.iter().map(|s| s.1).sum();
+        let mean: f64 = inside.iter().map(|s| s.1 * (s.2 - 1.0)).sum::<f64>() / total;
+        let var: f64 = inside
+            .iter()
+            .map(|s| s.1 * (s.2 - 1.0 - mean).powi(2))
+            .sum::<f64>()
+            / total;
+        let mut scores = Scores::empty();
+        w.fill(&mut scores);
+        assert!((scores.mean_density_offset.unwrap() - mean).abs() < 1e-15);
+        assert!((scores.density_oscillation.unwrap() - var.sqrt()).abs() < 1e-12);
+        let max = inside
+            .iter()
+            .map(|s| 2.0 * (s.2 - 1.0).abs())
+            .fold(0.0, f64::max);
+        assert_eq!(scores.density_error_max.unwrap(), max);
+    }
+}

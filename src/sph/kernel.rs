@@ -1,0 +1,107 @@
+//! Wendland C2 kernel in two dimensions (paper eq. 5, exponent restored per NOTES.md erratum 1).
+//!
+//! `W(q, h) = 7 / (4 pi h^2) (1 - q/2)^4 (2q + 1)` for `0 <= q <= 2`, zero beyond,
+//! `q = |r_i - r_j| / h`. The support radius is `2h`.
+
+use std::f64::consts::PI;
+
+/// The 2D Wendland C2 kernel for one smoothing length, with its constants precomputed.
+#[derive(Debug, Clone, Copy)]
+pub struct WendlandC2 {
+    /// Smoothing length h (m).
+    pub h: f64,
+    inv_h: f64,
+    /// `7 / (4 pi h^2)` (1/m^2).
+    alpha: f64,
+    /// `-35 / (4 pi h^4)`: the factor of `grad W = F(r) (r_i - r_j)` (1/m^4).
+    grad_factor: f64,
+    /// `(2h)^2` (m^2).
+    support_sq: f64,
+}
+
+impl WendlandC2 {
+    /// Kernel for smoothing length `h` (m), `h > 0`.
+    pub fn new(h: f64) -> Self {
+        let alpha = 7.0 / (4.0 * PI * h * h);
+        Self {
+            h,
+            inv_h: 1.0 / h,
+            alpha,
+            grad_factor: -5.0 * alpha / (h * h),
+            support_sq: 4.0 * h * h,
+        }
+    }
+
+    /// Support radius `2h` (m).
+    pub fn support(&self) -> f64 {
+        2.0 * self.h
+    }
+
+    /// Square of the support radius (m^2).
+    #[inline(always)]
+    pub fn support_sq(&self) -> f64 {
+        self.support_sq
+    }
+
+    /// `W(r)` for a distance `r` (m); zero for `r >= 2h`.
+    #[inline(always)]
+    pub fn value(&self, r: f64) -> f64 {
+        let q = r * self.inv_h;
+        if q >= 2.0 {
+            return 0.0;
+        }
+        let t = 1.0 - 0.5 * q;
+        let t2 = t * t;
+        self.alpha * t2 * t2 * (2.0 * q + 1.0)
+    }
+
+    /// `F(r)` such that `grad_i W_ij = F(r) (r_i - r_j)`, i.e. `(dW/dq) / (h r)`
+    /// with `dW/dq = 7/(4 pi h^2) (-5 q) (1 - q/2)^3` (NOTES.md erratum 1).
+    /// Needs `r < 2h`; finite (and negative) at `r = 0`.
+    #[inline(always)]
+    pub fn grad_factor(&self, r: f64) -> f64 {
+        let t = 1.0 - 0.5 * r * self.inv_h;
+        self.grad_factor * t * t * t
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Integral of W over the plane by a polar midpoint quadrature must be 1.
+    #[test]
+    fn integrates_to_one() {
+        for h in [0.01, 0.3, 2.0] {
+            let k = WendlandC2::new(h);
+            let n = 20_000;
+            let dr = 2.0 * h / n as f64;
+            let integral: f64 = (0..n)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * dr;
+                    2.0 * PI * r * k.value(r) * dr
+                })
+                .sum();
+            assert!((integral - 1.0).abs() < 1e-8, "h={h}: {integral}");
+        }
+    }
+
+    /// The analytic gradient equals a central finite difference of the value.
+    #[test]
+    fn gradient_matches_finite_difference() {
+        let k = WendlandC2::new(0.7);
+        for i in 1..100 {
+            let r = 1.4 * i as f64 / 100.0;
+            let eps = 1e-6;
+            let fd = (k.value(r + eps) - k.value(r - eps)) / (2.0 * eps);
+            // dW/dr = F(r) * r
+            let analytic = k.grad_factor(r) * r;
+            assert!(
+                (fd - analytic).abs() < 1e-6 * (1.0 + analytic.abs()),
+                "r={r}: fd {fd} analytic {analytic}"
+            );
+        }
+        assert_eq!(k.value(1.4), 0.0);
+        assert_eq!(k.value(2.0), 0.0);
+    }
+}

@@ -1,0 +1,16 @@
+//! The embedded 2D SPH core: kernel, particle store, neighbour search, equations of state,
+//! viscosity and the time loop. It knows nothing of studies, files or progress bars.
+
+pub mod eos;
+pub mod kernel;
+pub mod neighbours;
+pub mod particles;
+pub mod simulation;
+pub mod viscosity;
+
+pub use eos::EquationOfState;
+pub use kernel::WendlandC2;
+pub use neighbours::{PeriodicAxis, Periodicity};
+pub use particles::Particles;
+pub use simulation::{Bounds, Integrator, SimParams, Simulation, StepStats};
+pub use viscosity::Viscosity;

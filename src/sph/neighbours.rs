@@ -1,0 +1,369 @@
+//! Neighbour search: a uniform cell grid with particles counting-sorted by cell, producing a
+//! compact (CSR) Verlet list of all pairs closer than `cutoff = 2h + skin`.
+//!
+//! The list is rebuilt only when particles may have moved far enough to bring a new pair inside
+//! the kernel support (see `Simulation`), and every rebuild re-sorts the particle store by cell so
+//! that the neighbour loops read memory nearly in order. The build is parallel over fixed chunks of
+//! particles and concatenated in order, so the list is identical whatever the thread count.
+
+use rayon::prelude::*;
+
+use super::particles::{Particles, PermuteScratch};
+
+/// A periodic axis: positions wrap into `[origin, origin + length)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PeriodicAxis {
+    pub origin: f64,
+    pub length: f64,
+}
+
+/// Which axes of the domain are periodic.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Periodicity {
+    pub x: Option<PeriodicAxis>,
+    pub y: Option<PeriodicAxis>,
+}
+
+/// Minimum-image convention along one axis: infinite half-length when the axis is not periodic.
+#[derive(Debug, Clone, Copy)]
+pub struct MinImage {
+    length: f64,
+    half: f64,
+}
+
+impl MinImage {
+    pub fn new(axis: Option<PeriodicAxis>) -> Self {
+        match axis {
+            Some(a) => Self {
+                length: a.length,
+                half: 0.5 * a.length,
+            },
+            None => Self {
+                length: 0.0,
+                half: f64::INFINITY,
+            },
+        }
+    }
+
+    /// The shortest periodic image of a coordinate difference.
+    #[inline(always)]
+    pub fn wrap(&self, d: f64) -> f64 {
+        if d > self.half {
+            d - self.length
+        } else if d < -self.half {
+            d + self.length
+        } else {
+            d
+        }
+    }
+}
+
+/// Cells along one axis.
+#[derive(Debug, Clone, Copy)]
+struct AxisCells {
+    origin: f64,
+    inv_size: f64,
+    count: usize,
+    periodic: bool,
+}
+
+impl AxisCells {
+    fn new(axis: Option<PeriodicAxis>, coords: &[f64], cutoff: f64) -> Self {
+        match axis {
+            Some(a) => {
+                let count = (a.length / cutoff).floor() as usize;
+                assert!(
+                    count >= 3,
+                    "periodic length {} is shorter than three neighbour cutoffs ({cutoff})",
+                    a.length
+                );
+                Self {
+                    origin: a.origin,
+                    inv_size: count as f64 / a.length,
+                    count,
+                    periodic: true,
+                }
+            }
+            None => {
+                let (lo, hi) = coords
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &c| {
+                        (lo.min(c), hi.max(c))
+                    });
+                let (lo, hi) = if lo.is_finite() && hi.is_finite() {
+                    (lo, hi)
+                } else {
+                    (0.0, 0.0)
+                };
+                Self {
+                    origin: lo,
+                    inv_size: 1.0 / cutoff,
+                    count: ((hi - lo) / cutoff).floor() as usize + 1,
+                    periodic: false,
+                }
+            }
+        }
+    }
+
+    #[inline]
+    fn cell(&self, c: f64) -> usize {
+        let k = ((c - self.origin) * self.inv_size).floor();
+        if k.is_nan() || k < 0.0 {
+            0
+        } else {
+            (k as usize).min(self.count - 1)
+        }
+    }
+
+    /// The cell `offset` (-1, 0, 1) away from `k`, wrapped or `None` outside the grid.
+    #[inline]
+    fn neighbour(&self, k: usize, offset: isize) -> Option<usize> {
+        let m = k as isize + offset;
+        if self.periodic {
+            Some(m.rem_euclid(self.count as isize) as usize)
+        } else if m < 0 || m >= self.count as isize {
+            None
+        } else {
+            Some(m as usize)
+        }
+    }
+}
+
+const CHUNK: usize = 1024;
+
+#[derive(Debug, Clone, Default)]
+struct ChunkBuffer {
+    counts: Vec<u32>,
+    indices: Vec<u32>,
+}
+
+/// Verlet neighbour list of all pairs closer than `cutoff`, stored as CSR.
+#[derive(Debug, Clone, Default)]
+pub struct NeighbourList {
+    cutoff: f64,
+    offsets: Vec<u32>,
+    indices: Vec<u32>,
+    cell_of: Vec<u32>,
+    cell_start: Vec<u32>,
+    order: Vec<u32>,
+    chunks: Vec<ChunkBuffer>,
+    permute_scratch: PermuteScratch,
+}
+
+impl NeighbourList {
+    pub fn new(cutoff: f64) -> Self {
+        Self {
+            cutoff,
+            ..Default::default()
+        }
+    }
+
+    /// The list's cutoff radius (m).
+    pub fn cutoff(&self) -> f64 {
+        self.cutoff
+    }
+
+    /// Neighbours of particle `i` (never `i` itself), in a fixed order.
+    #[inline(always)]
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+    }
+
+    /// Total number of stored (directed) pairs.
+    pub fn pair_count(&self) -> usize {
+        self.indices.len()
+    }
+
+    /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
+    pub fn rebuild(&mut self, particles: &mut Particles, periodicity: &Periodicity) {
+        wrap_positions(&mut particles.x, periodicity.x);
+        wrap_positions(&mut particles.y, periodicity.y);
+        let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
+        let gy = AxisCells::new(periodicity.y, &particles.y, self.cutoff);
+        let n_cells = gx.count * gy.count;
+        let n = particles.len();
+
+        // Counting sort of particles by cell (cells in row-major order, rows along x).
+        self.cell_of.clear();
+        self.cell_of.extend(
+            particles
+                .x
+                .iter()
+                .zip(&particles.y)
+                .map(|(&x, &y)| (gy.cell(y) * gx.count + gx.cell(x)) as u32),
+        );
+        self.cell_start.clear();
+        self.cell_start.resize(n_cells + 1, 0);
+        for &c in &self.cell_of {
+            self.cell_start[c as usize + 1] += 1;
+        }
+        for c in 0..n_cells {
+            self.cell_start[c + 1] += self.cell_start[c];
+        }
+        self.order.clear();
+        self.order.resize(n, 0);
+        {
+            // `cell_start[c]` is used as the insertion cursor, then restored.
+            for (i, &c) in self.cell_of.iter().enumerate() {
+                let slot = &mut self.cell_start[c as usize];
+                self.order[*slot as usize] = i as u32;
+                *slot += 1;
+            }
+            for c in (1..=n_cells).rev() {
+                self.cell_start[c] = self.cell_start[c - 1];
+            }
+            self.cell_start[0] = 0;
+        }
+        particles.permute(&self.order, &mut self.permute_scratch);
+        // After sorting, particle k lies in the cell whose range contains k.
+        for (c, range) in self.cell_start.windows(2).enumerate() {
+            for k in range[0]..range[1] {
+                self.cell_of[k as usize] = c as u32;
+            }
+        }
+
+        let n_chunks = n.div_ceil(CHUNK);
+        if self.chunks.len() < n_chunks {
+            self.chunks.resize_with(n_chunks, ChunkBuffer::default);
+        }
+        let (xs, ys) = (&particles.x, &particles.y);
+        let (cell_of, cell_start) = (&self.cell_of, &self.cell_start);
+        let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
+        let cutoff_sq = self.cutoff * self.cutoff;
+        self.chunks[..n_chunks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(chunk_index, buf)| {
+                buf.counts.clear();
+                buf.indices.clear();
+                let start = chunk_index * CHUNK;
+                for i in start..(start + CHUNK).min(n) {
+                    let before = buf.indices.len();
+                    let c = cell_of[i] as usize;
+                    let (cx, cy) = (c % gx.count, c / gx.count);
+                    for oy in -1..=1 {
+                        let Some(ny) = gy.neighbour(cy, oy) else {
+                            continue;
+                        };
+                        for ox in -1..=1 {
+                            let Some(nx) = gx.neighbour(cx, ox) else {
+                                continue;
+                            };
+                            let cell = ny * gx.count + nx;
+                            for j in cell_start[cell]..cell_start[cell + 1] {
+                                let ju = j as usize;
+                                if ju == i {
+                                    continue;
+                                }
+                                let dx = mx.wrap(xs[i] - xs[ju]);
+                                let dy = my.wrap(ys[i] - ys[ju]);
+                                if dx * dx + dy * dy < cutoff_sq {
+                                    buf.indices.push(j);
+                                }
+                            }
+                        }
+                    }
+                    buf.counts.push((buf.indices.len() - before) as u32);
+                }
+            });
+
+        self.offsets.clear();
+        self.offsets.reserve(n + 1);
+        self.offsets.push(0);
+        self.indices.clear();
+        let mut total = 0u32;
+        for buf in &self.chunks[..n_chunks] {
+            for &count in &buf.counts {
+                total += count;
+                self.offsets.push(total);
+            }
+            self.indices.extend_from_slice(&buf.indices);
+        }
+    }
+}
+
+fn wrap_positions(coords: &mut [f64], axis: Option<PeriodicAxis>) {
+    if let Some(a) = axis {
+        for c in coords {
+            let shifted = (*c - a.origin).rem_euclid(a.length);
+            // rem_euclid can round to exactly `length`.
+            *c = a.origin + if shifted >= a.length { 0.0 } else { shifted };
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small deterministic generator (SplitMix64), so the test needs no extra crate.
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    }
+
+    fn check_against_brute_force(periodicity: Periodicity, seed: u64) {
+        let mut state = seed;
+        let mut p = Particles::default();
+        for _ in 0..1500 {
+            let x = 2.0 * uniform(&mut state) - 0.3;
+            let y = 1.3 * uniform(&mut state);
+            p.push(x, y, 1000.0, true);
+        }
+        let cutoff = 0.11;
+        let mut list = NeighbourList::new(cutoff);
+        list.rebuild(&mut p, &periodicity);
+        let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
+        let mut pairs_found = 0;
+        for i in 0..p.len() {
+            let mut expected: Vec<u32> = (0..p.len() as u32)
+                .filter(|&j| {
+                    let j = j as usize;
+                    let dx = mx.wrap(p.x[i] - p.x[j]);
+                    let dy = my.wrap(p.y[i] - p.y[j]);
+                    j != i && dx * dx + dy * dy < cutoff * cutoff
+                })
+                .collect();
+            let mut got = list.of(i).to_vec();
+            expected.sort_unstable();
+            got.sort_unstable();
+            assert_eq!(got, expected, "particle {i}");
+            pairs_found += got.len();
+        }
+        assert!(pairs_found > 10 * p.len(), "too few pairs to be a test");
+        // Sorting must keep every particle exactly once.
+        let mut ids = p.id.clone();
+        ids.sort_unstable();
+        assert!(ids.iter().enumerate().all(|(k, &id)| id as usize == k));
+    }
+
+    #[test]
+    fn equals_brute_force_open() {
+        check_against_brute_force(Periodicity::default(), 1);
+    }
+
+    #[test]
+    fn equals_brute_force_periodic_x() {
+        let x = Some(PeriodicAxis {
+            origin: -0.3,
+            length: 2.0,
+        });
+        check_against_brute_force(Periodicity { x, y: None }, 2);
+    }
+
+    #[test]
+    fn equals_brute_force_periodic_both() {
+        let x = Some(PeriodicAxis {
+            origin: -0.3,
+            length: 2.0,
+        });
+        let y = Some(PeriodicAxis {
+            origin: 0.0,
+            length: 1.3,
+        });
+        check_against_brute_force(Periodicity { x, y }, 3);
+    }
+}

@@ -1,0 +1,105 @@
+//! Struct-of-arrays particle store: every persistent per-particle field is one `Vec`.
+//!
+//! Fluid and wall (boundary) particles share the store; `fluid[i]` tells them apart. The
+//! neighbour search reorders the store by cell, so `id[i]` keeps each particle's original index.
+
+/// All persistent particle fields of one run (SI units).
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    /// Original index of each particle (stable across re-sorting).
+    pub id: Vec<u32>,
+    /// `true` for fluid, `false` for a wall (dynamic boundary) particle.
+    pub fluid: Vec<bool>,
+    /// Position (m).
+    pub x: Vec<f64>,
+    pub y: Vec<f64>,
+    /// Velocity (m/s).
+    pub vx: Vec<f64>,
+    pub vy: Vec<f64>,
+    /// Acceleration (m/s^2) from the last force evaluation.
+    pub ax: Vec<f64>,
+    pub ay: Vec<f64>,
+    /// Density (kg/m^3).
+    pub rho: Vec<f64>,
+    /// Density rate `drho/dt` (kg/(m^3 s)), eq. 8, from the last force evaluation.
+    pub drho: Vec<f64>,
+    /// Velocity divergence (1/s), eq. 7, from the last force evaluation.
+    pub div: Vec<f64>,
+    /// Pressure (Pa) used by the last force evaluation.
+    pub p: Vec<f64>,
+    /// Integral of the density error `R_i` (kg s/m^3), eq. 20-21; zero for EOS without one.
+    pub integral: Vec<f64>,
+}
+
+impl Particles {
+    /// Number of particles, fluid and wall.
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    /// Number of fluid particles.
+    pub fn fluid_count(&self) -> usize {
+        self.fluid.iter().filter(|&&f| f).count()
+    }
+
+    /// Appends one particle at rest with density `rho`.
+    pub fn push(&mut self, x: f64, y: f64, rho: f64, fluid: bool) {
+        self.id.push(self.x.len() as u32);
+        self.fluid.push(fluid);
+        self.x.push(x);
+        self.y.push(y);
+        for v in [
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.ax,
+            &mut self.ay,
+            &mut self.drho,
+            &mut self.div,
+            &mut self.p,
+            &mut self.integral,
+        ] {
+            v.push(0.0);
+        }
+        self.rho.push(rho);
+    }
+
+    /// Reorders every field so that new index `k` holds old particle `order[k]`.
+    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+        debug_assert_eq!(order.len(), self.len());
+        for field in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.ax,
+            &mut self.ay,
+            &mut self.rho,
+            &mut self.drho,
+            &mut self.div,
+            &mut self.p,
+            &mut self.integral,
+        ] {
+            permute_into(field, order, &mut scratch.f64s);
+        }
+        permute_into(&mut self.id, order, &mut scratch.u32s);
+        permute_into(&mut self.fluid, order, &mut scratch.bools);
+    }
+}
+
+/// Reusable buffers for [`Particles::permute`], so that re-sorting allocates nothing.
+#[derive(Debug, Clone, Default)]
+pub struct PermuteScratch {
+    f64s: Vec<f64>,
+    u32s: Vec<u32>,
+    bools: Vec<bool>,
+}
+
+fn permute_into<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {
+    scratch.clear();
+    scratch.extend(order.iter().map(|&k| field[k as usize]));
+    std::mem::swap(field, scratch);
+}

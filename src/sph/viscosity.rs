@@ -1,0 +1,92 @@
+//! Viscosity models, chosen by name (`viscosity.model`): `none`, `artificial` (Monaghan 1992)
+//! and `laminar` (Morris et al. 1997, in the form of Lo & Shao 2002 used by DualSPHysics).
+//!
+//! Each model gives the viscous acceleration of particle i due to j per unit mass `m_j`; the
+//! pair loop is compiled once per model, so `none` costs nothing.
+
+/// Viscous pair term: the acceleration of i due to j, divided by `m_j`.
+pub trait PairViscosity: Copy + Send + Sync {
+    /// `dv = v_i - v_j`, `dr = r_i - r_j`, `r2 = |dr|^2`, `f` with `grad_i W_ij = f dr`.
+    fn accel(&self, dv: [f64; 2], dr: [f64; 2], r2: f64, f: f64, rho_i: f64, rho_j: f64)
+        -> [f64; 2];
+}
+
+/// No viscosity.
+#[derive(Debug, Clone, Copy)]
+pub struct Inviscid;
+
+impl PairViscosity for Inviscid {
+    #[inline(always)]
+    fn accel(&self, _: [f64; 2], _: [f64; 2], _: f64, _: f64, _: f64, _: f64) -> [f64; 2] {
+        [0.0, 0.0]
+    }
+}
+
+/// Monaghan's artificial viscosity (Monaghan 1992, as in DualSPHysics):
+/// `a_i -= m_j Pi_ij grad_i W_ij`, `Pi_ij = -alpha c mu_ij / rho_ij` for `v_ij . r_ij < 0`,
+/// `mu_ij = h v_ij . r_ij / (r^2 + 0.01 h^2)`, `rho_ij = (rho_i + rho_j) / 2`.
+#[derive(Debug, Clone, Copy)]
+pub struct Artificial {
+    /// `alpha c h` (m^2/s).
+    alpha_c_h: f64,
+    /// `0.01 h^2` (m^2).
+    eta2: f64,
+}
+
+impl Artificial {
+    pub fn new(alpha: f64, c: f64, h: f64) -> Self {
+        Self {
+            alpha_c_h: alpha * c * h,
+            eta2: 0.01 * h * h,
+        }
+    }
+}
+
+impl PairViscosity for Artificial {
+    #[inline(always)]
+    fn accel(&self, dv: [f64; 2], dr: [f64; 2], r2: f64, f: f64, ri: f64, rj: f64) -> [f64; 2] {
+        let vr = dv[0] * dr[0] + dv[1] * dr[1];
+        if vr >= 0.0 {
+            return [0.0, 0.0];
+        }
+        // -Pi_ij = alpha c h vr / ((r2 + eta2) rho_ij), with rho_ij = (ri + rj) / 2.
+        let minus_pi = 2.0 * self.alpha_c_h * vr / ((r2 + self.eta2) * (ri + rj));
+        [minus_pi * f * dr[0], minus_pi * f * dr[1]]
+    }
+}
+
+/// Laminar viscosity (Morris et al. 1997; Lo & Shao 2002):
+/// `a_i += m_j 4 nu (r_ij . grad_i W_ij) / ((rho_i + rho_j)(r^2 + 0.01 h^2)) v_ij`.
+#[derive(Debug, Clone, Copy)]
+pub struct Laminar {
+    /// `4 nu` (m^2/s).
+    four_nu: f64,
+    eta2: f64,
+}
+
+impl Laminar {
+    /// `nu`: kinematic viscosity (m^2/s).
+    pub fn new(nu: f64, h: f64) -> Self {
+        Self {
+            four_nu: 4.0 * nu,
+            eta2: 0.01 * h * h,
+        }
+    }
+}
+
+impl PairViscosity for Laminar {
+    #[inline(always)]
+    fn accel(&self, dv: [f64; 2], _dr: [f64; 2], r2: f64, f: f64, ri: f64, rj: f64) -> [f64; 2] {
+        // r_ij . grad W = f r^2.
+        let s = self.four_nu * f * r2 / ((ri + rj) * (r2 + self.eta2));
+        [s * dv[0], s * dv[1]]
+    }
+}
+
+/// The viscosity model of a run.
+#[derive(Debug, Clone, Copy)]
+pub enum Viscosity {
+    None,
+    Artificial(Artificial),
+    Laminar(Laminar),
+}
