@@ -4,9 +4,21 @@
 //! References: the hydrostatic pressure `p = rho0 g (H - y)`; Tait's steady density
 //! `rho(p)` (the inverse of eq. 9), whose linearised mean offset is `g H / (2 c^2)` (NOTES.md).
 //!
-//! Damping defaults: at alpha = 0.02 a Tait column barely damps its lowest sloshing mode
-//! (period 4H/c), so the case defaults to alpha = 0.1 and ramps gravity in over 0.5 s
-//! (PySPH's hydrostatic tank uses alpha = 0.24 and a 1 s ramp); both are parameters.
+//! Damping defaults: switched on at once, gravity excites the column's lowest sloshing mode
+//! (period 4H/c, 0.13 s at the defaults), which alpha = 0.02 barely damps (NOTES.md). The case
+//! therefore ramps gravity in over `case.gravity_ramp = 0.5 s`, several sloshing periods, so the
+//! mode is hardly excited, and keeps DualSPHysics' alpha = 0.02, the dam break's, so that both
+//! cases compare the EOS under the same viscosity. Measured at t = 6 s (Tait / PID):
+//!
+//! | alpha | ramp | density_oscillation | pressure_error |
+//! | --- | --- | --- | --- |
+//! | 0.02 | 0 | 3.3e-3 / 1.1e-5 | 0.25 / 0.039 |
+//! | 0.10 | 0 | 3.2e-3 / 1.9e-5 | 0.40 / 0.050 |
+//! | 0.02 | 0.5 s | 5.4e-5 / 1.1e-5 | 0.023 / 0.013 |
+//! | 0.24 | 1.0 s | 6.8e-6 / 1.4e-5 | 0.020 / 0.013 |
+//!
+//! (PySPH's hydrostatic tank uses alpha = 0.24 and a 1 s ramp.) The ramp, not the viscosity,
+//! is what settles the column.
 
 use std::path::Path;
 

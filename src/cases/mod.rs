@@ -24,8 +24,12 @@ pub trait CaseObserver: Send {
     fn sample(&mut self, _sim: &Simulation, _row: &mut Vec<f64>) {}
 
     /// At the end of a run: case scores, and case files into `out` when given.
-    fn finish(&mut self, sim: &mut Simulation, scores: &mut Scores, out: Option<&Path>)
-        -> Result<()>;
+    fn finish(
+        &mut self,
+        sim: &mut Simulation,
+        scores: &mut Scores,
+        out: Option<&Path>,
+    ) -> Result<()>;
 }
 
 /// A case ready to run.

@@ -78,13 +78,21 @@ const HYDROSTATIC: &[ParamDoc] = &[
     doc("case.height", "m", "fluid height H"),
     doc("case.width", "m", "periodic width of the column"),
     doc("case.dp", "m", "particle spacing dp"),
-    doc("case.c_factor", "-", "speed of sound c = c_factor sqrt(g H)"),
+    doc(
+        "case.c_factor",
+        "-",
+        "speed of sound c = c_factor sqrt(g H)",
+    ),
     doc(
         "case.sound_speed",
         "m/s",
         "absolute speed of sound; 0 means c_factor sqrt(g H)",
     ),
-    doc("case.gravity", "m/s^2", "gravitational acceleration, downwards"),
+    doc(
+        "case.gravity",
+        "m/s^2",
+        "gravitational acceleration, downwards",
+    ),
     doc(
         "case.gravity_ramp",
         "s",
@@ -120,8 +128,10 @@ mod tests {
                 .map(|(p, _)| p)
                 .filter(|p| p != "case.name")
                 .collect();
-            let mut documented: Vec<String> =
-                param_docs(case).iter().map(|d| d.path.to_string()).collect();
+            let mut documented: Vec<String> = param_docs(case)
+                .iter()
+                .map(|d| d.path.to_string())
+                .collect();
             paths.sort();
             documented.sort();
             assert_eq!(paths, documented, "case {case}");

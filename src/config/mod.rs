@@ -73,7 +73,7 @@ pub struct HydrostaticCase {
     /// Time over which gravity ramps in (s); 0 switches it on at once.
     pub gravity_ramp: f64,
     /// Layers of wall particles under the fluid.
-    pub wall_layers: u32,
+    pub wall_layers: i64,
 }
 
 /// Equation of state (`eos.model`) and its parameters.
@@ -208,10 +208,7 @@ impl Config {
                     wall_layers: 3,
                 }),
                 eos,
-                viscosity: ViscosityConfig {
-                    alpha: 0.1,
-                    ..viscosity
-                },
+                viscosity,
                 numerics: NumericsConfig {
                     end_time: 6.0,
                     ..numerics
@@ -249,11 +246,22 @@ impl Config {
         for s in settings.iter().filter(|s| s.path != "case.name") {
             paths::set(&mut table, s)?;
         }
-        let config: Config = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| crate::input_error!("{}", e.message().trim()))?;
+        let config = Config::from_table(&table)?;
         config.validate()?;
         Ok(config)
+    }
+
+    /// Deserialises a complete table. A type error is reported with the parameter path it is
+    /// at, found through the span of the value in the table's TOML text.
+    fn from_table(table: &toml::Table) -> Result<Config> {
+        let text = toml::to_string(table).unwrap_or_default();
+        toml::from_str::<Config>(&text).map_err(|e| {
+            let message = e.message().trim().to_string();
+            match e.span().and_then(|span| paths::path_at(&text, span.start)) {
+                Some(path) => crate::input_error!("parameter `{path}`: {message}"),
+                None => crate::input_error!("{message}"),
+            }
+        })
     }
 
     /// The configuration as a TOML table (the form settings are applied to).

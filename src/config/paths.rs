@@ -61,6 +61,26 @@ pub fn leaf_paths(table: &toml::Table) -> Vec<(String, toml::Value)> {
     out
 }
 
+/// The dotted path of the `key = value` line at byte `offset` of a TOML text written by
+/// `toml::to_string` (sections as `[a.b]` headers, one key per line).
+pub(crate) fn path_at(text: &str, offset: usize) -> Option<String> {
+    let before = text.get(..offset)?;
+    let line_start = before.rfind('\n').map_or(0, |k| k + 1);
+    let line = &text[line_start..];
+    let key = line.split('=').next()?.trim();
+    let section = before[..line_start].lines().rev().find_map(|l| {
+        let l = l.trim();
+        (l.starts_with('[') && l.ends_with(']')).then(|| l.trim_matches(['[', ']']).to_string())
+    });
+    if key.is_empty() || key.starts_with('[') {
+        return section;
+    }
+    Some(match section {
+        Some(s) => format!("{s}.{key}"),
+        None => key.to_string(),
+    })
+}
+
 fn type_name(v: &toml::Value) -> &'static str {
     match v {
         toml::Value::String(_) => "a string",

@@ -35,7 +35,12 @@ impl Config {
         non_negative("viscosity.alpha", v.alpha)?;
         non_negative("viscosity.nu", v.nu)?;
         let n = &self.numerics;
-        check("numerics.cfl", n.cfl, n.cfl > 0.0 && n.cfl <= 1.0, "in (0, 1]")?;
+        check(
+            "numerics.cfl",
+            n.cfl,
+            n.cfl > 0.0 && n.cfl <= 1.0,
+            "in (0, 1]",
+        )?;
         positive("numerics.end_time", n.end_time)?;
         positive("numerics.coefh", n.coefh)?;
         check(
@@ -86,6 +91,7 @@ impl Config {
                     ),
                 )?;
                 let layers = c.wall_layers as f64;
+                check("case.wall_layers", layers, layers >= 1.0, ">= 1")?;
                 check(
                     "case.wall_layers",
                     layers,

@@ -104,4 +104,51 @@ mod tests {
         assert_eq!(k.value(1.4), 0.0);
         assert_eq!(k.value(2.0), 0.0);
     }
+
+    /// On an interior square lattice at the default h = sqrt(2) dp, the discrete kernel sum
+    /// `sum_j V_j W_ij` is close to 1 and `sum_j V_j grad W_ij` vanishes by symmetry.
+    #[test]
+    fn lattice_sums() {
+        let dp = 0.01;
+        let k = WendlandC2::new(std::f64::consts::SQRT_2 * dp);
+        let v = dp * dp;
+        let (mut sum_w, mut gx, mut gy) = (0.0, 0.0, 0.0);
+        for a in -5i32..=5 {
+            for b in -5i32..=5 {
+                // r_i - r_j for particle i at the origin (j = i included: W(0) counts).
+                let (dx, dy) = (-(a as f64) * dp, -(b as f64) * dp);
+                let r = (dx * dx + dy * dy).sqrt();
+                sum_w += v * k.value(r);
+                if r < k.support() {
+                    let f = k.grad_factor(r);
+                    gx += v * f * dx;
+                    gy += v * f * dy;
+                }
+            }
+        }
+        assert!((sum_w - 1.0).abs() < 1e-2, "sum V W = {sum_w}");
+        assert!(
+            gx.abs() < 1e-10 && gy.abs() < 1e-10,
+            "sum V grad W = ({gx}, {gy})"
+        );
+    }
+
+    /// `grad_i W_ij = -grad_j W_ji`, and the gradient points towards the neighbour (attractive
+    /// kernel slope): `grad_i W_ij . (r_i - r_j) < 0`.
+    #[test]
+    fn gradient_is_antisymmetric() {
+        let k = WendlandC2::new(0.02);
+        let pairs: [([f64; 2], [f64; 2]); 2] =
+            [([0.0, 0.0], [0.013, -0.021]), ([1.0, 2.0], [1.001, 2.03])];
+        for (ri, rj) in pairs {
+            let dij = [ri[0] - rj[0], ri[1] - rj[1]];
+            let dji = [-dij[0], -dij[1]];
+            let r = (dij[0] * dij[0] + dij[1] * dij[1]).sqrt();
+            let gij = [k.grad_factor(r) * dij[0], k.grad_factor(r) * dij[1]];
+            let gji = [k.grad_factor(r) * dji[0], k.grad_factor(r) * dji[1]];
+            assert_eq!(gij[0], -gji[0]);
+            assert_eq!(gij[1], -gji[1]);
+            assert!(gij[0] * dij[0] + gij[1] * dij[1] < 0.0);
+        }
+    }
 }

@@ -424,8 +424,7 @@ impl Simulation {
             if !(inside_x && inside_y) {
                 outside += 1;
             }
-            if !(p.x[i].is_finite() && p.y[i].is_finite() && v2.is_finite() && ratio.is_finite())
-            {
+            if !(p.x[i].is_finite() && p.y[i].is_finite() && v2.is_finite() && ratio.is_finite()) {
                 non_finite = true;
             }
         }
@@ -530,7 +529,10 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
                 }
                 if FORCE {
                     if is_fluid {
-                        let a = [mass * sum_ax + ctx.gravity[0], mass * sum_ay + ctx.gravity[1]];
+                        let a = [
+                            mass * sum_ax + ctx.gravity[0],
+                            mass * sum_ay + ctx.gravity[1],
+                        ];
                         ax_c[k] = a[0];
                         ay_c[k] = a[1];
                         max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);

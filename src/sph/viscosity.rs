@@ -7,8 +7,15 @@
 /// Viscous pair term: the acceleration of i due to j, divided by `m_j`.
 pub trait PairViscosity: Copy + Send + Sync {
     /// `dv = v_i - v_j`, `dr = r_i - r_j`, `r2 = |dr|^2`, `f` with `grad_i W_ij = f dr`.
-    fn accel(&self, dv: [f64; 2], dr: [f64; 2], r2: f64, f: f64, rho_i: f64, rho_j: f64)
-        -> [f64; 2];
+    fn accel(
+        &self,
+        dv: [f64; 2],
+        dr: [f64; 2],
+        r2: f64,
+        f: f64,
+        rho_i: f64,
+        rho_j: f64,
+    ) -> [f64; 2];
 }
 
 /// No viscosity.

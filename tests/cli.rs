@@ -1,0 +1,183 @@
+//! The command line: bad input exits with code 2 and a message naming the parameter, leaves no
+//! output behind; a good run writes the contract's files.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn pidsph(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn bad_input_exits_with_code_2_and_names_the_parameter() {
+    // (arguments after `simulate`, words the message must contain)
+    let cases: &[(&[&str], &[&str])] = &[
+        (&["nocase"], &["nocase", "hydrostatic"]),
+        (
+            &["hydrostatic", "--eos", "foo"],
+            &["eos.model", "tait", "pid"],
+        ),
+        (
+            &["hydrostatic", "--set", "eos.modle=pid"],
+            &["eos.modle", "model"],
+        ),
+        (
+            &["hydrostatic", "--set", "nosection.x=1"],
+            &["nosection", "eos"],
+        ),
+        (&["hydrostatic", "--set", "case.dp=0"], &["case.dp", "> 0"]),
+        (&["hydrostatic", "--set", "case.dp=-0.01"], &["case.dp"]),
+        (
+            &["hydrostatic", "--set", "case.dp=abc"],
+            &["case.dp", "number"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.cfl=0"],
+            &["numerics.cfl", "(0, 1]"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.cfl=1.5"],
+            &["numerics.cfl", "(0, 1]"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.integrator=rk4"],
+            &["numerics.integrator", "symplectic"],
+        ),
+        (
+            &["hydrostatic", "--set", "viscosity.model=sps"],
+            &["viscosity.model", "laminar"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.wall_layers=1.5"],
+            &["case.wall_layers", "integer"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.wall_layers=1"],
+            &["case.wall_layers"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.width=0.05"],
+            &["case.width"],
+        ),
+        (
+            &["hydrostatic", "--set", "eos.ki_factor=-1"],
+            &["eos.ki_factor", ">= 0"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.end_time=0"],
+            &["numerics.end_time"],
+        ),
+        (&["hydrostatic", "--set", "eos=1"], &["eos", "section"]),
+        (
+            &["hydrostatic", "--set", "noequals"],
+            &["noequals", "path=value"],
+        ),
+        (&["hydrostatic", "--threads", "0"], &["--threads"]),
+    ];
+    for (i, (args, words)) in cases.iter().enumerate() {
+        let out = scratch(&format!("bad-input-{i}"));
+        let mut full = vec!["simulate"];
+        full.extend_from_slice(args);
+        full.extend(["--out", out.to_str().unwrap()]);
+        let (code, _, stderr) = pidsph(&full);
+        assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
+        for w in *words {
+            assert!(
+                stderr.contains(w),
+                "{args:?}: message lacks `{w}`: {stderr}"
+            );
+        }
+        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+        assert!(!out.exists(), "{args:?}: bad input left an output folder");
+    }
+    // Usage errors (clap) are bad input too.
+    assert_eq!(pidsph(&["simulate"]).0, 2);
+    assert_eq!(pidsph(&["frobnicate"]).0, 2);
+}
+
+#[test]
+fn simulate_writes_summary_timeseries_and_profile() {
+    let out = scratch("simulate-short");
+    let (code, stdout, stderr) = pidsph(&[
+        "simulate",
+        "hydrostatic",
+        "--eos",
+        "tait",
+        "--set",
+        "numerics.end_time=0.2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("mean_density_offset"), "{stdout}");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let mut lines = summary.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    for column in [
+        "run_id",
+        "status",
+        "status_reason",
+        "status_time",
+        "density_error_mean",
+        "density_error_max",
+        "mean_density_offset",
+        "div_rms",
+        "density_oscillation",
+        "pressure_error",
+        "front_error",
+        "particles",
+        "steps",
+        "mean_dt",
+        "sim_time",
+        "wall_s",
+    ] {
+        assert!(header.contains(&column), "summary.csv lacks {column}");
+    }
+    let row: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(row.len(), header.len());
+    assert_eq!(
+        row[header.iter().position(|c| *c == "status").unwrap()],
+        "ok"
+    );
+    let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert!(series
+        .starts_with("t,mean_density,density_error_mean,density_error_max,div_rms,kinetic_energy"));
+    // One row at t = 0 and one per 0.01 s.
+    assert!(series.lines().count() >= 21, "{}", series.lines().count());
+    let profile = std::fs::read_to_string(out.join("profile.csv")).unwrap();
+    assert!(profile.starts_with("y,particles,density,pressure,pressure_analytic"));
+    assert_eq!(profile.lines().count(), 1 + 50);
+    assert!(out.join("config.toml").exists());
+}
+
+#[test]
+fn list_shows_every_parameter_with_default_and_unit() {
+    let (code, stdout, _) = pidsph(&["list"]);
+    assert_eq!(code, 0);
+    for needle in [
+        "hydrostatic",
+        "tait, pid",
+        "none, artificial, laminar",
+        "eos.ki_factor",
+        "case.dp",
+        "numerics.cfl",
+        "[m^2/s]",
+    ] {
+        assert!(stdout.contains(needle), "list lacks {needle}");
+    }
+    assert_eq!(pidsph(&["list", "nocase"]).0, 2);
+}

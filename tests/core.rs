@@ -1,0 +1,197 @@
+//! Conservation and stability of the SPH core on periodic boxes (no walls, no gravity).
+
+use pidsph::sph::eos::{pid, Pid, Tait};
+use pidsph::sph::viscosity::Artificial;
+use pidsph::sph::{
+    Bounds, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
+    Simulation, Viscosity,
+};
+
+const RHO0: f64 = 1000.0;
+
+/// A fully periodic box of `nx` by `ny` particles at spacing `dp`, with velocities from `velocity`.
+fn periodic_box(
+    (nx, ny): (usize, usize),
+    dp: f64,
+    c: f64,
+    integrator: Integrator,
+    eos: Box<dyn EquationOfState>,
+    viscosity: Viscosity,
+    velocity: impl Fn(f64, f64, usize) -> [f64; 2],
+) -> Simulation {
+    let mut particles = Particles::default();
+    for j in 0..ny {
+        for i in 0..nx {
+            let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
+            particles.push(x, y, RHO0, true);
+            let [vx, vy] = velocity(x, y, j * nx + i);
+            let k = particles.len() - 1;
+            particles.vx[k] = vx;
+            particles.vy[k] = vy;
+        }
+    }
+    let h = std::f64::consts::SQRT_2 * dp;
+    let params = SimParams {
+        h,
+        mass: RHO0 * dp * dp,
+        rho0: RHO0,
+        sound_speed: c,
+        gravity: [0.0, 0.0],
+        gravity_ramp: 0.0,
+        cfl: 0.2,
+        skin: 0.25 * h,
+        integrator,
+        periodicity: Periodicity {
+            x: Some(PeriodicAxis {
+                origin: 0.0,
+                length: nx as f64 * dp,
+            }),
+            y: Some(PeriodicAxis {
+                origin: 0.0,
+                length: ny as f64 * dp,
+            }),
+        },
+        bounds: Bounds {
+            xmin: f64::NEG_INFINITY,
+            xmax: f64::INFINITY,
+            ymin: f64::NEG_INFINITY,
+            ymax: f64::INFINITY,
+        },
+    };
+    Simulation::new(params, particles, eos, viscosity)
+}
+
+fn momentum(sim: &Simulation) -> [f64; 2] {
+    let p = &sim.particles;
+    let m = sim.params.mass;
+    [
+        p.vx.iter().map(|v| m * v).sum(),
+        p.vy.iter().map(|v| m * v).sum(),
+    ]
+}
+
+/// Pseudo-random but reproducible velocities.
+fn noise(k: usize, salt: u64) -> f64 {
+    let mut z = (k as u64).wrapping_mul(0x9E3779B97F4A7C15) ^ salt;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+    (z ^ (z >> 31)) as f64 / u64::MAX as f64 - 0.5
+}
+
+/// In a closed periodic box without gravity the pair forces are antisymmetric, so the total
+/// momentum is conserved to round-off, for Tait and PID, with viscosity, through many
+/// neighbour-list rebuilds; and no particle (no mass) is lost or duplicated by the re-sorting.
+#[test]
+fn momentum_and_mass_are_conserved() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    for use_pid in [false, true] {
+        let tait = Tait::new(RHO0, c, 7.0);
+        let eos: Box<dyn EquationOfState> = if use_pid {
+            Box::new(Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h)))
+        } else {
+            Box::new(tait)
+        };
+        let mut sim = periodic_box(
+            (24, 20),
+            dp,
+            c,
+            Integrator::Symplectic,
+            eos,
+            Viscosity::Artificial(Artificial::new(0.1, c, h)),
+            |_, _, k| [0.3 + 0.5 * noise(k, 1), -0.2 + 0.5 * noise(k, 2)],
+        );
+        let p0 = momentum(&sim);
+        let scale: f64 = sim
+            .particles
+            .vx
+            .iter()
+            .zip(&sim.particles.vy)
+            .map(|(a, b)| sim.params.mass * (a * a + b * b).sqrt())
+            .sum();
+        let n = sim.particles.len();
+        for _ in 0..400 {
+            sim.step();
+        }
+        assert!(sim.rebuilds > 5, "the test must exercise re-sorting");
+        let p1 = momentum(&sim);
+        for k in 0..2 {
+            assert!(
+                (p1[k] - p0[k]).abs() < 1e-12 * scale,
+                "pid={use_pid}: momentum {p0:?} -> {p1:?}"
+            );
+        }
+        let mut ids = sim.particles.id.clone();
+        ids.sort_unstable();
+        assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
+        assert_eq!(sim.particles.fluid_count(), n);
+    }
+}
+
+/// Kinetic-energy peaks of an acoustic standing wave, one per period, over `periods` periods.
+fn standing_wave_peaks(integrator: Integrator, periods: usize) -> Vec<f64> {
+    let (nx, ny, dp, c) = (40, 10, 0.01, 10.0);
+    let length = nx as f64 * dp;
+    let k = 2.0 * std::f64::consts::PI / length;
+    let amplitude = 1e-3 * c;
+    let mut sim = periodic_box(
+        (nx, ny),
+        dp,
+        c,
+        integrator,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::None,
+        |x, _, _| [amplitude * (k * x).sin(), 0.0],
+    );
+    // The SPH sound speed on this lattice is within a few percent of c; a peak per period of
+    // `length / c` still samples each cycle of the kinetic energy (which has half that period).
+    let period = length / c;
+    let mut peaks = Vec::new();
+    for p in 1..=periods {
+        let mut peak: f64 = 0.0;
+        while sim.time < p as f64 * period {
+            let s = sim.step();
+            if !s.kinetic_energy.is_finite() || s.density_error_max > 0.5 {
+                peaks.push(f64::INFINITY);
+                return peaks;
+            }
+            peak = peak.max(s.kinetic_energy);
+        }
+        peaks.push(peak);
+    }
+    peaks
+}
+
+/// An undamped acoustic mode must not grow under the default (symplectic) integrator over 100
+/// periods; under the paper's scheme (velocity Verlet with Euler density, eq. 10-11) it grows,
+/// as the amplification determinant `1 + (c k dt)^2 / 2` of NOTES.md predicts.
+#[test]
+fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
+    let peaks = standing_wave_peaks(Integrator::Symplectic, 100);
+    let first: f64 = peaks[..10].iter().sum::<f64>() / 10.0;
+    let last: f64 = peaks[90..].iter().sum::<f64>() / 10.0;
+    eprintln!("symplectic: mean kinetic-energy peak, periods 1-10 {first:e}, 91-100 {last:e}");
+    assert!(first > 0.0);
+    assert!(
+        last <= 1.02 * first,
+        "symplectic: kinetic-energy peaks grew from {first:e} to {last:e}"
+    );
+    // And the wave is still there (not damped away by the scheme): at most 5% loss.
+    assert!(
+        last >= 0.95 * first,
+        "symplectic: wave decayed {first:e} -> {last:e}"
+    );
+
+    let paper = standing_wave_peaks(Integrator::PaperVerlet, 100);
+    let first_paper: f64 = paper[..10].iter().sum::<f64>() / 10.0;
+    let last_paper = *paper.last().unwrap();
+    eprintln!(
+        "paper scheme: periods 1-10 {first_paper:e}, after {} periods {last_paper:e}",
+        paper.len()
+    );
+    // Predicted growth of the amplitude per step: sqrt(1 + theta^2/2), theta = c k dt.
+    assert!(
+        last_paper > 10.0 * first_paper,
+        "the paper's integrator was expected to let the mode grow: {first_paper:e} -> {last_paper:e}"
+    );
+}
