@@ -29,7 +29,7 @@ struct Cli {
 enum Command {
     /// Run one simulation of a case and write its summary, time series and case files.
     Simulate {
-        /// The case: hydrostatic.
+        /// The case: hydrostatic or dambreak.
         case: String,
         /// Equation of state (shorthand for --set eos.model=NAME): tait or pid.
         #[arg(long)]
@@ -144,11 +144,18 @@ fn simulate(
             fmt(scores.density_error_max)
         );
         println!(
-            "  div_rms {} 1/s  density_oscillation {}  pressure_error {}",
+            "  div_rms {} 1/s  density_oscillation {}",
             fmt(scores.div_rms),
             fmt(scores.density_oscillation),
-            fmt(scores.pressure_error)
         );
+        match config.case.name() {
+            "hydrostatic" => println!("  pressure_error {}", fmt(scores.pressure_error)),
+            _ => println!(
+                "  front_error {} (Koshizuka & Oka 1996)  front_error_mm {} (Martin & Moyce 1952)",
+                fmt(scores.front_error),
+                fmt(scores.front_error_mm)
+            ),
+        }
         let particle_steps = scores.particles as f64 * scores.steps as f64;
         println!(
             "  {} particles, {} steps, mean dt {:.3e} s, {:.2} s wall, {:.3e} particle-steps/s",

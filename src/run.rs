@@ -8,6 +8,7 @@ use std::time::Instant;
 use crate::cases;
 use crate::config::Config;
 use crate::error::{Error, Result};
+use crate::output::vtk::VtkSeries;
 use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
 use crate::scores::{instability, Scores, Status, WindowStats, SCORE_COLUMNS};
 use crate::sph::{Simulation, StepStats};
@@ -79,6 +80,22 @@ pub fn run(config: &Config, out: Option<&Path>, progress: Option<Progress>) -> R
         }
         Ok(())
     };
+    let vtk_interval = config.output.vtk_interval;
+    let mut vtk = match out {
+        Some(dir) if vtk_interval > 0.0 => Some(VtkSeries::new(dir)?),
+        _ => None,
+    };
+    let mut next_vtk = 0u64;
+    let mut write_vtk = |sim: &Simulation, vtk: &mut Option<VtkSeries>| -> Result<()> {
+        if let Some(series) = vtk {
+            if sim.time >= next_vtk as f64 * vtk_interval {
+                series.write(sim)?;
+                next_vtk = (sim.time / vtk_interval).floor() as u64 + 1;
+            }
+        }
+        Ok(())
+    };
+    write_vtk(&sim, &mut vtk)?;
     let initial = *sim.stats();
     write_row(&sim, &initial, observer.as_mut(), &mut series)?;
     next_row += 1;
@@ -94,6 +111,8 @@ pub fn run(config: &Config, out: Option<&Path>, progress: Option<Progress>) -> R
             break;
         }
         window.add(sim.time, sim.dt, &stats);
+        observer.after_step(&sim, out)?;
+        write_vtk(&sim, &mut vtk)?;
         if sim.time >= next_row as f64 * interval || sim.time >= end {
             write_row(&sim, &stats, observer.as_mut(), &mut series)?;
             next_row = (sim.time / interval).floor() as u64 + 1;

@@ -13,7 +13,9 @@ fn hydrostatic(settings: &[Setting]) -> Scores {
 
 fn analytic_tait_offset() -> f64 {
     let config = Config::resolve("hydrostatic", &[]).unwrap();
-    let pidsph::config::CaseConfig::Hydrostatic(case) = &config.case;
+    let pidsph::config::CaseConfig::Hydrostatic(case) = &config.case else {
+        unreachable!("the hydrostatic case")
+    };
     let c = pidsph::cases::hydrostatic::sound_speed(case);
     case.gravity * case.height / (2.0 * c * c)
 }

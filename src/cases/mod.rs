@@ -2,6 +2,7 @@
 //! from a [`Config`], and observes what is particular to it (profiles, probes, fronts) through a
 //! [`CaseObserver`].
 
+pub mod dambreak;
 pub mod hydrostatic;
 
 use std::path::Path;
@@ -23,6 +24,11 @@ pub trait CaseObserver: Send {
     /// Values of the extra columns for the current state, in the order of `columns`.
     fn sample(&mut self, _sim: &Simulation, _row: &mut Vec<f64>) {}
 
+    /// After every step, for measurements at chosen instants (field snapshots).
+    fn after_step(&mut self, _sim: &Simulation, _out: Option<&Path>) -> Result<()> {
+        Ok(())
+    }
+
     /// At the end of a run: case scores, and case files into `out` when given.
     fn finish(
         &mut self,
@@ -42,6 +48,7 @@ pub struct Setup {
 pub fn build(config: &Config) -> Result<Setup> {
     match &config.case {
         CaseConfig::Hydrostatic(case) => hydrostatic::build(config, case),
+        CaseConfig::Dambreak(case) => dambreak::build(config, case),
     }
 }
 

@@ -72,6 +72,11 @@ const COMMON: &[ParamDoc] = &[
         "scores average over this last fraction of the simulated time, in (0, 1]",
     ),
     doc("output.interval", "s", "time between rows of timeseries.csv"),
+    doc(
+        "output.vtk_interval",
+        "s",
+        "time between VTK particle snapshots (vtk/*.vtu and particles.pvd); 0: none",
+    ),
 ];
 
 const HYDROSTATIC: &[ParamDoc] = &[
@@ -105,10 +110,41 @@ const HYDROSTATIC: &[ParamDoc] = &[
     ),
 ];
 
+const DAMBREAK: &[ParamDoc] = &[
+    doc("case.tank_length", "m", "inner length of the tank (open top)"),
+    doc("case.tank_height", "m", "height of the tank walls"),
+    doc("case.column_width", "m", "width a of the water column against the left wall"),
+    doc("case.column_height", "m", "height of the water column"),
+    doc("case.dp", "m", "particle spacing dp"),
+    doc(
+        "case.c_factor",
+        "-",
+        "speed of sound c = c_factor sqrt(g column_height)",
+    ),
+    doc(
+        "case.sound_speed",
+        "m/s",
+        "absolute speed of sound; 0 means c_factor sqrt(g column_height)",
+    ),
+    doc("case.gravity", "m/s^2", "gravitational acceleration, downwards"),
+    doc("case.wall_layers", "-", "layers of dynamic-boundary wall particles"),
+    doc(
+        "case.probes",
+        "m",
+        "pressure probes [{ name, x, y }], kernel-interpolated fluid pressure (0 where no fluid is near); p1 sits 1.5 h off the right wall, 0.2 m up (move it with the tank)",
+    ),
+    doc(
+        "case.field_times",
+        "s",
+        "times at which particle fields are written (fields_<t>.csv)",
+    ),
+];
+
 /// The documented parameters of a case (its own, then the common ones).
 pub fn param_docs(case: &str) -> Vec<ParamDoc> {
     let own: &[ParamDoc] = match case {
         "hydrostatic" => HYDROSTATIC,
+        "dambreak" => DAMBREAK,
         _ => &[],
     };
     own.iter().chain(COMMON).copied().collect()

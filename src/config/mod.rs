@@ -34,15 +34,17 @@ pub struct Config {
 #[serde(tag = "name", rename_all = "lowercase")]
 pub enum CaseConfig {
     Hydrostatic(HydrostaticCase),
+    Dambreak(DambreakCase),
 }
 
 /// The names of all cases, for messages and `pidsph list`.
-pub const CASE_NAMES: &[&str] = &["hydrostatic"];
+pub const CASE_NAMES: &[&str] = &["hydrostatic", "dambreak"];
 
 impl CaseConfig {
     pub fn name(&self) -> &'static str {
         match self {
             CaseConfig::Hydrostatic(_) => "hydrostatic",
+            CaseConfig::Dambreak(_) => "dambreak",
         }
     }
 
@@ -50,8 +52,47 @@ impl CaseConfig {
     pub fn dp(&self) -> f64 {
         match self {
             CaseConfig::Hydrostatic(c) => c.dp,
+            CaseConfig::Dambreak(c) => c.dp,
         }
     }
+}
+
+/// 2D dam break (paper section 4.2, Fig. 4-8), after DualSPHysics' `CaseDambreakVal2D`: a water
+/// column against the left wall of an open tank, released at t = 0.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DambreakCase {
+    /// Inner length of the tank (m).
+    pub tank_length: f64,
+    /// Height of the tank walls (m).
+    pub tank_height: f64,
+    /// Width a of the water column (m).
+    pub column_width: f64,
+    /// Height of the water column (m).
+    pub column_height: f64,
+    /// Particle spacing dp (m).
+    pub dp: f64,
+    /// Speed of sound as a multiple of `sqrt(g column_height)`.
+    pub c_factor: f64,
+    /// Absolute speed of sound (m/s); 0 means `c_factor sqrt(g column_height)`.
+    pub sound_speed: f64,
+    /// Gravitational acceleration (m/s^2), downwards.
+    pub gravity: f64,
+    /// Layers of wall particles.
+    pub wall_layers: i64,
+    /// Pressure probes, kernel-interpolated from the fluid.
+    pub probes: Vec<Probe>,
+    /// Times at which particle fields are written (s).
+    pub field_times: Vec<f64>,
+}
+
+/// A pressure probe at a point (m).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Probe {
+    pub name: String,
+    pub x: f64,
+    pub y: f64,
 }
 
 /// Hydrostatic column: periodic sides, solid bottom (paper section 4.1, Fig. 1-3).
@@ -168,6 +209,8 @@ pub struct ScoringConfig {
 pub struct OutputConfig {
     /// Interval between rows of `timeseries.csv` (s).
     pub interval: f64,
+    /// Interval between VTK particle snapshots (s); 0 switches them off.
+    pub vtk_interval: f64,
 }
 
 impl Config {
@@ -195,6 +238,13 @@ impl Config {
             alpha: 0.02,
             nu: 1e-6,
         };
+        let scoring = ScoringConfig {
+            window_fraction: 0.25,
+        };
+        let output = OutputConfig {
+            interval: 0.01,
+            vtk_interval: 0.0,
+        };
         match case {
             "hydrostatic" => Ok(Config {
                 case: CaseConfig::Hydrostatic(HydrostaticCase {
@@ -207,16 +257,44 @@ impl Config {
                     gravity_ramp: 0.5,
                     wall_layers: 3,
                 }),
+                eos: eos.clone(),
+                viscosity: viscosity.clone(),
+                numerics: NumericsConfig {
+                    end_time: 6.0,
+                    ..numerics.clone()
+                },
+                scoring: scoring.clone(),
+                output: output.clone(),
+            }),
+            "dambreak" => Ok(Config {
+                case: CaseConfig::Dambreak(DambreakCase {
+                    tank_length: 4.0,
+                    tank_height: 3.0,
+                    column_width: 1.0,
+                    column_height: 2.0,
+                    dp: 0.01,
+                    c_factor: 20.0,
+                    sound_speed: 0.0,
+                    gravity: 9.81,
+                    wall_layers: 3,
+                    probes: vec![Probe {
+                        name: "p1".into(),
+                        x: 3.979,
+                        y: 0.2,
+                    }],
+                    field_times: vec![0.8],
+                }),
                 eos,
                 viscosity,
                 numerics: NumericsConfig {
-                    end_time: 6.0,
+                    end_time: 1.0,
                     ..numerics
                 },
-                scoring: ScoringConfig {
-                    window_fraction: 0.25,
+                scoring,
+                output: OutputConfig {
+                    interval: 0.005,
+                    ..output
                 },
-                output: OutputConfig { interval: 0.01 },
             }),
             other => Err(crate::input_error!(
                 "unknown case `{other}`; valid cases: {}",

@@ -64,6 +64,7 @@ impl Config {
             "in (0, 1]",
         )?;
         positive("output.interval", self.output.interval)?;
+        non_negative("output.vtk_interval", self.output.vtk_interval)?;
         match &self.case {
             CaseConfig::Hydrostatic(c) => {
                 positive("case.dp", c.dp)?;
@@ -90,19 +91,83 @@ impl Config {
                         3.0 * cutoff
                     ),
                 )?;
-                let layers = c.wall_layers as f64;
-                check("case.wall_layers", layers, layers >= 1.0, ">= 1")?;
+                wall_layers(c.wall_layers, c.dp, self.h())?;
+            }
+            CaseConfig::Dambreak(c) => {
+                positive("case.dp", c.dp)?;
+                positive("case.tank_length", c.tank_length)?;
+                positive("case.tank_height", c.tank_height)?;
+                positive("case.column_width", c.column_width)?;
+                positive("case.column_height", c.column_height)?;
+                positive("case.c_factor", c.c_factor)?;
+                non_negative("case.sound_speed", c.sound_speed)?;
+                positive("case.gravity", c.gravity)?;
                 check(
-                    "case.wall_layers",
-                    layers,
-                    layers * c.dp >= 2.0 * self.h() - 0.5 * c.dp,
+                    "case.column_width",
+                    c.column_width,
+                    c.column_width <= c.tank_length && c.column_width >= 2.0 * c.dp,
                     &format!(
-                        "enough to fill the kernel support under the fluid: at least {}",
-                        ((2.0 * self.h() - 0.5 * c.dp) / c.dp).ceil()
+                        "between 2 dp and case.tank_length = {} m",
+                        c.tank_length
                     ),
                 )?;
+                check(
+                    "case.column_height",
+                    c.column_height,
+                    c.column_height <= c.tank_height && c.column_height >= 2.0 * c.dp,
+                    &format!(
+                        "between 2 dp and case.tank_height = {} m",
+                        c.tank_height
+                    ),
+                )?;
+                wall_layers(c.wall_layers, c.dp, self.h())?;
+                let mut names = std::collections::HashSet::new();
+                for (k, probe) in c.probes.iter().enumerate() {
+                    let valid_name = !probe.name.is_empty()
+                        && probe
+                            .name
+                            .chars()
+                            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_');
+                    if !valid_name || !names.insert(probe.name.as_str()) {
+                        return Err(input_error!(
+                            "parameter `case.probes`: probe {} has name `{}`; names must be unique, non-empty, letters, digits or _",
+                            k + 1,
+                            probe.name
+                        ));
+                    }
+                    let inside = (0.0..=c.tank_length).contains(&probe.x)
+                        && (0.0..=c.tank_height).contains(&probe.y);
+                    if !inside {
+                        return Err(input_error!(
+                            "parameter `case.probes`: probe `{}` at ({}, {}) is outside the tank [0, {}] x [0, {}] m",
+                            probe.name, probe.x, probe.y, c.tank_length, c.tank_height
+                        ));
+                    }
+                }
+                for &t in &c.field_times {
+                    check(
+                        "case.field_times",
+                        t,
+                        t >= 0.0,
+                        "a list of times >= 0 (s)",
+                    )?;
+                }
             }
         }
         Ok(())
     }
+}
+
+/// At least one wall layer, and at most as many as the kernel support can see (more would only
+/// cost). Filling the support next to the fluid takes `ceil(2h/dp - 1/2)` layers (3 at coefh = 1);
+/// fewer, as DualSPHysics' single layer, is allowed.
+fn wall_layers(layers: i64, dp: f64, h: f64) -> Result<()> {
+    let l = layers as f64;
+    let most = ((2.0 * h - 0.5 * dp) / dp).ceil().max(1.0) + 2.0;
+    check(
+        "case.wall_layers",
+        l,
+        l >= 1.0 && l <= most,
+        &format!("a whole number from 1 to {most} (3 fill the kernel support at coefh = 1)"),
+    )
 }

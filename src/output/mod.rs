@@ -1,6 +1,9 @@
 //! Files a run writes: CSV tables, written so that a killed run never leaves a table that looks
 //! complete (`summary.csv` appears last, by an atomic rename).
 
+pub mod fields;
+pub mod vtk;
+
 use std::fs;
 use std::io::Write;
 use std::path::Path;

@@ -1,0 +1,146 @@
+//! The dam break at a coarse (CI-sized) resolution against experiments, Ritter's bound and the
+//! paper's Tait-versus-PID claims.
+
+use pidsph::cases::dambreak::{martin_moyce_front, surge_front};
+use pidsph::config::{Config, Setting};
+use pidsph::output::vtk::{read_vtu_arrays, vtu_text};
+use pidsph::run::run;
+use pidsph::scores::Status;
+
+fn coarse(eos: &str, end_time: f64) -> Vec<Setting> {
+    vec![
+        Setting::new("eos.model", eos),
+        Setting::new("case.dp", 0.02),
+        Setting::new("numerics.end_time", end_time),
+    ]
+}
+
+fn column(table: &str, name: &str) -> Vec<f64> {
+    let mut lines = table.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let k = header.iter().position(|c| *c == name).unwrap();
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse::<f64>().unwrap())
+        .collect()
+}
+
+/// Front, Ritter bound, containment and the Tait-versus-PID claims on one pair of runs.
+#[test]
+fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dambreak-coarse");
+    let mut results = Vec::new();
+    for eos in ["tait", "pid"] {
+        let config = Config::resolve("dambreak", &coarse(eos, 0.8)).unwrap();
+        let out = dir.join(eos);
+        let scores = run(&config, Some(&out), None).unwrap();
+        assert_eq!(scores.status, Status::Ok, "{eos}: {}", scores.status_reason);
+        let series = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+        let t = column(&series, "t");
+        let front = column(&series, "front_x");
+        let mean_density = column(&series, "mean_density");
+        // Ritter's inviscid dry-bed solution bounds any front: x <= a + 2 sqrt(g H) t.
+        let ritter = 2.0 * (9.81f64 * 2.0).sqrt();
+        for (t, x) in t.iter().zip(&front) {
+            assert!(*x <= 1.0 + ritter * t + 0.02, "{eos}: front {x} at t = {t}");
+        }
+        // The front reaches the far wall (4 m) before 0.8 s, as in the experiments.
+        assert!(front.last().unwrap() > &3.9, "{eos}: {:?}", front.last());
+        // Coarse resolution: within 0.35 column widths RMS of both experiments.
+        assert!(scores.front_error.unwrap() < 0.35, "{eos}: {:?}", scores.front_error);
+        assert!(scores.front_error_mm.unwrap() < 0.35, "{eos}: {:?}", scores.front_error_mm);
+        // The field snapshot at 0.8 s exists: every particle once, every fluid particle inside
+        // the tank (none crossed a wall).
+        let fields = std::fs::read_to_string(out.join("fields_0.8000.csv")).unwrap();
+        let fluid = column(&fields, "fluid");
+        let xs = column(&fields, "x");
+        let ys = column(&fields, "y");
+        assert_eq!(fluid.len(), scores.particles);
+        for k in 0..fluid.len() {
+            if fluid[k] == 1.0 {
+                assert!(xs[k] > 0.0 && xs[k] < 4.0 && ys[k] > 0.0, "{eos}: fluid at ({}, {})", xs[k], ys[k]);
+            }
+        }
+        let mean_offset: f64 =
+            mean_density.iter().map(|m| (m - 1.0).abs()).sum::<f64>() / mean_density.len() as f64;
+        results.push((scores, mean_offset));
+    }
+    let (tait, tait_offset) = &results[0];
+    let (pid, pid_offset) = &results[1];
+    assert!(pid_offset < tait_offset, "PID {pid_offset:e} vs Tait {tait_offset:e}");
+    // Same cost per simulated second: mean time steps within 5%.
+    assert!((pid.mean_dt / tait.mean_dt - 1.0).abs() < 0.05);
+    // Mass: the same particles at the end as at the start.
+    assert_eq!(pid.particles, tait.particles);
+}
+
+/// Before release, the front stands at the column's edge; the Martin & Moyce reference is
+/// behind Ritter's bound (a check of the reference scaling used by `front_error_mm`).
+#[test]
+fn initial_front_is_the_column_edge() {
+    let config = Config::resolve("dambreak", &coarse("tait", 0.01)).unwrap();
+    let setup = pidsph::cases::build(&config).unwrap();
+    let mut band = Vec::new();
+    let front = surge_front(&setup.sim, 0.02, &mut band);
+    assert!((front - 1.0).abs() < 1e-12, "{front}");
+    assert!(martin_moyce_front(1.0, 9.81)
+        .iter()
+        .all(|(t, x)| *x <= 1.0 + 2.0 * (9.81f64 * 2.0).sqrt() * t));
+}
+
+/// VTK snapshots round-trip: the arrays read back equal the particle fields written.
+#[test]
+fn vtk_snapshots_round_trip() {
+    let config = Config::resolve("dambreak", &coarse("pid", 0.01)).unwrap();
+    let mut setup = pidsph::cases::build(&config).unwrap();
+    for _ in 0..20 {
+        setup.sim.step();
+    }
+    let sim = &setup.sim;
+    let arrays = read_vtu_arrays(&vtu_text(sim));
+    let get = |name: &str| {
+        arrays
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| panic!("no array {name}"))
+    };
+    let p = &sim.particles;
+    let n = p.len();
+    assert_eq!(get("density"), p.rho);
+    assert_eq!(get("pressure"), p.p);
+    assert_eq!(get("div"), p.div);
+    assert_eq!(get("integral"), p.integral);
+    let points = get("Points");
+    let velocity = get("velocity");
+    assert_eq!(points.len(), 3 * n);
+    for i in 0..n {
+        assert_eq!(points[3 * i], p.x[i]);
+        assert_eq!(points[3 * i + 1], p.y[i]);
+        assert_eq!(velocity[3 * i], p.vx[i]);
+        assert_eq!(velocity[3 * i + 1], p.vy[i]);
+    }
+    let ids = get("id");
+    assert!(ids.iter().zip(&p.id).all(|(a, b)| *a == *b as f64));
+}
+
+/// A run with `output.vtk_interval` writes a `.pvd` series listing every snapshot.
+#[test]
+fn vtk_series_is_written() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dambreak-vtk");
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut settings = coarse("tait", 0.02);
+    settings.push(Setting::new("output.vtk_interval", 0.01));
+    let config = Config::resolve("dambreak", &settings).unwrap();
+    run(&config, Some(&dir), None).unwrap();
+    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
+    let files: Vec<&str> = pvd
+        .lines()
+        .filter_map(|l| l.split("file=\"").nth(1))
+        .map(|s| s.trim_end_matches("\"/>"))
+        .collect();
+    assert_eq!(files.len(), 3, "{pvd}");
+    for f in files {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        assert_eq!(read_vtu_arrays(&text).iter().find(|(n, _)| n == "density").unwrap().1.len(), 6518);
+    }
+}
