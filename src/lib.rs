@@ -16,6 +16,7 @@
 //! - [`run`]: one run, its observers and output files.
 //! - [`output`]: CSV writing that never leaves a half-written table looking complete.
 
+pub mod bench;
 pub mod cases;
 pub mod config;
 pub mod error;

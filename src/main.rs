@@ -48,6 +48,25 @@ enum Command {
         #[arg(long, short)]
         quiet: bool,
     },
+    /// Benchmark the core: particle-steps per second per core on the dam break and the
+    /// hydrostatic column at several sizes, where the time goes, and memory per particle.
+    Bench {
+        /// Steps timed per configuration.
+        #[arg(long, default_value_t = 300)]
+        steps: u64,
+        /// Steps run before timing (the dam break starts at rest).
+        #[arg(long, default_value_t = 100)]
+        warmup: u64,
+        /// Equation of state to benchmark.
+        #[arg(long, default_value = "pid")]
+        eos: String,
+        /// Only the default dam break, on 1 and 2 threads.
+        #[arg(long)]
+        quick: bool,
+        /// Repetitions of each measurement; the table gives the median and the best.
+        #[arg(long, default_value_t = 3)]
+        repeat: usize,
+    },
     /// List cases, equations of state, viscosity models and every parameter with its default.
     List {
         /// Only this case's parameters.
@@ -78,6 +97,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             quiet,
         } => simulate(&case, eos, &settings, out, threads, quiet),
         Command::List { case } => list(case.as_deref()),
+        Command::Bench {
+            steps,
+            warmup,
+            eos,
+            quick,
+            repeat,
+        } => bench(steps, warmup, &eos, quick, repeat),
     }
 }
 
@@ -196,6 +222,98 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
                 doc.path, default, doc.unit, doc.meaning
             );
         }
+    }
+    Ok(())
+}
+
+fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyhow::Result<()> {
+    if repeat == 0 {
+        return Err(input_error!("--repeat must be at least 1").into());
+    }
+    use pidsph::bench::measure;
+    let eos_setting = Setting::new("eos.model", eos);
+    let dambreak = |dp: f64| vec![eos_setting.clone(), Setting::new("case.dp", dp)];
+    let hydrostatic = |width: f64| {
+        vec![
+            eos_setting.clone(),
+            Setting::new("case.dp", 0.01),
+            Setting::new("case.width", width),
+        ]
+    };
+    // (label, case, settings, threads); the largest first, so its memory figure is clean.
+    let mut plan: Vec<(String, &str, Vec<Setting>, usize)> = Vec::new();
+    if !quick {
+        plan.push(("dambreak dp=0.005".into(), "dambreak", dambreak(0.005), 1));
+    }
+    plan.push((
+        "dambreak dp=0.01 (default)".into(),
+        "dambreak",
+        dambreak(0.01),
+        1,
+    ));
+    plan.push((
+        "dambreak dp=0.01 (default)".into(),
+        "dambreak",
+        dambreak(0.01),
+        2,
+    ));
+    if !quick {
+        plan.push(("dambreak dp=0.02".into(), "dambreak", dambreak(0.02), 1));
+        for width in [8.0, 2.0, 0.5] {
+            plan.push((
+                format!("hydrostatic dp=0.01 W={width}"),
+                "hydrostatic",
+                hydrostatic(width),
+                1,
+            ));
+        }
+    }
+    println!(
+        "particle-steps per second (all particles), median and best of {repeat}; time shares of the median run"
+    );
+    println!(
+        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8}",
+        "case (EOS ".to_string() + eos + ")",
+        "thr",
+        "particles",
+        "steps",
+        "median",
+        "per core",
+        "best/core",
+        "nbr%",
+        "dens%",
+        "force%",
+        "integ%",
+        "B/part"
+    );
+    for (label, case, settings, threads) in plan {
+        let mut runs = Vec::new();
+        for _ in 0..repeat {
+            runs.push(measure(&label, case, &settings, warmup, steps, threads)?);
+        }
+        let memory = runs[0].bytes_per_particle;
+        runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+        let best = runs[runs.len() - 1].rate_per_core();
+        let r = &runs[runs.len() / 2];
+        let total = r.seconds.max(1e-12);
+        let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
+        println!(
+            "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8}",
+            r.label,
+            r.threads,
+            r.particles,
+            r.steps,
+            r.rate(),
+            r.rate_per_core(),
+            best,
+            pct(r.times.neighbours),
+            pct(r.times.density_pass),
+            pct(r.times.force_pass),
+            pct(r.times.integration),
+            memory
+                .map(|b| format!("{b:.0}"))
+                .unwrap_or_else(|| "-".into())
+        );
     }
     Ok(())
 }

@@ -66,8 +66,44 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             &["case.wall_layers", "integer"],
         ),
         (
-            &["hydrostatic", "--set", "case.wall_layers=1"],
-            &["case.wall_layers"],
+            &["hydrostatic", "--set", "case.wall_layers=0"],
+            &["case.wall_layers", "1 to"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.wall_layers=9"],
+            &["case.wall_layers", "1 to"],
+        ),
+        (
+            &["dambreak", "--set", "case.column_width=5"],
+            &["case.column_width", "tank_length"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p 1\", x = 1.0, y = 0.2 }]",
+            ],
+            &["case.probes", "p 1"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 9.0, y = 0.2 }]",
+            ],
+            &["case.probes", "outside"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p1\", z = 1.0 }]",
+            ],
+            &["case.probes", "z"],
+        ),
+        (
+            &["dambreak", "--set", "case.field_times=[-1.0]"],
+            &["case.field_times"],
         ),
         (
             &["hydrostatic", "--set", "case.width=0.05"],

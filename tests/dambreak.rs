@@ -46,8 +46,16 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         // The front reaches the far wall (4 m) before 0.8 s, as in the experiments.
         assert!(front.last().unwrap() > &3.9, "{eos}: {:?}", front.last());
         // Coarse resolution: within 0.35 column widths RMS of both experiments.
-        assert!(scores.front_error.unwrap() < 0.35, "{eos}: {:?}", scores.front_error);
-        assert!(scores.front_error_mm.unwrap() < 0.35, "{eos}: {:?}", scores.front_error_mm);
+        assert!(
+            scores.front_error.unwrap() < 0.35,
+            "{eos}: {:?}",
+            scores.front_error
+        );
+        assert!(
+            scores.front_error_mm.unwrap() < 0.35,
+            "{eos}: {:?}",
+            scores.front_error_mm
+        );
         // The field snapshot at 0.8 s exists: every particle once, every fluid particle inside
         // the tank (none crossed a wall).
         let fields = std::fs::read_to_string(out.join("fields_0.8000.csv")).unwrap();
@@ -57,7 +65,12 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         assert_eq!(fluid.len(), scores.particles);
         for k in 0..fluid.len() {
             if fluid[k] == 1.0 {
-                assert!(xs[k] > 0.0 && xs[k] < 4.0 && ys[k] > 0.0, "{eos}: fluid at ({}, {})", xs[k], ys[k]);
+                assert!(
+                    xs[k] > 0.0 && xs[k] < 4.0 && ys[k] > 0.0,
+                    "{eos}: fluid at ({}, {})",
+                    xs[k],
+                    ys[k]
+                );
             }
         }
         let mean_offset: f64 =
@@ -66,7 +79,10 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
     }
     let (tait, tait_offset) = &results[0];
     let (pid, pid_offset) = &results[1];
-    assert!(pid_offset < tait_offset, "PID {pid_offset:e} vs Tait {tait_offset:e}");
+    assert!(
+        pid_offset < tait_offset,
+        "PID {pid_offset:e} vs Tait {tait_offset:e}"
+    );
     // Same cost per simulated second: mean time steps within 5%.
     assert!((pid.mean_dt / tait.mean_dt - 1.0).abs() < 0.05);
     // Mass: the same particles at the end as at the start.
@@ -141,6 +157,14 @@ fn vtk_series_is_written() {
     assert_eq!(files.len(), 3, "{pvd}");
     for f in files {
         let text = std::fs::read_to_string(dir.join(f)).unwrap();
-        assert_eq!(read_vtu_arrays(&text).iter().find(|(n, _)| n == "density").unwrap().1.len(), 6518);
+        assert_eq!(
+            read_vtu_arrays(&text)
+                .iter()
+                .find(|(n, _)| n == "density")
+                .unwrap()
+                .1
+                .len(),
+            6518
+        );
     }
 }

@@ -213,6 +213,25 @@ pub struct OutputConfig {
     pub vtk_interval: f64,
 }
 
+/// The path of a type error inside the `case` section. serde buffers the section to read its
+/// `name` tag, which loses the spans, so the section is read again as its concrete struct.
+fn case_error_path(table: &toml::Table) -> Option<String> {
+    let mut case = table.get("case")?.as_table()?.clone();
+    let name = case.remove("name")?;
+    let text = toml::to_string(&case).ok()?;
+    let error = match name.as_str()? {
+        "hydrostatic" => toml::from_str::<HydrostaticCase>(&text).err(),
+        "dambreak" => toml::from_str::<DambreakCase>(&text).err(),
+        _ => None,
+    }?;
+    let key = error
+        .span()
+        .and_then(|span| paths::path_at(&text, span.start))?;
+    // Inside an array of tables (`[[probes]]`) the innermost key is reported; keep the array.
+    let key = key.split('.').next().unwrap_or(&key).to_string();
+    Some(format!("case.{key}"))
+}
+
 impl Config {
     /// The defaults of a case, by name.
     pub fn defaults(case: &str) -> Result<Config> {
@@ -221,7 +240,7 @@ impl Config {
             cfl: 0.2,
             end_time: 1.0,
             coefh: 1.0,
-            neighbour_skin: 0.25,
+            neighbour_skin: 0.1,
             max_steps: 0,
             max_density_error: 0.3,
             min_dt_fraction: 1e-3,
@@ -335,7 +354,11 @@ impl Config {
         let text = toml::to_string(table).unwrap_or_default();
         toml::from_str::<Config>(&text).map_err(|e| {
             let message = e.message().trim().to_string();
-            match e.span().and_then(|span| paths::path_at(&text, span.start)) {
+            let path = e
+                .span()
+                .and_then(|span| paths::path_at(&text, span.start))
+                .or_else(|| case_error_path(table));
+            match path {
                 Some(path) => crate::input_error!("parameter `{path}`: {message}"),
                 None => crate::input_error!("{message}"),
             }

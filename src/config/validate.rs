@@ -106,19 +106,13 @@ impl Config {
                     "case.column_width",
                     c.column_width,
                     c.column_width <= c.tank_length && c.column_width >= 2.0 * c.dp,
-                    &format!(
-                        "between 2 dp and case.tank_length = {} m",
-                        c.tank_length
-                    ),
+                    &format!("between 2 dp and case.tank_length = {} m", c.tank_length),
                 )?;
                 check(
                     "case.column_height",
                     c.column_height,
                     c.column_height <= c.tank_height && c.column_height >= 2.0 * c.dp,
-                    &format!(
-                        "between 2 dp and case.tank_height = {} m",
-                        c.tank_height
-                    ),
+                    &format!("between 2 dp and case.tank_height = {} m", c.tank_height),
                 )?;
                 wall_layers(c.wall_layers, c.dp, self.h())?;
                 let mut names = std::collections::HashSet::new();
@@ -145,12 +139,7 @@ impl Config {
                     }
                 }
                 for &t in &c.field_times {
-                    check(
-                        "case.field_times",
-                        t,
-                        t >= 0.0,
-                        "a list of times >= 0 (s)",
-                    )?;
+                    check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
                 }
             }
         }

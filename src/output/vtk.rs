@@ -35,7 +35,10 @@ impl VtkSeries {
             "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\" version=\"0.1\">\n<Collection>\n",
         );
         for (t, file) in &self.entries {
-            let _ = writeln!(pvd, "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>");
+            let _ = writeln!(
+                pvd,
+                "<DataSet timestep=\"{t:e}\" part=\"0\" file=\"{file}\"/>"
+            );
         }
         pvd.push_str("</Collection>\n</VTKFile>\n");
         write_text_atomic(&self.dir.join("particles.pvd"), &pvd)
@@ -78,10 +81,19 @@ pub fn vtu_text(sim: &Simulation) -> String {
         "UInt8",
         "fluid",
         1,
-        &p.fluid.iter().map(|&v| (v as u8).to_string()).collect::<Vec<_>>(),
+        &p.fluid
+            .iter()
+            .map(|&v| (v as u8).to_string())
+            .collect::<Vec<_>>(),
     );
     let velocity: Vec<String> = (0..n)
-        .flat_map(|i| [format!("{:?}", p.vx[i]), format!("{:?}", p.vy[i]), "0".into()])
+        .flat_map(|i| {
+            [
+                format!("{:?}", p.vx[i]),
+                format!("{:?}", p.vy[i]),
+                "0".into(),
+            ]
+        })
         .collect();
     data_array(&mut out, "Float64", "velocity", 3, &velocity);
     data_array(&mut out, "Float64", "density", 1, &f(&p.rho));

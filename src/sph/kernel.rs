@@ -5,6 +5,8 @@
 
 use std::f64::consts::PI;
 
+use super::lanes::Lanes;
+
 /// The 2D Wendland C2 kernel for one smoothing length, with its constants precomputed.
 #[derive(Debug, Clone, Copy)]
 pub struct WendlandC2 {
@@ -55,6 +57,14 @@ impl WendlandC2 {
         self.alpha * t2 * t2 * (2.0 * q + 1.0)
     }
 
+    /// `F(r)` of one distance per lane: zero at and beyond the support, without a
+    /// branch (the pair loops call it on every listed pair, some just outside the support).
+    #[inline(always)]
+    pub fn grad_factor_or_zero(&self, r: Lanes) -> Lanes {
+        let t = (Lanes::ONE - Lanes::splat(0.5 * self.inv_h) * r).fast_max(Lanes::ZERO);
+        Lanes::splat(self.grad_factor) * t * t * t
+    }
+
     /// `F(r)` such that `grad_i W_ij = F(r) (r_i - r_j)`, i.e. `(dW/dq) / (h r)`
     /// with `dW/dq = 7/(4 pi h^2) (-5 q) (1 - q/2)^3` (NOTES.md erratum 1).
     /// Needs `r < 2h`; finite (and negative) at `r = 0`.
@@ -103,6 +113,22 @@ mod tests {
         }
         assert_eq!(k.value(1.4), 0.0);
         assert_eq!(k.value(2.0), 0.0);
+    }
+
+    /// The lane gradient factor equals the scalar one inside the support, zero outside.
+    #[test]
+    fn lane_gradient_matches_scalar() {
+        let k = WendlandC2::new(0.3);
+        let mut r = [0.7; super::super::lanes::LANES];
+        r[..4].copy_from_slice(&[0.0, 0.1, 0.59, 0.61]);
+        let lanes = k.grad_factor_or_zero(Lanes::new(r)).to_array();
+        for (l, &ri) in r.iter().enumerate() {
+            let expected = if ri < 0.6 { k.grad_factor(ri) } else { 0.0 };
+            assert!(
+                (lanes[l] - expected).abs() <= 1e-12 * expected.abs(),
+                "{ri}"
+            );
+        }
     }
 
     /// On an interior square lattice at the default h = sqrt(2) dp, the discrete kernel sum

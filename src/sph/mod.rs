@@ -3,6 +3,7 @@
 
 pub mod eos;
 pub mod kernel;
+pub mod lanes;
 pub mod neighbours;
 pub mod particles;
 pub mod simulation;
@@ -12,5 +13,9 @@ pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};
 pub use particles::Particles;
-pub use simulation::{Bounds, Integrator, SimParams, Simulation, StepStats};
+pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
 pub use viscosity::Viscosity;
+
+/// Smallest parallel work item of the per-particle (not pair) loops: below it, threads cost more
+/// than they save.
+pub(crate) const MIN_LEN: usize = 4096;

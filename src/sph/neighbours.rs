@@ -24,11 +24,13 @@ pub struct Periodicity {
     pub y: Option<PeriodicAxis>,
 }
 
-/// Minimum-image convention along one axis: infinite half-length when the axis is not periodic.
+/// Minimum-image convention along one axis: `d - L round(d / L)`, with `L = 1/L = 0` when the
+/// axis is not periodic (then `d` comes back unchanged, bit for bit). Branchless, so the pair
+/// loops vectorise.
 #[derive(Debug, Clone, Copy)]
 pub struct MinImage {
     length: f64,
-    half: f64,
+    inv_length: f64,
 }
 
 impl MinImage {
@@ -36,11 +38,11 @@ impl MinImage {
         match axis {
             Some(a) => Self {
                 length: a.length,
-                half: 0.5 * a.length,
+                inv_length: 1.0 / a.length,
             },
             None => Self {
                 length: 0.0,
-                half: f64::INFINITY,
+                inv_length: 0.0,
             },
         }
     }
@@ -48,13 +50,14 @@ impl MinImage {
     /// The shortest periodic image of a coordinate difference.
     #[inline(always)]
     pub fn wrap(&self, d: f64) -> f64 {
-        if d > self.half {
-            d - self.length
-        } else if d < -self.half {
-            d + self.length
-        } else {
-            d
-        }
+        d - self.length * (d * self.inv_length).round_ties_even()
+    }
+
+    /// [`MinImage::wrap`] of one difference per lane.
+    #[inline(always)]
+    pub fn wrap_lanes(&self, d: super::lanes::Lanes) -> super::lanes::Lanes {
+        d - super::lanes::Lanes::splat(self.length)
+            * (d * super::lanes::Lanes::splat(self.inv_length)).round_ties_even()
     }
 }
 
@@ -131,22 +134,24 @@ impl AxisCells {
 
 const CHUNK: usize = 1024;
 
+/// The neighbours of `CHUNK` consecutive particles, as CSR: particle `c * CHUNK + l` has the
+/// neighbours `indices[offsets[l]..offsets[l + 1]]`. Each chunk is built by one worker and
+/// kept where it was built, so the list is never copied.
 #[derive(Debug, Clone, Default)]
-struct ChunkBuffer {
-    counts: Vec<u32>,
+struct Chunk {
+    offsets: Vec<u32>,
     indices: Vec<u32>,
 }
 
-/// Verlet neighbour list of all pairs closer than `cutoff`, stored as CSR.
+/// Verlet neighbour list of all pairs closer than `cutoff` (except wall-wall pairs).
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
     cutoff: f64,
-    offsets: Vec<u32>,
-    indices: Vec<u32>,
+    particles: usize,
+    chunks: Vec<Chunk>,
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     order: Vec<u32>,
-    chunks: Vec<ChunkBuffer>,
     permute_scratch: PermuteScratch,
 }
 
@@ -166,12 +171,23 @@ impl NeighbourList {
     /// Neighbours of particle `i` (never `i` itself), in a fixed order.
     #[inline(always)]
     pub fn of(&self, i: usize) -> &[u32] {
-        &self.indices[self.offsets[i] as usize..self.offsets[i + 1] as usize]
+        let chunk = &self.chunks[i / CHUNK];
+        let l = i % CHUNK;
+        &chunk.indices[chunk.offsets[l] as usize..chunk.offsets[l + 1] as usize]
+    }
+
+    /// Number of particles the list was built for.
+    pub fn len(&self) -> usize {
+        self.particles
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
     }
 
     /// Total number of stored (directed) pairs.
     pub fn pair_count(&self) -> usize {
-        self.indices.len()
+        self.chunks.iter().map(|c| c.indices.len()).sum()
     }
 
     /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
@@ -223,22 +239,28 @@ impl NeighbourList {
         }
 
         let n_chunks = n.div_ceil(CHUNK);
-        if self.chunks.len() < n_chunks {
-            self.chunks.resize_with(n_chunks, ChunkBuffer::default);
-        }
-        let (xs, ys) = (&particles.x, &particles.y);
+        self.chunks.resize_with(n_chunks, Chunk::default);
+        self.particles = n;
+        let (xs, ys, fluid) = (&particles.x, &particles.y, &particles.fluid);
         let (cell_of, cell_start) = (&self.cell_of, &self.cell_start);
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
-        self.chunks[..n_chunks]
+        self.chunks
             .par_iter_mut()
             .enumerate()
             .for_each(|(chunk_index, buf)| {
-                buf.counts.clear();
+                // Room for what the chunk held last time and a little more (at first, 30
+                // neighbours a particle), reserved exactly: little slack capacity, and no
+                // power-of-two sized buffers, whose page-aligned copies made the pair loops
+                // 2.5 times slower on one thread (cache-set and 4K-aliasing conflicts, measured).
+                let previous = buf.indices.len();
+                buf.offsets.clear();
+                buf.offsets.push(0);
                 buf.indices.clear();
+                buf.indices
+                    .reserve_exact((previous + previous / 16).max(30 * CHUNK) + 24);
                 let start = chunk_index * CHUNK;
                 for i in start..(start + CHUNK).min(n) {
-                    let before = buf.indices.len();
                     let c = cell_of[i] as usize;
                     let (cx, cy) = (c % gx.count, c / gx.count);
                     for oy in -1..=1 {
@@ -252,7 +274,9 @@ impl NeighbourList {
                             let cell = ny * gx.count + nx;
                             for j in cell_start[cell]..cell_start[cell + 1] {
                                 let ju = j as usize;
-                                if ju == i {
+                                // Wall-wall pairs are left out: walls never move, so such a
+                                // pair adds exactly nothing to any sum.
+                                if ju == i || !(fluid[i] || fluid[ju]) {
                                     continue;
                                 }
                                 let dx = mx.wrap(xs[i] - xs[ju]);
@@ -263,22 +287,9 @@ impl NeighbourList {
                             }
                         }
                     }
-                    buf.counts.push((buf.indices.len() - before) as u32);
+                    buf.offsets.push(buf.indices.len() as u32);
                 }
             });
-
-        self.offsets.clear();
-        self.offsets.reserve(n + 1);
-        self.offsets.push(0);
-        self.indices.clear();
-        let mut total = 0u32;
-        for buf in &self.chunks[..n_chunks] {
-            for &count in &buf.counts {
-                total += count;
-                self.offsets.push(total);
-            }
-            self.indices.extend_from_slice(&buf.indices);
-        }
     }
 }
 
@@ -311,7 +322,8 @@ mod tests {
         for _ in 0..1500 {
             let x = 2.0 * uniform(&mut state) - 0.3;
             let y = 1.3 * uniform(&mut state);
-            p.push(x, y, 1000.0, true);
+            // A fifth of the particles are walls, whose mutual pairs are left out.
+            p.push(x, y, 1000.0, uniform(&mut state) > 0.2);
         }
         let cutoff = 0.11;
         let mut list = NeighbourList::new(cutoff);
@@ -324,7 +336,8 @@ mod tests {
                     let j = j as usize;
                     let dx = mx.wrap(p.x[i] - p.x[j]);
                     let dy = my.wrap(p.y[i] - p.y[j]);
-                    j != i && dx * dx + dy * dy < cutoff * cutoff
+                    let not_wall_pair = p.fluid[i] || p.fluid[j];
+                    j != i && not_wall_pair && dx * dx + dy * dy < cutoff * cutoff
                 })
                 .collect();
             let mut got = list.of(i).to_vec();

@@ -2,6 +2,9 @@
 //! (`Integrator`) and the adaptive time step (eq. 12). No globals: a `Simulation` is `Send`, so
 //! a study can run many of them on a thread pool.
 
+use std::time::{Duration, Instant};
+
+use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use rayon::prelude::*;
 
 use super::eos::EquationOfState;
@@ -80,6 +83,19 @@ pub struct StepStats {
     pub non_finite: bool,
 }
 
+/// Wall-clock time spent in each phase of the step loop, for profiles and benchmarks.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct PhaseTimes {
+    /// Re-sorting and Verlet-list builds.
+    pub neighbours: Duration,
+    /// Density (continuity) passes, on their own or fused with the force pass.
+    pub density_pass: Duration,
+    /// Force passes (with the EOS evaluation before them).
+    pub force_pass: Duration,
+    /// Everything else inside `step`: integrator updates, statistics.
+    pub integration: Duration,
+}
+
 /// The owned state of one run.
 pub struct Simulation {
     pub params: SimParams,
@@ -105,6 +121,12 @@ pub struct Simulation {
     max_displacement: f64,
     last_stats: StepStats,
     saved: SavedState,
+    /// What the pair loops read of each neighbour, packed into one cache line per particle
+    /// and refreshed before each evaluation (see [`Packed`]).
+    packed: Vec<Packed>,
+    /// Time spent per phase since the start.
+    pub times: PhaseTimes,
+    partial_stats: Vec<PartialStats>,
 }
 
 /// The state at the start of a step, kept by the integrators.
@@ -122,6 +144,8 @@ struct SavedState {
 
 /// Particles per parallel work item of the pair loops.
 const CHUNK: usize = 256;
+
+use super::MIN_LEN;
 
 impl Simulation {
     /// A simulation of `particles` (at rest or not) with the given models.
@@ -150,6 +174,9 @@ impl Simulation {
             max_displacement: 0.0,
             last_stats: StepStats::default(),
             saved: SavedState::default(),
+            packed: Vec::new(),
+            times: PhaseTimes::default(),
+            partial_stats: Vec::new(),
         };
         sim.rebuild_neighbours();
         sim.last_stats = sim.measure();
@@ -189,6 +216,8 @@ impl Simulation {
 
     /// Advances one time step and returns the statistics of the new state.
     pub fn step(&mut self) -> StepStats {
+        let start = Instant::now();
+        let before = self.times;
         self.maybe_rebuild();
         match self.params.integrator {
             Integrator::Symplectic => self.step_symplectic(),
@@ -196,6 +225,10 @@ impl Simulation {
         }
         self.steps += 1;
         self.last_stats = self.measure();
+        let inner = (self.times.neighbours - before.neighbours)
+            + (self.times.density_pass - before.density_pass)
+            + (self.times.force_pass - before.force_pass);
+        self.times.integration += start.elapsed().saturating_sub(inner);
         self.last_stats
     }
 
@@ -223,12 +256,14 @@ impl Simulation {
     }
 
     fn rebuild_neighbours(&mut self) {
+        let start = Instant::now();
         self.neighbours
             .rebuild(&mut self.particles, &self.params.periodicity);
         self.build_x.clone_from(&self.particles.x);
         self.build_y.clone_from(&self.particles.y);
         self.max_displacement = 0.0;
         self.rebuilds += 1;
+        self.times.neighbours += start.elapsed();
     }
 
     /// Eq. 12: `dt = CFL min(sqrt(h / max|a|), h / c)`.
@@ -247,42 +282,79 @@ impl Simulation {
         let max_accel = self.evaluate(t);
         let dt = self.time_step(max_accel);
         let half = 0.5 * dt;
-        self.save_state();
+        self.save_state(false);
         let eos = &*self.eos;
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Predictor: half step with the forces at n.
-        for i in 0..p.len() {
-            p.integral[i] += half * eos.integral_rate(p.rho[i], p.integral[i]);
-            p.rho[i] += half * p.drho[i];
-            if p.fluid[i] {
-                p.x[i] += half * p.vx[i];
-                p.y[i] += half * p.vy[i];
-                p.vx[i] += half * p.ax[i];
-                p.vy[i] += half * p.ay[i];
-            } else {
-                p.rho[i] = p.rho[i].max(rho0);
-            }
-        }
+        eos.advance_integrals(&mut p.integral, None, &p.rho, half);
+        (&mut p.rho[..], &p.drho[..], &p.fluid[..])
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(rho, drho, &fluid)| {
+                *rho += half * drho;
+                if !fluid {
+                    *rho = rho.max(rho0);
+                }
+            });
+        (
+            &mut p.x[..],
+            &mut p.y[..],
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &p.fluid[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
+                if fluid {
+                    *x += half * *vx;
+                    *y += half * *vy;
+                    *vx += half * ax;
+                    *vy += half * ay;
+                }
+            });
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
         let p = &mut self.particles;
         let s = &self.saved;
-        for i in 0..p.len() {
-            let rho_half = p.rho[i];
-            let e = -p.drho[i] * dt / rho_half;
-            p.integral[i] = s.integral[i] + dt * eos.integral_rate(rho_half, p.integral[i]);
-            p.rho[i] = s.rho[i] * (2.0 - e) / (2.0 + e);
-            if p.fluid[i] {
-                p.vx[i] = s.vx[i] + dt * p.ax[i];
-                p.vy[i] = s.vy[i] + dt * p.ay[i];
-                p.x[i] = s.x[i] + half * (p.vx[i] + s.vx[i]);
-                p.y[i] = s.y[i] + half * (p.vy[i] + s.vy[i]);
-            } else {
-                p.rho[i] = p.rho[i].max(rho0);
-            }
-        }
+        eos.advance_integrals(&mut p.integral, Some(&s.integral), &p.rho, dt);
+        (&mut p.rho[..], &p.drho[..], &s.rho[..], &p.fluid[..])
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(rho, drho, rho_start, &fluid)| {
+                let e = -drho * dt / *rho;
+                *rho = rho_start * (2.0 - e) / (2.0 + e);
+                if !fluid {
+                    *rho = rho.max(rho0);
+                }
+            });
+        (
+            &mut p.x[..],
+            &mut p.y[..],
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &s.x[..],
+            &s.y[..],
+            &s.vx[..],
+            &s.vy[..],
+            &p.fluid[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(x, y, vx, vy, ax, ay, x0, y0, vx0, vy0, &fluid)| {
+                if fluid {
+                    *vx = vx0 + dt * ax;
+                    *vy = vy0 + dt * ay;
+                    *x = x0 + half * (*vx + vx0);
+                    *y = y0 + half * (*vy + vy0);
+                }
+            });
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = false;
@@ -295,47 +367,81 @@ impl Simulation {
         }
         let max_accel = self.fluid_max_accel();
         let dt = self.time_step(max_accel);
-        self.save_state();
+        self.save_state(true);
         let eos = &*self.eos;
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        for i in 0..p.len() {
-            p.integral[i] += dt * eos.integral_rate(p.rho[i], p.integral[i]);
-            p.rho[i] += dt * p.drho[i];
-            if p.fluid[i] {
-                p.x[i] += dt * p.vx[i] + 0.5 * dt * dt * p.ax[i];
-                p.y[i] += dt * p.vy[i] + 0.5 * dt * dt * p.ay[i];
-                p.vx[i] += dt * p.ax[i];
-                p.vy[i] += dt * p.ay[i];
-            } else {
-                p.rho[i] = p.rho[i].max(rho0);
-            }
-        }
+        eos.advance_integrals(&mut p.integral, None, &p.rho, dt);
+        (&mut p.rho[..], &p.drho[..], &p.fluid[..])
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(rho, drho, &fluid)| {
+                *rho += dt * drho;
+                if !fluid {
+                    *rho = rho.max(rho0);
+                }
+            });
+        (
+            &mut p.x[..],
+            &mut p.y[..],
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &p.fluid[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
+                if fluid {
+                    *x += dt * *vx + 0.5 * dt * dt * ax;
+                    *y += dt * *vy + 0.5 * dt * dt * ay;
+                    *vx += dt * ax;
+                    *vy += dt * ay;
+                }
+            });
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
         let s = &self.saved;
-        for i in 0..p.len() {
-            if p.fluid[i] {
-                p.vx[i] = s.vx[i] + 0.5 * dt * (s.ax[i] + p.ax[i]);
-                p.vy[i] = s.vy[i] + 0.5 * dt * (s.ay[i] + p.ay[i]);
-            }
-        }
+        (
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &s.vx[..],
+            &s.vy[..],
+            &s.ax[..],
+            &s.ay[..],
+            &p.fluid[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(vx, vy, ax, ay, vx0, vy0, ax0, ay0, &fluid)| {
+                if fluid {
+                    *vx = vx0 + 0.5 * dt * (ax0 + ax);
+                    *vy = vy0 + 0.5 * dt * (ay0 + ay);
+                }
+            });
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = true;
     }
 
-    fn save_state(&mut self) {
+    /// Keeps the state at the start of a step; the accelerations only when the scheme needs
+    /// them (`with_accel`).
+    fn save_state(&mut self, with_accel: bool) {
         let p = &self.particles;
         let s = &mut self.saved;
         s.x.clone_from(&p.x);
         s.y.clone_from(&p.y);
         s.vx.clone_from(&p.vx);
         s.vy.clone_from(&p.vy);
-        s.ax.clone_from(&p.ax);
-        s.ay.clone_from(&p.ay);
+        if with_accel {
+            s.ax.clone_from(&p.ax);
+            s.ay.clone_from(&p.ay);
+        }
         s.rho.clone_from(&p.rho);
         s.integral.clone_from(&p.integral);
     }
@@ -372,15 +478,26 @@ impl Simulation {
             gravity,
             visc,
         };
+        let start = Instant::now();
         let p = &mut self.particles;
+        let list = &self.neighbours;
+        pack(&mut self.packed, p);
         if eos.uses_density_rate() {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
-            interact::<V, true, false>(&ctx, &self.neighbours, p);
+            interact::<V, true, false>(&ctx, list, p, &self.packed);
+            let mid = Instant::now();
+            self.times.density_pass += mid - start;
             eos.pressures(&p.rho, &p.drho, &p.integral, &mut p.p);
-            interact::<V, false, true>(&ctx, &self.neighbours, p)
+            pack_pressure(&mut self.packed, &p.p);
+            let a = interact::<V, false, true>(&ctx, list, p, &self.packed);
+            self.times.force_pass += mid.elapsed();
+            a
         } else {
             eos.pressures(&p.rho, &p.drho, &p.integral, &mut p.p);
-            interact::<V, true, true>(&ctx, &self.neighbours, p)
+            pack_pressure(&mut self.packed, &p.p);
+            let a = interact::<V, true, true>(&ctx, list, p, &self.packed);
+            self.times.force_pass += start.elapsed();
+            a
         }
     }
 
@@ -396,51 +513,138 @@ impl Simulation {
             MinImage::new(self.params.periodicity.y),
         );
         let inv_rho0 = 1.0 / self.params.rho0;
-        let mut n = 0usize;
-        let (mut sum_rho, mut sum_err, mut max_err, mut sum_div2, mut sum_v2) =
-            (0.0, 0.0, 0.0f64, 0.0, 0.0);
-        let (mut max_v2, mut max_d2) = (0.0f64, 0.0f64);
-        let mut outside = 0;
-        let mut non_finite = false;
-        for i in 0..p.len() {
-            if !p.fluid[i] {
-                continue;
+        let (build_x, build_y) = (&self.build_x, &self.build_y);
+        // Partial sums over fixed chunks, combined in chunk order: the same result whatever the
+        // thread count.
+        let chunk_stats = |chunk: usize| {
+            let mut s = PartialStats::default();
+            let start = chunk * STATS_CHUNK;
+            for i in start..(start + STATS_CHUNK).min(p.len()) {
+                if !p.fluid[i] {
+                    continue;
+                }
+                s.n += 1;
+                let ratio = p.rho[i] * inv_rho0;
+                s.sum_rho += ratio;
+                let err = (ratio - 1.0).abs();
+                s.sum_err += err;
+                s.max_err = s.max_err.max(err);
+                s.sum_div2 += p.div[i] * p.div[i];
+                let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
+                s.sum_v2 += v2;
+                s.max_v2 = s.max_v2.max(v2);
+                let dx = mx.wrap(p.x[i] - build_x[i]);
+                let dy = my.wrap(p.y[i] - build_y[i]);
+                s.max_d2 = s.max_d2.max(dx * dx + dy * dy);
+                let inside_x = px || (p.x[i] >= b.xmin && p.x[i] <= b.xmax);
+                let inside_y = py || (p.y[i] >= b.ymin && p.y[i] <= b.ymax);
+                if !(inside_x && inside_y) {
+                    s.outside += 1;
+                }
+                let finite = p.x[i].is_finite() && p.y[i].is_finite();
+                if !(finite && v2.is_finite() && ratio.is_finite()) {
+                    s.non_finite = true;
+                }
             }
-            n += 1;
-            let ratio = p.rho[i] * inv_rho0;
-            sum_rho += ratio;
-            let err = (ratio - 1.0).abs();
-            sum_err += err;
-            max_err = max_err.max(err);
-            sum_div2 += p.div[i] * p.div[i];
-            let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
-            sum_v2 += v2;
-            max_v2 = max_v2.max(v2);
-            let dx = mx.wrap(p.x[i] - self.build_x[i]);
-            let dy = my.wrap(p.y[i] - self.build_y[i]);
-            max_d2 = max_d2.max(dx * dx + dy * dy);
-            let inside_x = px || (p.x[i] >= b.xmin && p.x[i] <= b.xmax);
-            let inside_y = py || (p.y[i] >= b.ymin && p.y[i] <= b.ymax);
-            if !(inside_x && inside_y) {
-                outside += 1;
-            }
-            if !(p.x[i].is_finite() && p.y[i].is_finite() && v2.is_finite() && ratio.is_finite()) {
-                non_finite = true;
-            }
-        }
-        self.max_displacement = max_d2.sqrt();
-        let nf = n.max(1) as f64;
+            s
+        };
+        (0..p.len().div_ceil(STATS_CHUNK))
+            .into_par_iter()
+            .map(chunk_stats)
+            .collect_into_vec(&mut self.partial_stats);
+        let t = self
+            .partial_stats
+            .iter()
+            .fold(PartialStats::default(), |a, c| a.combine(c));
+        self.max_displacement = t.max_d2.sqrt();
+        let nf = t.n.max(1) as f64;
         StepStats {
-            mean_density: sum_rho / nf,
-            density_error_mean: sum_err / nf,
-            density_error_max: max_err,
-            div_rms: (sum_div2 / nf).sqrt(),
-            kinetic_energy: 0.5 * self.params.mass * sum_v2,
-            max_speed: max_v2.sqrt(),
-            outside,
-            non_finite: non_finite || !max_d2.is_finite(),
+            mean_density: t.sum_rho / nf,
+            density_error_mean: t.sum_err / nf,
+            density_error_max: t.max_err,
+            div_rms: (t.sum_div2 / nf).sqrt(),
+            kinetic_energy: 0.5 * self.params.mass * t.sum_v2,
+            max_speed: t.max_v2.sqrt(),
+            outside: t.outside,
+            non_finite: t.non_finite || !t.max_d2.is_finite(),
         }
     }
+}
+
+/// Particles per chunk of the statistics pass.
+const STATS_CHUNK: usize = 4096;
+
+/// Sums and extremes of the statistics over one chunk of particles.
+#[derive(Debug, Clone, Copy, Default)]
+struct PartialStats {
+    n: usize,
+    sum_rho: f64,
+    sum_err: f64,
+    max_err: f64,
+    sum_div2: f64,
+    sum_v2: f64,
+    max_v2: f64,
+    max_d2: f64,
+    outside: usize,
+    non_finite: bool,
+}
+
+impl PartialStats {
+    fn combine(self, o: &PartialStats) -> PartialStats {
+        PartialStats {
+            n: self.n + o.n,
+            sum_rho: self.sum_rho + o.sum_rho,
+            sum_err: self.sum_err + o.sum_err,
+            max_err: self.max_err.max(o.max_err),
+            sum_div2: self.sum_div2 + o.sum_div2,
+            sum_v2: self.sum_v2 + o.sum_v2,
+            max_v2: self.max_v2.max(o.max_v2),
+            max_d2: self.max_d2.max(o.max_d2),
+            outside: self.outside + o.outside,
+            non_finite: self.non_finite || o.non_finite,
+        }
+    }
+}
+
+/// What a pair loop reads of a neighbour, in one 64-byte cache line: position, velocity,
+/// `1 / rho` (for `V_j = m / rho_j`), `p / rho^2` and `rho`. No division is left in the loops
+/// for these, and a neighbour costs one cache line instead of one per field.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+struct Packed {
+    /// `[x, y, vx, vy]`.
+    kin: [f64; 4],
+    /// `[1 / rho, p / rho^2, rho, 0]`.
+    aux: [f64; 4],
+}
+
+/// Packs positions, velocities and densities (pressure terms follow in `pack_pressure`).
+fn pack(packed: &mut Vec<Packed>, p: &Particles) {
+    packed.resize(p.len(), Packed::default());
+    (
+        &mut packed[..],
+        &p.x[..],
+        &p.y[..],
+        &p.vx[..],
+        &p.vy[..],
+        &p.rho[..],
+    )
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(k, &x, &y, &vx, &vy, &rho)| {
+            *k = Packed {
+                kin: [x, y, vx, vy],
+                aux: [1.0 / rho, 0.0, rho, 0.0],
+            }
+        });
+}
+
+/// `p_term = p / rho^2` of every packed particle.
+fn pack_pressure(packed: &mut [Packed], pressure: &[f64]) {
+    (packed, pressure)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(k, &p)| k.aux[1] = p * k.aux[0] * k.aux[0]);
 }
 
 /// Constants of one force evaluation.
@@ -453,36 +657,38 @@ struct PairContext<V> {
     visc: V,
 }
 
-/// The SPH sums in gather form, each particle over its own neighbours (deterministic whatever
-/// the thread count):
+/// The SPH sums in gather form, each particle over its own neighbours, `LANES` neighbours at a
+/// time (deterministic whatever the thread count and SIMD width: each lane accumulates its own
+/// sum, and the lanes are added in a fixed order):
 /// - `DENSITY`: velocity divergence (eq. 7) `div_i = sum_j V_j (v_j - v_i) . grad_i W_ij` and
 ///   density rate (eq. 8) `drho_i = -rho_i div_i`, for all particles;
 /// - `FORCE`: acceleration (eq. 8)
 ///   `a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g` for fluid
 ///   particles (walls stay at zero).
 ///
-/// Returns the largest fluid acceleration magnitude (0 without `FORCE`).
+/// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
+/// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
+/// magnitude (0 without `FORCE`).
 fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
     ctx: &PairContext<V>,
     list: &NeighbourList,
     p: &mut Particles,
+    packed: &[Packed],
 ) -> f64 {
     let Particles {
         fluid,
-        x,
-        y,
-        vx,
-        vy,
         ax,
         ay,
-        rho,
         drho,
         div,
-        p: pressure,
         ..
     } = p;
-    let (fluid, x, y, vx, vy, rho, pressure) = (&*fluid, &*x, &*y, &*vx, &*vy, &*rho, &*pressure);
-    let support_sq = ctx.kernel.support_sq();
+    let fluid = &*fluid;
+    let n = packed.len();
+    assert!(
+        fluid.len() == n && list.len() == n,
+        "particle arrays and neighbour list disagree in length"
+    );
     let mass = ctx.mass;
     let max_a2 = div
         .par_chunks_mut(CHUNK)
@@ -492,46 +698,38 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
         .enumerate()
         .map(|(chunk, (((div_c, drho_c), ax_c), ay_c))| {
             let mut max_a2: f64 = 0.0;
+            let base = chunk * CHUNK;
             for k in 0..div_c.len() {
-                let i = chunk * CHUNK + k;
-                let is_fluid = fluid[i];
-                let (xi, yi, vxi, vyi, rhoi) = (x[i], y[i], vx[i], vy[i], rho[i]);
-                let p_term_i = pressure[i] / (rhoi * rhoi);
-                let do_force = FORCE && is_fluid;
-                let (mut sum_div, mut sum_ax, mut sum_ay) = (0.0, 0.0, 0.0);
-                for &j in list.of(i) {
-                    let j = j as usize;
-                    let dx = ctx.mx.wrap(xi - x[j]);
-                    let dy = ctx.my.wrap(yi - y[j]);
-                    let r2 = dx * dx + dy * dy;
-                    if r2 >= support_sq {
-                        continue;
-                    }
-                    let f = ctx.kernel.grad_factor(r2.sqrt());
-                    let dvx = vxi - vx[j];
-                    let dvy = vyi - vy[j];
-                    if DENSITY {
-                        sum_div += (dvx * dx + dvy * dy) * f / rho[j];
-                    }
-                    if do_force {
-                        let rhoj = rho[j];
-                        let pij = p_term_i + pressure[j] / (rhoj * rhoj);
-                        let [vax, vay] = ctx.visc.accel([dvx, dvy], [dx, dy], r2, f, rhoi, rhoj);
-                        sum_ax += vax - pij * f * dx;
-                        sum_ay += vay - pij * f * dy;
-                    }
+                let i = base + k;
+                let active = DENSITY || (FORCE && fluid[i]);
+                if !active {
+                    ax_c[k] = 0.0;
+                    ay_c[k] = 0.0;
+                    continue;
                 }
+                let own = Own::new(&packed[i]);
+                let mut sums = [Lanes::ZERO; 3];
+                for group in list.of(i).chunks(LANES) {
+                    // Lanes past the end of the list point at the particle itself, whose
+                    // contribution is exactly zero.
+                    let mut js = [i; LANES];
+                    for (slot, &j) in js.iter_mut().zip(group) {
+                        *slot = j as usize;
+                    }
+                    accumulate::<V, DENSITY, FORCE>(ctx, &own, packed, js, &mut sums);
+                }
+                let [sum_div, sum_ax, sum_ay] = sums;
                 if DENSITY {
                     // (v_j - v_i) = -dv
-                    let d = -mass * sum_div;
+                    let d = -mass * lane_sum(sum_div);
                     div_c[k] = d;
-                    drho_c[k] = -rhoi * d;
+                    drho_c[k] = -own.rho * d;
                 }
                 if FORCE {
-                    if is_fluid {
+                    if fluid[i] {
                         let a = [
-                            mass * sum_ax + ctx.gravity[0],
-                            mass * sum_ay + ctx.gravity[1],
+                            mass * lane_sum(sum_ax) + ctx.gravity[0],
+                            mass * lane_sum(sum_ay) + ctx.gravity[1],
                         ];
                         ax_c[k] = a[0];
                         ay_c[k] = a[1];
@@ -546,6 +744,69 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
         })
         .reduce(|| 0.0, f64::max);
     max_a2.sqrt()
+}
+
+/// The state of particle i, broadcast to all lanes.
+struct Own {
+    rho: f64,
+    x: Lanes,
+    y: Lanes,
+    vx: Lanes,
+    vy: Lanes,
+    rho4: Lanes,
+    p_term: Lanes,
+}
+
+impl Own {
+    #[inline(always)]
+    fn new(me: &Packed) -> Self {
+        let [x, y, vx, vy] = me.kin.map(Lanes::splat);
+        Self {
+            rho: me.aux[2],
+            x,
+            y,
+            vx,
+            vy,
+            rho4: Lanes::splat(me.aux[2]),
+            p_term: Lanes::splat(me.aux[1]),
+        }
+    }
+}
+
+/// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
+/// `sums = [divergence, ax, ay]` (before the factor `m`).
+#[inline(always)]
+fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    js: [usize; LANES],
+    sums: &mut [Lanes; 3],
+) {
+    debug_assert!(js.iter().all(|&j| j < packed.len()));
+    // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
+    // count, the length of `packed` (`interact` checks that the list and the packed copy
+    // describe the same store).
+    let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
+    let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
+    let [inv_rho_j, p_term_j, rho_j, _] =
+        transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
+    let dx = ctx.mx.wrap_lanes(own.x - xj);
+    let dy = ctx.my.wrap_lanes(own.y - yj);
+    let dvx = own.vx - vxj;
+    let dvy = own.vy - vyj;
+    let r2 = dx * dx + dy * dy;
+    // Zero beyond the support: listed pairs just outside add nothing.
+    let f = ctx.kernel.grad_factor_or_zero(r2.sqrt());
+    if DENSITY {
+        sums[0] += (dvx * dx + dvy * dy) * f * inv_rho_j;
+    }
+    if FORCE {
+        let pij = own.p_term + p_term_j;
+        let [vax, vay] = ctx.visc.accel([dvx, dvy], [dx, dy], r2, f, own.rho4, rho_j);
+        sums[1] += vax - pij * f * dx;
+        sums[2] += vay - pij * f * dy;
+    }
 }
 
 /// Compile-time check that a simulation can move to a worker thread.

@@ -4,18 +4,21 @@
 //! Each model gives the viscous acceleration of particle i due to j per unit mass `m_j`; the
 //! pair loop is compiled once per model, so `none` costs nothing.
 
-/// Viscous pair term: the acceleration of i due to j, divided by `m_j`.
+use super::lanes::Lanes;
+
+/// Viscous pair term: the acceleration of i due to j, divided by `m_j`, for one neighbour per
+/// lane of the pair loop.
 pub trait PairViscosity: Copy + Send + Sync {
     /// `dv = v_i - v_j`, `dr = r_i - r_j`, `r2 = |dr|^2`, `f` with `grad_i W_ij = f dr`.
     fn accel(
         &self,
-        dv: [f64; 2],
-        dr: [f64; 2],
-        r2: f64,
-        f: f64,
-        rho_i: f64,
-        rho_j: f64,
-    ) -> [f64; 2];
+        dv: [Lanes; 2],
+        dr: [Lanes; 2],
+        r2: Lanes,
+        f: Lanes,
+        rho_i: Lanes,
+        rho_j: Lanes,
+    ) -> [Lanes; 2];
 }
 
 /// No viscosity.
@@ -24,8 +27,16 @@ pub struct Inviscid;
 
 impl PairViscosity for Inviscid {
     #[inline(always)]
-    fn accel(&self, _: [f64; 2], _: [f64; 2], _: f64, _: f64, _: f64, _: f64) -> [f64; 2] {
-        [0.0, 0.0]
+    fn accel(
+        &self,
+        _: [Lanes; 2],
+        _: [Lanes; 2],
+        _: Lanes,
+        _: Lanes,
+        _: Lanes,
+        _: Lanes,
+    ) -> [Lanes; 2] {
+        [Lanes::ZERO, Lanes::ZERO]
     }
 }
 
@@ -51,13 +62,20 @@ impl Artificial {
 
 impl PairViscosity for Artificial {
     #[inline(always)]
-    fn accel(&self, dv: [f64; 2], dr: [f64; 2], r2: f64, f: f64, ri: f64, rj: f64) -> [f64; 2] {
-        let vr = dv[0] * dr[0] + dv[1] * dr[1];
-        if vr >= 0.0 {
-            return [0.0, 0.0];
-        }
+    fn accel(
+        &self,
+        dv: [Lanes; 2],
+        dr: [Lanes; 2],
+        r2: Lanes,
+        f: Lanes,
+        ri: Lanes,
+        rj: Lanes,
+    ) -> [Lanes; 2] {
+        // Only approaching pairs (v_ij . r_ij < 0).
+        let vr = (dv[0] * dr[0] + dv[1] * dr[1]).fast_min(Lanes::ZERO);
         // -Pi_ij = alpha c h vr / ((r2 + eta2) rho_ij), with rho_ij = (ri + rj) / 2.
-        let minus_pi = 2.0 * self.alpha_c_h * vr / ((r2 + self.eta2) * (ri + rj));
+        let minus_pi =
+            Lanes::splat(2.0 * self.alpha_c_h) * vr / ((r2 + Lanes::splat(self.eta2)) * (ri + rj));
         [minus_pi * f * dr[0], minus_pi * f * dr[1]]
     }
 }
@@ -83,9 +101,17 @@ impl Laminar {
 
 impl PairViscosity for Laminar {
     #[inline(always)]
-    fn accel(&self, dv: [f64; 2], _dr: [f64; 2], r2: f64, f: f64, ri: f64, rj: f64) -> [f64; 2] {
+    fn accel(
+        &self,
+        dv: [Lanes; 2],
+        _dr: [Lanes; 2],
+        r2: Lanes,
+        f: Lanes,
+        ri: Lanes,
+        rj: Lanes,
+    ) -> [Lanes; 2] {
         // r_ij . grad W = f r^2.
-        let s = self.four_nu * f * r2 / ((ri + rj) * (r2 + self.eta2));
+        let s = Lanes::splat(self.four_nu) * f * r2 / ((ri + rj) * (r2 + Lanes::splat(self.eta2)));
         [s * dv[0], s * dv[1]]
     }
 }

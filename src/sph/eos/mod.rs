@@ -7,6 +7,10 @@
 pub mod pid;
 pub mod tait;
 
+use rayon::prelude::*;
+
+use super::MIN_LEN;
+
 pub use pid::Pid;
 pub use tait::Tait;
 
@@ -25,10 +29,26 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     /// Rate of change of the density-error integral, `dR/dt` (kg/m^3); eq. 20 for PID.
     fn integral_rate(&self, rho: f64, integral: f64) -> f64;
 
-    /// Pressures of all particles. One dynamic call per pass; the loop itself is static.
+    /// Pressures of all particles, in parallel. One dynamic call per pass; the loop is static.
     fn pressures(&self, rho: &[f64], drho: &[f64], integral: &[f64], p: &mut [f64]) {
-        for (((p, &rho), &drho), &r) in p.iter_mut().zip(rho).zip(drho).zip(integral) {
-            *p = self.pressure(rho, drho, r);
+        (p, rho, drho, integral)
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(p, &rho, &drho, &r)| *p = self.pressure(rho, drho, r));
+    }
+
+    /// Advances every particle's integral, `R_i = base_i + dt dR/dt(rho_i, R_i)` (eq. 20), with
+    /// the rate at the current `rho_i` and `R_i`; `base` is the current `R` when `None`.
+    fn advance_integrals(&self, integral: &mut [f64], base: Option<&[f64]>, rho: &[f64], dt: f64) {
+        match base {
+            None => (integral, rho)
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
+                .for_each(|(r, &rho)| *r += dt * self.integral_rate(rho, *r)),
+            Some(base) => (integral, base, rho)
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
+                .for_each(|(r, &r0, &rho)| *r = r0 + dt * self.integral_rate(rho, *r)),
         }
     }
 }

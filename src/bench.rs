@@ -1,0 +1,92 @@
+//! `pidsph bench`: particle-steps per second per core of the core on the shipped cases, with a
+//! breakdown of where the time goes and the memory per particle. A benchmark, never a test.
+
+use std::time::Instant;
+
+use crate::cases;
+use crate::config::{Config, Setting};
+use crate::error::Result;
+use crate::sph::PhaseTimes;
+
+/// One measured configuration.
+#[derive(Debug, Clone)]
+pub struct BenchResult {
+    pub label: String,
+    pub threads: usize,
+    pub particles: usize,
+    pub steps: u64,
+    pub seconds: f64,
+    pub times: PhaseTimes,
+    /// Resident memory added by building and running the case, per particle (bytes).
+    pub bytes_per_particle: Option<f64>,
+}
+
+impl BenchResult {
+    /// Particle-steps per second (all particles, fluid and wall).
+    pub fn rate(&self) -> f64 {
+        self.particles as f64 * self.steps as f64 / self.seconds
+    }
+
+    /// Particle-steps per second per thread.
+    pub fn rate_per_core(&self) -> f64 {
+        self.rate() / self.threads as f64
+    }
+}
+
+/// Resident set size of this process (bytes), from `/proc/self/statm`, where available.
+fn resident_bytes() -> Option<f64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: f64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096.0)
+}
+
+/// Builds the case of `case` with `settings` and times `steps` steps after `warmup` steps,
+/// on a pool of `threads` threads.
+pub fn measure(
+    label: &str,
+    case: &str,
+    settings: &[Setting],
+    warmup: u64,
+    steps: u64,
+    threads: usize,
+) -> Result<BenchResult> {
+    let config = Config::resolve(case, settings)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::input_error!("cannot start {threads} threads: {e}"))?;
+    pool.install(|| {
+        let before = resident_bytes();
+        let mut setup = cases::build(&config)?;
+        let sim = &mut setup.sim;
+        for _ in 0..warmup {
+            sim.step();
+        }
+        let times_before = sim.times;
+        let start = Instant::now();
+        for _ in 0..steps {
+            sim.step();
+        }
+        let seconds = start.elapsed().as_secs_f64();
+        let t = sim.times;
+        let times = PhaseTimes {
+            neighbours: t.neighbours - times_before.neighbours,
+            density_pass: t.density_pass - times_before.density_pass,
+            force_pass: t.force_pass - times_before.force_pass,
+            integration: t.integration - times_before.integration,
+        };
+        let after = resident_bytes();
+        let particles = sim.particles.len();
+        Ok(BenchResult {
+            label: label.to_string(),
+            threads,
+            particles,
+            steps,
+            seconds,
+            times,
+            bytes_per_particle: before
+                .zip(after)
+                .map(|(b, a)| (a - b).max(0.0) / particles as f64),
+        })
+    })
+}
