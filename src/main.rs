@@ -146,7 +146,8 @@ fn simulate(
             eprint!("\r  t = {t:.3} / {end} s");
         }
     };
-    let scores = pool.install(|| pidsph::run::run(&config, Some(&out), Some(&report)))?;
+    let run = pool.install(|| pidsph::run::run_with_report(&config, Some(&out), Some(&report)))?;
+    let scores = &run.scores;
     if show_progress {
         eprintln!();
     }
@@ -190,6 +191,17 @@ fn simulate(
             scores.mean_dt,
             scores.wall_s,
             particle_steps / scores.wall_s.max(1e-9)
+        );
+        let wall = scores.wall_s.max(1e-9);
+        let share = |d: std::time::Duration| 100.0 * d.as_secs_f64() / wall;
+        println!(
+            "  time: neighbours {:.1}% ({} rebuilds), density {:.1}%, forces {:.1}%, integration {:.1}%, set-up/observers/output {:.1}%",
+            share(run.core.neighbours),
+            run.rebuilds,
+            share(run.core.density_pass),
+            share(run.core.force_pass),
+            share(run.core.integration),
+            100.0 * run.outside_core_s() / wall
         );
         println!("  wrote {}", out.display());
     }

@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::output::vtk::VtkSeries;
 use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
 use crate::scores::{instability, Scores, Status, WindowStats, SCORE_COLUMNS};
-use crate::sph::{Simulation, StepStats};
+use crate::sph::{PhaseTimes, Simulation, StepStats};
 
 /// The columns of `timeseries.csv` common to every case.
 pub const TIMESERIES_COLUMNS: &[&str] = &[
@@ -26,9 +26,38 @@ pub const TIMESERIES_COLUMNS: &[&str] = &[
 /// Where a run reports its progress: called now and then with the simulated time (s).
 pub type Progress<'a> = &'a (dyn Fn(f64) + Sync);
 
+/// What a run reports beyond its scores: where its time went.
+#[derive(Debug, Clone)]
+pub struct RunReport {
+    pub scores: Scores,
+    /// Time inside the SPH core's step, by phase; the rest of `wall_s` is set-up, observers
+    /// and output.
+    pub core: PhaseTimes,
+    /// Neighbour-list rebuilds.
+    pub rebuilds: u64,
+}
+
+impl RunReport {
+    /// Seconds of the run spent outside the core's steps (set-up, observers, output).
+    pub fn outside_core_s(&self) -> f64 {
+        let c = &self.core;
+        let core = (c.neighbours + c.density_pass + c.force_pass + c.integration).as_secs_f64();
+        (self.scores.wall_s - core).max(0.0)
+    }
+}
+
 /// Runs one configuration. With `out`, writes `timeseries.csv` as it goes, the case's files at
 /// the end and `summary.csv` last (so a folder without `summary.csv` is an incomplete run).
 pub fn run(config: &Config, out: Option<&Path>, progress: Option<Progress>) -> Result<Scores> {
+    run_with_report(config, out, progress).map(|r| r.scores)
+}
+
+/// [`run`], with the time spent per phase.
+pub fn run_with_report(
+    config: &Config,
+    out: Option<&Path>,
+    progress: Option<Progress>,
+) -> Result<RunReport> {
     let started = Instant::now();
     let cases::Setup {
         mut sim,
@@ -149,7 +178,11 @@ pub fn run(config: &Config, out: Option<&Path>, progress: Option<Progress>) -> R
             &[summary_row(&config.run_id(), &[], &scores)],
         )?;
     }
-    Ok(scores)
+    Ok(RunReport {
+        scores,
+        core: sim.times,
+        rebuilds: sim.rebuilds,
+    })
 }
 
 /// Header of a summary or runs table: `run_id`, the varied parameters, the scores.

@@ -39,8 +39,10 @@ fn periodic_box(
         gravity: [0.0, 0.0],
         gravity_ramp: 0.0,
         cfl: 0.2,
-        skin: 0.25 * h,
+        skin: 0.1 * h,
+        max_skin: 0.5 * h,
         integrator,
+        lagged_density_rate: false,
         periodicity: Periodicity {
             x: Some(PeriodicAxis {
                 origin: 0.0,
@@ -194,4 +196,43 @@ fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
         last_paper > 10.0 * first_paper,
         "the paper's integrator was expected to let the mode grow: {first_paper:e} -> {last_paper:e}"
     );
+}
+
+/// The Verlet list is rebuilt in time: after every step, every pair inside the kernel support
+/// (brute force) is in the list, while fast particles make the skin grow and the list rebuild.
+#[test]
+fn neighbour_list_never_misses_a_pair_inside_the_support() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let mut sim = periodic_box(
+        (30, 30),
+        dp,
+        c,
+        Integrator::Symplectic,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::Artificial(Artificial::new(0.1, c, h)),
+        |_, _, k| [2.0 * noise(k, 3), 2.0 * noise(k, 4)],
+    );
+    let length = 30.0 * dp;
+    let wrap = |d: f64| d - length * (d / length).round();
+    let support_sq = 4.0 * h * h;
+    for _ in 0..150 {
+        sim.step();
+        let p = &sim.particles;
+        let list = sim.neighbour_list();
+        for i in 0..p.len() {
+            let listed = list.of(i);
+            for j in 0..p.len() {
+                let (dx, dy) = (wrap(p.x[i] - p.x[j]), wrap(p.y[i] - p.y[j]));
+                if i != j && dx * dx + dy * dy < support_sq {
+                    assert!(
+                        listed.contains(&(j as u32)),
+                        "pair ({i}, {j}) missing at step {}",
+                        sim.steps
+                    );
+                }
+            }
+        }
+    }
+    assert!(sim.rebuilds > 10, "only {} rebuilds", sim.rebuilds);
 }

@@ -10,7 +10,7 @@
 use std::path::Path;
 
 use super::{equation_of_state, integrator, viscosity, CaseObserver, Setup};
-use crate::config::{Config, DambreakCase, Probe};
+use crate::config::{Config, DambreakCase, DensityRateName, Probe};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::Scores;
@@ -113,7 +113,9 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         gravity_ramp: 0.0,
         cfl: config.numerics.cfl,
         skin: config.numerics.neighbour_skin * h,
+        max_skin: config.numerics.max_neighbour_skin * h,
         integrator: integrator(config),
+        lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         periodicity: Periodicity::default(),
         bounds: Bounds {
             xmin: -reach,

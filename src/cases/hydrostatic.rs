@@ -23,7 +23,7 @@
 use std::path::Path;
 
 use super::{equation_of_state, integrator, viscosity, CaseObserver, Setup};
-use crate::config::{Config, HydrostaticCase};
+use crate::config::{Config, DensityRateName, HydrostaticCase};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
@@ -75,7 +75,9 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         gravity_ramp: case.gravity_ramp,
         cfl: config.numerics.cfl,
         skin: config.numerics.neighbour_skin * h,
+        max_skin: config.numerics.max_neighbour_skin * h,
         integrator: integrator(config),
+        lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         periodicity: Periodicity {
             x: Some(PeriodicAxis {
                 origin: 0.0,

@@ -43,13 +43,23 @@ const COMMON: &[ParamDoc] = &[
         "-",
         "symplectic (predictor-corrector, stable for every EOS) or paper-verlet (eq. 10-11)",
     ),
+    doc(
+        "numerics.density_rate",
+        "-",
+        "drho/dt of the PID derivative term: current (density pass before the forces) or previous (last evaluation's, one fused pass: PID at Tait's cost)",
+    ),
     doc("numerics.cfl", "-", "CFL number of the adaptive time step (eq. 12), in (0, 1]"),
     doc("numerics.end_time", "s", "simulated time"),
     doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp"),
     doc(
         "numerics.neighbour_skin",
         "h",
-        "Verlet-list skin: pairs closer than 2h + skin are listed; the list is rebuilt when particles may have moved skin/2",
+        "smallest Verlet-list skin: pairs closer than 2h + skin are listed; the list is rebuilt when particles may have moved skin/2",
+    ),
+    doc(
+        "numerics.max_neighbour_skin",
+        "h",
+        "largest skin: at each rebuild the skin grows with the fastest particle so that a list lasts about 8 steps",
     ),
     doc(
         "numerics.max_steps",

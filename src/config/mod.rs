@@ -170,14 +170,18 @@ pub const VISCOSITY_NAMES: &[&str] = &["none", "artificial", "laminar"];
 #[serde(deny_unknown_fields)]
 pub struct NumericsConfig {
     pub integrator: IntegratorName,
+    /// Which `drho/dt` the PID derivative term uses.
+    pub density_rate: DensityRateName,
     /// CFL number of eq. 12.
     pub cfl: f64,
     /// Simulated time (s).
     pub end_time: f64,
     /// `h = coefh sqrt(2) dp`.
     pub coefh: f64,
-    /// Verlet-list skin in units of h.
+    /// Smallest Verlet-list skin in units of h.
     pub neighbour_skin: f64,
+    /// Largest Verlet-list skin in units of h.
+    pub max_neighbour_skin: f64,
     /// Stop after this many steps (0: no limit); for smoke runs.
     pub max_steps: u64,
     /// A run is unstable once `max_i |rho_i/rho0 - 1|` exceeds this.
@@ -194,6 +198,16 @@ pub enum IntegratorName {
 }
 
 pub const INTEGRATOR_NAMES: &[&str] = &["symplectic", "paper-verlet"];
+
+/// The density rate in the PID derivative term: of the same force evaluation (`current`, a
+/// density pass before the force pass) or of the previous one (`previous`, one fused pass, so
+/// PID costs what Tait costs, as the paper states).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum DensityRateName {
+    Current,
+    Previous,
+}
 
 /// How a run is scored.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -237,10 +251,12 @@ impl Config {
     pub fn defaults(case: &str) -> Result<Config> {
         let numerics = NumericsConfig {
             integrator: IntegratorName::Symplectic,
+            density_rate: DensityRateName::Current,
             cfl: 0.2,
             end_time: 1.0,
             coefh: 1.0,
             neighbour_skin: 0.1,
+            max_neighbour_skin: 0.5,
             max_steps: 0,
             max_density_error: 0.3,
             min_dt_fraction: 1e-3,

@@ -49,6 +49,15 @@ impl Config {
             n.neighbour_skin > 0.0 && n.neighbour_skin <= 2.0,
             "in (0, 2] (units of h)",
         )?;
+        check(
+            "numerics.max_neighbour_skin",
+            n.max_neighbour_skin,
+            n.max_neighbour_skin >= n.neighbour_skin && n.max_neighbour_skin <= 2.0,
+            &format!(
+                "between numerics.neighbour_skin = {} and 2 (units of h)",
+                n.neighbour_skin
+            ),
+        )?;
         positive("numerics.max_density_error", n.max_density_error)?;
         check(
             "numerics.min_dt_fraction",

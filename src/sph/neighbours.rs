@@ -163,6 +163,11 @@ impl NeighbourList {
         }
     }
 
+    /// Changes the cutoff for the next rebuild (m).
+    pub fn set_cutoff(&mut self, cutoff: f64) {
+        self.cutoff = cutoff;
+    }
+
     /// The list's cutoff radius (m).
     pub fn cutoff(&self) -> f64 {
         self.cutoff
@@ -263,6 +268,7 @@ impl NeighbourList {
                 for i in start..(start + CHUNK).min(n) {
                     let c = cell_of[i] as usize;
                     let (cx, cy) = (c % gx.count, c / gx.count);
+                    let (xi, yi, fluid_i) = (xs[i], ys[i], fluid[i]);
                     for oy in -1..=1 {
                         let Some(ny) = gy.neighbour(cy, oy) else {
                             continue;
@@ -272,19 +278,24 @@ impl NeighbourList {
                                 continue;
                             };
                             let cell = ny * gx.count + nx;
-                            for j in cell_start[cell]..cell_start[cell + 1] {
-                                let ju = j as usize;
+                            let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
+                            // Branchless append: every candidate is written, and the end
+                            // advances only for accepted ones (acceptance is unpredictable,
+                            // so a branch here would mostly be mispredicted).
+                            let mut w = buf.indices.len();
+                            buf.indices.resize(w + (b - a), 0);
+                            for j in a..b {
+                                let dx = mx.wrap(xi - xs[j]);
+                                let dy = my.wrap(yi - ys[j]);
                                 // Wall-wall pairs are left out: walls never move, so such a
                                 // pair adds exactly nothing to any sum.
-                                if ju == i || !(fluid[i] || fluid[ju]) {
-                                    continue;
-                                }
-                                let dx = mx.wrap(xs[i] - xs[ju]);
-                                let dy = my.wrap(ys[i] - ys[ju]);
-                                if dx * dx + dy * dy < cutoff_sq {
-                                    buf.indices.push(j);
-                                }
+                                let accept = (dx * dx + dy * dy < cutoff_sq)
+                                    & (j != i)
+                                    & (fluid_i | fluid[j]);
+                                buf.indices[w] = j as u32;
+                                w += accept as usize;
                             }
+                            buf.indices.truncate(w);
                         }
                     }
                     buf.offsets.push(buf.indices.len() as u32);

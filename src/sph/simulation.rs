@@ -54,9 +54,16 @@ pub struct SimParams {
     pub gravity_ramp: f64,
     /// CFL number of eq. 12.
     pub cfl: f64,
-    /// Verlet-list skin (m): the list holds pairs closer than `2h + skin`.
+    /// Smallest Verlet-list skin (m): the list holds pairs closer than `2h + skin`.
     pub skin: f64,
+    /// Largest skin (m), lowered where a periodic axis is too short for it. At each rebuild the skin is chosen from the fastest particle so that
+    /// the list lasts about [`REBUILD_INTERVAL`] steps, within `[skin, max_skin]`: a still
+    /// column keeps the thinnest list, a dam break rebuilds less often.
+    pub max_skin: f64,
     pub integrator: Integrator,
+    /// The EOS reads `drho/dt` of the previous force evaluation instead of the current one,
+    /// so density and forces fuse into one pass.
+    pub lagged_density_rate: bool,
     pub periodicity: Periodicity,
     /// Box that fluid must not leave.
     pub bounds: Bounds,
@@ -119,6 +126,8 @@ pub struct Simulation {
     build_y: Vec<f64>,
     /// Largest fluid displacement since the last build (m), measured after each step.
     max_displacement: f64,
+    /// Skin of the current neighbour list (m).
+    skin: f64,
     last_stats: StepStats,
     saved: SavedState,
     /// What the pair loops read of each neighbour, packed into one cache line per particle
@@ -145,6 +154,10 @@ struct SavedState {
 /// Particles per parallel work item of the pair loops.
 const CHUNK: usize = 256;
 
+/// Steps a neighbour list should last at the current speed, when the skin allows (the cost
+/// balance of rebuilds against longer lists, measured on the dam break).
+pub const REBUILD_INTERVAL: f64 = 8.0;
+
 use super::MIN_LEN;
 
 impl Simulation {
@@ -156,7 +169,17 @@ impl Simulation {
         viscosity: Viscosity,
     ) -> Self {
         let kernel = WendlandC2::new(params.h);
+        let mut params = params;
+        // A periodic axis needs three grid cells of a cutoff across its length.
+        for axis in [params.periodicity.x, params.periodicity.y]
+            .into_iter()
+            .flatten()
+        {
+            let widest = axis.length / 3.0 - kernel.support();
+            params.max_skin = params.max_skin.min(widest).max(params.skin);
+        }
         let neighbours = NeighbourList::new(kernel.support() + params.skin);
+        let skin = params.skin;
         let mut sim = Self {
             params,
             particles,
@@ -172,6 +195,7 @@ impl Simulation {
             build_x: Vec::new(),
             build_y: Vec::new(),
             max_displacement: 0.0,
+            skin,
             last_stats: StepStats::default(),
             saved: SavedState::default(),
             packed: Vec::new(),
@@ -191,6 +215,11 @@ impl Simulation {
     /// Statistics of the current state (after the last step).
     pub fn stats(&self) -> &StepStats {
         &self.last_stats
+    }
+
+    /// The current neighbour list.
+    pub fn neighbour_list(&self) -> &NeighbourList {
+        &self.neighbours
     }
 
     /// Number of directed pairs in the neighbour list.
@@ -250,7 +279,13 @@ impl Simulation {
                     + 0.5 * self.params.cfl * self.params.cfl * self.params.h
             }
         };
-        if 2.0 * (self.max_displacement + this_step) > self.params.skin {
+        if 2.0 * (self.max_displacement + this_step) > self.skin {
+            // Each particle may move skin/2 before the next rebuild; at the fastest speed one
+            // step moves it at most `dt_cap * max_speed`.
+            let wanted = (2.0 * REBUILD_INTERVAL + 1.0) * dt_cap * self.last_stats.max_speed;
+            self.skin = wanted.clamp(self.params.skin, self.params.max_skin);
+            self.neighbours
+                .set_cutoff(self.kernel.support() + self.skin);
             self.rebuild_neighbours();
         }
     }
@@ -482,7 +517,7 @@ impl Simulation {
         let p = &mut self.particles;
         let list = &self.neighbours;
         pack(&mut self.packed, p);
-        if eos.uses_density_rate() {
+        if eos.uses_density_rate() && !self.params.lagged_density_rate {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
             interact::<V, true, false>(&ctx, list, p, &self.packed);
             let mid = Instant::now();
@@ -493,6 +528,7 @@ impl Simulation {
             self.times.force_pass += mid.elapsed();
             a
         } else {
+            // Tait, or PID with the previous evaluation's drho/dt: EOS, then one fused pass.
             eos.pressures(&p.rho, &p.drho, &p.integral, &mut p.p);
             pack_pressure(&mut self.packed, &p.p);
             let a = interact::<V, true, true>(&ctx, list, p, &self.packed);
