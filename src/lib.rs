@@ -15,6 +15,8 @@
 //! - [`scores`]: metrics over the scoring window and the stability verdict.
 //! - [`run`]: one run, its observers and output files.
 //! - [`output`]: CSV writing that never leaves a half-written table looking complete.
+//! - [`study`]: study files, their expansion into runs, the parallel resumable orchestrator.
+//! - [`bench`]: the benchmark of the core.
 
 pub mod bench;
 pub mod cases;
@@ -24,5 +26,6 @@ pub mod output;
 pub mod run;
 pub mod scores;
 pub mod sph;
+pub mod study;
 
 pub use error::{Error, Result};

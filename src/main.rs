@@ -67,6 +67,30 @@ enum Command {
         #[arg(long, default_value_t = 3)]
         repeat: usize,
     },
+    /// Run a study (a sweep of many runs) from a study file; rerunning into the same folder
+    /// resumes, skipping the runs already in its runs.csv.
+    Run {
+        /// The study file, e.g. studies/quick.toml.
+        study: PathBuf,
+        /// Output folder (default results/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Worker threads (default: all cores). Results do not depend on it.
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Continue an interrupted study (the default behaviour; accepted for scripts).
+        #[arg(long)]
+        resume: bool,
+        /// List the runs and their estimated cost without running them.
+        #[arg(long)]
+        dry_run: bool,
+        /// Print nothing but errors and the final ranking.
+        #[arg(long, short)]
+        quiet: bool,
+        /// Smoke mode: stop every run after this many steps.
+        #[arg(long, value_name = "STEPS")]
+        max_steps: Option<u64>,
+    },
     /// List cases, equations of state, viscosity models and every parameter with its default.
     List {
         /// Only this case's parameters.
@@ -97,6 +121,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             quiet,
         } => simulate(&case, eos, &settings, out, threads, quiet),
         Command::List { case } => list(case.as_deref()),
+        Command::Run {
+            study,
+            out,
+            threads,
+            resume: _,
+            dry_run,
+            quiet,
+            max_steps,
+        } => run_study(&study, out, threads, dry_run, quiet, max_steps),
         Command::Bench {
             steps,
             warmup,
@@ -325,6 +358,69 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
             memory
                 .map(|b| format!("{b:.0}"))
                 .unwrap_or_else(|| "-".into())
+        );
+    }
+    Ok(())
+}
+
+fn run_study(
+    study: &std::path::Path,
+    out: Option<PathBuf>,
+    threads: Option<usize>,
+    dry_run: bool,
+    quiet: bool,
+    max_steps: Option<u64>,
+) -> anyhow::Result<()> {
+    use pidsph::study::orchestrate::{ranked, run_study, Options};
+    if threads == Some(0) {
+        return Err(input_error!("--threads must be at least 1").into());
+    }
+    let options = Options {
+        out,
+        threads,
+        dry_run,
+        quiet,
+        max_steps,
+    };
+    let outcome = run_study(study, &options)?;
+    if dry_run {
+        return Ok(());
+    }
+    let status = outcome.header.iter().position(|h| h == "status");
+    let count = |s: &str| {
+        outcome
+            .rows
+            .iter()
+            .filter(|r| status.and_then(|k| r.cells.get(k)).map(String::as_str) == Some(s))
+            .count()
+    };
+    println!(
+        "{} runs ({} resumed): {} ok, {} unstable, {} failed; table {}",
+        outcome.rows.len(),
+        outcome.resumed,
+        count("ok"),
+        count("unstable"),
+        count("failed"),
+        outcome.out.join("runs.csv").display()
+    );
+    let varied: Vec<&String> = outcome.header[1..]
+        .iter()
+        .take_while(|h| h.as_str() != "status")
+        .collect();
+    println!("best runs (objective, lower is better):");
+    for row in ranked(&outcome.rows).into_iter().take(5) {
+        let values: Vec<String> = varied
+            .iter()
+            .enumerate()
+            .map(|(k, name)| format!("{name}={}", row.cells[k + 1]))
+            .collect();
+        println!(
+            "  {}  {}  {}",
+            row.objective
+                .map(|o| format!("{o:.4e}"))
+                .unwrap_or_else(|| "-".into()),
+            row.run_id,
+            values.join(" ")
         );
     }
     Ok(())

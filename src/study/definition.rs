@@ -1,0 +1,405 @@
+//! Study files (`studies/*.toml`): a name, a description, a base configuration, the parameters
+//! varied (grid axes, zipped axes, random or Latin-hypercube samples) and the scoring.
+//!
+//! ```toml
+//! name = "ki-kd-grid"
+//! description = "What it shows"
+//! case = "hydrostatic"
+//!
+//! [base]                     # any parameter path = value
+//! "eos.model" = "pid"
+//! "numerics.end_time" = 3.0
+//!
+//! [[axes]]                   # a grid axis: values, or a linear / log range
+//! path = "eos.ki_factor"
+//! log = { min = 0.1, max = 10.0, count = 5 }
+//!
+//! [[axes]]
+//! path = "eos.kd_factor"
+//! values = [0.5, 1.0, 2.0]
+//! zip = "gains"              # axes with the same zip group vary together, not crossed
+//!
+//! [sample]                   # instead of (or with) axes: random or latin-hypercube points
+//! method = "latin-hypercube"
+//! count = 8
+//! seed = 1
+//! ranges = [{ path = "eos.ki_factor", min = 0.1, max = 10.0, scale = "log" }]
+//!
+//! [scoring]
+//! weights = { density_error_mean = 1.0 }   # the ranking: a weighted sum of score columns
+//! unstable = "last"                        # unstable or failed runs rank after all others
+//! ```
+//!
+//! Every error names the file, line and column, the key and what would be valid.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use toml::Spanned;
+
+use crate::error::Result;
+use crate::input_error;
+
+/// A study file as written.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyFile {
+    pub name: Spanned<String>,
+    pub description: String,
+    /// The case (`case.name`), unless an axis varies it.
+    #[serde(default)]
+    pub case: Option<Spanned<String>>,
+    /// Parameter settings shared by every run, `"path" = value`.
+    #[serde(default)]
+    pub base: BTreeMap<String, Spanned<toml::Value>>,
+    #[serde(default)]
+    pub axes: Vec<Spanned<Axis>>,
+    #[serde(default)]
+    pub sample: Option<Spanned<Sample>>,
+    #[serde(default)]
+    pub scoring: Option<Spanned<ScoringSpec>>,
+}
+
+/// One varied parameter.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Axis {
+    pub path: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub values: Option<Vec<toml::Value>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub linear: Option<Range>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub log: Option<Range>,
+    /// Axes sharing a zip group vary together (same length), the groups are crossed.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub zip: Option<String>,
+}
+
+/// `count` points from `min` to `max`, both included: `min + k step` (linear) or
+/// `min (max/min)^(k/(count-1))` (log), computed from `k`, never accumulated.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Range {
+    pub min: f64,
+    pub max: f64,
+    pub count: usize,
+}
+
+/// Random or Latin-hypercube points over bounded ranges.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Sample {
+    pub method: SampleMethod,
+    pub count: usize,
+    pub seed: u64,
+    pub ranges: Vec<SampleRange>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SampleMethod {
+    Random,
+    LatinHypercube,
+}
+
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct SampleRange {
+    pub path: String,
+    pub min: f64,
+    pub max: f64,
+    #[serde(default)]
+    pub scale: Scale,
+}
+
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum Scale {
+    #[default]
+    Linear,
+    Log,
+}
+
+/// How runs are ranked (and what an optimiser minimises).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ScoringSpec {
+    /// Score columns and their weights; the objective is the weighted sum (lower is better).
+    pub weights: BTreeMap<String, f64>,
+    /// Where unstable and failed runs rank.
+    #[serde(default)]
+    pub unstable: UnstableRank,
+    /// The scoring window as a fraction of the simulated time (`scoring.window_fraction` of
+    /// every run), when given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub window_fraction: Option<f64>,
+}
+
+/// Where runs that did not finish `ok` rank.
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
+#[serde(rename_all = "lowercase", tag = "rank", content = "value")]
+pub enum UnstableRank {
+    /// After every run that finished `ok`.
+    #[default]
+    Last,
+    /// With this objective value.
+    Penalty(f64),
+}
+
+/// The score columns a ranking may weight.
+pub const RANKABLE: &[&str] = &[
+    "density_error_mean",
+    "density_error_max",
+    "mean_density_offset",
+    "abs_mean_density_offset",
+    "div_rms",
+    "density_oscillation",
+    "pressure_error",
+    "front_error",
+    "front_error_mm",
+    "mean_dt",
+    "wall_s",
+];
+
+/// A study, checked.
+#[derive(Debug, Clone)]
+pub struct Study {
+    pub path: PathBuf,
+    pub file: StudyFile,
+    pub scoring: ScoringSpec,
+}
+
+/// `file:line:column` of a byte offset.
+pub fn location(path: &Path, text: &str, offset: usize) -> String {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let column = before.len() - before.rfind('\n').map_or(0, |k| k + 1) + 1;
+    format!("{}:{line}:{column}", path.display())
+}
+
+/// Reads and checks a study file. Syntax and type errors, unknown keys and impossible values
+/// are all reported with file, line and column before any run starts.
+pub fn load(path: &Path) -> Result<Study> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| input_error!("{}: cannot read the study: {e}", path.display()))?;
+    parse(path, &text)
+}
+
+/// [`load`] from text.
+pub fn parse(path: &Path, text: &str) -> Result<Study> {
+    let file: StudyFile = toml::from_str(text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| location(path, text, s.start))
+            .unwrap_or_else(|| path.display().to_string());
+        input_error!("{at}: {}", e.message().trim())
+    })?;
+    let at = |offset: usize| location(path, text, offset);
+    let name = file.name.get_ref();
+    let name_ok = !name.is_empty()
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
+    if !name_ok {
+        return Err(input_error!(
+            "{}: `name` = {name:?}: must be non-empty letters, digits, - or _ (it names the output folder)",
+            at(file.name.span().start)
+        ));
+    }
+    if file.axes.is_empty() && file.sample.is_none() {
+        return Err(input_error!(
+            "{}: the study varies nothing: give [[axes]] or [sample]",
+            path.display()
+        ));
+    }
+    let mut zip_lengths: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    for axis in &file.axes {
+        let a = axis.get_ref();
+        let here = at(axis.span().start);
+        let given = [a.values.is_some(), a.linear.is_some(), a.log.is_some()]
+            .iter()
+            .filter(|&&g| g)
+            .count();
+        if given != 1 {
+            return Err(input_error!(
+                "{here}: axis `{}` needs exactly one of `values`, `linear` or `log`",
+                a.path
+            ));
+        }
+        if let Some(values) = &a.values {
+            if values.is_empty() {
+                return Err(input_error!("{here}: axis `{}` has no values", a.path));
+            }
+        }
+        for (kind, range) in [("linear", &a.linear), ("log", &a.log)] {
+            if let Some(r) = range {
+                check_range(&here, &a.path, kind, r)?;
+            }
+        }
+        if let Some(group) = &a.zip {
+            let n = axis_len(a);
+            let entry = zip_lengths
+                .entry(group.clone())
+                .or_insert((n, axis.span().start));
+            if entry.0 != n {
+                return Err(input_error!(
+                    "{here}: axis `{}` has {n} values but the other axes of zip group `{group}` have {} (zipped axes vary together and need equal lengths)",
+                    a.path,
+                    entry.0
+                ));
+            }
+        }
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for axis in &file.axes {
+        if !seen.insert(axis.get_ref().path.clone()) {
+            return Err(input_error!(
+                "{}: parameter `{}` is varied by two axes",
+                at(axis.span().start),
+                axis.get_ref().path
+            ));
+        }
+    }
+    if let Some(sample) = &file.sample {
+        let s = sample.get_ref();
+        let here = at(sample.span().start);
+        if s.count == 0 {
+            return Err(input_error!("{here}: sample `count` must be at least 1"));
+        }
+        if s.ranges.is_empty() {
+            return Err(input_error!(
+                "{here}: sample needs at least one entry in `ranges`"
+            ));
+        }
+        for r in &s.ranges {
+            let bad = !(r.min.is_finite() && r.max.is_finite() && r.min < r.max)
+                || (r.scale == Scale::Log && r.min <= 0.0);
+            if bad {
+                return Err(input_error!(
+                    "{here}: sample range of `{}` from {} to {} is impossible: need min < max{}",
+                    r.path,
+                    r.min,
+                    r.max,
+                    if r.scale == Scale::Log {
+                        ", both > 0 on a log scale"
+                    } else {
+                        ""
+                    }
+                ));
+            }
+            if !seen.insert(r.path.clone()) {
+                return Err(input_error!(
+                    "{here}: parameter `{}` is varied twice (axis and sample, or two ranges)",
+                    r.path
+                ));
+            }
+        }
+    }
+    let scoring = match &file.scoring {
+        Some(s) => {
+            let spec = s.get_ref().clone();
+            let here = at(s.span().start);
+            if spec.weights.is_empty() {
+                return Err(input_error!(
+                    "{here}: scoring `weights` is empty; weight one or more of: {}",
+                    RANKABLE.join(", ")
+                ));
+            }
+            for (column, w) in &spec.weights {
+                if !RANKABLE.contains(&column.as_str()) {
+                    return Err(input_error!(
+                        "{here}: cannot rank by `{column}`; valid: {}",
+                        RANKABLE.join(", ")
+                    ));
+                }
+                if !w.is_finite() {
+                    return Err(input_error!(
+                        "{here}: weight of `{column}` must be a number"
+                    ));
+                }
+            }
+            if let Some(w) = spec.window_fraction {
+                if !(w > 0.0 && w <= 1.0) {
+                    return Err(input_error!(
+                        "{here}: `window_fraction` = {w} must be in (0, 1]"
+                    ));
+                }
+            }
+            spec
+        }
+        None => ScoringSpec {
+            weights: BTreeMap::from([("density_error_mean".to_string(), 1.0)]),
+            unstable: UnstableRank::Last,
+            window_fraction: None,
+        },
+    };
+    Ok(Study {
+        path: path.to_path_buf(),
+        file,
+        scoring,
+    })
+}
+
+fn check_range(here: &str, path: &str, kind: &str, r: &Range) -> Result<()> {
+    let log = kind == "log";
+    let ok = r.min.is_finite()
+        && r.max.is_finite()
+        && r.count >= 1
+        && (r.count == 1 || r.min < r.max)
+        && (!log || r.min > 0.0);
+    if ok {
+        Ok(())
+    } else {
+        Err(input_error!(
+            "{here}: axis `{path}`: {kind} range min = {}, max = {}, count = {} is impossible: need count >= 1, min < max{}",
+            r.min,
+            r.max,
+            r.count,
+            if log { ", min > 0 on a log scale" } else { "" }
+        ))
+    }
+}
+
+/// Number of values of an axis.
+pub fn axis_len(a: &Axis) -> usize {
+    a.values
+        .as_ref()
+        .map(Vec::len)
+        .or(a.linear.map(|r| r.count))
+        .or(a.log.map(|r| r.count))
+        .unwrap_or(0)
+}
+
+impl ScoringSpec {
+    /// The objective of a run (lower is better): the weighted sum of its score columns, `None`
+    /// when a weighted score is missing. Runs that did not finish `ok` get the penalty or `None`.
+    pub fn objective(&self, scores: &crate::scores::Scores) -> Option<f64> {
+        if scores.status != crate::scores::Status::Ok {
+            return match self.unstable {
+                UnstableRank::Penalty(p) => Some(p),
+                UnstableRank::Last => None,
+            };
+        }
+        let mut total = 0.0;
+        for (column, w) in &self.weights {
+            let v = match column.as_str() {
+                "density_error_mean" => scores.density_error_mean,
+                "density_error_max" => scores.density_error_max,
+                "mean_density_offset" => scores.mean_density_offset,
+                "abs_mean_density_offset" => scores.mean_density_offset.map(f64::abs),
+                "div_rms" => scores.div_rms,
+                "density_oscillation" => scores.density_oscillation,
+                "pressure_error" => scores.pressure_error,
+                "front_error" => scores.front_error,
+                "front_error_mm" => scores.front_error_mm,
+                "mean_dt" => Some(scores.mean_dt),
+                "wall_s" => Some(scores.wall_s),
+                _ => None,
+            }?;
+            total += w * v;
+        }
+        total.is_finite().then_some(total)
+    }
+}

@@ -1,0 +1,455 @@
+//! Runs a study: its runs fanned over a rayon pool, each row of `runs.csv` appended and flushed
+//! as its run completes, resumable after any crash, one process per folder.
+//!
+//! Output folder (DESIGN.md): `study.toml` (the study as run), `runs.csv` (one row per run:
+//! `run_id`, the varied parameters, the scores), `runs/<run_id>/` (each run's files).
+
+use std::collections::{BTreeMap, HashSet};
+use std::fs::{self, OpenOptions};
+use std::io::Write;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+use rayon::prelude::*;
+
+use super::definition::{parse, Study};
+use super::expand::{describe, expand, varied_paths, RunSpec};
+use super::progress::Reporter;
+use crate::error::{Error, Result};
+use crate::input_error;
+use crate::output::{write_csv_atomic, write_text_atomic};
+use crate::run::{run, summary_header, summary_row};
+use crate::scores::{Scores, Status};
+
+/// How to run a study.
+#[derive(Debug, Clone, Default)]
+pub struct Options {
+    /// Output folder (default `results/<study name>`).
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    pub threads: Option<usize>,
+    /// List the runs and their estimated cost; run nothing.
+    pub dry_run: bool,
+    /// No progress lines.
+    pub quiet: bool,
+    /// Smoke mode: every run stops after this many steps (`numerics.max_steps`).
+    pub max_steps: Option<u64>,
+}
+
+/// One finished run, as in `runs.csv`.
+#[derive(Debug, Clone)]
+pub struct Row {
+    pub index: usize,
+    pub run_id: String,
+    pub cells: Vec<String>,
+    /// The study's objective, when the run has one (lower is better).
+    pub objective: Option<f64>,
+}
+
+/// What a study run did.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub out: PathBuf,
+    pub total: usize,
+    /// Runs already in `runs.csv` from an earlier, interrupted invocation.
+    pub resumed: usize,
+    /// The table, in study order.
+    pub rows: Vec<Row>,
+    pub header: Vec<String>,
+}
+
+/// Holds `.lock` in the study folder while alive.
+struct Lock(PathBuf);
+
+impl Lock {
+    fn take(dir: &Path) -> Result<Lock> {
+        let path = dir.join(".lock");
+        for _ in 0..2 {
+            match OpenOptions::new().write(true).create_new(true).open(&path) {
+                Ok(mut f) => {
+                    let _ = writeln!(f, "{}", std::process::id());
+                    return Ok(Lock(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let pid = fs::read_to_string(&path).unwrap_or_default();
+                    let pid = pid.trim();
+                    let alive = !pid.is_empty() && Path::new("/proc").join(pid).exists();
+                    if alive {
+                        return Err(input_error!(
+                            "{}: another pidsph (process {pid}) is writing this study folder; wait for it or choose another --out",
+                            dir.display()
+                        ));
+                    }
+                    // A stale lock of a killed process.
+                    fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+                }
+                Err(e) => return Err(Error::io(&path, e)),
+            }
+        }
+        Err(input_error!(
+            "{}: cannot take the folder lock",
+            path.display()
+        ))
+    }
+}
+
+impl Drop for Lock {
+    fn drop(&mut self) {
+        let _ = fs::remove_file(&self.0);
+    }
+}
+
+/// The fingerprint of a study's expansion: its name, columns and run ids in order. A folder
+/// holding another fingerprint belongs to another study definition.
+fn fingerprint(study: &Study, runs: &[RunSpec]) -> String {
+    let mut text = study.file.name.get_ref().clone();
+    for c in varied_paths(study) {
+        text.push('|');
+        text.push_str(&c);
+    }
+    for r in runs {
+        text.push('|');
+        text.push_str(&r.run_id);
+    }
+    let mut hash: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        hash ^= b as u64;
+        hash = hash.wrapping_mul(0x100000001b3);
+    }
+    format!("{hash:016x}")
+}
+
+/// Reads the rows of an existing `runs.csv`, dropping a torn last line (a killed process) by
+/// truncating the file to its last complete row. Refuses a table with another header.
+fn read_existing(path: &Path, header: &[String]) -> Result<BTreeMap<String, Vec<String>>> {
+    let mut rows = BTreeMap::new();
+    let Ok(bytes) = fs::read(path) else {
+        return Ok(rows);
+    };
+    let mut good_end = 0usize;
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_reader(&bytes[..]);
+    let mut first = true;
+    for record in reader.records() {
+        let Ok(record) = record else { break };
+        let end = record.position().map_or(0, |p| p.byte() as usize);
+        // The end of this record: the start of the next line.
+        let line_end = bytes[end..]
+            .iter()
+            .position(|&b| b == b'\n')
+            .map(|k| end + k + 1);
+        let Some(line_end) = line_end else { break };
+        let cells: Vec<String> = record.iter().map(str::to_string).collect();
+        if first {
+            if cells != header {
+                return Err(input_error!(
+                    "{}: the table has other columns than this study writes; it belongs to another study definition",
+                    path.display()
+                ));
+            }
+            first = false;
+        } else if cells.len() == header.len() {
+            rows.insert(cells[0].clone(), cells);
+        } else {
+            break;
+        }
+        good_end = line_end;
+    }
+    if good_end < bytes.len() {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        f.set_len(good_end as u64).map_err(|e| Error::io(path, e))?;
+    }
+    Ok(rows)
+}
+
+/// A panic's message.
+fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+    payload
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| payload.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "panic".to_string())
+}
+
+fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
+    let values: Vec<String> = spec
+        .varied
+        .iter()
+        .map(|s| match &s.value {
+            toml::Value::String(v) => v.clone(),
+            v => v.to_string(),
+        })
+        .collect();
+    summary_row(&spec.run_id, &values, scores)
+}
+
+/// Scores read back from a row (for ranking resumed runs).
+fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
+    let get = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .and_then(|k| cells.get(k))
+            .and_then(|v| v.parse::<f64>().ok())
+    };
+    let mut s = Scores::empty();
+    s.status = match header
+        .iter()
+        .position(|h| h == "status")
+        .and_then(|k| cells.get(k))
+        .map(String::as_str)
+    {
+        Some("ok") => Status::Ok,
+        Some("unstable") => Status::Unstable,
+        _ => Status::Failed,
+    };
+    s.density_error_mean = get("density_error_mean");
+    s.density_error_max = get("density_error_max");
+    s.mean_density_offset = get("mean_density_offset");
+    s.div_rms = get("div_rms");
+    s.density_oscillation = get("density_oscillation");
+    s.pressure_error = get("pressure_error");
+    s.front_error = get("front_error");
+    s.front_error_mm = get("front_error_mm");
+    s.mean_dt = get("mean_dt").unwrap_or(0.0);
+    s.wall_s = get("wall_s").unwrap_or(0.0);
+    s
+}
+
+/// Estimated particle-steps of a run: particles times `end_time / (CFL h / c)` (the time
+/// step's upper bound, so a lower bound on the steps).
+fn estimate(spec: &RunSpec) -> Result<(usize, f64)> {
+    let setup = crate::cases::build(&spec.config)?;
+    let steps = spec.config.numerics.end_time / setup.sim.dt_cap();
+    let steps = if spec.config.numerics.max_steps > 0 {
+        steps.min(spec.config.numerics.max_steps as f64)
+    } else {
+        steps
+    };
+    Ok((setup.sim.particles.len(), steps))
+}
+
+/// Runs (or with `dry_run`, lists) the study in `path`.
+pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
+    let text = fs::read_to_string(path)
+        .map_err(|e| input_error!("{}: cannot read the study: {e}", path.display()))?;
+    let study = parse(path, &text)?;
+    let mut runs = expand(&study, &text)?;
+    if let Some(steps) = options.max_steps {
+        for r in &mut runs {
+            r.config.numerics.max_steps = steps;
+            r.run_id = r.config.run_id();
+        }
+    }
+    let out = options
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
+    let columns = varied_paths(&study);
+    let header = summary_header(&columns);
+
+    if options.dry_run {
+        println!(
+            "{} runs of study `{}` ({}):",
+            runs.len(),
+            study.file.name.get_ref(),
+            path.display()
+        );
+        let mut total = 0.0;
+        for r in &runs {
+            let (particles, steps) = estimate(r)?;
+            total += particles as f64 * steps;
+            println!(
+                "  {:>4} {} {:>7} particles ~{:>9.0} steps  {}",
+                r.index + 1,
+                r.run_id,
+                particles,
+                steps,
+                describe(&r.varied)
+            );
+        }
+        println!(
+            "estimated {:.3e} particle-steps, about {:.0} s on one core at 3e6 particle-steps/s",
+            total,
+            total / 3e6
+        );
+        return Ok(Outcome {
+            out,
+            total: runs.len(),
+            resumed: 0,
+            rows: Vec::new(),
+            header,
+        });
+    }
+
+    fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+    let _lock = Lock::take(&out)?;
+    let fp = fingerprint(&study, &runs);
+    let fp_path = out.join(".study-fingerprint");
+    match fs::read_to_string(&fp_path) {
+        Ok(old) if old.trim() != fp => {
+            return Err(input_error!(
+                "{}: this folder holds the results of a different definition of study `{}` (its runs differ); choose another --out or remove the folder",
+                out.display(),
+                study.file.name.get_ref()
+            ))
+        }
+        Ok(_) => {}
+        Err(_) => {
+            if out.join("runs.csv").exists() {
+                return Err(input_error!(
+                    "{}: holds a runs.csv of unknown origin; choose another --out",
+                    out.display()
+                ));
+            }
+            write_text_atomic(&fp_path, &format!("{fp}\n"))?;
+        }
+    }
+    write_text_atomic(
+        &out.join("study.toml"),
+        &format!(
+            "# The study as run by pidsph {} ({} runs).\n{text}",
+            env!("CARGO_PKG_VERSION"),
+            runs.len()
+        ),
+    )?;
+
+    let table_path = out.join("runs.csv");
+    let existing = read_existing(&table_path, &header)?;
+    let done: HashSet<&str> = existing.keys().map(String::as_str).collect();
+    let pending: Vec<&RunSpec> = runs
+        .iter()
+        .filter(|r| !done.contains(r.run_id.as_str()))
+        .collect();
+    let resumed = runs.len() - pending.len();
+    let mut file = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&table_path)
+        .map_err(|e| Error::io(&table_path, e))?;
+    if existing.is_empty() && file.metadata().map(|m| m.len()).unwrap_or(0) == 0 {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(&header)
+            .map_err(|e| Error::csv(&table_path, e))?;
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::io(&table_path, e.into_error()))?;
+        file.write_all(&bytes)
+            .and_then(|_| file.sync_data())
+            .map_err(|e| Error::io(&table_path, e))?;
+    }
+    let table = Mutex::new(file);
+    let total = runs.len();
+    if !options.quiet {
+        eprintln!(
+            "study `{}`: {total} runs, {resumed} already done, into {}",
+            study.file.name.get_ref(),
+            out.display()
+        );
+    }
+    let reporter = Reporter::new(total, resumed, options.quiet);
+
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = options.threads {
+            b = b.num_threads(n);
+        }
+        b.build()
+            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
+    };
+    let results: Vec<Result<(usize, Vec<String>)>> = pool.install(|| {
+        pending
+            .par_iter()
+            .with_max_len(1)
+            .map(|spec| {
+                let dir = out.join("runs").join(&spec.run_id);
+                let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
+                let report = |t: f64| line.update(t);
+                let outcome = catch_unwind(AssertUnwindSafe(|| {
+                    run(&spec.config, Some(&dir), Some(&report))
+                }));
+                let scores = match outcome {
+                    Ok(Ok(s)) => s,
+                    Ok(Err(e)) => failed(&e.to_string()),
+                    Err(payload) => failed(&panic_message(payload.as_ref())),
+                };
+                let cells = cells_of(spec, &scores);
+                let mut w = csv::Writer::from_writer(Vec::new());
+                w.write_record(&cells)
+                    .map_err(|e| Error::csv(&table_path, e))?;
+                let bytes = w
+                    .into_inner()
+                    .map_err(|e| Error::io(&table_path, e.into_error()))?;
+                {
+                    let mut f = table.lock().unwrap_or_else(|p| p.into_inner());
+                    f.write_all(&bytes)
+                        .and_then(|_| f.sync_data())
+                        .map_err(|e| Error::io(&table_path, e))?;
+                }
+                line.finish(&format!(
+                    "{} {} ({:.1} s) {}",
+                    spec.run_id,
+                    scores.status.as_str(),
+                    scores.wall_s,
+                    describe(&spec.varied)
+                ));
+                Ok((spec.index, cells))
+            })
+            .collect()
+    });
+    let mut by_id: BTreeMap<String, Vec<String>> = existing;
+    for r in results {
+        let (index, cells) = r?;
+        by_id.insert(runs[index].run_id.clone(), cells);
+    }
+    // The finished table in study order (rows were appended in completion order).
+    let mut rows = Vec::with_capacity(runs.len());
+    for spec in &runs {
+        if let Some(cells) = by_id.get(&spec.run_id) {
+            let scores = scores_from_cells(&header, cells);
+            rows.push(Row {
+                index: spec.index,
+                run_id: spec.run_id.clone(),
+                cells: cells.clone(),
+                objective: study.scoring.objective(&scores),
+            });
+        }
+    }
+    let ordered: Vec<Vec<String>> = rows.iter().map(|r| r.cells.clone()).collect();
+    {
+        let _guard = table.lock().unwrap_or_else(|p| p.into_inner());
+        write_csv_atomic(&table_path, &header, &ordered)?;
+    }
+    Ok(Outcome {
+        out,
+        total,
+        resumed,
+        rows,
+        header,
+    })
+}
+
+fn failed(message: &str) -> Scores {
+    let mut s = Scores::empty();
+    s.status = Status::Failed;
+    s.status_reason = message.replace(['\n', '\r'], " ");
+    s
+}
+
+/// The rows ranked by objective, best first; runs without one last, in study order.
+pub fn ranked(rows: &[Row]) -> Vec<&Row> {
+    let mut v: Vec<&Row> = rows.iter().collect();
+    v.sort_by(|a, b| match (a.objective, b.objective) {
+        (Some(x), Some(y)) => x.total_cmp(&y).then(a.index.cmp(&b.index)),
+        (Some(_), None) => std::cmp::Ordering::Less,
+        (None, Some(_)) => std::cmp::Ordering::Greater,
+        (None, None) => a.index.cmp(&b.index),
+    });
+    v
+}

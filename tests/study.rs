@@ -1,0 +1,394 @@
+//! Studies: malformed files are refused before any run, results do not depend on the thread
+//! count, a killed study resumes to the table an uninterrupted one writes, folders are guarded.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+fn pidsph(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .args(args)
+        .output()
+        .expect("the binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A small study: `n_ki` x 2 coarse hydrostatic runs of a fraction of a second each.
+fn small_study(dir: &Path, n_ki: usize, end_time: f64) -> PathBuf {
+    let path = dir.join("small.toml");
+    std::fs::write(
+        &path,
+        format!(
+            r#"name = "small"
+description = "test"
+case = "hydrostatic"
+
+[base]
+"case.dp" = 0.04
+"case.width" = 0.4
+"numerics.end_time" = {end_time}
+
+[[axes]]
+path = "eos.ki_factor"
+linear = {{ min = 0.5, max = 3.0, count = {n_ki} }}
+
+[[axes]]
+path = "eos.kd_factor"
+values = [0.5, 1.0]
+"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+/// The table without the `wall_s` column, which alone may differ between identical runs.
+fn table_without_wall(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join("runs.csv")).unwrap();
+    let mut rows: Vec<Vec<String>> = text
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect())
+        .collect();
+    let wall = rows[0].iter().position(|c| c == "wall_s").unwrap();
+    for r in &mut rows {
+        r.remove(wall);
+    }
+    rows
+}
+
+#[test]
+fn the_runs_table_has_the_contract_layout() {
+    let dir = scratch("study-layout");
+    let study = small_study(&dir, 2, 0.05);
+    let out = dir.join("out");
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("best runs"), "{stdout}");
+    let text = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = text.lines();
+    // Snapshot of the layout: run_id, the varied parameters in file order, then the scores.
+    assert_eq!(
+        lines.next().unwrap(),
+        "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,density_error_mean,\
+density_error_max,mean_density_offset,div_rms,density_oscillation,pressure_error,front_error,\
+front_error_mm,particles,steps,mean_dt,sim_time,wall_s"
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 4);
+    // Study order: the first axis outermost.
+    let values: Vec<(&str, &str)> = rows.iter().map(|r| (r[1], r[2])).collect();
+    assert_eq!(
+        values,
+        [
+            ("0.5", "0.5"),
+            ("0.5", "1.0"),
+            ("3.0", "0.5"),
+            ("3.0", "1.0")
+        ]
+    );
+    for r in &rows {
+        assert_eq!(r[0].len(), 16, "run_id is 16 hex digits");
+        assert_eq!(r[3], "ok");
+        assert!(out.join("runs").join(r[0]).join("summary.csv").exists());
+        assert!(out.join("runs").join(r[0]).join("timeseries.csv").exists());
+    }
+    assert!(out.join("study.toml").exists());
+    assert!(!out.join(".lock").exists(), "the lock is released");
+}
+
+#[test]
+fn the_table_does_not_depend_on_the_thread_count() {
+    let dir = scratch("study-threads");
+    let study = small_study(&dir, 3, 0.3);
+    let mut tables = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.join(format!("out{threads}"));
+        let (code, _, stderr) = pidsph(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{stderr}");
+        tables.push(table_without_wall(&out));
+    }
+    assert_eq!(tables[0], tables[1]);
+    assert_eq!(tables[0].len(), 7);
+}
+
+#[test]
+fn a_killed_study_resumes_to_the_uninterrupted_table() {
+    let dir = scratch("study-kill");
+    let study = small_study(&dir, 6, 1.5);
+    let reference = dir.join("reference");
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        reference.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let expected = table_without_wall(&reference);
+    assert_eq!(expected.len(), 13);
+
+    let out = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .args([
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "--quiet",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once some but not all runs are in the table.
+    let table = out.join("runs.csv");
+    let start = std::time::Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(&table)
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if rows >= 4 || start.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let partial = std::fs::read_to_string(&table).unwrap().lines().count() - 1;
+    assert!((3..12).contains(&partial), "killed after {partial} rows");
+    // A torn last line, as a kill in the middle of a write leaves it.
+    let mut f = std::fs::OpenOptions::new()
+        .append(true)
+        .open(&table)
+        .unwrap();
+    std::io::Write::write_all(&mut f, b"0123456789abcdef,0.5,1.0,ok,,1.0").unwrap();
+    drop(f);
+
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains(&format!("({partial} resumed)")), "{stdout}");
+    assert_eq!(table_without_wall(&out), expected);
+}
+
+#[test]
+fn a_folder_is_guarded_against_other_studies_and_other_processes() {
+    let dir = scratch("study-guard");
+    let study = small_study(&dir, 2, 0.05);
+    let out = dir.join("out");
+    let out_s = out.to_str().unwrap();
+    assert_eq!(
+        pidsph(&["run", study.to_str().unwrap(), "--out", out_s, "--quiet"]).0,
+        0
+    );
+    // The same folder for a changed definition is refused.
+    let other = small_study(&scratch("study-guard-other"), 3, 0.05);
+    let (code, _, stderr) = pidsph(&["run", other.to_str().unwrap(), "--out", out_s, "--quiet"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("different definition"), "{stderr}");
+    // A live process holding the lock (this test's own pid) keeps others out.
+    std::fs::write(out.join(".lock"), format!("{}\n", std::process::id())).unwrap();
+    let (code, _, stderr) = pidsph(&["run", study.to_str().unwrap(), "--out", out_s, "--quiet"]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("another pidsph"), "{stderr}");
+    // A stale lock (no such process) is taken over.
+    std::fs::write(out.join(".lock"), "999999999\n").unwrap();
+    assert_eq!(
+        pidsph(&["run", study.to_str().unwrap(), "--out", out_s, "--quiet"]).0,
+        0
+    );
+}
+
+#[test]
+fn dry_run_lists_runs_and_cost_without_running() {
+    let dir = scratch("study-dry");
+    let study = small_study(&dir, 2, 1.0);
+    let out = dir.join("out");
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--dry-run",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("4 runs"), "{stdout}");
+    assert!(stdout.contains("particle-steps"), "{stdout}");
+    assert!(!out.exists(), "a dry run writes nothing");
+}
+
+#[test]
+fn malformed_studies_exit_2_naming_the_problem() {
+    let dir = scratch("study-malformed");
+    let head = "name = \"bad\"\ndescription = \"d\"\ncase = \"hydrostatic\"\n";
+    let axis = "[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n";
+    // (file body, words the message must contain)
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        ("name = \"bad\"\ndescription = \n".into(), vec!["bad.toml:2"]),
+        (format!("{head}{axis}bogus = 1\n"), vec!["bogus", "bad.toml:"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = []\n"), vec!["no values", "eos.ki_factor"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nlog = {{ min = -1.0, max = 2.0, count = 3 }}\n"), vec!["log", "min > 0"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nlinear = {{ min = 2.0, max = 1.0, count = 3 }}\n"), vec!["min < max"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nlinear = {{ min = 1.0, max = 2.0, count = 0 }}\n"), vec!["count >= 1"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factr\"\nvalues = [1.0]\n"), vec!["eos.ki_factr", "ki_factor", "bad.toml:4"]),
+        (format!("{head}[[axes]]\npath = \"eos.model\"\nvalues = [\"tait\", \"sph\"]\n"), vec!["eos.model", "sph", "tait"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [\"high\"]\n"), vec!["eos.ki_factor", "number"]),
+        ("name = \"bad\"\ndescription = \"d\"\ncase = \"tank\"\n[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n".into(), vec!["tank", "hydrostatic"]),
+        (format!("{head}[base]\n\"case.dp\" = -0.01\n{axis}"), vec!["case.dp", "> 0", "bad.toml:5"]),
+        (head.to_string(), vec!["varies nothing"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\nlinear = {{ min = 1.0, max = 2.0, count = 2 }}\n"), vec!["exactly one"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0, 2.0]\nzip = \"g\"\n[[axes]]\npath = \"eos.kd_factor\"\nvalues = [1.0]\nzip = \"g\"\n"), vec!["zip group", "equal lengths"]),
+        (format!("{head}{axis}[scoring]\nweights = {{ speed = 1.0 }}\n"), vec!["speed", "density_error_mean"]),
+        (format!("{head}[sample]\nmethod = \"sobol\"\ncount = 4\nseed = 1\nranges = []\n"), vec!["sobol", "latin-hypercube"]),
+        (format!("{head}[sample]\nmethod = \"random\"\ncount = 0\nseed = 1\nranges = [{{ path = \"eos.ki_factor\", min = 1.0, max = 2.0 }}]\n"), vec!["count"]),
+        (format!("{head}{axis}{axis}"), vec!["two axes", "eos.ki_factor"]),
+        ("name = \"has space\"\ndescription = \"d\"\n[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n".into(), vec!["name", "letters"]),
+        (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0, 1]\n"), vec!["same configuration"]),
+    ];
+    assert!(cases.len() >= 15);
+    for (k, (body, words)) in cases.iter().enumerate() {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, body).unwrap();
+        let out = dir.join(format!("out{k}"));
+        let (code, _, stderr) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "case {k}: exit {code}: {stderr}\n{body}");
+        assert!(!stderr.contains("panicked"), "case {k}: {stderr}");
+        for w in words {
+            assert!(
+                stderr.contains(w),
+                "case {k}: message lacks `{w}`: {stderr}\n{body}"
+            );
+        }
+        assert!(!out.exists(), "case {k}: a refused study wrote its folder");
+    }
+    // A missing file.
+    let (code, _, stderr) = pidsph(&["run", dir.join("nothing.toml").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(stderr.contains("nothing.toml"));
+}
+
+/// Smoke mode: every shipped study expands, validates and runs a few steps of each run.
+#[test]
+fn every_shipped_study_runs_in_smoke_mode() {
+    let dir = scratch("study-smoke");
+    let studies = Path::new(env!("CARGO_MANIFEST_DIR")).join("studies");
+    let mut count = 0;
+    for entry in std::fs::read_dir(&studies).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+            continue;
+        }
+        let out = dir.join(path.file_stem().unwrap());
+        let (code, stdout, stderr) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--max-steps",
+            "3",
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{}: {stderr}", path.display());
+        assert!(stdout.contains(" ok,"), "{}: {stdout}", path.display());
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("description"),
+            "{}: a shipped study says what it shows",
+            path.display()
+        );
+        count += 1;
+    }
+    assert!(count >= 3, "only {count} shipped studies");
+}
+
+/// Unstable and failed runs are results: recorded with their reason, the study goes on.
+#[test]
+fn unstable_and_failed_runs_are_recorded_and_do_not_stop_the_study() {
+    let dir = scratch("study-failures");
+    let path = dir.join("unstable.toml");
+    std::fs::write(
+        &path,
+        r#"name = "unstable"
+description = "Without K_d the integral term destabilises the column (K_i > K_d c^2 k^2)."
+case = "hydrostatic"
+[base]
+"case.dp" = 0.04
+"case.width" = 0.4
+"numerics.end_time" = 2.0
+"eos.model" = "pid"
+"eos.kd_factor" = 0.0
+"viscosity.model" = "none"
+[[axes]]
+path = "eos.ki_factor"
+values = [1.0, 3000.0]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert!(table.contains(",unstable,"), "{table}");
+    assert!(stdout.contains("unstable"), "{stdout}");
+
+    // A run whose folder cannot be written fails, with the message, and the study finishes.
+    let out = dir.join("blocked");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("runs"), "a file where the run folders go").unwrap();
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("2 failed"), "{stdout}");
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(table.matches(",failed,").count(), 2, "{table}");
+}
