@@ -132,6 +132,22 @@ fn momentum_and_mass_are_conserved() {
 
 /// Kinetic-energy peaks of an acoustic standing wave, one per period, over `periods` periods.
 fn standing_wave_peaks(integrator: Integrator, periods: usize) -> Vec<f64> {
+    let c = 10.0;
+    wave_peaks(
+        integrator,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        false,
+        periods,
+    )
+}
+
+/// The standing wave of [`standing_wave_peaks`] with any EOS, in a box 40 dp long.
+fn wave_peaks(
+    integrator: Integrator,
+    eos: Box<dyn EquationOfState>,
+    lagged_density_rate: bool,
+    periods: usize,
+) -> Vec<f64> {
     let (nx, ny, dp, c) = (40, 10, 0.01, 10.0);
     let length = nx as f64 * dp;
     let k = 2.0 * std::f64::consts::PI / length;
@@ -141,10 +157,11 @@ fn standing_wave_peaks(integrator: Integrator, periods: usize) -> Vec<f64> {
         dp,
         c,
         integrator,
-        Box::new(Tait::new(RHO0, c, 7.0)),
+        eos,
         Viscosity::None,
         |x, _, _| [amplitude * (k * x).sin(), 0.0],
     );
+    sim.params.lagged_density_rate = lagged_density_rate;
     // The SPH sound speed on this lattice is within a few percent of c; a peak per period of
     // `length / c` still samples each cycle of the kinetic energy (which has half that period).
     let period = length / c;
@@ -235,4 +252,35 @@ fn neighbour_list_never_misses_a_pair_inside_the_support() {
         }
     }
     assert!(sim.rebuilds > 10, "only {} rebuilds", sim.rebuilds);
+}
+
+/// A damped acoustic mode: the PID derivative term alone (K_i = 0) is a bulk viscosity whose
+/// linearised damping rate is `sigma = K_d k^2 / 2` (NOTES.md), so the kinetic-energy peaks fall
+/// as `exp(-2 sigma t)`. Both density-rate variants (the current evaluation's and the lagged
+/// one of the fused pass) must damp at that rate, never grow.
+#[test]
+fn pid_derivative_term_damps_an_acoustic_mode_at_the_linear_rate() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let kd = 0.05 * pid::default_kd(c, h);
+    let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
+    let sigma = kd * k * k / 2.0;
+    let periods = 20;
+    let period = 40.0 * dp / c;
+    let expected = (-2.0 * sigma * (periods - 1) as f64 * period).exp();
+    for lagged in [false, true] {
+        let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), 0.0, kd));
+        let peaks = wave_peaks(Integrator::Symplectic, eos, lagged, periods);
+        assert_eq!(peaks.len(), periods, "lagged={lagged}: blew up");
+        assert!(
+            peaks.windows(2).all(|w| w[1] <= w[0] * 1.001),
+            "lagged={lagged}: peaks grew: {peaks:?}"
+        );
+        let ratio = peaks[periods - 1] / peaks[0];
+        eprintln!("lagged={lagged}: decay {ratio:.4}, linear theory {expected:.4}");
+        assert!(
+            (ratio / expected - 1.0).abs() < 0.1,
+            "lagged={lagged}: kinetic energy fell to {ratio:.4} of its first peak, theory {expected:.4}"
+        );
+    }
 }

@@ -51,6 +51,19 @@ fn tait_offset_matches_the_linearised_analytic_value_and_pid_removes_it() {
     );
     // A settled column: the mean density no longer swings.
     assert!(pid.density_oscillation.unwrap() < 1e-4);
+
+    // The same with the derivative term on the current evaluation's drho/dt.
+    let current = hydrostatic(&[
+        Setting::new("eos.model", "pid"),
+        Setting::new("numerics.density_rate", "current"),
+    ]);
+    assert_eq!(current.status, Status::Ok, "{}", current.status_reason);
+    let offset = current.mean_density_offset.unwrap();
+    assert!(
+        offset.abs() <= 0.1 * tait_offset.abs(),
+        "current: {offset:e}"
+    );
+    assert!(current.pressure_error.unwrap() < 0.05);
 }
 
 /// A run is a pure function of its configuration: identical scores with 1 and 2 threads.

@@ -46,7 +46,7 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "numerics.density_rate",
         "-",
-        "drho/dt of the PID derivative term: current (density pass before the forces) or previous (last evaluation's, one fused pass: PID at Tait's cost)",
+        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
     ),
     doc("numerics.cfl", "-", "CFL number of the adaptive time step (eq. 12), in (0, 1]"),
     doc("numerics.end_time", "s", "simulated time"),

@@ -199,9 +199,11 @@ pub enum IntegratorName {
 
 pub const INTEGRATOR_NAMES: &[&str] = &["symplectic", "paper-verlet"];
 
-/// The density rate in the PID derivative term: of the same force evaluation (`current`, a
-/// density pass before the force pass) or of the previous one (`previous`, one fused pass, so
-/// PID costs what Tait costs, as the paper states).
+/// The density rate in the PID derivative term: of the previous force evaluation (`previous`,
+/// the default: half a step old in the symplectic scheme, one fused pass, so PID costs what
+/// Tait costs, as the paper states) or of the same evaluation (`current`: a density pass before
+/// the force pass, about 30% more per step). Both damp an acoustic mode at the linear rate
+/// `K_d k^2 / 2` (tested) and give the same hydrostatic and dam-break scores to a few percent.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum DensityRateName {
@@ -251,7 +253,7 @@ impl Config {
     pub fn defaults(case: &str) -> Result<Config> {
         let numerics = NumericsConfig {
             integrator: IntegratorName::Symplectic,
-            density_rate: DensityRateName::Current,
+            density_rate: DensityRateName::Previous,
             cfl: 0.2,
             end_time: 1.0,
             coefh: 1.0,
