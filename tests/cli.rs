@@ -1,26 +1,9 @@
 //! The command line: bad input exits with code 2 and a message naming the parameter, leaves no
 //! output behind; a good run writes the contract's files.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn pidsph(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_pidsph"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{fresh as scratch, pidsph};
 
 #[test]
 fn bad_input_exits_with_code_2_and_names_the_parameter() {

@@ -48,13 +48,14 @@ pub fn martin_moyce_front(a: f64, g: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Speed of sound of the case (m/s).
+/// Speed of sound of the case (m/s): `c_factor sqrt(g column_height)` unless given.
 pub fn sound_speed(case: &DambreakCase) -> f64 {
-    if case.sound_speed > 0.0 {
-        case.sound_speed
-    } else {
-        case.c_factor * (case.gravity * case.column_height).sqrt()
-    }
+    super::sound_speed(
+        case.sound_speed,
+        case.c_factor,
+        case.gravity,
+        case.column_height,
+    )
 }
 
 /// Builds the tank (inner region `[0, L] x [0, tank_height]`, walls of `wall_layers` rows

@@ -29,13 +29,9 @@ use crate::scores::Scores;
 use crate::sph::eos::Tait;
 use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
 
-/// Speed of sound of the case (m/s).
+/// Speed of sound of the case (m/s): `c_factor sqrt(g H)` unless given.
 pub fn sound_speed(case: &HydrostaticCase) -> f64 {
-    if case.sound_speed > 0.0 {
-        case.sound_speed
-    } else {
-        case.c_factor * (case.gravity * case.height).sqrt()
-    }
+    super::sound_speed(case.sound_speed, case.c_factor, case.gravity, case.height)
 }
 
 /// Builds the column: `round(W/dp)` by `round(H/dp)` fluid particles on a lattice offset by

@@ -52,6 +52,15 @@ pub fn build(config: &Config) -> Result<Setup> {
     }
 }
 
+/// The speed of sound (m/s): `absolute` when positive, else `c_factor sqrt(g height)`.
+pub fn sound_speed(absolute: f64, c_factor: f64, gravity: f64, height: f64) -> f64 {
+    if absolute > 0.0 {
+        absolute
+    } else {
+        c_factor * (gravity * height).sqrt()
+    }
+}
+
 /// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m).
 pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfState> {
     let e = &config.eos;

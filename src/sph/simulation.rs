@@ -323,34 +323,8 @@ impl Simulation {
         let p = &mut self.particles;
         // Predictor: half step with the forces at n.
         eos.advance_integrals(&mut p.integral, None, &p.rho, half);
-        (&mut p.rho[..], &p.drho[..], &p.fluid[..])
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(rho, drho, &fluid)| {
-                *rho += half * drho;
-                if !fluid {
-                    *rho = rho.max(rho0);
-                }
-            });
-        (
-            &mut p.x[..],
-            &mut p.y[..],
-            &mut p.vx[..],
-            &mut p.vy[..],
-            &p.ax[..],
-            &p.ay[..],
-            &p.fluid[..],
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
-                if fluid {
-                    *x += half * *vx;
-                    *y += half * *vy;
-                    *vx += half * ax;
-                    *vy += half * ay;
-                }
-            });
+        euler_density(p, half, rho0);
+        drift_kick(p, half, 0.0, half);
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
@@ -408,34 +382,8 @@ impl Simulation {
         let p = &mut self.particles;
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
         eos.advance_integrals(&mut p.integral, None, &p.rho, dt);
-        (&mut p.rho[..], &p.drho[..], &p.fluid[..])
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(rho, drho, &fluid)| {
-                *rho += dt * drho;
-                if !fluid {
-                    *rho = rho.max(rho0);
-                }
-            });
-        (
-            &mut p.x[..],
-            &mut p.y[..],
-            &mut p.vx[..],
-            &mut p.vy[..],
-            &p.ax[..],
-            &p.ay[..],
-            &p.fluid[..],
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
-                if fluid {
-                    *x += dt * *vx + 0.5 * dt * dt * ax;
-                    *y += dt * *vy + 0.5 * dt * dt * ay;
-                    *vx += dt * ax;
-                    *vy += dt * ay;
-                }
-            });
+        euler_density(p, dt, rho0);
+        drift_kick(p, dt, 0.5 * dt * dt, dt);
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
@@ -671,6 +619,43 @@ fn pack(packed: &mut Vec<Packed>, p: &Particles) {
             *k = Packed {
                 kin: [x, y, vx, vy],
                 aux: [1.0 / rho, 0.0, rho, 0.0],
+            }
+        });
+}
+
+/// Forward Euler on the density, `rho += dt drho/dt`, with wall densities kept at or above
+/// rho0 (the dynamic boundary condition's floor, as DualSPHysics).
+fn euler_density(p: &mut Particles, dt: f64, rho0: f64) {
+    (&mut p.rho[..], &p.drho[..], &p.fluid[..])
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(rho, drho, &fluid)| {
+            *rho += dt * drho;
+            if !fluid {
+                *rho = rho.max(rho0);
+            }
+        });
+}
+
+/// Moves fluid particles, `x += dt_x v + dt2_x a`, then `v += dt_v a` (walls stay put).
+fn drift_kick(p: &mut Particles, dt_x: f64, dt2_x: f64, dt_v: f64) {
+    (
+        &mut p.x[..],
+        &mut p.y[..],
+        &mut p.vx[..],
+        &mut p.vy[..],
+        &p.ax[..],
+        &p.ay[..],
+        &p.fluid[..],
+    )
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
+            if fluid {
+                *x += dt_x * *vx + dt2_x * ax;
+                *y += dt_x * *vy + dt2_x * ay;
+                *vx += dt_v * ax;
+                *vy += dt_v * ay;
             }
         });
 }
