@@ -382,6 +382,15 @@ fn run_study(
         quiet,
         max_steps,
     };
+    let text = std::fs::read_to_string(study)
+        .map_err(|e| input_error!("{}: cannot read the study: {e}", study.display()))?;
+    let parsed = pidsph::study::definition::parse(study, &text)?;
+    if parsed.file.optimise.is_some() {
+        return report_optimisation(
+            &pidsph::study::optimise::run_optimisation(&parsed, &text, &options)?,
+            dry_run,
+        );
+    }
     let outcome = run_study(study, &options)?;
     if dry_run {
         return Ok(());
@@ -423,5 +432,49 @@ fn run_study(
             values.join(" ")
         );
     }
+    Ok(())
+}
+
+fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> anyhow::Result<()> {
+    if dry_run {
+        return Ok(());
+    }
+    let best = &o.history[o.best];
+    let values = |v: &[f64]| {
+        o.parameters
+            .iter()
+            .zip(v)
+            .map(|(p, x)| format!("{p}={x:.4}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    println!(
+        "{} evaluations ({} runs from the table); best objective {:.4e} at evaluation {}: {}",
+        o.history.len(),
+        o.cached_runs,
+        best.objective,
+        o.best + 1,
+        values(&best.values)
+    );
+    match &o.baseline {
+        Some(b) => println!(
+            "base configuration ({}): objective {:.4e}; the optimum is {}",
+            values(&b.values),
+            b.objective,
+            if best.objective < b.objective {
+                format!(
+                    "{:.3} times lower",
+                    b.objective / best.objective.max(f64::MIN_POSITIVE)
+                )
+            } else {
+                "no better: the base values are as good as any found".to_string()
+            }
+        ),
+        None => println!("the base configuration's values lie outside the bounds"),
+    }
+    println!(
+        "wrote {} (history.csv, best.toml, runs.csv)",
+        o.out.display()
+    );
     Ok(())
 }

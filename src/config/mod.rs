@@ -229,6 +229,16 @@ pub struct OutputConfig {
     pub vtk_interval: f64,
 }
 
+/// FNV-1a hash of a text as 16 hex digits: stable across runs, platforms and versions.
+pub fn fnv_hex(text: &str) -> String {
+    let mut hash: u64 = 0xcbf29ce484222325;
+    for b in text.bytes() {
+        hash ^= b as u64;
+        hash = hash.wrapping_mul(0x100000001b3);
+    }
+    format!("{hash:016x}")
+}
+
 /// The path of a type error inside the `case` section. serde buffers the section to read its
 /// `name` tag, which loses the spans, so the section is read again as its concrete struct.
 fn case_error_path(table: &toml::Table) -> Option<String> {
@@ -399,12 +409,7 @@ impl Config {
     /// A stable identifier of the configuration: 16 hex digits of the FNV-1a hash of its
     /// canonical TOML text.
     pub fn run_id(&self) -> String {
-        let mut hash: u64 = 0xcbf29ce484222325;
-        for b in self.to_toml().bytes() {
-            hash ^= b as u64;
-            hash = hash.wrapping_mul(0x100000001b3);
-        }
-        format!("{hash:016x}")
+        fnv_hex(&self.to_toml())
     }
 
     /// Smoothing length `h = coefh sqrt(2) dp` (m).

@@ -59,6 +59,50 @@ pub struct StudyFile {
     pub sample: Option<Spanned<Sample>>,
     #[serde(default)]
     pub scoring: Option<Spanned<ScoringSpec>>,
+    /// An optimisation instead of axes and samples.
+    #[serde(default)]
+    pub optimise: Option<Spanned<Optimise>>,
+}
+
+/// An optimisation: argmin chooses the parameters, within bounds, to minimise the study's
+/// scoring (summed over `cases` with their weights).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Optimise {
+    pub solver: SolverName,
+    /// The parameters tuned, each with bounds and a scale (the same form as sample ranges).
+    pub parameters: Vec<SampleRange>,
+    /// Most objective evaluations.
+    pub max_evaluations: usize,
+    /// Most solver iterations (default: no limit but the evaluations).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_iterations: Option<u64>,
+    pub seed: u64,
+    /// Particle-swarm size (default 8).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub particles: Option<usize>,
+    /// Several cases in one objective; each adds its settings to the base.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cases: Vec<ObjectiveCase>,
+}
+
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SolverName {
+    NelderMead,
+    ParticleSwarm,
+}
+
+/// One case of a multi-case objective.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectiveCase {
+    /// A label for tables.
+    pub name: String,
+    pub weight: f64,
+    /// Settings added to the base, `"path" = value` (e.g. `"case.name" = "dambreak"`).
+    #[serde(default)]
+    pub settings: BTreeMap<String, toml::Value>,
 }
 
 /// One varied parameter.
@@ -208,9 +252,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             at(file.name.span().start)
         ));
     }
-    if file.axes.is_empty() && file.sample.is_none() {
+    if let Some(o) = &file.optimise {
+        let here = at(o.span().start);
+        if !file.axes.is_empty() || file.sample.is_some() {
+            return Err(input_error!(
+                "{here}: a study either optimises or sweeps: [optimise] goes without [[axes]] and [sample]"
+            ));
+        }
+        check_optimise(&here, o.get_ref())?;
+    } else if file.axes.is_empty() && file.sample.is_none() {
         return Err(input_error!(
-            "{}: the study varies nothing: give [[axes]] or [sample]",
+            "{}: the study varies nothing: give [[axes]], [sample] or [optimise]",
             path.display()
         ));
     }
@@ -340,6 +392,58 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
         file,
         scoring,
     })
+}
+
+fn check_optimise(here: &str, o: &Optimise) -> Result<()> {
+    if o.max_evaluations == 0 {
+        return Err(input_error!(
+            "{here}: optimise `max_evaluations` must be at least 1 (the evaluation budget)"
+        ));
+    }
+    if o.max_iterations == Some(0) {
+        return Err(input_error!(
+            "{here}: optimise `max_iterations` must be at least 1"
+        ));
+    }
+    if o.parameters.is_empty() {
+        return Err(input_error!(
+            "{here}: optimise needs at least one entry in `parameters`"
+        ));
+    }
+    if o.particles.is_some_and(|n| n < 2) {
+        return Err(input_error!(
+            "{here}: optimise `particles` must be at least 2"
+        ));
+    }
+    let mut seen = std::collections::BTreeSet::new();
+    for r in &o.parameters {
+        let log = r.scale == Scale::Log;
+        if !(r.min.is_finite() && r.max.is_finite() && r.min < r.max) || (log && r.min <= 0.0) {
+            return Err(input_error!(
+                "{here}: optimise bounds of `{}` from {} to {} are impossible: need min < max{}",
+                r.path,
+                r.min,
+                r.max,
+                if log { ", both > 0 on a log scale" } else { "" }
+            ));
+        }
+        if !seen.insert(r.path.as_str()) {
+            return Err(input_error!(
+                "{here}: parameter `{}` is tuned twice",
+                r.path
+            ));
+        }
+    }
+    for c in &o.cases {
+        if !(c.weight.is_finite() && c.weight > 0.0) {
+            return Err(input_error!(
+                "{here}: case `{}` has weight {}: must be > 0",
+                c.name,
+                c.weight
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn check_range(here: &str, path: &str, kind: &str, r: &Range) -> Result<()> {

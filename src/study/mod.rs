@@ -3,6 +3,7 @@
 
 pub mod definition;
 pub mod expand;
+pub mod optimise;
 pub mod orchestrate;
 pub mod progress;
 

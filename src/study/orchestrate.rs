@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use super::definition::{parse, Study};
 use super::expand::{describe, expand, varied_paths, RunSpec};
 use super::progress::Reporter;
+use crate::config::fnv_hex;
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::{write_csv_atomic, write_text_atomic};
@@ -60,10 +61,10 @@ pub struct Outcome {
 }
 
 /// Holds `.lock` in the study folder while alive.
-struct Lock(PathBuf);
+pub(crate) struct Lock(PathBuf);
 
 impl Lock {
-    fn take(dir: &Path) -> Result<Lock> {
+    pub(crate) fn take(dir: &Path) -> Result<Lock> {
         let path = dir.join(".lock");
         for _ in 0..2 {
             match OpenOptions::new().write(true).create_new(true).open(&path) {
@@ -112,17 +113,43 @@ fn fingerprint(study: &Study, runs: &[RunSpec]) -> String {
         text.push('|');
         text.push_str(&r.run_id);
     }
-    let mut hash: u64 = 0xcbf29ce484222325;
-    for b in text.bytes() {
-        hash ^= b as u64;
-        hash = hash.wrapping_mul(0x100000001b3);
+    fnv_hex(&text)
+}
+
+/// Creates (or reopens) a study folder: takes its lock, refuses a folder of another
+/// definition (`fingerprint`), and writes `study.toml`.
+pub(crate) fn prepare_folder(out: &Path, name: &str, fp: &str, study_text: &str) -> Result<Lock> {
+    fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let lock = Lock::take(out)?;
+    let fp_path = out.join(".study-fingerprint");
+    match fs::read_to_string(&fp_path) {
+        Ok(old) if old.trim() != fp => {
+            return Err(input_error!(
+                "{}: this folder holds the results of a different definition of study `{name}` (its runs differ); choose another --out or remove the folder",
+                out.display()
+            ))
+        }
+        Ok(_) => {}
+        Err(_) => {
+            if out.join("runs.csv").exists() {
+                return Err(input_error!(
+                    "{}: holds a runs.csv of unknown origin; choose another --out",
+                    out.display()
+                ));
+            }
+            write_text_atomic(&fp_path, &format!("{fp}\n"))?;
+        }
     }
-    format!("{hash:016x}")
+    write_text_atomic(&out.join("study.toml"), study_text)?;
+    Ok(lock)
 }
 
 /// Reads the rows of an existing `runs.csv`, dropping a torn last line (a killed process) by
 /// truncating the file to its last complete row. Refuses a table with another header.
-fn read_existing(path: &Path, header: &[String]) -> Result<BTreeMap<String, Vec<String>>> {
+pub(crate) fn read_existing(
+    path: &Path,
+    header: &[String],
+) -> Result<BTreeMap<String, Vec<String>>> {
     let mut rows = BTreeMap::new();
     let Ok(bytes) = fs::read(path) else {
         return Ok(rows);
@@ -168,8 +195,50 @@ fn read_existing(path: &Path, header: &[String]) -> Result<BTreeMap<String, Vec<
     Ok(rows)
 }
 
+/// Appends one CSV row to an open table and flushes it to disk.
+pub(crate) fn append_row(file: &Mutex<fs::File>, path: &Path, cells: &[String]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(cells).map_err(|e| Error::csv(path, e))?;
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::io(path, e.into_error()))?;
+    let mut f = file.lock().unwrap_or_else(|p| p.into_inner());
+    f.write_all(&bytes)
+        .and_then(|_| f.sync_data())
+        .map_err(|e| Error::io(path, e))
+}
+
+/// Opens `runs.csv` (or another table) for appending, writing the header into a new file.
+pub(crate) fn open_table(path: &Path, header: &[String]) -> Result<Mutex<fs::File>> {
+    let file = OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .map_err(|e| Error::io(path, e))?;
+    let empty = file.metadata().map(|m| m.len() == 0).unwrap_or(true);
+    let file = Mutex::new(file);
+    if empty {
+        append_row(&file, path, header)?;
+    }
+    Ok(file)
+}
+
+/// Runs one spec into `runs/<run_id>/`, catching panics and errors as `failed` runs.
+pub(crate) fn run_caught(
+    out: &Path,
+    spec: &RunSpec,
+    progress: Option<crate::run::Progress>,
+) -> Scores {
+    let dir = out.join("runs").join(&spec.run_id);
+    match catch_unwind(AssertUnwindSafe(|| run(&spec.config, Some(&dir), progress))) {
+        Ok(Ok(s)) => s,
+        Ok(Err(e)) => failed(&e.to_string()),
+        Err(payload) => failed(&panic_message(payload.as_ref())),
+    }
+}
+
 /// A panic's message.
-fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
+pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
     payload
         .downcast_ref::<&str>()
         .map(|s| s.to_string())
@@ -177,7 +246,7 @@ fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".to_string())
 }
 
-fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
+pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
     let values: Vec<String> = spec
         .varied
         .iter()
@@ -190,7 +259,7 @@ fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
 }
 
 /// Scores read back from a row (for ranking resumed runs).
-fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
+pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     let get = |name: &str| {
         header
             .iter()
@@ -288,31 +357,10 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
         });
     }
 
-    fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
-    let _lock = Lock::take(&out)?;
-    let fp = fingerprint(&study, &runs);
-    let fp_path = out.join(".study-fingerprint");
-    match fs::read_to_string(&fp_path) {
-        Ok(old) if old.trim() != fp => {
-            return Err(input_error!(
-                "{}: this folder holds the results of a different definition of study `{}` (its runs differ); choose another --out or remove the folder",
-                out.display(),
-                study.file.name.get_ref()
-            ))
-        }
-        Ok(_) => {}
-        Err(_) => {
-            if out.join("runs.csv").exists() {
-                return Err(input_error!(
-                    "{}: holds a runs.csv of unknown origin; choose another --out",
-                    out.display()
-                ));
-            }
-            write_text_atomic(&fp_path, &format!("{fp}\n"))?;
-        }
-    }
-    write_text_atomic(
-        &out.join("study.toml"),
+    let _lock = prepare_folder(
+        &out,
+        study.file.name.get_ref(),
+        &fingerprint(&study, &runs),
         &format!(
             "# The study as run by pidsph {} ({} runs).\n{text}",
             env!("CARGO_PKG_VERSION"),
@@ -328,23 +376,7 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
         .filter(|r| !done.contains(r.run_id.as_str()))
         .collect();
     let resumed = runs.len() - pending.len();
-    let mut file = OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&table_path)
-        .map_err(|e| Error::io(&table_path, e))?;
-    if existing.is_empty() && file.metadata().map(|m| m.len()).unwrap_or(0) == 0 {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(&header)
-            .map_err(|e| Error::csv(&table_path, e))?;
-        let bytes = w
-            .into_inner()
-            .map_err(|e| Error::io(&table_path, e.into_error()))?;
-        file.write_all(&bytes)
-            .and_then(|_| file.sync_data())
-            .map_err(|e| Error::io(&table_path, e))?;
-    }
-    let table = Mutex::new(file);
+    let table = open_table(&table_path, &header)?;
     let total = runs.len();
     if !options.quiet {
         eprintln!(
@@ -368,30 +400,11 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
             .par_iter()
             .with_max_len(1)
             .map(|spec| {
-                let dir = out.join("runs").join(&spec.run_id);
                 let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
                 let report = |t: f64| line.update(t);
-                let outcome = catch_unwind(AssertUnwindSafe(|| {
-                    run(&spec.config, Some(&dir), Some(&report))
-                }));
-                let scores = match outcome {
-                    Ok(Ok(s)) => s,
-                    Ok(Err(e)) => failed(&e.to_string()),
-                    Err(payload) => failed(&panic_message(payload.as_ref())),
-                };
+                let scores = run_caught(&out, spec, Some(&report));
                 let cells = cells_of(spec, &scores);
-                let mut w = csv::Writer::from_writer(Vec::new());
-                w.write_record(&cells)
-                    .map_err(|e| Error::csv(&table_path, e))?;
-                let bytes = w
-                    .into_inner()
-                    .map_err(|e| Error::io(&table_path, e.into_error()))?;
-                {
-                    let mut f = table.lock().unwrap_or_else(|p| p.into_inner());
-                    f.write_all(&bytes)
-                        .and_then(|_| f.sync_data())
-                        .map_err(|e| Error::io(&table_path, e))?;
-                }
+                append_row(&table, &table_path, &cells)?;
                 line.finish(&format!(
                     "{} {} ({:.1} s) {}",
                     spec.run_id,
@@ -435,7 +448,7 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
     })
 }
 
-fn failed(message: &str) -> Scores {
+pub(crate) fn failed(message: &str) -> Scores {
     let mut s = Scores::empty();
     s.status = Status::Failed;
     s.status_reason = message.replace(['\n', '\r'], " ");

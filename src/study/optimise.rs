@@ -1,0 +1,594 @@
+//! Optimisation studies: argmin (Nelder-Mead or particle swarm) chooses the parameters that
+//! minimise the study's scoring, summed over one or several cases with their weights.
+//!
+//! - The solver works in the unit cube; each coordinate is clamped to [0, 1] and mapped to its
+//!   parameter's bounds (linearly or logarithmically), so no run is ever outside the bounds.
+//! - Every run is cached by `run_id` in the study's `runs.csv`: no configuration runs twice, and
+//!   an optimisation killed part-way, run again, replays its solver (same seed) through the cache
+//!   to where it stopped and goes on: the same history, the same result.
+//! - Particle swarm evaluates each generation in parallel; Nelder-Mead asks for one point at a
+//!   time, so the cases of a multi-case objective run in parallel instead.
+//! - Output: `runs.csv` and `runs/<run_id>/` as for sweeps, `history.csv` (every evaluation in
+//!   order), `best.toml` (the best parameters, with the `simulate --set` command line).
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
+
+use argmin::core::{CostFunction, Executor};
+use argmin::solver::neldermead::NelderMead;
+use argmin::solver::particleswarm::ParticleSwarm;
+use rand::SeedableRng;
+use rayon::prelude::*;
+
+use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, UnstableRank};
+use super::expand::{base_settings, RunSpec};
+use super::orchestrate::{
+    append_row, cells_of, open_table, prepare_folder, read_existing, run_caught, scores_from_cells,
+    Options,
+};
+use crate::config::{fnv_hex, Config, Setting};
+use crate::error::{Error, Result};
+use crate::input_error;
+use crate::output::write_text_atomic;
+use crate::run::summary_header;
+
+/// The objective of a run that did not finish `ok` when the scoring sets no penalty.
+pub const UNSTABLE_OBJECTIVE: f64 = 1e3;
+
+/// One objective evaluation.
+#[derive(Debug, Clone)]
+pub struct Evaluation {
+    /// Parameter values, in the order of `optimise.parameters`.
+    pub values: Vec<f64>,
+    pub objective: f64,
+    /// The run of each case.
+    pub run_ids: Vec<String>,
+}
+
+/// What an optimisation did.
+#[derive(Debug, Clone)]
+pub struct Outcome {
+    pub out: PathBuf,
+    pub parameters: Vec<String>,
+    pub history: Vec<Evaluation>,
+    /// Index into `history` of the best evaluation.
+    pub best: usize,
+    /// The objective at the base configuration's values of the parameters (for PID gains: the
+    /// paper's), when they lie within the bounds.
+    pub baseline: Option<Evaluation>,
+    /// Runs taken from the table instead of run.
+    pub cached_runs: usize,
+}
+
+/// The value of a parameter at unit coordinate `u` (clamped to [0, 1]), within its bounds
+/// even where `exp(ln(...))` rounds past them.
+pub fn to_value(range: &SampleRange, u: f64) -> f64 {
+    let u = if u.is_nan() { 0.5 } else { u.clamp(0.0, 1.0) };
+    let v = match range.scale {
+        Scale::Linear => range.min + u * (range.max - range.min),
+        Scale::Log => (range.min.ln() + u * (range.max.ln() - range.min.ln())).exp(),
+    };
+    v.clamp(range.min, range.max)
+}
+
+/// The unit coordinate of a value.
+pub fn to_unit(range: &SampleRange, v: f64) -> f64 {
+    match range.scale {
+        Scale::Linear => (v - range.min) / (range.max - range.min),
+        Scale::Log => (v.ln() - range.min.ln()) / (range.max.ln() - range.min.ln()),
+    }
+}
+
+struct Case {
+    name: String,
+    weight: f64,
+    settings: Vec<Setting>,
+}
+
+/// The argmin problem: parameters in the unit cube to the weighted objective.
+struct Problem<'a> {
+    study: &'a Study,
+    spec: &'a Optimise,
+    cases: Vec<Case>,
+    out: PathBuf,
+    header: Vec<String>,
+    table_path: PathBuf,
+    table: Mutex<std::fs::File>,
+    cache: Mutex<BTreeMap<String, Vec<String>>>,
+    history: Mutex<Vec<Evaluation>>,
+    history_path: PathBuf,
+    history_table: Mutex<std::fs::File>,
+    exhausted: AtomicBool,
+    cached_runs: Mutex<usize>,
+    quiet: bool,
+}
+
+/// The runs of one evaluation: each case at the parameter `values`.
+fn case_specs(
+    study: &Study,
+    spec: &Optimise,
+    cases: &[Case],
+    values: &[f64],
+) -> Result<Vec<RunSpec>> {
+    let base = base_settings(study);
+    cases
+        .iter()
+        .enumerate()
+        .map(|(k, case)| {
+            let mut settings = base.clone();
+            settings.extend(case.settings.iter().cloned());
+            let varied: Vec<Setting> = spec
+                .parameters
+                .iter()
+                .zip(values)
+                .map(|(r, &v)| Setting::new(r.path.clone(), v))
+                .collect();
+            settings.extend(varied.iter().cloned());
+            let config = Config::resolve("hydrostatic", &settings).map_err(|e| {
+                input_error!(
+                    "{}: optimise case `{}` at {}: {e}",
+                    study.path.display(),
+                    case.name,
+                    super::expand::describe(&varied)
+                )
+            })?;
+            let run_id = config.run_id();
+            let mut varied = varied;
+            if cases.len() > 1 {
+                varied.push(Setting::new("objective_case", case.name.clone()));
+            }
+            Ok(RunSpec {
+                index: k,
+                varied,
+                config,
+                run_id,
+            })
+        })
+        .collect()
+}
+
+impl Problem<'_> {
+    fn specs(&self, values: &[f64]) -> Result<Vec<RunSpec>> {
+        case_specs(self.study, self.spec, &self.cases, values)
+    }
+
+    /// The objective of each parameter set (unit coordinates), evaluating the new runs in
+    /// parallel and recording the evaluations in order. Stops at the evaluation budget.
+    fn evaluate(&self, points: &[Vec<f64>]) -> Result<Vec<f64>> {
+        let done = lock(&self.history).len();
+        let room = self.spec.max_evaluations.saturating_sub(done);
+        let take = points.len().min(room);
+        if take < points.len() {
+            self.exhausted.store(true, Ordering::SeqCst);
+        }
+        let values: Vec<Vec<f64>> = points[..take]
+            .iter()
+            .map(|u| {
+                self.spec
+                    .parameters
+                    .iter()
+                    .zip(u)
+                    .map(|(r, &x)| to_value(r, x))
+                    .collect()
+            })
+            .collect();
+        let specs: Vec<Vec<RunSpec>> = values
+            .iter()
+            .map(|v| self.specs(v))
+            .collect::<Result<_>>()?;
+        // Every run not in the table yet, once.
+        let mut pending: Vec<&RunSpec> = Vec::new();
+        {
+            let cache = lock(&self.cache);
+            let mut seen = std::collections::HashSet::new();
+            for s in specs.iter().flatten() {
+                if cache.contains_key(&s.run_id) {
+                    *lock(&self.cached_runs) += 1;
+                } else if seen.insert(s.run_id.clone()) {
+                    pending.push(s);
+                }
+            }
+        }
+        pending
+            .par_iter()
+            .with_max_len(1)
+            .map(|spec| {
+                let scores = run_caught(&self.out, spec, None);
+                let cells = cells_of(spec, &scores);
+                append_row(&self.table, &self.table_path, &cells)?;
+                lock(&self.cache).insert(spec.run_id.clone(), cells);
+                Ok(())
+            })
+            .collect::<Result<Vec<()>>>()?;
+        let mut objectives = Vec::with_capacity(take);
+        for (v, case_specs) in values.into_iter().zip(&specs) {
+            let mut total = 0.0;
+            for (case, spec) in self.cases.iter().zip(case_specs) {
+                let cells = lock(&self.cache)
+                    .get(&spec.run_id)
+                    .cloned()
+                    .unwrap_or_default();
+                let scores = scores_from_cells(&self.header, &cells);
+                let objective = self.study.scoring.objective(&scores).unwrap_or(
+                    match self.study.scoring.unstable {
+                        UnstableRank::Penalty(p) => p,
+                        UnstableRank::Last => UNSTABLE_OBJECTIVE,
+                    },
+                );
+                total += case.weight * objective;
+            }
+            let eval = Evaluation {
+                values: v,
+                objective: total,
+                run_ids: case_specs.iter().map(|s| s.run_id.clone()).collect(),
+            };
+            let mut history = lock(&self.history);
+            let best = history
+                .iter()
+                .map(|e| e.objective)
+                .fold(f64::INFINITY, f64::min)
+                .min(total);
+            let mut row = vec![(history.len() + 1).to_string()];
+            row.extend(eval.values.iter().map(|x| format!("{x:e}")));
+            row.push(format!("{total:e}"));
+            row.push(format!("{best:e}"));
+            row.push(eval.run_ids.join(" "));
+            append_row(&self.history_table, &self.history_path, &row)?;
+            if !self.quiet {
+                eprintln!(
+                    "[{}/{}] objective {total:.4e}, best {best:.4e}",
+                    history.len() + 1,
+                    self.spec.max_evaluations
+                );
+            }
+            history.push(eval);
+            objectives.push(total);
+        }
+        if take < points.len() {
+            return Err(input_error!("evaluation budget reached"));
+        }
+        Ok(objectives)
+    }
+}
+
+fn to_argmin(e: Error) -> argmin::core::Error {
+    argmin::core::Error::msg(e.to_string())
+}
+
+/// The problem as argmin sees it (borrowed, so its cache and history outlive the solver).
+struct Objective<'p, 'a>(&'p Problem<'a>);
+
+impl CostFunction for Objective<'_, '_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+
+    fn cost(&self, u: &Vec<f64>) -> std::result::Result<f64, argmin::core::Error> {
+        self.0
+            .evaluate(std::slice::from_ref(u))
+            .map(|v| v[0])
+            .map_err(to_argmin)
+    }
+
+    fn bulk_cost<P>(&self, params: &[P]) -> std::result::Result<Vec<f64>, argmin::core::Error>
+    where
+        P: std::borrow::Borrow<Vec<f64>> + argmin::core::SyncAlias,
+    {
+        let points: Vec<Vec<f64>> = params.iter().map(|p| p.borrow().clone()).collect();
+        self.0.evaluate(&points).map_err(to_argmin)
+    }
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
+
+/// The base configuration's value of each parameter path, when numeric.
+fn base_values(study: &Study, spec: &Optimise) -> Option<Vec<f64>> {
+    let config = Config::resolve("hydrostatic", &base_settings(study)).ok()?;
+    let table = crate::config::leaf_paths(&config.to_table());
+    spec.parameters
+        .iter()
+        .map(|r| {
+            table
+                .iter()
+                .find(|(p, _)| *p == r.path)
+                .and_then(|(_, v)| v.as_float().or(v.as_integer().map(|i| i as f64)))
+        })
+        .collect()
+}
+
+/// Runs the optimisation of `study` (whose text is `text`).
+pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<Outcome> {
+    let spec = study
+        .file
+        .optimise
+        .as_ref()
+        .map(|o| o.get_ref().clone())
+        .ok_or_else(|| input_error!("{}: no [optimise] section", study.path.display()))?;
+    let out = options
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
+    let cases: Vec<Case> = if spec.cases.is_empty() {
+        vec![Case {
+            name: "base".into(),
+            weight: 1.0,
+            settings: Vec::new(),
+        }]
+    } else {
+        spec.cases
+            .iter()
+            .map(|c| Case {
+                name: c.name.clone(),
+                weight: c.weight,
+                settings: c
+                    .settings
+                    .iter()
+                    .map(|(p, v)| Setting::new(p.clone(), v.clone()))
+                    .collect(),
+            })
+            .collect()
+    };
+    let parameters: Vec<String> = spec.parameters.iter().map(|r| r.path.clone()).collect();
+    let mut columns = parameters.clone();
+    if cases.len() > 1 {
+        columns.push("objective_case".into());
+    }
+    let header = summary_header(&columns);
+    // The definition, canonical: what must match for a folder to be resumed.
+    let definition = format!(
+        "{}|{:?}|{:?}|{}",
+        study.file.name.get_ref(),
+        base_settings(study),
+        study.scoring,
+        toml::to_string(&spec).unwrap_or_default()
+    );
+    // Every case must resolve at both corners of the box before anything runs.
+    for corner in [0.0, 1.0] {
+        let values: Vec<f64> = spec
+            .parameters
+            .iter()
+            .map(|r| to_value(r, corner))
+            .collect();
+        case_specs(study, &spec, &cases, &values)?;
+    }
+    if spec.solver == SolverName::NelderMead && spec.max_evaluations <= spec.parameters.len() {
+        return Err(input_error!(
+            "{}: Nelder-Mead needs max_evaluations > {} (its first simplex has one point more than there are parameters)",
+            study.path.display(),
+            spec.parameters.len()
+        ));
+    }
+    if options.dry_run {
+        println!(
+            "optimisation `{}`: {:?}, at most {} evaluations of {} case(s), parameters {}",
+            study.file.name.get_ref(),
+            spec.solver,
+            spec.max_evaluations,
+            cases.len(),
+            parameters.join(", ")
+        );
+        return Ok(Outcome {
+            out,
+            parameters,
+            history: Vec::new(),
+            best: 0,
+            baseline: None,
+            cached_runs: 0,
+        });
+    }
+    let _lock = prepare_folder(
+        &out,
+        study.file.name.get_ref(),
+        &fnv_hex(&definition),
+        &format!(
+            "# The optimisation as run by pidsph {}.\n{text}",
+            env!("CARGO_PKG_VERSION")
+        ),
+    )?;
+    let table_path = out.join("runs.csv");
+    let cache = read_existing(&table_path, &header)?;
+    let table = open_table(&table_path, &header)?;
+    // The history is replayed from the start on every invocation (cached runs make that free).
+    let history_path = out.join("history.csv");
+    let _ = std::fs::remove_file(&history_path);
+    let mut history_header = vec!["evaluation".to_string()];
+    history_header.extend(parameters.iter().cloned());
+    history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
+    let history_table = open_table(&history_path, &history_header)?;
+    let problem = Problem {
+        study,
+        spec: &spec,
+        cases,
+        out: out.clone(),
+        header,
+        table_path,
+        table,
+        cache: Mutex::new(cache),
+        history: Mutex::new(Vec::new()),
+        history_path,
+        history_table,
+        exhausted: AtomicBool::new(false),
+        cached_runs: Mutex::new(0),
+        quiet: options.quiet,
+    };
+    let d = spec.parameters.len();
+    let start: Vec<f64> = base_values(study, &spec)
+        .map(|v| {
+            v.iter()
+                .zip(&spec.parameters)
+                .map(|(&x, r)| to_unit(r, x).clamp(0.0, 1.0))
+                .collect()
+        })
+        .unwrap_or_else(|| vec![0.5; d]);
+    let max_iters = spec.max_iterations.unwrap_or(u64::MAX);
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = options.threads {
+            b = b.num_threads(n);
+        }
+        b.build()
+            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
+    };
+    let solve = || -> std::result::Result<(), argmin::core::Error> {
+        match spec.solver {
+            SolverName::NelderMead => {
+                // A simplex around the start, a quarter of the box along each axis.
+                let mut simplex = vec![start.clone()];
+                for k in 0..d {
+                    let mut v = start.clone();
+                    v[k] = if v[k] + 0.25 <= 1.0 {
+                        v[k] + 0.25
+                    } else {
+                        v[k] - 0.25
+                    };
+                    simplex.push(v);
+                }
+                let solver = NelderMead::new(simplex).with_sd_tolerance(1e-6)?;
+                Executor::new(Objective(&problem), solver)
+                    .configure(|s| s.max_iters(max_iters))
+                    .run()
+                    .map(|_| ())
+            }
+            SolverName::ParticleSwarm => {
+                let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(spec.seed);
+                let solver =
+                    ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), spec.particles.unwrap_or(8))
+                        .with_rng_generator(rng);
+                Executor::new(Objective(&problem), solver)
+                    .configure(|s| s.max_iters(max_iters))
+                    .run()
+                    .map(|_| ())
+            }
+        }
+    };
+    // argmin unwraps some cost errors (Nelder-Mead's first simplex): a panic is an error too.
+    let result = pool.install(|| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve)).unwrap_or_else(|p| {
+            Err(argmin::core::Error::msg(super::orchestrate::panic_message(
+                p.as_ref(),
+            )))
+        })
+    });
+    if let Err(e) = result {
+        if !problem.exhausted.load(Ordering::SeqCst) {
+            return Err(input_error!(
+                "{}: the solver stopped: {e}",
+                study.path.display()
+            ));
+        }
+    }
+    // The base configuration's parameters, for comparison (cached when already evaluated).
+    let baseline = base_values(study, &spec).filter(|v| {
+        v.iter()
+            .zip(&spec.parameters)
+            .all(|(&x, r)| x >= r.min && x <= r.max)
+    });
+    let baseline = match baseline {
+        Some(v) => {
+            let specs = problem.specs(&v)?;
+            let mut total = 0.0;
+            for (case, s) in problem.cases.iter().zip(&specs) {
+                let cached = lock(&problem.cache).get(&s.run_id).cloned();
+                let cells = match cached {
+                    Some(c) => c,
+                    None => {
+                        let scores = run_caught(&problem.out, s, None);
+                        let cells = cells_of(s, &scores);
+                        append_row(&problem.table, &problem.table_path, &cells)?;
+                        cells
+                    }
+                };
+                let scores = scores_from_cells(&problem.header, &cells);
+                total += case.weight
+                    * study
+                        .scoring
+                        .objective(&scores)
+                        .unwrap_or(UNSTABLE_OBJECTIVE);
+            }
+            Some(Evaluation {
+                values: v,
+                objective: total,
+                run_ids: specs.iter().map(|s| s.run_id.clone()).collect(),
+            })
+        }
+        None => None,
+    };
+    let history = problem
+        .history
+        .into_inner()
+        .unwrap_or_else(|p| p.into_inner());
+    let best = history
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)))
+        .map(|(k, _)| k)
+        .ok_or_else(|| input_error!("{}: no evaluation was made", study.path.display()))?;
+    write_best(&out, study, &problem.cases, &spec, &history[best])?;
+    Ok(Outcome {
+        out,
+        parameters,
+        history,
+        best,
+        baseline,
+        cached_runs: problem.cached_runs.into_inner().unwrap_or(0),
+    })
+}
+
+/// `best.toml`: the best parameters as `"path" = value`, with the command line per case.
+fn write_best(
+    out: &Path,
+    study: &Study,
+    cases: &[Case],
+    spec: &Optimise,
+    best: &Evaluation,
+) -> Result<()> {
+    let mut text = format!(
+        "# Best of the optimisation `{}` ({:?}): objective {:e}.\n",
+        study.file.name.get_ref(),
+        spec.solver,
+        best.objective
+    );
+    let sets: Vec<String> = spec
+        .parameters
+        .iter()
+        .zip(&best.values)
+        .map(|(r, v)| format!("--set {}={v}", r.path))
+        .collect();
+    let base: Vec<String> = base_settings(study)
+        .iter()
+        .filter(|s| s.path != "case.name")
+        .map(|s| format!("--set '{}={}'", s.path, s.value))
+        .collect();
+    for (case, run_id) in cases.iter().zip(&best.run_ids) {
+        let case_name = base_settings(study)
+            .iter()
+            .chain(&case.settings)
+            .rev()
+            .find(|s| s.path == "case.name")
+            .and_then(|s| s.value.as_str().map(String::from))
+            .unwrap_or_else(|| "hydrostatic".into());
+        let extra: Vec<String> = case
+            .settings
+            .iter()
+            .filter(|s| s.path != "case.name")
+            .map(|s| format!("--set '{}={}'", s.path, s.value))
+            .collect();
+        text.push_str(&format!(
+            "# case {} (run {run_id}): pidsph simulate {case_name} {} {} {}\n",
+            case.name,
+            base.join(" "),
+            extra.join(" "),
+            sets.join(" ")
+        ));
+    }
+    for (r, v) in spec.parameters.iter().zip(&best.values) {
+        text.push_str(&format!("\"{}\" = {v:?}\n", r.path));
+    }
+    write_text_atomic(&out.join("best.toml"), &text).map_err(|e| match e {
+        Error::Io { .. } => e,
+        other => other,
+    })
+}

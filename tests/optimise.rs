@@ -1,0 +1,196 @@
+//! Optimisation studies: bounds respected, evaluations cached, kill-and-resume reproduces the
+//! uninterrupted history, bad definitions refused.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+mod common;
+
+use common::pidsph;
+
+fn study(dir: &Path, solver: &str, budget: usize) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join(format!("{solver}.toml"));
+    std::fs::write(
+        &path,
+        format!(
+            r#"name = "opt-{solver}"
+description = "test"
+case = "hydrostatic"
+[base]
+"eos.model" = "pid"
+"case.dp" = 0.04
+"case.width" = 0.4
+"numerics.end_time" = 1.5
+[optimise]
+solver = "{solver}"
+max_evaluations = {budget}
+particles = 4
+seed = 3
+parameters = [
+    {{ path = "eos.ki_factor", min = 0.1, max = 10.0, scale = "log" }},
+    {{ path = "eos.kd_factor", min = 0.5, max = 2.0, scale = "linear" }},
+]
+[scoring]
+weights = {{ abs_mean_density_offset = 1.0, density_oscillation = 1.0 }}
+"#
+        ),
+    )
+    .unwrap();
+    path
+}
+
+fn history(out: &Path) -> Vec<Vec<String>> {
+    std::fs::read_to_string(out.join("history.csv"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split(',').map(String::from).collect())
+        .collect()
+}
+
+#[test]
+fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
+    for solver in ["nelder-mead", "particle-swarm"] {
+        let dir = common::fresh(&format!("opt-bounds-{solver}"));
+        let path = study(&dir, solver, 10);
+        let out = dir.join("out");
+        let (code, stdout, stderr) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0, "{solver}: {stderr}");
+        assert!(
+            stdout.contains("10 evaluations (0 runs from the table)"),
+            "{solver}: {stdout}"
+        );
+        assert!(stdout.contains("base configuration"), "{stdout}");
+        let h = history(&out);
+        assert_eq!(h[0][..3], ["evaluation", "eos.ki_factor", "eos.kd_factor"]);
+        assert_eq!(h.len(), 11);
+        let mut best = f64::INFINITY;
+        for row in &h[1..] {
+            let ki: f64 = row[1].parse().unwrap();
+            let kd: f64 = row[2].parse().unwrap();
+            assert!(
+                (0.1..=10.0).contains(&ki) && (0.5..=2.0).contains(&kd),
+                "{solver}: {row:?}"
+            );
+            let objective: f64 = row[3].parse().unwrap();
+            best = best.min(objective);
+            assert_eq!(row[4].parse::<f64>().unwrap(), best, "best_so_far");
+        }
+        let best_toml = std::fs::read_to_string(out.join("best.toml")).unwrap();
+        assert!(
+            best_toml.contains("pidsph simulate hydrostatic")
+                && best_toml.contains("\"eos.ki_factor\" = ")
+        );
+        // The same study again: every evaluation from the table, the same history.
+        let (code, stdout, _) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ]);
+        assert_eq!(code, 0);
+        assert!(!stdout.contains("(0 runs from the table)"), "{stdout}");
+        assert_eq!(history(&out), h);
+    }
+}
+
+#[test]
+fn a_killed_optimisation_resumes_to_the_same_history_and_best() {
+    let dir = common::fresh("opt-kill");
+    let path = study(&dir, "particle-swarm", 16);
+    let reference = dir.join("reference");
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        reference.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let out = dir.join("killed");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .args([
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    loop {
+        let rows = std::fs::read_to_string(out.join("runs.csv"))
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if rows >= 6 || start.elapsed().as_secs() > 120 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "2",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    // The history has no timing column: equal to the letter.
+    assert_eq!(history(&out), history(&reference));
+    assert_eq!(
+        std::fs::read_to_string(out.join("best.toml")).unwrap(),
+        std::fs::read_to_string(reference.join("best.toml")).unwrap()
+    );
+}
+
+#[test]
+fn bad_optimisations_exit_2_naming_the_problem() {
+    let dir = common::fresh("opt-bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let head =
+        "name = \"bad\"\ndescription = \"d\"\ncase = \"hydrostatic\"\n[optimise]\nseed = 1\n";
+    let range =
+        "parameters = [{ path = \"eos.ki_factor\", min = 0.1, max = 10.0, scale = \"log\" }]\n";
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nparameters = [{{ path = \"eos.ki_factor\", min = 10.0, max = 0.1 }}]\n"), vec!["eos.ki_factor", "min < max"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nparameters = [{{ path = \"eos.ki_factor\", min = 0.0, max = 1.0, scale = \"log\" }}]\n"), vec!["log scale"]),
+        (format!("{head}solver = \"gradient-descent\"\nmax_evaluations = 5\n{range}"), vec!["gradient-descent", "nelder-mead", "particle-swarm"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 0\n{range}"), vec!["max_evaluations", "budget"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nparameters = [{{ path = \"eos.kx\", min = 0.1, max = 1.0 }}]\n"), vec!["eos.kx", "ki_factor"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[[axes]]\npath = \"eos.kd_factor\"\nvalues = [1.0]\n"), vec!["either optimises or sweeps"]),
+    ];
+    for (k, (body, words)) in cases.iter().enumerate() {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, body).unwrap();
+        let out = dir.join(format!("out{k}"));
+        let (code, _, stderr) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "case {k}: {stderr}\n{body}");
+        for w in words {
+            assert!(stderr.contains(w), "case {k}: lacks `{w}`: {stderr}");
+        }
+        assert!(!out.exists(), "case {k} wrote its folder");
+    }
+}
