@@ -67,26 +67,48 @@ impl Particles {
         self.rho.push(rho);
     }
 
-    /// Reorders every field so that new index `k` holds old particle `order[k]`.
+    /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
+    /// in two parallel groups.
     pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
         debug_assert_eq!(order.len(), self.len());
-        for field in [
-            &mut self.x,
-            &mut self.y,
-            &mut self.vx,
-            &mut self.vy,
-            &mut self.ax,
-            &mut self.ay,
-            &mut self.rho,
-            &mut self.drho,
-            &mut self.div,
-            &mut self.p,
-            &mut self.integral,
-        ] {
-            permute_into(field, order, &mut scratch.f64s);
-        }
-        permute_into(&mut self.id, order, &mut scratch.u32s);
-        permute_into(&mut self.fluid, order, &mut scratch.bools);
+        let PermuteScratch {
+            f64s,
+            f64s_b,
+            u32s,
+            bools,
+        } = scratch;
+        let (kinematics, rest) = (
+            [
+                &mut self.x,
+                &mut self.y,
+                &mut self.vx,
+                &mut self.vy,
+                &mut self.ax,
+                &mut self.ay,
+            ],
+            [
+                &mut self.rho,
+                &mut self.drho,
+                &mut self.div,
+                &mut self.p,
+                &mut self.integral,
+            ],
+        );
+        let (id, fluid) = (&mut self.id, &mut self.fluid);
+        rayon::join(
+            || {
+                for field in kinematics {
+                    permute_into(field, order, f64s);
+                }
+            },
+            || {
+                for field in rest {
+                    permute_into(field, order, f64s_b);
+                }
+                permute_into(id, order, u32s);
+                permute_into(fluid, order, bools);
+            },
+        );
     }
 }
 
@@ -94,6 +116,7 @@ impl Particles {
 #[derive(Debug, Clone, Default)]
 pub struct PermuteScratch {
     f64s: Vec<f64>,
+    f64s_b: Vec<f64>,
     u32s: Vec<u32>,
     bools: Vec<bool>,
 }

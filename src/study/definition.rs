@@ -179,7 +179,16 @@ pub struct ScoringSpec {
     /// every run), when given.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_fraction: Option<f64>,
+    /// Upper bounds on score columns (e.g. `density_error_mean = 1e-3`). A run that exceeds
+    /// one gets the objective `CONSTRAINT_PENALTY (1 + sum of relative excesses)`: it ranks
+    /// after every run that keeps the bounds, and an optimiser still sees the way back.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub constraints: BTreeMap<String, f64>,
 }
+
+/// The objective of a run that breaks a constraint, before its excess is added: far above any
+/// objective of a run that keeps them.
+pub const CONSTRAINT_PENALTY: f64 = 1e20;
 
 /// Where runs that did not finish `ok` rank.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
@@ -204,6 +213,7 @@ pub const RANKABLE: &[&str] = &[
     "front_error",
     "front_error_mm",
     "mean_dt",
+    "cost_per_sim_second",
     "wall_s",
 ];
 
@@ -359,6 +369,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                     RANKABLE.join(", ")
                 ));
             }
+            for (column, limit) in &spec.constraints {
+                if !RANKABLE.contains(&column.as_str()) {
+                    return Err(input_error!(
+                        "{here}: cannot constrain `{column}`; valid: {}",
+                        RANKABLE.join(", ")
+                    ));
+                }
+                if !limit.is_finite() {
+                    return Err(input_error!("{here}: bound of `{column}` must be a number"));
+                }
+            }
             for (column, w) in &spec.weights {
                 if !RANKABLE.contains(&column.as_str()) {
                     return Err(input_error!(
@@ -385,6 +406,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             weights: BTreeMap::from([("density_error_mean".to_string(), 1.0)]),
             unstable: UnstableRank::Last,
             window_fraction: None,
+            constraints: BTreeMap::new(),
         },
     };
     Ok(Study {
@@ -486,24 +508,42 @@ impl ScoringSpec {
                 UnstableRank::Last => None,
             };
         }
+        let mut excess = 0.0;
+        for (column, limit) in &self.constraints {
+            let v = column_value(scores, column)?;
+            if v > *limit {
+                excess += (v - limit) / limit.abs().max(f64::MIN_POSITIVE);
+            }
+        }
+        if excess > 0.0 {
+            return Some(CONSTRAINT_PENALTY * (1.0 + excess));
+        }
         let mut total = 0.0;
         for (column, w) in &self.weights {
-            let v = match column.as_str() {
-                "density_error_mean" => scores.density_error_mean,
-                "density_error_max" => scores.density_error_max,
-                "mean_density_offset" => scores.mean_density_offset,
-                "abs_mean_density_offset" => scores.mean_density_offset.map(f64::abs),
-                "div_rms" => scores.div_rms,
-                "density_oscillation" => scores.density_oscillation,
-                "pressure_error" => scores.pressure_error,
-                "front_error" => scores.front_error,
-                "front_error_mm" => scores.front_error_mm,
-                "mean_dt" => Some(scores.mean_dt),
-                "wall_s" => Some(scores.wall_s),
-                _ => None,
-            }?;
-            total += w * v;
+            total += w * column_value(scores, column)?;
         }
         total.is_finite().then_some(total)
+    }
+}
+
+/// The value of a rankable column of a run's scores (`None`: not applicable or not reached).
+pub fn column_value(scores: &crate::scores::Scores, column: &str) -> Option<f64> {
+    match column {
+        "density_error_mean" => scores.density_error_mean,
+        "density_error_max" => scores.density_error_max,
+        "mean_density_offset" => scores.mean_density_offset,
+        "abs_mean_density_offset" => scores.mean_density_offset.map(f64::abs),
+        "div_rms" => scores.div_rms,
+        "density_oscillation" => scores.density_oscillation,
+        "pressure_error" => scores.pressure_error,
+        "front_error" => scores.front_error,
+        "front_error_mm" => scores.front_error_mm,
+        "mean_dt" => Some(scores.mean_dt),
+        // Particle-steps per simulated second: the cost, free of timing noise.
+        "cost_per_sim_second" => {
+            (scores.mean_dt > 0.0).then(|| scores.particles as f64 / scores.mean_dt)
+        }
+        "wall_s" => Some(scores.wall_s),
+        _ => None,
     }
 }

@@ -435,18 +435,21 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let solve = || -> std::result::Result<(), argmin::core::Error> {
         match spec.solver {
             SolverName::NelderMead => {
-                // A simplex around the start, a quarter of the box along each axis.
+                // A simplex around the start, half the box along each axis: a wide first
+                // look, as the objective of a PID study is rarely convex.
                 let mut simplex = vec![start.clone()];
                 for k in 0..d {
                     let mut v = start.clone();
-                    v[k] = if v[k] + 0.25 <= 1.0 {
-                        v[k] + 0.25
+                    v[k] = if v[k] + 0.5 <= 1.0 {
+                        v[k] + 0.5
                     } else {
-                        v[k] - 0.25
+                        v[k] - 0.5
                     };
                     simplex.push(v);
                 }
-                let solver = NelderMead::new(simplex).with_sd_tolerance(1e-6)?;
+                // No tolerance on the spread of the objective (its scale is the study's): the
+                // budget ends the search.
+                let solver = NelderMead::new(simplex).with_sd_tolerance(0.0)?;
                 Executor::new(Objective(&problem), solver)
                     .configure(|s| s.max_iters(max_iters))
                     .run()

@@ -287,6 +287,7 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     s.front_error = get("front_error");
     s.front_error_mm = get("front_error_mm");
     s.mean_dt = get("mean_dt").unwrap_or(0.0);
+    s.particles = get("particles").unwrap_or(0.0) as usize;
     s.wall_s = get("wall_s").unwrap_or(0.0);
     s
 }
