@@ -62,9 +62,16 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
             "--quiet",
         ]);
         assert_eq!(code, 0, "{solver}: {stderr}");
+        // A point the solver asks for again comes from the table, never runs twice.
+        let runs = std::fs::read_to_string(out.join("runs.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            - 1;
+        assert!(stdout.contains("10 evaluations ("), "{solver}: {stdout}");
         assert!(
-            stdout.contains("10 evaluations (0 runs from the table)"),
-            "{solver}: {stdout}"
+            runs <= 11,
+            "{solver}: {runs} runs for 10 evaluations and the baseline"
         );
         assert!(stdout.contains("base configuration"), "{stdout}");
         let h = history(&out);
@@ -96,7 +103,7 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
             "--quiet",
         ]);
         assert_eq!(code, 0);
-        assert!(!stdout.contains("(0 runs from the table)"), "{stdout}");
+        assert!(stdout.contains("(10 runs from the table)"), "{stdout}");
         assert_eq!(history(&out), h);
     }
 }

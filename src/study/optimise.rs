@@ -34,8 +34,9 @@ use crate::input_error;
 use crate::output::write_text_atomic;
 use crate::run::summary_header;
 
-/// The objective of a run that did not finish `ok` when the scoring sets no penalty.
-pub const UNSTABLE_OBJECTIVE: f64 = 1e3;
+/// The objective of a run that did not finish `ok` when the scoring sets no penalty: above
+/// every run that finished, even one that breaks a constraint.
+pub const UNSTABLE_OBJECTIVE: f64 = 10.0 * super::definition::CONSTRAINT_PENALTY;
 
 /// One objective evaluation.
 #[derive(Debug, Clone)]
@@ -103,14 +104,17 @@ struct Problem<'a> {
     exhausted: AtomicBool,
     cached_runs: Mutex<usize>,
     quiet: bool,
+    max_steps: Option<u64>,
 }
 
-/// The runs of one evaluation: each case at the parameter `values`.
+/// The runs of one evaluation: each case at the parameter `values` (each run stopped after
+/// `max_steps` steps in smoke mode).
 fn case_specs(
     study: &Study,
     spec: &Optimise,
     cases: &[Case],
     values: &[f64],
+    max_steps: Option<u64>,
 ) -> Result<Vec<RunSpec>> {
     let base = base_settings(study);
     cases
@@ -126,7 +130,7 @@ fn case_specs(
                 .map(|(r, &v)| Setting::new(r.path.clone(), v))
                 .collect();
             settings.extend(varied.iter().cloned());
-            let config = Config::resolve("hydrostatic", &settings).map_err(|e| {
+            let mut config = Config::resolve("hydrostatic", &settings).map_err(|e| {
                 input_error!(
                     "{}: optimise case `{}` at {}: {e}",
                     study.path.display(),
@@ -134,6 +138,9 @@ fn case_specs(
                     super::expand::describe(&varied)
                 )
             })?;
+            if let Some(steps) = max_steps {
+                config.numerics.max_steps = steps;
+            }
             let run_id = config.run_id();
             let mut varied = varied;
             if cases.len() > 1 {
@@ -151,7 +158,7 @@ fn case_specs(
 
 impl Problem<'_> {
     fn specs(&self, values: &[f64]) -> Result<Vec<RunSpec>> {
-        case_specs(self.study, self.spec, &self.cases, values)
+        case_specs(self.study, self.spec, &self.cases, values, self.max_steps)
     }
 
     /// The objective of each parameter set (unit coordinates), evaluating the new runs in
@@ -352,7 +359,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
             .iter()
             .map(|r| to_value(r, corner))
             .collect();
-        case_specs(study, &spec, &cases, &values)?;
+        case_specs(study, &spec, &cases, &values, options.max_steps)?;
     }
     if spec.solver == SolverName::NelderMead && spec.max_evaluations <= spec.parameters.len() {
         return Err(input_error!(
@@ -413,6 +420,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         exhausted: AtomicBool::new(false),
         cached_runs: Mutex::new(0),
         quiet: options.quiet,
+        max_steps: options.max_steps,
     };
     let d = spec.parameters.len();
     let start: Vec<f64> = base_values(study, &spec)
