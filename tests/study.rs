@@ -319,7 +319,9 @@ fn every_shipped_study_runs_in_smoke_mode() {
             "--quiet",
         ]);
         assert_eq!(code, 0, "{}: {stderr}", path.display());
-        assert!(stdout.contains(" ok,"), "{}: {stdout}", path.display());
+        // A sweep reports its ok runs, an optimisation its evaluations.
+        let reported = stdout.contains(" ok,") || stdout.contains(" evaluations (");
+        assert!(reported, "{}: {stdout}", path.display());
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(
             text.contains("description"),
