@@ -2,7 +2,6 @@
 //! uninterrupted history, bad definitions refused.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 mod common;
 
@@ -124,32 +123,21 @@ fn a_killed_optimisation_resumes_to_the_same_history_and_best() {
     ]);
     assert_eq!(code, 0, "{stderr}");
     let out = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pidsph"))
-        .args([
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--threads",
-            "1",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = std::time::Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(out.join("runs.csv"))
-            .map(|t| t.lines().count())
-            .unwrap_or(0);
-        if rows >= 6 || start.elapsed().as_secs() > 120 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    child.kill().unwrap();
-    child.wait().unwrap();
+    let args = [
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+        "--threads",
+        "1",
+    ];
+    let partial = common::kill_when_table_has(&args, &out.join("runs.csv"), 6);
+    assert!(
+        partial < 16,
+        "the kill came too late to test anything ({partial} runs)"
+    );
+    assert!(!out.join("best.toml").exists(), "killed before the end");
     let (code, _, stderr) = pidsph(&[
         "run",
         path.to_str().unwrap(),

@@ -2,7 +2,6 @@
 //! count, a killed study resumes to the table an uninterrupted one writes, folders are guarded.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
 
 mod common;
 
@@ -145,35 +144,18 @@ fn a_killed_study_resumes_to_the_uninterrupted_table() {
     assert_eq!(expected.len(), 13);
 
     let out = dir.join("killed");
-    let mut child = Command::new(env!("CARGO_BIN_EXE_pidsph"))
-        .args([
-            "run",
-            study.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            "1",
-            "--quiet",
-        ])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
     // Kill it once some but not all runs are in the table.
     let table = out.join("runs.csv");
-    let start = std::time::Instant::now();
-    loop {
-        let rows = std::fs::read_to_string(&table)
-            .map(|t| t.lines().count())
-            .unwrap_or(0);
-        if rows >= 4 || start.elapsed().as_secs() > 120 {
-            break;
-        }
-        std::thread::sleep(std::time::Duration::from_millis(20));
-    }
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    let partial = std::fs::read_to_string(&table).unwrap().lines().count() - 1;
+    let args = [
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--quiet",
+    ];
+    let partial = common::kill_when_table_has(&args, &table, 4);
     assert!((3..12).contains(&partial), "killed after {partial} rows");
     // A torn last line, as a kill in the middle of a write leaves it.
     let mut f = std::fs::OpenOptions::new()

@@ -1,7 +1,8 @@
 //! Helpers shared by the integration tests that run the binary.
+#![allow(dead_code)] // each test crate uses some of the helpers
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::process::{Command, Stdio};
 
 /// Runs `pidsph` with `args`: (exit code, stdout, stderr).
 pub fn pidsph(args: &[&str]) -> (i32, String, String) {
@@ -21,4 +22,27 @@ pub fn fresh(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
     let _ = std::fs::remove_dir_all(&dir);
     dir
+}
+
+/// Starts `pidsph` with `args`, waits until `table` has at least `lines` lines (header
+/// included), kills it with SIGKILL and returns the data rows left in the table.
+pub fn kill_when_table_has(args: &[&str], table: &Path, lines: usize) -> usize {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("the binary starts");
+    let count = || {
+        std::fs::read_to_string(table)
+            .map(|t| t.lines().count())
+            .unwrap_or(0)
+    };
+    let start = std::time::Instant::now();
+    while count() < lines && start.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().expect("SIGKILL");
+    child.wait().expect("the killed child is reaped");
+    count().saturating_sub(1)
 }
