@@ -74,19 +74,29 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
         );
         assert!(stdout.contains("base configuration"), "{stdout}");
         let h = history(&out);
-        assert_eq!(h[0][..3], ["evaluation", "eos.ki_factor", "eos.kd_factor"]);
+        assert_eq!(
+            h[0][..4],
+            ["evaluation", "iteration", "eos.ki_factor", "eos.kd_factor"]
+        );
+        let col = |name: &str| h[0].iter().position(|c| c == name).unwrap();
+        let (objective_col, best_col) = (col("objective"), col("best_so_far"));
+        assert!(
+            col("density_error_mean") > 3 && col("status") > 3,
+            "scores in the history"
+        );
         assert_eq!(h.len(), 11);
         let mut best = f64::INFINITY;
         for row in &h[1..] {
-            let ki: f64 = row[1].parse().unwrap();
-            let kd: f64 = row[2].parse().unwrap();
+            let ki: f64 = row[2].parse().unwrap();
+            let kd: f64 = row[3].parse().unwrap();
             assert!(
                 (0.1..=10.0).contains(&ki) && (0.5..=2.0).contains(&kd),
                 "{solver}: {row:?}"
             );
-            let objective: f64 = row[3].parse().unwrap();
+            let objective: f64 = row[objective_col].parse().unwrap();
             best = best.min(objective);
-            assert_eq!(row[4].parse::<f64>().unwrap(), best, "best_so_far");
+            assert_eq!(row[best_col].parse::<f64>().unwrap(), best, "best_so_far");
+            assert_eq!(row[col("status")], "ok");
         }
         let best_toml = std::fs::read_to_string(out.join("best.toml")).unwrap();
         assert!(

@@ -13,10 +13,11 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
 
-use argmin::core::{CostFunction, Executor};
+use argmin::core::observers::{Observe, ObserverMode};
+use argmin::core::{CostFunction, Executor, State, KV};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
@@ -28,6 +29,7 @@ use super::orchestrate::{
     append_row, cells_of, open_table, prepare_folder, read_existing, run_caught, scores_from_cells,
     Options,
 };
+use super::progress::Reporter;
 use crate::config::{fnv_hex, Config, Setting};
 use crate::error::{Error, Result};
 use crate::input_error;
@@ -103,8 +105,50 @@ struct Problem<'a> {
     history_table: Mutex<std::fs::File>,
     exhausted: AtomicBool,
     cached_runs: Mutex<usize>,
-    quiet: bool,
+    reporter: Reporter,
     max_steps: Option<u64>,
+    /// The solver iteration under way (0: the initial simplex or swarm), set by [`Iterations`].
+    iteration: Arc<AtomicU64>,
+}
+
+/// The parameter settings of an evaluation, for progress lines.
+fn specs_varied(values: &[f64], spec: &Optimise) -> Vec<Setting> {
+    spec.parameters
+        .iter()
+        .zip(values)
+        .map(|(r, &v)| Setting::new(r.path.clone(), v))
+        .collect()
+}
+
+/// The score columns of each case repeated in `history.csv` (the full rows are in `runs.csv`).
+const HISTORY_SCORES: &[&str] = &[
+    "status",
+    "density_error_mean",
+    "mean_density_offset",
+    "div_rms",
+    "density_oscillation",
+    "pressure_error",
+    "front_error",
+];
+
+/// An argmin observer that publishes the iteration under way to the cost function.
+struct Iterations(Arc<AtomicU64>);
+
+impl<I: State> Observe<I> for Iterations {
+    fn observe_init(
+        &mut self,
+        _: &str,
+        _: &I,
+        _: &KV,
+    ) -> std::result::Result<(), argmin::core::Error> {
+        self.0.store(1, Ordering::SeqCst);
+        Ok(())
+    }
+
+    fn observe_iter(&mut self, state: &I, _: &KV) -> std::result::Result<(), argmin::core::Error> {
+        self.0.store(state.get_iter() + 1, Ordering::SeqCst);
+        Ok(())
+    }
 }
 
 /// The runs of one evaluation: each case at the parameter `values` (each run stopped after
@@ -202,7 +246,12 @@ impl Problem<'_> {
             .par_iter()
             .with_max_len(1)
             .map(|spec| {
-                let scores = run_caught(&self.out, spec, None);
+                let line = self
+                    .reporter
+                    .start(&spec.run_id, spec.config.numerics.end_time);
+                let report = |t: f64| line.update(t);
+                let scores = run_caught(&self.out, spec, Some(&report));
+                line.close();
                 let cells = cells_of(spec, &scores);
                 append_row(&self.table, &self.table_path, &cells)?;
                 lock(&self.cache).insert(spec.run_id.clone(), cells);
@@ -212,11 +261,16 @@ impl Problem<'_> {
         let mut objectives = Vec::with_capacity(take);
         for (v, case_specs) in values.into_iter().zip(&specs) {
             let mut total = 0.0;
+            let mut case_scores: Vec<String> = Vec::new();
             for (case, spec) in self.cases.iter().zip(case_specs) {
                 let cells = lock(&self.cache)
                     .get(&spec.run_id)
                     .cloned()
                     .unwrap_or_default();
+                for column in HISTORY_SCORES {
+                    let k = self.header.iter().position(|h| h == column);
+                    case_scores.push(k.and_then(|k| cells.get(k)).cloned().unwrap_or_default());
+                }
                 let scores = scores_from_cells(&self.header, &cells);
                 let objective = self.study.scoring.objective(&scores).unwrap_or(
                     match self.study.scoring.unstable {
@@ -237,19 +291,23 @@ impl Problem<'_> {
                 .map(|e| e.objective)
                 .fold(f64::INFINITY, f64::min)
                 .min(total);
-            let mut row = vec![(history.len() + 1).to_string()];
+            let mut row = vec![
+                (history.len() + 1).to_string(),
+                self.iteration.load(Ordering::SeqCst).to_string(),
+            ];
             row.extend(eval.values.iter().map(|x| format!("{x:e}")));
+            row.extend(case_scores);
             row.push(format!("{total:e}"));
             row.push(format!("{best:e}"));
             row.push(eval.run_ids.join(" "));
             append_row(&self.history_table, &self.history_path, &row)?;
-            if !self.quiet {
-                eprintln!(
-                    "[{}/{}] objective {total:.4e}, best {best:.4e}",
-                    history.len() + 1,
-                    self.spec.max_evaluations
-                );
-            }
+            self.reporter.advance(
+                &format!(
+                    "objective {total:.4e}, best {best:.4e}  {}",
+                    super::expand::describe(&specs_varied(&eval.values, self.spec))
+                ),
+                &format!("best {best:.4e}"),
+            );
             history.push(eval);
             objectives.push(total);
         }
@@ -401,8 +459,16 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     // The history is replayed from the start on every invocation (cached runs make that free).
     let history_path = out.join("history.csv");
     let _ = std::fs::remove_file(&history_path);
-    let mut history_header = vec!["evaluation".to_string()];
+    let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
     history_header.extend(parameters.iter().cloned());
+    for case in &cases {
+        let prefix = if cases.len() > 1 {
+            format!("{}.", case.name)
+        } else {
+            String::new()
+        };
+        history_header.extend(HISTORY_SCORES.iter().map(|c| format!("{prefix}{c}")));
+    }
     history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
     let history_table = open_table(&history_path, &history_header)?;
     let problem = Problem {
@@ -419,8 +485,9 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         history_table,
         exhausted: AtomicBool::new(false),
         cached_runs: Mutex::new(0),
-        quiet: options.quiet,
+        reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
         max_steps: options.max_steps,
+        iteration: Arc::new(AtomicU64::new(0)),
     };
     let d = spec.parameters.len();
     let start: Vec<f64> = base_values(study, &spec)
@@ -460,6 +527,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
                 let solver = NelderMead::new(simplex).with_sd_tolerance(0.0)?;
                 Executor::new(Objective(&problem), solver)
                     .configure(|s| s.max_iters(max_iters))
+                    .add_observer(Iterations(problem.iteration.clone()), ObserverMode::Always)
                     .run()
                     .map(|_| ())
             }
@@ -470,6 +538,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
                         .with_rng_generator(rng);
                 Executor::new(Objective(&problem), solver)
                     .configure(|s| s.max_iters(max_iters))
+                    .add_observer(Iterations(problem.iteration.clone()), ObserverMode::Always)
                     .run()
                     .map(|_| ())
             }

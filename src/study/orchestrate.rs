@@ -386,7 +386,7 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
             out.display()
         );
     }
-    let reporter = Reporter::new(total, resumed, options.quiet);
+    let reporter = Reporter::new(total, resumed, "runs", options.quiet);
 
     let pool = {
         let mut b = rayon::ThreadPoolBuilder::new();

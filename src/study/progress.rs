@@ -41,17 +41,17 @@ pub struct RunLine<'a> {
 }
 
 impl Reporter {
-    /// `resumed` of the `total` runs are already done.
-    pub fn new(total: usize, resumed: usize, quiet: bool) -> Self {
+    /// `resumed` of the `total` units (`unit`: "runs", "evaluations") are already done.
+    pub fn new(total: usize, resumed: usize, unit: &str, quiet: bool) -> Self {
         let mode = if quiet {
             Mode::Quiet
         } else if std::io::stderr().is_terminal() {
             let multi = MultiProgress::with_draw_target(ProgressDrawTarget::stderr());
             let main = multi.add(ProgressBar::new(total as u64));
             main.set_style(
-                ProgressStyle::with_template(
-                    "{elapsed_precise} [{bar:30}] {pos}/{len} runs, eta {eta} {msg}",
-                )
+                ProgressStyle::with_template(&format!(
+                    "{{elapsed_precise}} [{{bar:30}}] {{pos}}/{{len}} {unit}, eta {{eta}} {{msg}}"
+                ))
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
             );
@@ -93,6 +93,22 @@ impl Reporter {
             end_time,
             bar,
         }
+    }
+
+    /// One more unit of work done that is not a run (an optimiser's evaluation): the main bar
+    /// advances, shows `status`, and `line` is printed.
+    pub fn advance(&self, line: &str, status: &str) {
+        let done = {
+            let mut d = lock(&self.done);
+            d.0 += 1;
+            d.1 += 1;
+            d.0
+        };
+        if let Mode::Bars { main, .. } = &self.mode {
+            main.inc(1);
+            main.set_message(status.to_string());
+        }
+        self.say(&format!("[{done}/{}] {line}", self.total));
     }
 
     /// Prints a line above the bars (or plainly).
@@ -143,6 +159,14 @@ impl RunLine<'_> {
                     flight.join(", ")
                 );
             }
+        }
+    }
+
+    /// The run has finished; its line goes without counting as a unit of the main bar.
+    pub fn close(self) {
+        lock(&self.reporter.in_flight).remove(&self.id);
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
         }
     }
 
