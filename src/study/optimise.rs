@@ -667,8 +667,5 @@ fn write_best(
     for (r, v) in spec.parameters.iter().zip(&best.values) {
         text.push_str(&format!("\"{}\" = {v:?}\n", r.path));
     }
-    write_text_atomic(&out.join("best.toml"), &text).map_err(|e| match e {
-        Error::Io { .. } => e,
-        other => other,
-    })
+    write_text_atomic(&out.join("best.toml"), &text)
 }
