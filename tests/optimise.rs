@@ -182,20 +182,5 @@ fn bad_optimisations_exit_2_naming_the_problem() {
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nparameters = [{{ path = \"eos.kx\", min = 0.1, max = 1.0 }}]\n"), vec!["eos.kx", "ki_factor"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[[axes]]\npath = \"eos.kd_factor\"\nvalues = [1.0]\n"), vec!["either optimises or sweeps"]),
     ];
-    for (k, (body, words)) in cases.iter().enumerate() {
-        let path = dir.join("bad.toml");
-        std::fs::write(&path, body).unwrap();
-        let out = dir.join(format!("out{k}"));
-        let (code, _, stderr) = pidsph(&[
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 2, "case {k}: {stderr}\n{body}");
-        for w in words {
-            assert!(stderr.contains(w), "case {k}: lacks `{w}`: {stderr}");
-        }
-        assert!(!out.exists(), "case {k} wrote its folder");
-    }
+    common::assert_studies_refused(&dir, &cases);
 }

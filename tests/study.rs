@@ -253,26 +253,7 @@ fn malformed_studies_exit_2_naming_the_problem() {
         (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0, 1]\n"), vec!["same configuration"]),
     ];
     assert!(cases.len() >= 15);
-    for (k, (body, words)) in cases.iter().enumerate() {
-        let path = dir.join("bad.toml");
-        std::fs::write(&path, body).unwrap();
-        let out = dir.join(format!("out{k}"));
-        let (code, _, stderr) = pidsph(&[
-            "run",
-            path.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(code, 2, "case {k}: exit {code}: {stderr}\n{body}");
-        assert!(!stderr.contains("panicked"), "case {k}: {stderr}");
-        for w in words {
-            assert!(
-                stderr.contains(w),
-                "case {k}: message lacks `{w}`: {stderr}\n{body}"
-            );
-        }
-        assert!(!out.exists(), "case {k}: a refused study wrote its folder");
-    }
+    common::assert_studies_refused(&dir, &cases);
     // A missing file.
     let (code, _, stderr) = pidsph(&["run", dir.join("nothing.toml").to_str().unwrap()]);
     assert_eq!(code, 2);

@@ -46,3 +46,29 @@ pub fn kill_when_table_has(args: &[&str], table: &Path, lines: usize) -> usize {
     child.wait().expect("the killed child is reaped");
     count().saturating_sub(1)
 }
+
+/// Writes each study body to `dir/bad.toml` and checks `pidsph run` refuses it: exit code 2, no
+/// panic, every one of its words in the message, no output folder written.
+pub fn assert_studies_refused(dir: &Path, cases: &[(String, Vec<&str>)]) {
+    std::fs::create_dir_all(dir).unwrap();
+    for (k, (body, words)) in cases.iter().enumerate() {
+        let path = dir.join("bad.toml");
+        std::fs::write(&path, body).unwrap();
+        let out = dir.join(format!("out{k}"));
+        let (code, _, stderr) = pidsph(&[
+            "run",
+            path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 2, "case {k}: exit {code}: {stderr}\n{body}");
+        assert!(!stderr.contains("panicked"), "case {k}: {stderr}");
+        for w in words {
+            assert!(
+                stderr.contains(w),
+                "case {k}: message lacks `{w}`: {stderr}\n{body}"
+            );
+        }
+        assert!(!out.exists(), "case {k}: a refused study wrote its folder");
+    }
+}
