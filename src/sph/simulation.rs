@@ -417,16 +417,25 @@ impl Simulation {
     fn save_state(&mut self, with_accel: bool) {
         let p = &self.particles;
         let s = &mut self.saved;
-        s.x.clone_from(&p.x);
-        s.y.clone_from(&p.y);
-        s.vx.clone_from(&p.vx);
-        s.vy.clone_from(&p.vy);
-        if with_accel {
-            s.ax.clone_from(&p.ax);
-            s.ay.clone_from(&p.ay);
-        }
-        s.rho.clone_from(&p.rho);
-        s.integral.clone_from(&p.integral);
+        // Two halves copied in parallel (the copies are memory-bound, one per core).
+        rayon::join(
+            || {
+                s.x.clone_from(&p.x);
+                s.y.clone_from(&p.y);
+                s.vx.clone_from(&p.vx);
+                if with_accel {
+                    s.ax.clone_from(&p.ax);
+                }
+            },
+            || {
+                s.vy.clone_from(&p.vy);
+                s.rho.clone_from(&p.rho);
+                s.integral.clone_from(&p.integral);
+                if with_accel {
+                    s.ay.clone_from(&p.ay);
+                }
+            },
+        );
     }
 
     fn fluid_max_accel(&self) -> f64 {
