@@ -371,7 +371,7 @@ fn run_study(
     quiet: bool,
     max_steps: Option<u64>,
 ) -> anyhow::Result<()> {
-    use pidsph::study::orchestrate::{ranked, run_study, Options};
+    use pidsph::study::orchestrate::{ranked, run_parsed, Options};
     if threads == Some(0) {
         return Err(input_error!("--threads must be at least 1").into());
     }
@@ -391,7 +391,7 @@ fn run_study(
             dry_run,
         );
     }
-    let outcome = run_study(study, &options)?;
+    let outcome = run_parsed(&parsed, &text, &options)?;
     if dry_run {
         return Ok(());
     }

@@ -310,7 +310,13 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
     let text = fs::read_to_string(path)
         .map_err(|e| input_error!("{}: cannot read the study: {e}", path.display()))?;
     let study = parse(path, &text)?;
-    let mut runs = expand(&study, &text)?;
+    run_parsed(&study, &text, options)
+}
+
+/// [`run_study`] for a study already read (`text`) and parsed.
+pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcome> {
+    let path = study.path.as_path();
+    let mut runs = expand(study, text)?;
     if let Some(steps) = options.max_steps {
         for r in &mut runs {
             r.config.numerics.max_steps = steps;
@@ -321,7 +327,7 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
-    let columns = varied_paths(&study);
+    let columns = varied_paths(study);
     let header = summary_header(&columns);
 
     if options.dry_run {
@@ -361,7 +367,7 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
-        &fingerprint(&study, &runs),
+        &fingerprint(study, &runs),
         &format!(
             "# The study as run by pidsph {} ({} runs).\n{text}",
             env!("CARGO_PKG_VERSION"),
