@@ -137,21 +137,51 @@ const CHUNK: usize = 1024;
 /// Cells along a side of a tile.
 const TILE: usize = 8;
 
-/// The order of the cells in memory: tiles of `TILE x TILE` cells, row-major within a tile and
-/// tiles row-major. Neighbouring rows of cells then lie close in memory even in a wide domain
-/// (plain row-major order put a whole row of cells between them and made the pair loops of an
-/// 8 m wide column 40% dearer per particle than those of a 0.5 m one, measured).
-#[derive(Debug, Clone, Copy)]
+/// The order of the cells in memory: tiles of `TILE x TILE` cells, row-major within a tile, and
+/// the tiles along a Z-order (Morton) curve. Cells that are neighbours in space then lie close in
+/// memory whatever the domain's shape: plain row-major cells put a whole row between vertical
+/// neighbours and made the pair loops of an 8 m wide column 40% dearer per particle than those of
+/// a 0.5 m one (measured); row-major tiles still left a row of tiles between them.
+#[derive(Debug, Clone, Default)]
 struct Tiling {
     tiles_x: usize,
     tiles_y: usize,
+    /// Position along the curve of the tile at row-major index `ty * tiles_x + tx`.
+    rank: Vec<u32>,
+    /// Row-major index of the tile at each position along the curve.
+    tile_at: Vec<u32>,
+}
+
+/// Interleaves the bits of `x` (even bits) and `y` (odd bits).
+fn morton(x: usize, y: usize) -> u64 {
+    let spread = |v: usize| {
+        let mut v = v as u64 & 0xffff_ffff;
+        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
+        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
+        (v | (v << 1)) & 0x5555_5555_5555_5555
+    };
+    spread(x) | (spread(y) << 1)
 }
 
 impl Tiling {
-    fn new(nx: usize, ny: usize) -> Self {
-        Self {
-            tiles_x: nx.div_ceil(TILE),
-            tiles_y: ny.div_ceil(TILE),
+    /// Makes the order for a grid of `nx` x `ny` cells, reusing `self` when the grid is unchanged.
+    fn update(&mut self, nx: usize, ny: usize) {
+        let (tiles_x, tiles_y) = (nx.div_ceil(TILE), ny.div_ceil(TILE));
+        if (tiles_x, tiles_y) == (self.tiles_x, self.tiles_y) && !self.rank.is_empty() {
+            return;
+        }
+        self.tiles_x = tiles_x;
+        self.tiles_y = tiles_y;
+        self.tile_at.clear();
+        self.tile_at.extend(0..(tiles_x * tiles_y) as u32);
+        self.tile_at
+            .sort_unstable_by_key(|&t| morton(t as usize % tiles_x, t as usize / tiles_x));
+        self.rank.clear();
+        self.rank.resize(self.tile_at.len(), 0);
+        for (position, &tile) in self.tile_at.iter().enumerate() {
+            self.rank[tile as usize] = position as u32;
         }
     }
 
@@ -162,12 +192,14 @@ impl Tiling {
 
     #[inline]
     fn key(&self, cx: usize, cy: usize) -> usize {
-        ((cy / TILE) * self.tiles_x + cx / TILE) * TILE * TILE + (cy % TILE) * TILE + cx % TILE
+        let tile = self.rank[(cy / TILE) * self.tiles_x + cx / TILE] as usize;
+        tile * TILE * TILE + (cy % TILE) * TILE + cx % TILE
     }
 
     #[inline]
     fn coords(&self, key: usize) -> (usize, usize) {
-        let (tile, local) = (key / (TILE * TILE), key % (TILE * TILE));
+        let (position, local) = (key / (TILE * TILE), key % (TILE * TILE));
+        let tile = self.tile_at[position] as usize;
         (
             (tile % self.tiles_x) * TILE + local % TILE,
             (tile / self.tiles_x) * TILE + local / TILE,
@@ -193,6 +225,8 @@ pub struct NeighbourList {
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     order: Vec<u32>,
+    sorted_cell_of: Vec<u32>,
+    tiling: Tiling,
     permute_scratch: PermuteScratch,
 }
 
@@ -242,16 +276,17 @@ impl NeighbourList {
         wrap_positions(&mut particles.y, periodicity.y);
         let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
         let gy = AxisCells::new(periodicity.y, &particles.y, self.cutoff);
-        let tiles = Tiling::new(gx.count, gy.count);
+        self.tiling.update(gx.count, gy.count);
+        let tiles = &self.tiling;
         let n_cells = tiles.keys();
         let n = particles.len();
 
         // Counting sort of particles by cell (cells in row-major order, rows along x).
         self.cell_of.clear();
-        self.cell_of.extend(
+        self.cell_of.par_extend(
             particles
                 .x
-                .iter()
+                .par_iter()
                 .zip(&particles.y)
                 .map(|(&x, &y)| tiles.key(gx.cell(x), gy.cell(y)) as u32),
         );
@@ -278,12 +313,11 @@ impl NeighbourList {
             self.cell_start[0] = 0;
         }
         particles.permute(&self.order, &mut self.permute_scratch);
-        // After sorting, particle k lies in the cell whose range contains k.
-        for (c, range) in self.cell_start.windows(2).enumerate() {
-            for k in range[0]..range[1] {
-                self.cell_of[k as usize] = c as u32;
-            }
-        }
+        let unsorted = &self.cell_of;
+        self.sorted_cell_of.clear();
+        self.sorted_cell_of
+            .par_extend(self.order.par_iter().map(|&i| unsorted[i as usize]));
+        std::mem::swap(&mut self.cell_of, &mut self.sorted_cell_of);
 
         let n_chunks = n.div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Chunk::default);
@@ -408,7 +442,8 @@ mod tests {
 
     #[test]
     fn tiling_is_a_bijection() {
-        let t = Tiling::new(19, 11);
+        let mut t = Tiling::default();
+        t.update(19, 11);
         let mut seen = std::collections::HashSet::new();
         for cy in 0..11 {
             for cx in 0..19 {
