@@ -26,6 +26,7 @@ pub mod output;
 pub mod run;
 pub mod scores;
 pub mod sph;
+pub mod stability;
 pub mod study;
 
 pub use error::{Error, Result};

@@ -2,7 +2,7 @@
 //! (0 success, 2 bad input, 1 anything else).
 
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
@@ -91,6 +91,31 @@ enum Command {
         #[arg(long, value_name = "STEPS")]
         max_steps: Option<u64>,
     },
+    /// Predict where the PID equation of state is linearly stable (docs/stability.md): for a
+    /// case, a map of the (K_i, K_d) plane written as CSV; for a study file, the prediction for
+    /// every run of the sweep, written next to its runs.csv.
+    Stability {
+        /// A case (hydrostatic, dambreak) or a study file (*.toml).
+        target: String,
+        /// Equation of state, for a case (shorthand for --set eos.model=NAME).
+        #[arg(long)]
+        eos: Option<String>,
+        /// Set a parameter of the case, `path=value`. Repeatable.
+        #[arg(long = "set", value_name = "PATH=VALUE")]
+        settings: Vec<String>,
+        /// Range of eos.ki_factor of the map, MIN:MAX (log-spaced).
+        #[arg(long, default_value = "0.01:100", value_name = "MIN:MAX")]
+        ki: String,
+        /// Range of eos.kd_factor of the map, MIN:MAX (log-spaced).
+        #[arg(long, default_value = "0.01:100", value_name = "MIN:MAX")]
+        kd: String,
+        /// Points per axis of the map.
+        #[arg(long, default_value_t = 41)]
+        points: usize,
+        /// Output folder (default results/stability-<case>, or the study's folder).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// List cases, equations of state, viscosity models and every parameter with its default.
     List {
         /// Only this case's parameters.
@@ -121,6 +146,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             quiet,
         } => simulate(&case, eos, &settings, out, threads, quiet),
         Command::List { case } => list(case.as_deref()),
+        Command::Stability {
+            target,
+            eos,
+            settings,
+            ki,
+            kd,
+            points,
+            out,
+        } => stability(&target, eos, &settings, (&ki, &kd), points, out),
         Command::Run {
             study,
             out,
@@ -151,6 +185,18 @@ fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     Ok(builder.build()?)
 }
 
+/// The configuration of `case` with `--eos` and `--set` applied.
+fn case_config(case: &str, eos: Option<String>, settings: &[String]) -> anyhow::Result<Config> {
+    let mut parsed: Vec<Setting> = Vec::new();
+    if let Some(name) = eos {
+        parsed.push(Setting::new("eos.model", name));
+    }
+    for s in settings {
+        parsed.push(parse_setting(s)?);
+    }
+    Ok(Config::resolve(case, &parsed)?)
+}
+
 fn simulate(
     case: &str,
     eos: Option<String>,
@@ -159,14 +205,7 @@ fn simulate(
     threads: Option<usize>,
     quiet: bool,
 ) -> anyhow::Result<()> {
-    let mut parsed: Vec<Setting> = Vec::new();
-    if let Some(name) = eos {
-        parsed.push(Setting::new("eos.model", name));
-    }
-    for s in settings {
-        parsed.push(parse_setting(s)?);
-    }
-    let config = Config::resolve(case, &parsed)?;
+    let config = case_config(case, eos, settings)?;
     let run_id = config.run_id();
     let out = out.unwrap_or_else(|| {
         PathBuf::from("results/simulate").join(format!("{}-{run_id}", config.case.name()))
@@ -187,9 +226,9 @@ fn simulate(
     if !quiet {
         let fmt = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "-".into());
         println!(
-            "{} with {:?} EOS: {} ({})",
+            "{} with {} EOS: {} ({})",
             config.case.name(),
-            config.eos.model,
+            config.eos.model.name(),
             scores.status.as_str(),
             if scores.status_reason.is_empty() {
                 format!("t = {:.3} s", scores.sim_time)
@@ -238,6 +277,96 @@ fn simulate(
         );
         println!("  wrote {}", out.display());
     }
+    Ok(())
+}
+
+/// `MIN:MAX`, both positive, for the option `--{name}`.
+fn parse_range(name: &str, text: &str) -> anyhow::Result<(f64, f64)> {
+    let parsed = text
+        .split_once(':')
+        .and_then(|(a, b)| Some((a.trim().parse::<f64>().ok()?, b.trim().parse::<f64>().ok()?)));
+    match parsed {
+        Some((lo, hi)) if lo > 0.0 && hi >= lo && hi.is_finite() => Ok((lo, hi)),
+        _ => Err(input_error!(
+            "--{name} {text}: expected MIN:MAX with 0 < MIN <= MAX, for example 0.01:100"
+        )
+        .into()),
+    }
+}
+
+fn stability(
+    target: &str,
+    eos: Option<String>,
+    settings: &[String],
+    (ki, kd): (&str, &str),
+    points: usize,
+    out: Option<PathBuf>,
+) -> anyhow::Result<()> {
+    use pidsph::stability::{map, predict, MAP_COLUMNS};
+    let ki = parse_range("ki", ki)?;
+    let kd = parse_range("kd", kd)?;
+    if points == 0 {
+        return Err(input_error!("--points must be at least 1").into());
+    }
+    if target.ends_with(".toml") {
+        if eos.is_some() || !settings.is_empty() {
+            return Err(input_error!(
+                "--eos and --set apply to a case; a study's runs come from its file"
+            )
+            .into());
+        }
+        let path = Path::new(target);
+        let study = pidsph::study::load(path)?;
+        let text = std::fs::read_to_string(path)?;
+        let out = out.unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
+        let runs = pidsph::study::expand(&study, &text)?;
+        std::fs::create_dir_all(&out)?;
+        let columns = pidsph::study::expand::varied_paths(&study);
+        pidsph::study::predict::write_predictions(&out, &columns, &runs)?;
+        let stable = runs.iter().filter(|r| predict(&r.config).stable()).count();
+        println!(
+            "{} of {} runs predicted stable; wrote {}",
+            stable,
+            runs.len(),
+            out.join("stability.csv").display()
+        );
+        return Ok(());
+    }
+    let config = case_config(target, eos, settings)?;
+    let p = predict(&config);
+    println!(
+        "{} (lowest mode k = {:.4} 1/m, c = {:.3} m/s, h = {:.4e} m, viscosity nu = {:.3e} m^2/s):",
+        config.case.name(),
+        p.k,
+        p.c,
+        p.h,
+        p.nu
+    );
+    println!(
+        "  {}: K_i = {:.4e} m^2/s^3, K_d = {:.4e} m^2/s; margin (a2 a1 / a0) {:.3}, growth rate {:.4e} 1/s: {}",
+        config.eos.model.name(),
+        p.ki,
+        p.kd,
+        p.margin,
+        p.growth_rate,
+        if p.stable() { "stable" } else { "UNSTABLE" }
+    );
+    println!(
+        "  stable while eos.ki_factor < {:.4} at eos.kd_factor = {}; the integral removes an offset at {:.3} 1/s",
+        p.ki_factor_critical(),
+        config.eos.kd_factor,
+        p.settling_rate
+    );
+    let out =
+        out.unwrap_or_else(|| PathBuf::from(format!("results/stability-{}", config.case.name())));
+    std::fs::create_dir_all(&out)?;
+    let header: Vec<String> = MAP_COLUMNS.iter().map(|c| c.to_string()).collect();
+    let path = out.join("stability.csv");
+    pidsph::output::write_csv_atomic(&path, &header, &map(&config, ki, kd, points))?;
+    println!(
+        "  map of {points} x {points} gains written to {}",
+        path.display()
+    );
     Ok(())
 }
 

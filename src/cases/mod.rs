@@ -10,7 +10,10 @@ use std::path::Path;
 use crate::config::{CaseConfig, Config, EosModel, IntegratorName, ViscosityModel};
 use crate::error::Result;
 use crate::scores::Scores;
-use crate::sph::eos::{pid, EquationOfState, Pid, Tait};
+use crate::sph::eos::self_tuning::TuningLaw;
+use crate::sph::eos::{
+    Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
+};
 use crate::sph::viscosity::{Artificial, Laminar};
 use crate::sph::{Integrator, Simulation, Viscosity};
 
@@ -61,17 +64,47 @@ pub fn sound_speed(absolute: f64, c_factor: f64, gravity: f64, height: f64) -> f
     }
 }
 
-/// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m).
+/// The speed of sound of a configuration's case (m/s).
+pub fn case_sound_speed(config: &Config) -> f64 {
+    match &config.case {
+        CaseConfig::Hydrostatic(c) => hydrostatic::sound_speed(c),
+        CaseConfig::Dambreak(c) => dambreak::sound_speed(c),
+    }
+}
+
+/// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m);
+/// the gains follow `eos.gain_scaling` ([`crate::stability::gains`]).
 pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfState> {
     let e = &config.eos;
     let tait = Tait::new(e.rho0, c, e.gamma);
+    let (ki, kd) = crate::stability::gains(config);
+    let pid = Pid::new(tait, ki, kd);
     match e.model {
         EosModel::Tait => Box::new(tait),
-        EosModel::Pid => Box::new(Pid::new(
-            tait,
-            e.ki_factor * pid::default_ki(c, h),
-            e.kd_factor * pid::default_kd(c, h),
+        EosModel::Pid => Box::new(pid),
+        EosModel::PidClamped => Box::new(Clamped::new(pid, e.clamp.limit, c)),
+        EosModel::PidConditional => Box::new(Conditional::new(
+            pid,
+            e.conditional.threshold,
+            e.conditional.release_rate,
+            c,
+            h,
         )),
+        EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
+        EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
+        EosModel::PidSelfTuning => {
+            let t = &e.tuning;
+            Box::new(SelfTuning::new(
+                pid,
+                TuningLaw {
+                    rate: t.rate,
+                    filter_time: t.filter_time,
+                    error_scale: t.error_scale,
+                    min: t.min,
+                    max: t.max,
+                },
+            ))
+        }
     }
 }
 

@@ -18,19 +18,70 @@ const fn doc(path: &'static str, unit: &'static str, meaning: &'static str) -> P
 }
 
 const COMMON: &[ParamDoc] = &[
-    doc("eos.model", "-", "equation of state: tait (eq. 9) or pid (eq. 19-20)"),
+    doc(
+        "eos.model",
+        "-",
+        "equation of state: tait (eq. 9), pid (eq. 19-20), or the adaptive-gain variants pid-clamped, pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning (docs/eos.md)",
+    ),
     doc("eos.rho0", "kg/m^3", "reference density rho0"),
     doc("eos.gamma", "-", "Tait exponent gamma (eq. 9)"),
     doc(
         "eos.ki_factor",
         "-",
-        "integral gain K_i as a multiple of the paper's 1e-3 c^3/h (eq. 18)",
+        "integral gain K_i as a multiple of the paper's 1e-3 c^3/h (eq. 18), or see eos.gain_scaling",
     ),
     doc(
         "eos.kd_factor",
         "-",
-        "derivative gain K_d as a multiple of the paper's c h (eq. 18)",
+        "derivative gain K_d as a multiple of the paper's c h (eq. 18), or see eos.gain_scaling",
     ),
+    doc(
+        "eos.gain_scaling",
+        "-",
+        "what the gain factors multiply: paper (eq. 18: 1e-3 c^3/h and c h), critical (K_d = kd_factor c h, K_i = ki_factor K_d c^2 k^2, a fraction of the lowest mode's stability limit) or body (eq. 18 with h replaced by the body's length / 50: the same gains at every resolution); docs/stability.md",
+    ),
+    doc(
+        "eos.clamp.limit",
+        "rho0 c^2",
+        "pid-clamped: bound on |K_i R|; the integral is clamped to it after every update",
+    ),
+    doc(
+        "eos.conditional.threshold",
+        "-",
+        "pid-conditional: kernel completeness below which the integral stops accumulating (0: always, as pid)",
+    ),
+    doc(
+        "eos.conditional.release_rate",
+        "c/h",
+        "pid-conditional: decay rate of the integral below the threshold (0: held)",
+    ),
+    doc(
+        "eos.leak.time",
+        "h/c",
+        "pid-leaky: time constant of the integral's forgetting, >= 1",
+    ),
+    doc(
+        "eos.schedule.exponent",
+        "-",
+        "pid-scheduled: the control terms are weighted by min(completeness, 1)^exponent (0: as pid)",
+    ),
+    doc(
+        "eos.tuning.rate",
+        "1/s",
+        "pid-self-tuning: adaptation rate of ln g, the integral gain's multiplier (0: as pid)",
+    ),
+    doc(
+        "eos.tuning.filter_time",
+        "s",
+        "pid-self-tuning: time constant of the filters splitting the mean density error into offset and oscillation",
+    ),
+    doc(
+        "eos.tuning.error_scale",
+        "-",
+        "pid-self-tuning: density error at which the adaptation saturates",
+    ),
+    doc("eos.tuning.min", "-", "pid-self-tuning: smallest multiplier g"),
+    doc("eos.tuning.max", "-", "pid-self-tuning: largest multiplier g"),
     doc(
         "viscosity.model",
         "-",

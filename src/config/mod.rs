@@ -130,19 +130,128 @@ pub struct EosConfig {
     pub ki_factor: f64,
     /// `K_d` as a multiple of the paper's `c h` (eq. 18).
     pub kd_factor: f64,
+    /// What the two factors multiply ([`crate::stability::gains`]).
+    pub gain_scaling: GainScaling,
+    /// `pid-clamped`: anti-windup bound.
+    pub clamp: ClampConfig,
+    /// `pid-conditional`: integration only with a complete kernel support.
+    pub conditional: ConditionalConfig,
+    /// `pid-leaky`: forgetting integral.
+    pub leak: LeakConfig,
+    /// `pid-scheduled`: gains weighted by kernel completeness.
+    pub schedule: ScheduleConfig,
+    /// `pid-self-tuning`: adaptation law of the integral gain.
+    pub tuning: TuningConfig,
+}
+
+/// What `eos.ki_factor` and `eos.kd_factor` multiply (`eos.gain_scaling`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum GainScaling {
+    /// The paper's eq. 18: `1e-3 c^3 / h` and `c h`.
+    Paper,
+    /// `K_d = f_d c h`, `K_i = f_i K_d c^2 k^2` (a fraction of the lowest mode's stability limit).
+    Critical,
+    /// Eq. 18 with `h` replaced by the body's length over 50: independent of the resolution.
+    Body,
+}
+
+pub const GAIN_SCALING_NAMES: &[&str] = &["paper", "critical", "body"];
+
+/// `eos.clamp.*` (src/sph/eos/clamped.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClampConfig {
+    /// Bound on `|K_i R|` as a fraction of `rho0 c^2` (-).
+    pub limit: f64,
+}
+
+/// `eos.conditional.*` (src/sph/eos/conditional.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionalConfig {
+    /// Kernel completeness below which the integral stops accumulating (-).
+    pub threshold: f64,
+    /// Decay rate of the integral while it does not accumulate (c/h).
+    pub release_rate: f64,
+}
+
+/// `eos.leak.*` (src/sph/eos/leaky.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LeakConfig {
+    /// Time constant of the integral's forgetting (h/c).
+    pub time: f64,
+}
+
+/// `eos.schedule.*` (src/sph/eos/scheduled.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScheduleConfig {
+    /// Exponent n of the weight `min(s, 1)^n` of the control terms (-).
+    pub exponent: f64,
+}
+
+/// `eos.tuning.*` (src/sph/eos/self_tuning.rs).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TuningConfig {
+    /// Adaptation rate a of `ln g` (1/s).
+    pub rate: f64,
+    /// Time constant of the offset and oscillation filters (s).
+    pub filter_time: f64,
+    /// Error scale e_ref of the adaptation law (-).
+    pub error_scale: f64,
+    /// Smallest multiplier g of the integral gain (-).
+    pub min: f64,
+    /// Largest multiplier g of the integral gain (-).
+    pub max: f64,
 }
 
 /// Equations of state by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
+#[serde(rename_all = "kebab-case")]
 pub enum EosModel {
     /// Tait's equation, eq. 9.
     Tait,
     /// Tait plus integral and derivative terms, eq. 19-20.
     Pid,
+    /// PID with the integral clamped (anti-windup).
+    PidClamped,
+    /// PID integrating only where the kernel support is complete.
+    PidConditional,
+    /// PID with a forgetting integral.
+    PidLeaky,
+    /// PID with gains weighted by kernel completeness.
+    PidScheduled,
+    /// PID with a run-wide integral gain adapted from the measured error.
+    PidSelfTuning,
 }
 
-pub const EOS_NAMES: &[&str] = &["tait", "pid"];
+impl EosModel {
+    /// The name by which `eos.model` selects it.
+    pub fn name(self) -> &'static str {
+        match self {
+            EosModel::Tait => "tait",
+            EosModel::Pid => "pid",
+            EosModel::PidClamped => "pid-clamped",
+            EosModel::PidConditional => "pid-conditional",
+            EosModel::PidLeaky => "pid-leaky",
+            EosModel::PidScheduled => "pid-scheduled",
+            EosModel::PidSelfTuning => "pid-self-tuning",
+        }
+    }
+}
+
+pub const EOS_NAMES: &[&str] = &[
+    "tait",
+    "pid",
+    "pid-clamped",
+    "pid-conditional",
+    "pid-leaky",
+    "pid-scheduled",
+    "pid-self-tuning",
+];
 
 /// Viscosity model (`viscosity.model`) and its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -279,6 +388,21 @@ impl Config {
             gamma: 7.0,
             ki_factor: 1.0,
             kd_factor: 1.0,
+            gain_scaling: GainScaling::Paper,
+            clamp: ClampConfig { limit: 0.02 },
+            conditional: ConditionalConfig {
+                threshold: 0.9,
+                release_rate: 0.01,
+            },
+            leak: LeakConfig { time: 1000.0 },
+            schedule: ScheduleConfig { exponent: 2.0 },
+            tuning: TuningConfig {
+                rate: 2.0,
+                filter_time: 0.1,
+                error_scale: 1e-4,
+                min: 0.1,
+                max: 10.0,
+            },
         };
         let viscosity = ViscosityConfig {
             model: ViscosityModel::Artificial,

@@ -31,6 +31,37 @@ impl Config {
         check("eos.gamma", e.gamma, e.gamma >= 1.0, ">= 1")?;
         non_negative("eos.ki_factor", e.ki_factor)?;
         non_negative("eos.kd_factor", e.kd_factor)?;
+        positive("eos.clamp.limit", e.clamp.limit)?;
+        check(
+            "eos.conditional.threshold",
+            e.conditional.threshold,
+            (0.0..=1.0).contains(&e.conditional.threshold),
+            "in [0, 1]",
+        )?;
+        check(
+            "eos.conditional.release_rate",
+            e.conditional.release_rate,
+            (0.0..=1.0).contains(&e.conditional.release_rate),
+            "in [0, 1] (units of c/h; a step is CFL h/c)",
+        )?;
+        check(
+            "eos.leak.time",
+            e.leak.time,
+            e.leak.time >= 1.0,
+            ">= 1 (units of h/c; a step is CFL h/c)",
+        )?;
+        non_negative("eos.schedule.exponent", e.schedule.exponent)?;
+        let t = &e.tuning;
+        non_negative("eos.tuning.rate", t.rate)?;
+        positive("eos.tuning.filter_time", t.filter_time)?;
+        positive("eos.tuning.error_scale", t.error_scale)?;
+        check(
+            "eos.tuning.min",
+            t.min,
+            t.min > 0.0 && t.min <= 1.0,
+            "in (0, 1]",
+        )?;
+        check("eos.tuning.max", t.max, t.max >= 1.0, ">= 1")?;
         let v = &self.viscosity;
         non_negative("viscosity.alpha", v.alpha)?;
         non_negative("viscosity.nu", v.nu)?;

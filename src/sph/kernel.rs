@@ -65,6 +65,15 @@ impl WendlandC2 {
         Lanes::splat(self.grad_factor) * t * t * t
     }
 
+    /// `W(r)` of one distance per lane, zero at and beyond the support, without a branch.
+    #[inline(always)]
+    pub fn value_or_zero(&self, r: Lanes) -> Lanes {
+        let q = Lanes::splat(self.inv_h) * r;
+        let t = (Lanes::ONE - Lanes::splat(0.5) * q).fast_max(Lanes::ZERO);
+        let t2 = t * t;
+        Lanes::splat(self.alpha) * t2 * t2 * (q + q + Lanes::ONE)
+    }
+
     /// `F(r)` such that `grad_i W_ij = F(r) (r_i - r_j)`, i.e. `(dW/dq) / (h r)`
     /// with `dW/dq = 7/(4 pi h^2) (-5 q) (1 - q/2)^3` (NOTES.md erratum 1).
     /// Needs `r < 2h`; finite (and negative) at `r = 0`.
@@ -122,12 +131,15 @@ mod tests {
         let mut r = [0.7; super::super::lanes::LANES];
         r[..4].copy_from_slice(&[0.0, 0.1, 0.59, 0.61]);
         let lanes = k.grad_factor_or_zero(Lanes::new(r)).to_array();
+        let values = k.value_or_zero(Lanes::new(r)).to_array();
         for (l, &ri) in r.iter().enumerate() {
             let expected = if ri < 0.6 { k.grad_factor(ri) } else { 0.0 };
             assert!(
                 (lanes[l] - expected).abs() <= 1e-12 * expected.abs(),
                 "{ri}"
             );
+            let value = k.value(ri);
+            assert!((values[l] - value).abs() <= 1e-12 * value, "{ri}");
         }
     }
 

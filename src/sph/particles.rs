@@ -29,6 +29,10 @@ pub struct Particles {
     pub p: Vec<f64>,
     /// Integral of the density error `R_i` (kg s/m^3), eq. 20-21; zero for EOS without one.
     pub integral: Vec<f64>,
+    /// Kernel completeness (Shepard sum) `sum_j V_j W_ij` including `j = i` (-): about 1 inside
+    /// the fluid, less at a free surface or in a splash; from the last force evaluation, and only
+    /// computed when the EOS asks for it (1 otherwise, and always 1 for walls).
+    pub completeness: Vec<f64>,
 }
 
 impl Particles {
@@ -65,6 +69,7 @@ impl Particles {
             v.push(0.0);
         }
         self.rho.push(rho);
+        self.completeness.push(1.0);
     }
 
     /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
@@ -92,6 +97,7 @@ impl Particles {
                 &mut self.div,
                 &mut self.p,
                 &mut self.integral,
+                &mut self.completeness,
             ],
         );
         let (id, fluid) = (&mut self.id, &mut self.fluid);

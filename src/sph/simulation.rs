@@ -254,6 +254,7 @@ impl Simulation {
         }
         self.steps += 1;
         self.last_stats = self.measure();
+        self.eos.adapt(&self.last_stats, self.dt);
         let inner = (self.times.neighbours - before.neighbours)
             + (self.times.density_pass - before.density_pass)
             + (self.times.force_pass - before.force_pass);
@@ -322,7 +323,7 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Predictor: half step with the forces at n.
-        eos.advance_integrals(&mut p.integral, None, &p.rho, half);
+        eos.advance_integrals(p, None, half);
         euler_density(p, half, rho0);
         drift_kick(p, half, 0.0, half);
         self.evaluate(t + half);
@@ -330,7 +331,7 @@ impl Simulation {
         let eos = &*self.eos;
         let p = &mut self.particles;
         let s = &self.saved;
-        eos.advance_integrals(&mut p.integral, Some(&s.integral), &p.rho, dt);
+        eos.advance_integrals(p, Some(&s.integral), dt);
         (&mut p.rho[..], &p.drho[..], &s.rho[..], &p.fluid[..])
             .into_par_iter()
             .with_min_len(MIN_LEN)
@@ -381,7 +382,7 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        eos.advance_integrals(&mut p.integral, None, &p.rho, dt);
+        eos.advance_integrals(p, None, dt);
         euler_density(p, dt, rho0);
         drift_kick(p, dt, 0.5 * dt * dt, dt);
         self.evaluate(t + dt);
@@ -474,21 +475,30 @@ impl Simulation {
         let p = &mut self.particles;
         let list = &self.neighbours;
         pack(&mut self.packed, p);
+        let shepard = eos.uses_completeness();
         if eos.uses_density_rate() && !self.params.lagged_density_rate {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
-            interact::<V, true, false>(&ctx, list, p, &self.packed);
+            if shepard {
+                interact::<V, true, false, true>(&ctx, list, p, &self.packed);
+            } else {
+                interact::<V, true, false, false>(&ctx, list, p, &self.packed);
+            }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
-            eos.pressures(&p.rho, &p.drho, &p.integral, &mut p.p);
+            eos.pressures(p);
             pack_pressure(&mut self.packed, &p.p);
-            let a = interact::<V, false, true>(&ctx, list, p, &self.packed);
+            let a = interact::<V, false, true, false>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
         } else {
             // Tait, or PID with the previous evaluation's drho/dt: EOS, then one fused pass.
-            eos.pressures(&p.rho, &p.drho, &p.integral, &mut p.p);
+            eos.pressures(p);
             pack_pressure(&mut self.packed, &p.p);
-            let a = interact::<V, true, true>(&ctx, list, p, &self.packed);
+            let a = if shepard {
+                interact::<V, true, true, true>(&ctx, list, p, &self.packed)
+            } else {
+                interact::<V, true, true, false>(&ctx, list, p, &self.packed)
+            };
             self.times.force_pass += start.elapsed();
             a
         }
@@ -699,7 +709,7 @@ struct PairContext<V> {
 /// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
 /// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
 /// magnitude (0 without `FORCE`).
-fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
+fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
     ctx: &PairContext<V>,
     list: &NeighbourList,
     p: &mut Particles,
@@ -711,6 +721,7 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
         ay,
         drho,
         div,
+        completeness,
         ..
     } = p;
     let fluid = &*fluid;
@@ -720,58 +731,72 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
         "particle arrays and neighbour list disagree in length"
     );
     let mass = ctx.mass;
+    let self_weight = ctx.kernel.value(0.0);
     let max_a2 = div
         .par_chunks_mut(CHUNK)
         .zip(drho.par_chunks_mut(CHUNK))
         .zip(ax.par_chunks_mut(CHUNK))
         .zip(ay.par_chunks_mut(CHUNK))
+        .zip(completeness.par_chunks_mut(CHUNK))
         .enumerate()
-        .map(|(chunk, (((div_c, drho_c), ax_c), ay_c))| {
-            let mut max_a2: f64 = 0.0;
-            let base = chunk * CHUNK;
-            for k in 0..div_c.len() {
-                let i = base + k;
-                let active = DENSITY || (FORCE && fluid[i]);
-                if !active {
-                    ax_c[k] = 0.0;
-                    ay_c[k] = 0.0;
-                    continue;
-                }
-                let own = Own::new(&packed[i]);
-                let mut sums = [Lanes::ZERO; 3];
-                for group in list.of(i).chunks(LANES) {
-                    // Lanes past the end of the list point at the particle itself, whose
-                    // contribution is exactly zero.
-                    let mut js = [i; LANES];
-                    for (slot, &j) in js.iter_mut().zip(group) {
-                        *slot = j as usize;
-                    }
-                    accumulate::<V, DENSITY, FORCE>(ctx, &own, packed, js, &mut sums);
-                }
-                let [sum_div, sum_ax, sum_ay] = sums;
-                if DENSITY {
-                    // (v_j - v_i) = -dv
-                    let d = -mass * lane_sum(sum_div);
-                    div_c[k] = d;
-                    drho_c[k] = -own.rho * d;
-                }
-                if FORCE {
-                    if fluid[i] {
-                        let a = [
-                            mass * lane_sum(sum_ax) + ctx.gravity[0],
-                            mass * lane_sum(sum_ay) + ctx.gravity[1],
-                        ];
-                        ax_c[k] = a[0];
-                        ay_c[k] = a[1];
-                        max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);
-                    } else {
+        .map(
+            |(chunk, ((((div_c, drho_c), ax_c), ay_c), completeness_c))| {
+                let mut max_a2: f64 = 0.0;
+                let base = chunk * CHUNK;
+                for k in 0..div_c.len() {
+                    let i = base + k;
+                    let active = DENSITY || (FORCE && fluid[i]);
+                    if !active {
                         ax_c[k] = 0.0;
                         ay_c[k] = 0.0;
+                        continue;
+                    }
+                    let own = Own::new(&packed[i]);
+                    let mut sums = [Lanes::ZERO; 4];
+                    let neighbours = list.of(i);
+                    for group in neighbours.chunks(LANES) {
+                        // Lanes past the end of the list point at the particle itself, whose
+                        // contribution is exactly zero.
+                        let mut js = [i; LANES];
+                        for (slot, &j) in js.iter_mut().zip(group) {
+                            *slot = j as usize;
+                        }
+                        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, &own, packed, js, &mut sums);
+                    }
+                    let [sum_div, sum_ax, sum_ay, sum_w] = sums;
+                    if DENSITY {
+                        // (v_j - v_i) = -dv
+                        let d = -mass * lane_sum(sum_div);
+                        div_c[k] = d;
+                        drho_c[k] = -own.rho * d;
+                    }
+                    if DENSITY && SHEPARD {
+                        // The padding lanes added W(0) / rho_i each; i itself counts once.
+                        let pads = (LANES - neighbours.len() % LANES) % LANES;
+                        completeness_c[k] = if fluid[i] {
+                            mass * (lane_sum(sum_w) + (1.0 - pads as f64) * self_weight / own.rho)
+                        } else {
+                            1.0
+                        };
+                    }
+                    if FORCE {
+                        if fluid[i] {
+                            let a = [
+                                mass * lane_sum(sum_ax) + ctx.gravity[0],
+                                mass * lane_sum(sum_ay) + ctx.gravity[1],
+                            ];
+                            ax_c[k] = a[0];
+                            ay_c[k] = a[1];
+                            max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);
+                        } else {
+                            ax_c[k] = 0.0;
+                            ay_c[k] = 0.0;
+                        }
                     }
                 }
-            }
-            max_a2
-        })
+                max_a2
+            },
+        )
         .reduce(|| 0.0, f64::max);
     max_a2.sqrt()
 }
@@ -804,14 +829,14 @@ impl Own {
 }
 
 /// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
-/// `sums = [divergence, ax, ay]` (before the factor `m`).
+/// `sums = [divergence, ax, ay, kernel sum]` (before the factor `m`).
 #[inline(always)]
-fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
+fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
     ctx: &PairContext<V>,
     own: &Own,
     packed: &[Packed],
     js: [usize; LANES],
-    sums: &mut [Lanes; 3],
+    sums: &mut [Lanes; 4],
 ) {
     debug_assert!(js.iter().all(|&j| j < packed.len()));
     // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
@@ -826,10 +851,14 @@ fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool>(
     let dvx = own.vx - vxj;
     let dvy = own.vy - vyj;
     let r2 = dx * dx + dy * dy;
+    let r = r2.sqrt();
     // Zero beyond the support: listed pairs just outside add nothing.
-    let f = ctx.kernel.grad_factor_or_zero(r2.sqrt());
+    let f = ctx.kernel.grad_factor_or_zero(r);
     if DENSITY {
         sums[0] += (dvx * dx + dvy * dy) * f * inv_rho_j;
+    }
+    if DENSITY && SHEPARD {
+        sums[3] += ctx.kernel.value_or_zero(r) * inv_rho_j;
     }
     if FORCE {
         let pij = own.p_term + p_term_j;

@@ -15,6 +15,7 @@ use rayon::prelude::*;
 
 use super::definition::{parse, Study};
 use super::expand::{describe, expand, varied_paths, RunSpec};
+use super::predict::write_predictions;
 use super::progress::Reporter;
 use crate::config::fnv_hex;
 use crate::error::{Error, Result};
@@ -247,15 +248,18 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 }
 
 pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
-    let values: Vec<String> = spec
-        .varied
+    summary_row(&spec.run_id, &varied_values(spec), scores)
+}
+
+/// The cells of a run's varied parameters, in the study's column order.
+pub(crate) fn varied_values(spec: &RunSpec) -> Vec<String> {
+    spec.varied
         .iter()
         .map(|s| match &s.value {
             toml::Value::String(v) => v.clone(),
             v => v.to_string(),
         })
-        .collect();
-    summary_row(&spec.run_id, &values, scores)
+        .collect()
 }
 
 /// Scores read back from a row (for ranking resumed runs).
@@ -375,6 +379,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         ),
     )?;
 
+    write_predictions(&out, &columns, &runs)?;
     let table_path = out.join("runs.csv");
     let existing = read_existing(&table_path, &header)?;
     let done: HashSet<&str> = existing.keys().map(String::as_str).collect();

@@ -1,20 +1,53 @@
 //! Equations of state, one file per model, chosen by name (`eos.model`).
 //!
-//! Every model maps a particle's density, density rate and density-error integral to a pressure.
-//! A model whose pressure depends on the density rate (`uses_density_rate`) makes the core
-//! compute `drho/dt` in a pass of its own before the forces.
+//! Every model maps a particle's density, density rate, density-error integral and kernel
+//! completeness to a pressure. A model whose pressure depends on the density rate
+//! (`uses_density_rate`) makes the core compute `drho/dt` before the forces (or take the previous
+//! evaluation's, `numerics.density_rate`); one that reads the kernel completeness
+//! (`uses_completeness`) makes the pair pass sum it.
+//!
+//! Beyond the paper's fixed-gain PID (`pid`), the adaptive-gain variants (issue 7, docs/eos.md):
+//! `pid-clamped` (anti-windup by clamping), `pid-conditional` (conditional integration),
+//! `pid-leaky` (leaky integration), `pid-scheduled` (gains scheduled on kernel completeness) and
+//! `pid-self-tuning` (a run-wide integral gain adapted from the measured error). Each reduces to
+//! `pid` exactly when its adaptation is switched off.
 
+pub mod clamped;
+pub mod conditional;
+pub mod leaky;
 pub mod pid;
+pub mod scheduled;
+pub mod self_tuning;
 pub mod tait;
 
 use rayon::prelude::*;
 
+use super::particles::Particles;
+use super::simulation::StepStats;
 use super::MIN_LEN;
 
+pub use clamped::Clamped;
+pub use conditional::Conditional;
+pub use leaky::Leaky;
 pub use pid::Pid;
+pub use scheduled::Scheduled;
+pub use self_tuning::SelfTuning;
 pub use tait::Tait;
 
-/// A barotropic (or controlled) equation of state `p_i = p(rho_i, drho_i/dt, R_i)`.
+/// What an EOS reads of one particle.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Local {
+    /// Density rho_i (kg/m^3).
+    pub rho: f64,
+    /// Density rate (drho/dt)_i (kg/(m^3 s)).
+    pub drho: f64,
+    /// Density-error integral R_i (kg s/m^3).
+    pub integral: f64,
+    /// Kernel completeness `sum_j V_j W_ij` (-), 1 in the bulk and for walls.
+    pub completeness: f64,
+}
+
+/// A barotropic (or controlled) equation of state `p_i = p(rho_i, drho_i/dt, R_i, s_i)`.
 pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     /// The name by which `eos.model` selects this model.
     fn name(&self) -> &'static str;
@@ -22,33 +55,94 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     /// Whether the pressure depends on `drho/dt` (the derivative term of eq. 16).
     fn uses_density_rate(&self) -> bool;
 
-    /// Pressure (Pa) from density `rho` (kg/m^3), density rate `drho` (kg/(m^3 s)) and
-    /// density-error integral `integral` (kg s/m^3).
-    fn pressure(&self, rho: f64, drho: f64, integral: f64) -> f64;
-
-    /// Rate of change of the density-error integral, `dR/dt` (kg/m^3); eq. 20 for PID.
-    fn integral_rate(&self, rho: f64, integral: f64) -> f64;
-
-    /// Pressures of all particles, in parallel. One dynamic call per pass; the loop is static.
-    fn pressures(&self, rho: &[f64], drho: &[f64], integral: &[f64], p: &mut [f64]) {
-        (p, rho, drho, integral)
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(p, &rho, &drho, &r)| *p = self.pressure(rho, drho, r));
+    /// Whether the model reads the kernel completeness (the pair pass then sums it).
+    fn uses_completeness(&self) -> bool {
+        false
     }
 
-    /// Advances every particle's integral, `R_i = base_i + dt dR/dt(rho_i, R_i)` (eq. 20), with
-    /// the rate at the current `rho_i` and `R_i`; `base` is the current `R` when `None`.
-    fn advance_integrals(&self, integral: &mut [f64], base: Option<&[f64]>, rho: &[f64], dt: f64) {
+    /// Pressure (Pa) of one particle.
+    fn pressure(&self, local: Local) -> f64;
+
+    /// Rate of change of the density-error integral, `dR/dt` (kg/m^3); eq. 20 for PID.
+    fn integral_rate(&self, local: Local) -> f64;
+
+    /// The integral after an update, where a model bounds it (anti-windup); unchanged otherwise.
+    fn bound_integral(&self, integral: f64) -> f64 {
+        integral
+    }
+
+    /// Adapts run-wide state after each step from the step's statistics (self-tuning gains).
+    fn adapt(&mut self, _stats: &StepStats, _dt: f64) {}
+
+    /// Run-wide multiplier of the integral gain (1 unless the model adapts it), for output.
+    fn gain_scale(&self) -> f64 {
+        1.0
+    }
+
+    /// Pressures of all particles into `p.p`, in parallel. One dynamic call per pass; the loop
+    /// is static.
+    fn pressures(&self, p: &mut Particles) {
+        let Particles {
+            rho,
+            drho,
+            integral,
+            completeness,
+            p: pressure,
+            ..
+        } = p;
+        (
+            &mut pressure[..],
+            &rho[..],
+            &drho[..],
+            &integral[..],
+            &completeness[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(p, &rho, &drho, &integral, &completeness)| {
+                *p = self.pressure(Local {
+                    rho,
+                    drho,
+                    integral,
+                    completeness,
+                })
+            });
+    }
+
+    /// Advances every particle's integral, `R_i = base_i + dt dR/dt(rho_i, R_i, s_i)` (eq. 20),
+    /// with the rate at the current state; `base` is the current `R` when `None`.
+    fn advance_integrals(&self, p: &mut Particles, base: Option<&[f64]>, dt: f64) {
+        let Particles {
+            rho,
+            drho,
+            integral,
+            completeness,
+            ..
+        } = p;
+        let step = |r: &mut f64, r0: f64, rho: f64, drho: f64, completeness: f64| {
+            let rate = self.integral_rate(Local {
+                rho,
+                drho,
+                integral: *r,
+                completeness,
+            });
+            *r = self.bound_integral(r0 + dt * rate);
+        };
         match base {
-            None => (integral, rho)
+            None => (&mut integral[..], &rho[..], &drho[..], &completeness[..])
                 .into_par_iter()
                 .with_min_len(MIN_LEN)
-                .for_each(|(r, &rho)| *r += dt * self.integral_rate(rho, *r)),
-            Some(base) => (integral, base, rho)
+                .for_each(|(r, &rho, &drho, &s)| step(r, *r, rho, drho, s)),
+            Some(base) => (
+                &mut integral[..],
+                base,
+                &rho[..],
+                &drho[..],
+                &completeness[..],
+            )
                 .into_par_iter()
                 .with_min_len(MIN_LEN)
-                .for_each(|(r, &r0, &rho)| *r = r0 + dt * self.integral_rate(rho, *r)),
+                .for_each(|(r, &r0, &rho, &drho, &s)| step(r, r0, rho, drho, s)),
         }
     }
 }

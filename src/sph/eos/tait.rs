@@ -1,7 +1,7 @@
 //! Tait equation of state, paper eq. 9 (Monaghan 1994; Batchelor 1967):
 //! `p = c^2 rho0 / gamma ((rho / rho0)^gamma - 1)`, `gamma = 7` for water.
 
-use super::EquationOfState;
+use super::{EquationOfState, Local};
 
 /// Tait's equation of state.
 #[derive(Debug, Clone, Copy)]
@@ -61,11 +61,11 @@ impl EquationOfState for Tait {
     }
 
     #[inline(always)]
-    fn pressure(&self, rho: f64, _drho: f64, _integral: f64) -> f64 {
-        self.pressure_of(rho)
+    fn pressure(&self, local: Local) -> f64 {
+        self.pressure_of(local.rho)
     }
 
-    fn integral_rate(&self, _rho: f64, _integral: f64) -> f64 {
+    fn integral_rate(&self, _local: Local) -> f64 {
         0.0
     }
 }

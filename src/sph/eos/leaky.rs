@@ -1,0 +1,50 @@
+//! `pid-leaky`: PID with leaky integration (issue 7, variant 3).
+//!
+//! The integral forgets with time constant `tau = T h / c`, `T = eos.leak.time`:
+//!
+//! `dR_i/dt = (rho_i - rho0) - R_i / tau`.
+//!
+//! Linearised (docs/stability.md) the characteristic equation becomes
+//! `(s^2 + K_d k^2 s + c^2 k^2)(s + 1/tau) + K_i k^2 = 0`, stable while
+//! `K_d c^2 k^2 + K_d^2 k^2 / tau + K_d / tau^2 > K_i`: the leak widens the stable region, at the
+//! price of a steady offset `c^2 / (c^2 + K_i tau)` of Tait's instead of none. The time constant
+//! must be at least `h / c` (a step is `CFL h / c`); an infinite one is `pid` exactly.
+
+use super::{EquationOfState, Local, Pid};
+
+#[derive(Debug, Clone, Copy)]
+pub struct Leaky {
+    pub pid: Pid,
+    /// `1 / tau` (1/s).
+    pub leak: f64,
+}
+
+impl Leaky {
+    /// `time` is T, the time constant in units of `h / c`.
+    pub fn new(pid: Pid, time: f64, c: f64, h: f64) -> Self {
+        Self {
+            pid,
+            leak: c / (time * h),
+        }
+    }
+}
+
+impl EquationOfState for Leaky {
+    fn name(&self) -> &'static str {
+        "pid-leaky"
+    }
+
+    fn uses_density_rate(&self) -> bool {
+        self.pid.uses_density_rate()
+    }
+
+    #[inline(always)]
+    fn pressure(&self, local: Local) -> f64 {
+        self.pid.pressure(local)
+    }
+
+    #[inline(always)]
+    fn integral_rate(&self, local: Local) -> f64 {
+        self.pid.error(local.rho) - self.leak * local.integral
+    }
+}

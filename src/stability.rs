@@ -1,0 +1,318 @@
+//! Linear stability of the PID equation of state (issue 7; derivation in docs/stability.md).
+//!
+//! Linearising continuity, momentum and the PID EOS about rest (`rho = rho0 + rho'`,
+//! `p = c^2 rho' + K_i R + K_d drho'/dt`, `dR/dt = rho' - R / tau`) with a Laplacian viscosity `nu`
+//! and a mode `exp(s t + i k.x)` gives the characteristic equation
+//!
+//! `(s^2 + (K_d + nu) k^2 s + c^2 k^2)(s + lambda) + K_i k^2 = 0`,   `lambda = 1 / tau`,
+//!
+//! which for `lambda = 0` (the paper's PID) is `s^3 + K_d k^2 s^2 + c^2 k^2 s + K_i k^2 = 0`. By
+//! Routh-Hurwitz a cubic `s^3 + a2 s^2 + a1 s + a0` with positive coefficients is stable exactly
+//! when `a2 a1 > a0`, here `D c^2 k^2 + lambda D^2 k^2 + lambda^2 D > K_i` with `D = K_d + nu`
+//! (`K_d c^2 k^2 > K_i` without leak or viscosity). The condition is hardest for the smallest
+//! wave number, the lowest mode of the fluid body: `k = pi / (2H)` for a column of height `H`
+//! under a free surface, `k^2 = (pi / 2W)^2 + (pi / 2H)^2` for the dam break's initial column
+//! (free surface on top and on the right).
+
+use crate::cases::case_sound_speed;
+use crate::config::{CaseConfig, Config, EosModel, GainScaling, ViscosityModel};
+use crate::output::num;
+use crate::sph::eos::pid;
+
+/// The linear prediction for one configuration.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Prediction {
+    /// Wave number of the lowest mode (1/m).
+    pub k: f64,
+    /// Speed of sound (m/s).
+    pub c: f64,
+    /// Smoothing length (m).
+    pub h: f64,
+    /// Kinematic viscosity equivalent of the viscosity model (m^2/s).
+    pub nu: f64,
+    /// Integral gain (m^2/s^3), at the largest multiplier a self-tuning gain may reach.
+    pub ki: f64,
+    /// Derivative gain (m^2/s).
+    pub kd: f64,
+    /// Leak rate 1/tau (1/s).
+    pub leak: f64,
+    /// `a2 a1 / a0`: stable above 1 (infinite without an integral term).
+    pub margin: f64,
+    /// Largest real part of the roots (1/s): the lowest mode grows when positive.
+    pub growth_rate: f64,
+    /// Largest stable `K_i` at this `K_d` (m^2/s^3).
+    pub ki_critical: f64,
+    /// `K_i` of `eos.ki_factor = 1` (m^2/s^3).
+    pub ki_unit: f64,
+    /// Rate at which the integral removes a steady offset, the slow root `~ K_i / c^2` (1/s).
+    pub settling_rate: f64,
+}
+
+impl Prediction {
+    pub fn stable(&self) -> bool {
+        self.growth_rate < 0.0 || self.ki == 0.0
+    }
+
+    /// `ki_critical` as a multiple of what `eos.ki_factor = 1` gives (under the configuration's
+    /// gain scaling).
+    pub fn ki_factor_critical(&self) -> f64 {
+        self.ki_critical / self.ki_unit
+    }
+}
+
+/// Speed of sound (m/s), smoothing length (m) and the lowest mode's wave number (1/m) of a
+/// configuration.
+pub fn scales(config: &Config) -> (f64, f64, f64) {
+    use std::f64::consts::FRAC_PI_2;
+    let k = match &config.case {
+        CaseConfig::Hydrostatic(c) => FRAC_PI_2 / c.height,
+        CaseConfig::Dambreak(c) => {
+            FRAC_PI_2 * (c.column_width.powi(-2) + c.column_height.powi(-2)).sqrt()
+        }
+    };
+    (case_sound_speed(config), config.h(), k)
+}
+
+/// `H/h` at which the `body` gain scaling equals the paper's: its reference smoothing length is
+/// the body's length `pi / (2k)` over this.
+pub const BODY_REFERENCE_RATIO: f64 = 50.0;
+
+/// The gains `(K_i, K_d)` (m^2/s^3, m^2/s) of a configuration's factors under its
+/// `eos.gain_scaling`:
+/// - `paper`: `K_i = f_i 1e-3 c^3 / h`, `K_d = f_d c h` (eq. 18);
+/// - `critical`: `K_d = f_d c h`, `K_i = f_i K_d c^2 k^2`, a fraction of the largest stable integral
+///   gain of the lowest mode (stable for `f_i < 1` at every resolution, without viscosity);
+/// - `body`: eq. 18 with `h` replaced by the body's `L / 50`, `L = pi / (2k)` (H for the column):
+///   gains, stability margin and settling rate independent of the resolution, equal to `paper` at
+///   `H/h = 50`, stable for `f_i < 0.987 f_d`.
+pub fn gains(config: &Config) -> (f64, f64) {
+    let (c, h, k) = scales(config);
+    let e = &config.eos;
+    match e.gain_scaling {
+        GainScaling::Paper => (
+            e.ki_factor * pid::default_ki(c, h),
+            e.kd_factor * pid::default_kd(c, h),
+        ),
+        GainScaling::Critical => {
+            let kd = e.kd_factor * pid::default_kd(c, h);
+            (e.ki_factor * kd * c * c * k * k, kd)
+        }
+        GainScaling::Body => {
+            let reference = std::f64::consts::FRAC_PI_2 / k / BODY_REFERENCE_RATIO;
+            (
+                e.ki_factor * pid::default_ki(c, reference),
+                e.kd_factor * pid::default_kd(c, reference),
+            )
+        }
+    }
+}
+
+/// The prediction for `config` with its gains replaced by `ki_factor`, `kd_factor`.
+pub fn predict_with_gains(config: &Config, ki_factor: f64, kd_factor: f64) -> Prediction {
+    let mut c = config.clone();
+    c.eos.ki_factor = ki_factor;
+    c.eos.kd_factor = kd_factor;
+    if c.eos.model == EosModel::Tait {
+        c.eos.model = EosModel::Pid;
+    }
+    predict(&c)
+}
+
+/// The linear prediction of a configuration's lowest mode.
+pub fn predict(config: &Config) -> Prediction {
+    let (c, h, k) = scales(config);
+    let e = &config.eos;
+    let (mut ki, kd) = match e.model {
+        EosModel::Tait => (0.0, 0.0),
+        _ => gains(config),
+    };
+    if e.model == EosModel::PidSelfTuning && e.tuning.rate > 0.0 {
+        ki *= e.tuning.max;
+    }
+    let leak = if e.model == EosModel::PidLeaky {
+        c / (e.leak.time * h)
+    } else {
+        0.0
+    };
+    let v = &config.viscosity;
+    let nu = match v.model {
+        ViscosityModel::None => 0.0,
+        // Monaghan's artificial viscosity acts as nu = alpha h c / 8 in 2D.
+        ViscosityModel::Artificial => v.alpha * h * c / 8.0,
+        ViscosityModel::Laminar => v.nu,
+    };
+    let d = kd + nu;
+    let k2 = k * k;
+    let a2 = d * k2 + leak;
+    let a1 = c * c * k2 + leak * d * k2;
+    let a0 = leak * c * c * k2 + ki * k2;
+    let ki_critical = d * c * c * k2 + leak * d * d * k2 + leak * leak * d;
+    let ki_unit = {
+        let mut unit = config.clone();
+        unit.eos.ki_factor = 1.0;
+        gains(&unit).0
+    };
+    Prediction {
+        k,
+        c,
+        h,
+        nu,
+        ki,
+        kd,
+        leak,
+        margin: if a0 > 0.0 {
+            a2 * a1 / a0
+        } else {
+            f64::INFINITY
+        },
+        growth_rate: largest_real_part(a2, a1, a0),
+        ki_critical,
+        ki_unit,
+        settling_rate: -slowest_real_root(a2, a1, a0),
+    }
+}
+
+/// The real root of `s^3 + a2 s^2 + a1 s + a0` (positive coefficients) nearest zero: by
+/// bisection on `[-(1 + max a), 0]`, where `f(0) = a0 >= 0` and `f` is negative at the bound.
+fn slowest_real_root(a2: f64, a1: f64, a0: f64) -> f64 {
+    let f = |s: f64| ((s + a2) * s + a1) * s + a0;
+    if a0 == 0.0 {
+        return 0.0;
+    }
+    let (mut lo, mut hi) = (-(1.0 + a2.max(a1).max(a0)), 0.0);
+    // Walk down from 0 in growing steps to the first sign change (the Cauchy bound `lo` has
+    // `f(lo) < 0`), then bisect.
+    let mut step = a0 / a1.max(f64::MIN_POSITIVE) * 1e-3;
+    let mut s = 0.0;
+    while s > lo {
+        let next = (s - step).max(lo);
+        if f(next) <= 0.0 {
+            lo = next;
+            hi = s;
+            break;
+        }
+        s = next;
+        step *= 2.0;
+    }
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) > 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// Largest real part of the roots of `s^3 + a2 s^2 + a1 s + a0`: one real root `r` (found by
+/// bisection), then the quadratic `s^2 + (a2 + r) s + (a1 + r (a2 + r))` left after deflation.
+pub fn largest_real_part(a2: f64, a1: f64, a0: f64) -> f64 {
+    let r = slowest_real_root(a2, a1, a0);
+    let b1 = a2 + r;
+    let b0 = a1 + r * b1;
+    let disc = b1 * b1 - 4.0 * b0;
+    let quadratic = if disc < 0.0 {
+        -0.5 * b1
+    } else {
+        0.5 * (-b1 + disc.sqrt())
+    };
+    quadratic.max(r)
+}
+
+/// Columns of the (K_i, K_d) map.
+pub const MAP_COLUMNS: &[&str] = &[
+    "ki_factor",
+    "kd_factor",
+    "ki",
+    "kd",
+    "margin",
+    "growth_rate",
+    "predicted_stable",
+    "ki_factor_critical",
+    "settling_rate",
+];
+
+/// The predicted map over a log grid of gain factors, rows of [`MAP_COLUMNS`].
+pub fn map(config: &Config, ki: (f64, f64), kd: (f64, f64), points: usize) -> Vec<Vec<String>> {
+    let mut table = Vec::new();
+    let axis = |(lo, hi): (f64, f64), i: usize| {
+        if points == 1 {
+            lo
+        } else {
+            lo * (hi / lo).powf(i as f64 / (points - 1) as f64)
+        }
+    };
+    for a in 0..points {
+        let kd_factor = axis(kd, a);
+        for b in 0..points {
+            let ki_factor = axis(ki, b);
+            let p = predict_with_gains(config, ki_factor, kd_factor);
+            table.push(prediction_row(ki_factor, kd_factor, &p));
+        }
+    }
+    table
+}
+
+/// One row of [`MAP_COLUMNS`].
+pub fn prediction_row(ki_factor: f64, kd_factor: f64, p: &Prediction) -> Vec<String> {
+    vec![
+        num(ki_factor),
+        num(kd_factor),
+        num(p.ki),
+        num(p.kd),
+        num(p.margin),
+        num(p.growth_rate),
+        u8::from(p.stable()).to_string(),
+        num(p.ki_factor_critical()),
+        num(p.settling_rate),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The real root found satisfies the cubic, and the sign of the growth rate agrees with
+    /// Routh-Hurwitz on both sides of the boundary.
+    #[test]
+    fn roots_and_routh_hurwitz_agree() {
+        let (c, k) = (31.3_f64, std::f64::consts::FRAC_PI_2);
+        for kd in [0.05, 0.3, 1.0] {
+            let critical = kd * c * c * k * k;
+            for (ki, stable) in [(0.9 * critical, true), (1.1 * critical, false)] {
+                let (a2, a1, a0) = (kd * k * k, c * c * k * k, ki * k * k);
+                let r = slowest_real_root(a2, a1, a0);
+                let f = ((r + a2) * r + a1) * r + a0;
+                assert!(f.abs() < 1e-9 * a0, "residual {f}");
+                let g = largest_real_part(a2, a1, a0);
+                assert_eq!(g < 0.0, stable, "kd {kd} ki {ki}: growth {g}");
+            }
+        }
+    }
+
+    /// The slow root is `-K_i / c^2` to first order when `K_i` is small.
+    #[test]
+    fn slow_root_is_the_integral_settling_rate() {
+        let (c, k, kd, ki) = (30.0_f64, 1.5_f64, 0.5, 10.0);
+        let r = slowest_real_root(kd * k * k, c * c * k * k, ki * k * k);
+        assert!((r / (-ki / (c * c)) - 1.0).abs() < 1e-3, "{r}");
+    }
+
+    /// The issue's figure: the paper's gains on a 1 m column are stable below H/h of about 50.
+    #[test]
+    fn paper_gains_lose_stability_near_h_over_h_50() {
+        let mut config = Config::defaults("hydrostatic").expect("defaults");
+        config.viscosity.model = ViscosityModel::None;
+        let stable_at = |ratio: f64| {
+            let mut c = config.clone();
+            if let CaseConfig::Hydrostatic(h) = &mut c.case {
+                h.dp = 1.0 / (ratio * std::f64::consts::SQRT_2);
+            }
+            predict(&c).stable()
+        };
+        let bound = std::f64::consts::PI / (2.0 * 1e-3_f64.sqrt());
+        assert!(stable_at(0.99 * bound));
+        assert!(!stable_at(1.01 * bound));
+    }
+}
