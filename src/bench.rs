@@ -14,6 +14,8 @@ pub struct BenchResult {
     pub label: String,
     pub threads: usize,
     pub particles: usize,
+    /// Listed neighbour pairs (both directions) at the end of the timed steps.
+    pub pairs: usize,
     pub steps: u64,
     pub seconds: f64,
     pub times: PhaseTimes,
@@ -30,6 +32,12 @@ impl BenchResult {
     /// Particle-steps per second per thread.
     pub fn rate_per_core(&self) -> f64 {
         self.rate() / self.threads as f64
+    }
+
+    /// Listed pairs per particle: the work per particle-step, which differs between
+    /// geometries (walls list fewer pairs), so the rate per pair is the size-independent one.
+    pub fn pairs_per_particle(&self) -> f64 {
+        self.pairs as f64 / self.particles as f64
     }
 }
 
@@ -77,10 +85,12 @@ pub fn measure(
         };
         let after = resident_bytes();
         let particles = sim.particles.len();
+        let pairs = sim.pair_count();
         Ok(BenchResult {
             label: label.to_string(),
             threads,
             particles,
+            pairs,
             steps,
             seconds,
             times,

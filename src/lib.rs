@@ -23,6 +23,7 @@ pub mod cases;
 pub mod config;
 pub mod error;
 pub mod output;
+pub mod plot;
 pub mod run;
 pub mod scores;
 pub mod sph;

@@ -90,6 +90,14 @@ enum Command {
         /// Smoke mode: stop every run after this many steps.
         #[arg(long, value_name = "STEPS")]
         max_steps: Option<u64>,
+        /// Do not draw the study's figures at the end.
+        #[arg(long)]
+        no_plots: bool,
+    },
+    /// Draw the figures (PNG and SVG, into <folder>/figures) of a study folder or a run folder.
+    Plot {
+        /// A study's output folder (runs.csv) or one run's folder (timeseries.csv).
+        folder: PathBuf,
     },
     /// Predict where the PID equation of state is linearly stable (docs/stability.md): for a
     /// case, a map of the (K_i, K_d) plane written as CSV; for a study file, the prediction for
@@ -163,7 +171,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             dry_run,
             quiet,
             max_steps,
-        } => run_study(&study, out, threads, dry_run, quiet, max_steps),
+            no_plots,
+        } => {
+            let folder = run_study(&study, out, threads, dry_run, quiet, max_steps)?;
+            match folder {
+                Some(folder) if !no_plots => plot(&folder, quiet),
+                _ => Ok(()),
+            }
+        }
+        Command::Plot { folder } => plot(&folder, false),
         Command::Bench {
             steps,
             warmup,
@@ -446,7 +462,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         "particle-steps per second (all particles), median and best of {repeat}; time shares of the median run"
     );
     println!(
-        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8}",
+        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>18}",
         "case (EOS ".to_string() + eos + ")",
         "thr",
         "particles",
@@ -458,7 +474,9 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         "dens%",
         "force%",
         "integ%",
-        "B/part"
+        "B/part",
+        "pairs/p",
+        "pair-steps/s/core"
     );
     for (label, case, settings, threads) in plan {
         let mut runs = Vec::new();
@@ -472,7 +490,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         let total = r.seconds.max(1e-12);
         let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
         println!(
-            "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8}",
+            "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8} {:>8.1} {:>18.4e}",
             r.label,
             r.threads,
             r.particles,
@@ -486,12 +504,30 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
             pct(r.times.integration),
             memory
                 .map(|b| format!("{b:.0}"))
-                .unwrap_or_else(|| "-".into())
+                .unwrap_or_else(|| "-".into()),
+            r.pairs_per_particle(),
+            r.rate_per_core() * r.pairs_per_particle()
         );
     }
     Ok(())
 }
 
+fn plot(folder: &Path, quiet: bool) -> anyhow::Result<()> {
+    if !folder.is_dir() {
+        return Err(input_error!("{}: no such folder", folder.display()).into());
+    }
+    let written = pidsph::plot::plot_folder(folder)?;
+    if !quiet {
+        println!(
+            "{} figures (PNG and SVG) in {}",
+            written.len(),
+            folder.join("figures").display()
+        );
+    }
+    Ok(())
+}
+
+/// Runs a study; returns its output folder (none for a dry run).
 fn run_study(
     study: &std::path::Path,
     out: Option<PathBuf>,
@@ -499,7 +535,7 @@ fn run_study(
     dry_run: bool,
     quiet: bool,
     max_steps: Option<u64>,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Option<PathBuf>> {
     use pidsph::study::orchestrate::{ranked, run_parsed, Options};
     if threads == Some(0) {
         return Err(input_error!("--threads must be at least 1").into());
@@ -515,14 +551,13 @@ fn run_study(
         .map_err(|e| input_error!("{}: cannot read the study: {e}", study.display()))?;
     let parsed = pidsph::study::definition::parse(study, &text)?;
     if parsed.file.optimise.is_some() {
-        return report_optimisation(
-            &pidsph::study::optimise::run_optimisation(&parsed, &text, &options)?,
-            dry_run,
-        );
+        let outcome = pidsph::study::optimise::run_optimisation(&parsed, &text, &options)?;
+        report_optimisation(&outcome, dry_run)?;
+        return Ok((!dry_run).then_some(outcome.out));
     }
     let outcome = run_parsed(&parsed, &text, &options)?;
     if dry_run {
-        return Ok(());
+        return Ok(None);
     }
     let status = outcome.header.iter().position(|h| h == "status");
     let count = |s: &str| {
@@ -561,7 +596,7 @@ fn run_study(
             values.join(" ")
         );
     }
-    Ok(())
+    Ok(Some(outcome.out))
 }
 
 fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> anyhow::Result<()> {

@@ -21,6 +21,7 @@ pub const TIMESERIES_COLUMNS: &[&str] = &[
     "density_error_max",
     "div_rms",
     "kinetic_energy",
+    "ki_scale",
 ];
 
 /// Where a run reports its progress: called now and then with the simulated time (s).
@@ -103,6 +104,7 @@ pub fn run_with_report(
                 stats.density_error_max,
                 stats.div_rms,
                 stats.kinetic_energy,
+                sim.eos().gain_scale(),
             ]);
             observer.sample(sim, &mut row);
             table.write_row(row.iter().map(|&v| num(v)))?;

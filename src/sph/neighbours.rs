@@ -349,12 +349,25 @@ impl NeighbourList {
                         let Some(ny) = gy.neighbour(cy, oy) else {
                             continue;
                         };
+                        // The row's (up to) three cells as particle ranges; ranges that touch
+                        // (consecutive keys, mostly: cells of one tile row) become one, so most
+                        // rows are one loop instead of three.
+                        let mut ranges = [(0usize, 0usize); 3];
+                        let mut count = 0;
                         for ox in -1..=1 {
                             let Some(nx) = gx.neighbour(cx, ox) else {
                                 continue;
                             };
                             let cell = tiles.key(nx, ny);
                             let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
+                            if count > 0 && ranges[count - 1].1 == a {
+                                ranges[count - 1].1 = b;
+                            } else {
+                                ranges[count] = (a, b);
+                                count += 1;
+                            }
+                        }
+                        for &(a, b) in &ranges[..count] {
                             // Branchless append: every candidate is written, and the end
                             // advances only for accepted ones (acceptance is unpredictable,
                             // so a branch here would mostly be mispredicted).

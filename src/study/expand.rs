@@ -168,15 +168,6 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
             .unwrap_or_else(|| study.path.display().to_string());
         input_error!("{line}: {e}")
     })?;
-    for axis in &f.axes {
-        let a = axis.get_ref();
-        for value in axis_values(a) {
-            let mut settings = base.clone();
-            settings.push(Setting::new(a.path.clone(), value));
-            resolve(&settings)
-                .map_err(|e| input_error!("{}: axis `{}`: {e}", at(axis.span().start), a.path))?;
-        }
-    }
     let points = f.sample.as_ref().map(|s| sample_points(s.get_ref()));
     if let (Some(s), Some(points)) = (&f.sample, &points) {
         for r in &s.get_ref().ranges {
@@ -193,6 +184,8 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
 
     // Grid dimensions: each zip group is one dimension of tuples, each other axis its own.
     let mut dims: Vec<Vec<Vec<Setting>>> = Vec::new();
+    // Where each dimension starts in the file (its first axis), for messages.
+    let mut dim_spans: Vec<(usize, String)> = Vec::new();
     let mut group_dim: Vec<(String, usize)> = Vec::new();
     for axis in &f.axes {
         let a = axis.get_ref();
@@ -210,12 +203,24 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
                 }
                 None => {
                     group_dim.push((g.clone(), dims.len()));
+                    dim_spans.push((axis.span().start, format!("zip group `{g}`")));
                     dims.push(column.into_iter().map(|s| vec![s]).collect());
                 }
             },
-            None => dims.push(column.into_iter().map(|s| vec![s]).collect()),
+            None => {
+                dim_spans.push((axis.span().start, format!("axis `{}`", a.path)));
+                dims.push(column.into_iter().map(|s| vec![s]).collect());
+            }
         }
         debug_assert!(axis_len(a) > 0);
+    }
+    // Each value (each tuple of a zip group) alone on the base, so an error points at its axis.
+    for (dim, (start, label)) in dims.iter().zip(&dim_spans) {
+        for tuple in dim {
+            let mut settings = base.clone();
+            settings.extend(tuple.iter().cloned());
+            resolve(&settings).map_err(|e| input_error!("{}: {label}: {e}", at(*start)))?;
+        }
     }
     let mut combos: Vec<Vec<Setting>> = vec![Vec::new()];
     for dim in &dims {

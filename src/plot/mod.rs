@@ -1,0 +1,164 @@
+//! Figures as PNG and SVG (`pidsph plot <folder>`, and at the end of every study): plotters with
+//! the DejaVu Sans font embedded, so no system fonts are needed.
+//!
+//! - a run folder (`timeseries.csv`): every time-series column, the vertical profiles against
+//!   the analytical ones (hydrostatic), the particle fields at each snapshot coloured by density,
+//!   pressure and velocity divergence (dam break);
+//! - a study folder (`runs.csv`): the same per run for studies of at most [`OVERLAY_MAX_RUNS`]
+//!   runs, overlaid with a legend; heatmaps of the scores over two swept dimensions (unstable runs
+//!   crossed out, the predicted stability boundary drawn when `eos.ki_factor` is swept); the
+//!   optimisation's convergence (`history.csv`).
+//!
+//! Figures go to `<folder>/figures/<name>.png` and `.svg`.
+
+pub mod charts;
+mod run;
+mod study;
+
+use std::path::{Path, PathBuf};
+use std::sync::Once;
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+use crate::error::{Error, Result};
+use crate::input_error;
+
+pub use charts::{Cell, FieldChart, Heatmap, LineChart, Series};
+
+/// Studies with at most this many runs get per-run curves overlaid in one figure.
+pub const OVERLAY_MAX_RUNS: usize = 12;
+
+/// Pixel size of every figure.
+pub const SIZE: (u32, u32) = (1000, 650);
+
+/// A figure that can draw itself on any backend.
+pub enum Figure {
+    Lines(LineChart),
+    Field(FieldChart),
+    Heat(Heatmap),
+}
+
+impl Figure {
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> charts::DrawResult {
+        match self {
+            Figure::Lines(c) => charts::draw_lines(root, c),
+            Figure::Field(f) => charts::draw_field(root, f),
+            Figure::Heat(h) => charts::draw_heatmap(root, h),
+        }
+    }
+}
+
+fn register_font() {
+    static FONT: Once = Once::new();
+    FONT.call_once(|| {
+        // The embedded font always parses; a failure would only leave text out.
+        let _ = plotters::style::register_font(
+            charts::FONT,
+            FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
+/// Writes `figure` as `<dir>/<name>.png` and `.svg`; returns the PNG's path.
+pub fn save(figure: &Figure, dir: &Path, name: &str) -> Result<PathBuf> {
+    register_font();
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let png = dir.join(format!("{name}.png"));
+    let svg = dir.join(format!("{name}.svg"));
+    let failed = |path: &Path, e: String| input_error!("{}: cannot draw: {e}", path.display());
+    {
+        let root = BitMapBackend::new(&png, SIZE).into_drawing_area();
+        figure.draw(&root).map_err(|e| failed(&png, e))?;
+    }
+    {
+        let root = SVGBackend::new(&svg, SIZE).into_drawing_area();
+        figure.draw(&root).map_err(|e| failed(&svg, e))?;
+    }
+    Ok(png)
+}
+
+/// A CSV table read whole: header and text cells.
+pub struct Csv {
+    pub header: Vec<String>,
+    pub rows: Vec<Vec<String>>,
+}
+
+impl Csv {
+    pub fn read(path: &Path) -> Result<Csv> {
+        let mut reader = csv::Reader::from_path(path).map_err(|e| Error::csv(path, e))?;
+        let header = reader
+            .headers()
+            .map_err(|e| Error::csv(path, e))?
+            .iter()
+            .map(String::from)
+            .collect();
+        let mut rows = Vec::new();
+        for record in reader.records() {
+            let record = record.map_err(|e| Error::csv(path, e))?;
+            rows.push(record.iter().map(String::from).collect());
+        }
+        Ok(Csv { header, rows })
+    }
+
+    pub fn index(&self, column: &str) -> Option<usize> {
+        self.header.iter().position(|h| h == column)
+    }
+
+    /// A numeric column (unparsable cells as NaN), if present.
+    pub fn column(&self, column: &str) -> Option<Vec<f64>> {
+        let k = self.index(column)?;
+        Some(
+            self.rows
+                .iter()
+                .map(|r| r.get(k).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN))
+                .collect(),
+        )
+    }
+
+    /// `(x, y)` pairs of two numeric columns.
+    pub fn pairs(&self, x: &str, y: &str) -> Option<Vec<(f64, f64)>> {
+        Some(self.column(x)?.into_iter().zip(self.column(y)?).collect())
+    }
+}
+
+/// Axis label of a column: its quantity and unit.
+pub fn label(column: &str) -> String {
+    let unit = match column {
+        "t" | "status_time" | "sim_time" | "mean_dt" | "wall_s" => "s",
+        "mean_density" => "rho / rho0",
+        "div_rms" => "1/s",
+        "kinetic_energy" => "J/m",
+        "front_x" | "y" | "x" => "m",
+        "density" => "kg/m^3",
+        "pressure" | "pressure_analytic" => "Pa",
+        "div" => "1/s",
+        "ki_scale" => "K_i multiplier",
+        c if c.starts_with("probe_") => "Pa",
+        c if c.starts_with("case.") || c.starts_with("eos.") || c.starts_with("numerics.") => {
+            return crate::config::param_docs("hydrostatic")
+                .iter()
+                .chain(crate::config::param_docs("dambreak").iter())
+                .find(|d| d.path == c)
+                .map(|d| format!("{c} ({})", d.unit))
+                .unwrap_or_else(|| c.to_string());
+        }
+        _ => "-",
+    };
+    format!("{column} ({unit})")
+}
+
+/// Draws every figure the folder's files allow; returns the PNG paths written.
+pub fn plot_folder(folder: &Path) -> Result<Vec<PathBuf>> {
+    if folder.join("runs.csv").is_file() || folder.join("history.csv").is_file() {
+        study::plot(folder)
+    } else if folder.join("timeseries.csv").is_file() {
+        run::plot(folder, &folder.join("figures"))
+    } else {
+        Err(input_error!(
+            "{}: neither a study folder (runs.csv) nor a run folder (timeseries.csv)",
+            folder.display()
+        ))
+    }
+}

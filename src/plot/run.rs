@@ -1,0 +1,237 @@
+//! Figures of one run folder, and the readers the study figures share.
+
+use std::path::{Path, PathBuf};
+
+use super::{label, save, Csv, FieldChart, Figure, LineChart, Series};
+use crate::cases::dambreak::{koshizuka_oka_front, martin_moyce_front};
+use crate::config::CaseConfig;
+use crate::error::Result;
+use crate::input_error;
+
+/// The run's case (the `[case]` section of its `config.toml`), when readable. Only the case is
+/// read, so folders written by older versions, whose other sections differ, still plot.
+pub fn config(run: &Path) -> Option<CaseConfig> {
+    let text = std::fs::read_to_string(run.join("config.toml")).ok()?;
+    let mut table: toml::Table = toml::from_str(&text).ok()?;
+    table.remove("case")?.try_into().ok()
+}
+
+/// Time-series columns worth a figure (`ki_scale` only when it moved).
+pub fn series_columns(table: &Csv) -> Vec<String> {
+    table
+        .header
+        .iter()
+        .filter(|c| c.as_str() != "t")
+        .filter(|c| {
+            c.as_str() != "ki_scale" || table.column(c).is_some_and(|v| v.iter().any(|&x| x != 1.0))
+        })
+        .cloned()
+        .collect()
+}
+
+/// The experimental fronts of a dam break, in its own units (t in s, x in m).
+pub fn front_references(case: &CaseConfig) -> Vec<Series> {
+    let CaseConfig::Dambreak(case) = case else {
+        return Vec::new();
+    };
+    let mark = |label: &str, points| Series {
+        label: label.into(),
+        points,
+        dashed: false,
+        marks: true,
+    };
+    vec![
+        mark(
+            "Koshizuka & Oka (1996)",
+            koshizuka_oka_front(case.column_width),
+        ),
+        mark(
+            "Martin & Moyce (1952)",
+            martin_moyce_front(case.column_width, case.gravity),
+        ),
+    ]
+}
+
+/// Snapshots `fields_<t>.csv` of a run, by time.
+pub fn field_files(run: &Path) -> Vec<(f64, PathBuf)> {
+    let mut files: Vec<(f64, PathBuf)> = std::fs::read_dir(run)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let t = name
+                .strip_prefix("fields_")?
+                .strip_suffix(".csv")?
+                .parse()
+                .ok()?;
+            Some((t, e.path()))
+        })
+        .collect();
+    files.sort_by(|a, b| a.0.total_cmp(&b.0));
+    files
+}
+
+/// `(lo, hi)` percentiles of `values` (fractions in [0, 1]).
+fn percentiles(values: &[f64], lo: f64, hi: f64) -> (f64, f64) {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return (0.0, 1.0);
+    }
+    v.sort_by(f64::total_cmp);
+    let at = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+    (at(lo), at(hi))
+}
+
+/// The three field figures of one snapshot: density, pressure, velocity divergence of the fluid.
+/// Colour limits are the 1st and 99th percentiles (symmetric for the divergence), so a few
+/// impact spikes do not wash the picture out.
+pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, Figure)>> {
+    let table = Csv::read(path)?;
+    let (Some(fluid), Some(x), Some(y)) =
+        (table.column("fluid"), table.column("x"), table.column("y"))
+    else {
+        return Ok(Vec::new());
+    };
+    let mut figures = Vec::new();
+    for (column, name) in [
+        ("density", "density"),
+        ("pressure", "pressure"),
+        ("div", "velocity divergence"),
+    ] {
+        let Some(values) = table.column(column) else {
+            continue;
+        };
+        let points: Vec<(f64, f64, f64)> = (0..values.len())
+            .filter(|&k| fluid[k] == 1.0)
+            .map(|k| (x[k], y[k], values[k]))
+            .collect();
+        let field: Vec<f64> = points.iter().map(|p| p.2).collect();
+        let range = if column == "div" {
+            let (_, a) = percentiles(
+                &field.iter().map(|v| v.abs()).collect::<Vec<_>>(),
+                0.0,
+                0.99,
+            );
+            (-a, a)
+        } else {
+            percentiles(&field, 0.01, 0.99)
+        };
+        figures.push((
+            column.to_string(),
+            Figure::Field(FieldChart {
+                title: format!("{name}, {title}"),
+                points,
+                dp,
+                value_label: label(column),
+                range,
+            }),
+        ));
+    }
+    Ok(figures)
+}
+
+/// One quantity's vertical profile: the measured and the analytical curve, as `(value, y)`.
+pub struct Profile {
+    pub quantity: &'static str,
+    pub measured: Series,
+    pub analytic: Series,
+}
+
+/// The density and pressure profiles of a hydrostatic run (`None` without `profile.csv`).
+pub fn profile_series(run: &Path) -> Result<Option<Vec<Profile>>> {
+    let path = run.join("profile.csv");
+    if !path.is_file() {
+        return Ok(None);
+    }
+    let table = Csv::read(&path)?;
+    let mut out = Vec::new();
+    for (quantity, analytic, analytic_label) in [
+        ("density", "density_tait_analytic", "Tait, analytic"),
+        ("pressure", "pressure_analytic", "rho0 g (H - y)"),
+    ] {
+        let (Some(measured), Some(reference)) =
+            (table.pairs(quantity, "y"), table.pairs(analytic, "y"))
+        else {
+            continue;
+        };
+        out.push(Profile {
+            quantity,
+            measured: Series::line(quantity, measured),
+            analytic: Series {
+                label: analytic_label.into(),
+                points: reference,
+                dashed: true,
+                marks: false,
+            },
+        });
+    }
+    Ok(Some(out))
+}
+
+/// Every figure of one run folder, into `out`.
+pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let series_path = run.join("timeseries.csv");
+    let config = config(run);
+    if series_path.is_file() {
+        let table = Csv::read(&series_path)?;
+        for column in series_columns(&table) {
+            let Some(points) = table.pairs("t", &column) else {
+                continue;
+            };
+            let mut series = vec![Series::line(column.clone(), points)];
+            if column == "front_x" {
+                if let Some(c) = &config {
+                    series.extend(front_references(c));
+                }
+            }
+            let chart = LineChart {
+                title: column.clone(),
+                x_label: label("t"),
+                y_label: label(&column),
+                series,
+                log_y: false,
+            };
+            written.push(save(
+                &Figure::Lines(chart),
+                out,
+                &format!("timeseries-{column}"),
+            )?);
+        }
+    }
+    if let Some(profiles) = profile_series(run)? {
+        for Profile {
+            quantity,
+            measured,
+            analytic,
+        } in profiles
+        {
+            let chart = LineChart {
+                title: format!("{quantity} profile"),
+                x_label: label(quantity),
+                y_label: label("y"),
+                series: vec![measured, analytic],
+                log_y: false,
+            };
+            written.push(save(
+                &Figure::Lines(chart),
+                out,
+                &format!("profile-{quantity}"),
+            )?);
+        }
+    }
+    let dp = config.as_ref().map(CaseConfig::dp).unwrap_or(0.01);
+    for (t, path) in field_files(run) {
+        for (column, figure) in field_figures(&path, dp, &format!("t = {t} s"))? {
+            written.push(save(&figure, out, &format!("field-{t}-{column}"))?);
+        }
+    }
+    if written.is_empty() {
+        return Err(input_error!(
+            "{}: nothing to plot (no timeseries.csv, profile.csv or fields_*.csv)",
+            run.display()
+        ));
+    }
+    Ok(written)
+}

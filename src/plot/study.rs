@@ -1,0 +1,445 @@
+//! Figures of a study folder: per-run curves overlaid (small studies), heatmaps of the scores
+//! over two swept dimensions (with the predicted stability boundary), optimisation convergence.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use super::run::{
+    config, field_figures, field_files, front_references, profile_series, series_columns, Profile,
+};
+use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
+use crate::error::Result;
+use crate::plot::charts::format_tick;
+
+/// Score columns drawn as heatmaps (log colour scale unless noted).
+const HEATMAP_SCORES: &[(&str, bool)] = &[
+    ("density_error_mean", true),
+    ("mean_density_offset", true),
+    ("density_oscillation", true),
+    ("div_rms", true),
+    ("pressure_error", true),
+    ("front_error", false),
+];
+
+/// One run of the study's table.
+struct Run {
+    id: String,
+    /// Varied parameters and their values, in column order.
+    varied: Vec<(String, String)>,
+    status: String,
+    cells: BTreeMap<String, String>,
+}
+
+fn read_runs(folder: &Path) -> Result<Vec<Run>> {
+    let table = Csv::read(&folder.join("runs.csv"))?;
+    let status_at = table.index("status").unwrap_or(table.header.len());
+    Ok(table
+        .rows
+        .iter()
+        .map(|row| Run {
+            id: row.first().cloned().unwrap_or_default(),
+            varied: (1..status_at)
+                .map(|k| {
+                    (
+                        table.header[k].clone(),
+                        row.get(k).cloned().unwrap_or_default(),
+                    )
+                })
+                .collect(),
+            status: row.get(status_at).cloned().unwrap_or_default(),
+            cells: table
+                .header
+                .iter()
+                .cloned()
+                .zip(row.iter().cloned())
+                .collect(),
+        })
+        .collect())
+}
+
+/// A short legend label: the values of the parameters that differ within `runs`.
+fn labels(runs: &[&Run]) -> Vec<String> {
+    let differs = |k: usize| {
+        runs.iter()
+            .any(|r| r.varied.get(k) != runs[0].varied.get(k))
+    };
+    let columns: Vec<usize> = (0..runs.first().map_or(0, |r| r.varied.len()))
+        .filter(|&k| differs(k))
+        .collect();
+    runs.iter()
+        .map(|r| {
+            let parts: Vec<String> = columns
+                .iter()
+                .map(|&k| {
+                    let (path, value) = &r.varied[k];
+                    if columns.len() == 1 {
+                        value.clone()
+                    } else {
+                        format!("{}={value}", path.rsplit('.').next().unwrap_or(path))
+                    }
+                })
+                .collect();
+            if parts.is_empty() {
+                r.id.clone()
+            } else {
+                parts.join(", ")
+            }
+        })
+        .collect()
+}
+
+fn file_safe(text: &str) -> String {
+    text.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '.' || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+pub fn plot(folder: &Path) -> Result<Vec<PathBuf>> {
+    let out = folder.join("figures");
+    let mut written = Vec::new();
+    let history = folder.join("history.csv");
+    if history.is_file() {
+        written.extend(convergence(&history, &out)?);
+    }
+    if !folder.join("runs.csv").is_file() {
+        return Ok(written);
+    }
+    let runs = read_runs(folder)?;
+    if runs.len() <= OVERLAY_MAX_RUNS && !history.is_file() {
+        written.extend(overlays(folder, &runs, &out)?);
+    }
+    written.extend(heatmaps(folder, &runs, &out)?);
+    Ok(written)
+}
+
+/// Objective and best so far against evaluation.
+fn convergence(history: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    let table = Csv::read(history)?;
+    let (Some(objective), Some(best)) = (
+        table.pairs("evaluation", "objective"),
+        table.pairs("evaluation", "best_so_far"),
+    ) else {
+        return Ok(Vec::new());
+    };
+    let chart = LineChart {
+        title: "optimisation convergence".into(),
+        x_label: "evaluation (-)".into(),
+        y_label: "objective (-, log scale)".into(),
+        series: vec![
+            Series {
+                label: "objective of the evaluation".into(),
+                points: objective,
+                dashed: false,
+                marks: true,
+            },
+            Series::line("best so far", best),
+        ],
+        log_y: true,
+    };
+    Ok(vec![save(&Figure::Lines(chart), out, "convergence")?])
+}
+
+/// Per-run curves overlaid, per case: every time-series column, the profiles, and each run's
+/// fields.
+fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    let mut by_case: BTreeMap<String, Vec<&Run>> = BTreeMap::new();
+    for r in runs {
+        let dir = folder.join("runs").join(&r.id);
+        if let Some(c) = config(&dir) {
+            by_case.entry(c.name().to_string()).or_default().push(r);
+        }
+    }
+    let several_cases = by_case.len() > 1;
+    for (case, group) in &by_case {
+        let names = labels(group);
+        let dirs: Vec<PathBuf> = group
+            .iter()
+            .map(|r| folder.join("runs").join(&r.id))
+            .collect();
+        let prefix = if several_cases {
+            format!("{case}-")
+        } else {
+            String::new()
+        };
+        let tables: Vec<Option<Csv>> = dirs
+            .iter()
+            .map(|d| Csv::read(&d.join("timeseries.csv")).ok())
+            .collect();
+        let Some(first) = tables.iter().flatten().next() else {
+            continue;
+        };
+        let mut columns = series_columns(first);
+        for t in tables.iter().flatten() {
+            for c in series_columns(t) {
+                if !columns.contains(&c) {
+                    columns.push(c);
+                }
+            }
+        }
+        for column in columns {
+            let mut series: Vec<Series> = tables
+                .iter()
+                .zip(&names)
+                .filter_map(|(t, name)| {
+                    Some(Series::line(name.clone(), t.as_ref()?.pairs("t", &column)?))
+                })
+                .collect();
+            if column == "front_x" {
+                if let Some(c) = config(&dirs[0]) {
+                    series.extend(front_references(&c));
+                }
+            }
+            let chart = LineChart {
+                title: format!("{case}: {column}"),
+                x_label: label("t"),
+                y_label: label(&column),
+                series,
+                log_y: false,
+            };
+            written.push(save(
+                &Figure::Lines(chart),
+                out,
+                &format!("{prefix}timeseries-{column}"),
+            )?);
+        }
+        // Profiles: each run's measured curve, the analytic ones of the first run.
+        let mut profiles: BTreeMap<&str, Vec<Series>> = BTreeMap::new();
+        for (dir, name) in dirs.iter().zip(&names) {
+            if let Some(p) = profile_series(dir)? {
+                for Profile {
+                    quantity,
+                    mut measured,
+                    analytic,
+                } in p
+                {
+                    let list = profiles.entry(quantity).or_default();
+                    if list.is_empty() {
+                        list.push(analytic);
+                    }
+                    measured.label = name.clone();
+                    list.push(measured);
+                }
+            }
+        }
+        for (quantity, mut series) in profiles {
+            series.rotate_left(1);
+            let chart = LineChart {
+                title: format!("{case}: {quantity} profile"),
+                x_label: label(quantity),
+                y_label: label("y"),
+                series,
+                log_y: false,
+            };
+            written.push(save(
+                &Figure::Lines(chart),
+                out,
+                &format!("{prefix}profile-{quantity}"),
+            )?);
+        }
+        let mut used = Vec::new();
+        for ((dir, name), run) in dirs.iter().zip(&names).zip(group) {
+            let mut tag = file_safe(name);
+            if used.contains(&tag) {
+                tag = run.id.clone();
+            }
+            used.push(tag.clone());
+            let dp = config(dir).map(|c| c.dp()).unwrap_or(0.01);
+            for (t, path) in field_files(dir) {
+                for (column, figure) in field_figures(&path, dp, &format!("{name}, t = {t} s"))? {
+                    written.push(save(
+                        &figure,
+                        out,
+                        &format!("{prefix}field-{tag}-{t}-{column}"),
+                    )?);
+                }
+            }
+        }
+    }
+    Ok(written)
+}
+
+/// The study's dimensions: zip groups and single axes, each as its parameter paths (the last is
+/// the one shown on a figure's axis). Without a readable study file, each varied column.
+fn dimensions(folder: &Path, runs: &[Run]) -> Vec<Vec<String>> {
+    let path = folder.join("study.toml");
+    let parsed = std::fs::read_to_string(&path)
+        .ok()
+        .and_then(|text| crate::study::definition::parse(&path, &text).ok());
+    if let Some(study) = parsed {
+        if study.file.sample.is_none() && study.file.optimise.is_none() {
+            let mut dims: Vec<(Option<String>, Vec<String>)> = Vec::new();
+            for a in &study.file.axes {
+                let a = a.get_ref();
+                match dims.iter_mut().find(|(z, _)| z.is_some() && *z == a.zip) {
+                    Some((_, paths)) => paths.push(a.path.clone()),
+                    None => dims.push((a.zip.clone(), vec![a.path.clone()])),
+                }
+            }
+            return dims.into_iter().map(|(_, p)| p).collect();
+        }
+        return Vec::new();
+    }
+    runs.first()
+        .map(|r| r.varied.iter().map(|(p, _)| vec![p.clone()]).collect())
+        .unwrap_or_default()
+}
+
+/// Distinct numeric values of a column over the runs, sorted; `None` if any is not a number.
+fn numeric_values(runs: &[&Run], column: &str) -> Option<Vec<f64>> {
+    let mut values: Vec<f64> = Vec::new();
+    for r in runs {
+        let v: f64 = r.cells.get(column)?.parse().ok()?;
+        if !values.contains(&v) {
+            values.push(v);
+        }
+    }
+    values.sort_by(f64::total_cmp);
+    Some(values)
+}
+
+/// Position of `v` on an axis of sorted `values` in cell coordinates (log-interpolated between
+/// cells for positive values), clamped to the axis.
+fn cell_position(values: &[f64], v: f64) -> f64 {
+    let n = values.len();
+    if n == 0 || v <= values[0] {
+        return -0.5;
+    }
+    if v >= values[n - 1] {
+        return n as f64 - 0.5;
+    }
+    let i = values.iter().rposition(|&x| x <= v).unwrap_or(0);
+    let (a, b) = (values[i], values[i + 1]);
+    let f = if a > 0.0 {
+        (v / a).ln() / (b / a).ln()
+    } else {
+        (v - a) / (b - a)
+    };
+    i as f64 + f
+}
+
+/// Heatmaps of the scores over the study's two swept dimensions (one set per value of a third).
+fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
+    let all: Vec<&Run> = runs.iter().collect();
+    let dims: Vec<String> = dimensions(folder, runs)
+        .into_iter()
+        .filter_map(|paths| paths.last().cloned())
+        .filter(|p| numeric_values(&all, p).is_some_and(|v| v.len() > 1))
+        .collect();
+    if dims.len() < 2 || dims.len() > 3 {
+        return Ok(Vec::new());
+    }
+    // K_i on the horizontal axis when swept, so the predicted boundary is a vertical staircase.
+    let mut dims = dims;
+    if let Some(k) = dims.iter().position(|d| d == "eos.ki_factor") {
+        dims.swap(0, k);
+    }
+    let critical: BTreeMap<String, f64> = Csv::read(&folder.join("stability.csv"))
+        .ok()
+        .and_then(|t| {
+            let ids = t.index("run_id")?;
+            let k = t.index("ki_factor_critical")?;
+            Some(
+                t.rows
+                    .iter()
+                    .filter_map(|r| Some((r.get(ids)?.clone(), r.get(k)?.parse().ok()?)))
+                    .collect(),
+            )
+        })
+        .unwrap_or_default();
+    let facets: Vec<(String, Vec<&Run>)> = match dims.get(2) {
+        Some(third) => numeric_values(&all, third)
+            .unwrap_or_default()
+            .into_iter()
+            .map(|v| {
+                let group: Vec<&Run> = all
+                    .iter()
+                    .copied()
+                    .filter(|r| r.cells.get(third).and_then(|c| c.parse::<f64>().ok()) == Some(v))
+                    .collect();
+                (format!("{third}={}", format_tick(v)), group)
+            })
+            .collect(),
+        None => vec![(String::new(), all.clone())],
+    };
+    let (xd, yd) = (&dims[0], &dims[1]);
+    let mut written = Vec::new();
+    for (facet, group) in &facets {
+        let (Some(xs), Some(ys)) = (numeric_values(group, xd), numeric_values(group, yd)) else {
+            continue;
+        };
+        let at = |r: &Run, d: &str, values: &[f64]| {
+            let v: f64 = r.cells.get(d)?.parse().ok()?;
+            values.iter().position(|&x| x == v)
+        };
+        let boundary = (xd == "eos.ki_factor" && !critical.is_empty()).then(|| {
+            let mut line = Vec::new();
+            for (j, &y) in ys.iter().enumerate() {
+                let crit = group
+                    .iter()
+                    .find(|r| r.cells.get(yd).and_then(|c| c.parse::<f64>().ok()) == Some(y))
+                    .and_then(|r| critical.get(&r.id));
+                if let Some(&c) = crit {
+                    let p = cell_position(&xs, c);
+                    line.push((p, j as f64 - 0.5));
+                    line.push((p, j as f64 + 0.5));
+                }
+            }
+            ("predicted stability limit".to_string(), line)
+        });
+        for &(score, log) in HEATMAP_SCORES {
+            let cells: Vec<Cell> = group
+                .iter()
+                .filter_map(|r| {
+                    Some(Cell {
+                        x: at(r, xd, &xs)?,
+                        y: at(r, yd, &ys)?,
+                        value: r.cells.get(score).and_then(|v| v.parse::<f64>().ok()),
+                        unstable: r.status != "ok",
+                    })
+                })
+                .collect();
+            if cells.iter().all(|c| c.value.is_none_or(|v| !v.is_finite())) {
+                continue;
+            }
+            let name = if log && score == "mean_density_offset" {
+                "|mean_density_offset|".to_string()
+            } else {
+                score.to_string()
+            };
+            let title = if facet.is_empty() {
+                name.clone()
+            } else {
+                format!("{name}, {facet}")
+            };
+            let heat = Heatmap {
+                title,
+                x_label: label(xd),
+                y_label: label(yd),
+                x_ticks: xs.iter().map(|&v| format_tick(v)).collect(),
+                y_ticks: ys.iter().map(|&v| format_tick(v)).collect(),
+                value_label: if log {
+                    format!("{} (log scale)", label(score))
+                } else {
+                    label(score)
+                },
+                cells,
+                log,
+                boundary: boundary.clone().filter(|(_, l)| !l.is_empty()),
+            };
+            let file = if facet.is_empty() {
+                format!("heatmap-{score}")
+            } else {
+                format!("heatmap-{score}-{}", file_safe(facet))
+            };
+            written.push(save(&Figure::Heat(heat), out, &file)?);
+        }
+    }
+    Ok(written)
+}

@@ -1,0 +1,217 @@
+//! Figures (issue 8): every figure kind is written as a valid, non-blank PNG of the documented
+//! size and a well-formed SVG: time series and vertical profiles (hydrostatic run), particle
+//! fields with a colour bar (dam-break snapshot), heatmaps over two swept gains with the
+//! predicted stability boundary, and optimisation convergence.
+
+mod common;
+
+use std::path::Path;
+
+use common::{fresh, pidsph};
+
+/// A PNG that decodes, has the figure size and is not one flat colour; its SVG twin.
+fn assert_figure(png: &Path) {
+    let image = image::open(png)
+        .unwrap_or_else(|e| panic!("{}: not a PNG: {e}", png.display()))
+        .to_rgb8();
+    assert_eq!(
+        (image.width(), image.height()),
+        pidsph::plot::SIZE,
+        "{}",
+        png.display()
+    );
+    let first = image.get_pixel(0, 0);
+    let different = image.pixels().filter(|p| *p != first).count();
+    assert!(
+        different > 1000,
+        "{}: only {different} pixels differ from the background",
+        png.display()
+    );
+    let svg = std::fs::read_to_string(png.with_extension("svg")).expect("the SVG twin");
+    assert!(
+        svg.trim_start().starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+        "{}: not an SVG document",
+        png.display()
+    );
+    assert!(svg.contains("<text"), "{}: no text", png.display());
+}
+
+fn figures(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir.join("figures"))
+        .expect("a figures folder")
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".png"))
+        .collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn run_folders_get_time_series_profiles_and_fields() {
+    let column = fresh("plot-column");
+    let dambreak = fresh("plot-dambreak");
+    let c = column.to_str().unwrap();
+    let d = dambreak.to_str().unwrap();
+    let (code, _, err) = pidsph(&[
+        "simulate",
+        "hydrostatic",
+        "--set",
+        "numerics.end_time=0.3",
+        "--out",
+        c,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let (code, _, err) = pidsph(&[
+        "simulate",
+        "dambreak",
+        "--set",
+        "case.dp=0.04",
+        "--set",
+        "numerics.end_time=0.12",
+        "--set",
+        "case.field_times=[0.1]",
+        "--out",
+        d,
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    for dir in [&column, &dambreak] {
+        let (code, out, err) = pidsph(&["plot", dir.to_str().unwrap()]);
+        assert_eq!(code, 0, "{err}");
+        assert!(out.contains("figures"), "{out}");
+    }
+    let column_figures = figures(&column);
+    for expected in [
+        "timeseries-mean_density.png",
+        "timeseries-div_rms.png",
+        "profile-density.png",
+        "profile-pressure.png",
+    ] {
+        assert!(
+            column_figures.contains(&expected.to_string()),
+            "{column_figures:?}"
+        );
+    }
+    let dambreak_figures = figures(&dambreak);
+    for expected in [
+        "timeseries-front_x.png",
+        "timeseries-probe_p1.png",
+        "field-0.1-density.png",
+        "field-0.1-pressure.png",
+        "field-0.1-div.png",
+    ] {
+        assert!(
+            dambreak_figures.contains(&expected.to_string()),
+            "{dambreak_figures:?}"
+        );
+    }
+    for name in column_figures {
+        assert_figure(&column.join("figures").join(name));
+    }
+    for name in dambreak_figures {
+        assert_figure(&dambreak.join("figures").join(name));
+    }
+}
+
+#[test]
+fn studies_get_heatmaps_overlays_and_convergence() {
+    let dir = fresh("plot-studies");
+    std::fs::create_dir_all(&dir).unwrap();
+    let grid = dir.join("grid.toml");
+    std::fs::write(
+        &grid,
+        r#"name = "grid"
+description = "a 3 x 2 grid"
+case = "hydrostatic"
+[base]
+"numerics.end_time" = 0.2
+[[axes]]
+path = "eos.ki_factor"
+values = [0.5, 2.0, 50.0]
+[[axes]]
+path = "eos.kd_factor"
+values = [0.5, 1.0]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("grid-out");
+    let (code, _, err) = pidsph(&[
+        "run",
+        grid.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let names = figures(&out);
+    for expected in [
+        "heatmap-density_error_mean.png",
+        "heatmap-density_oscillation.png",
+        "timeseries-mean_density.png",
+        "profile-density.png",
+    ] {
+        assert!(names.contains(&expected.to_string()), "{names:?}");
+    }
+    for name in &names {
+        assert_figure(&out.join("figures").join(name));
+    }
+    // The predicted boundary is drawn: its legend entry is in the SVG.
+    let svg = std::fs::read_to_string(out.join("figures/heatmap-density_error_mean.svg")).unwrap();
+    assert!(svg.contains("predicted stability limit"));
+
+    let optimise = dir.join("optimise.toml");
+    std::fs::write(
+        &optimise,
+        r#"name = "opt"
+description = "a short optimisation"
+case = "hydrostatic"
+[base]
+"numerics.end_time" = 0.2
+[optimise]
+solver = "nelder-mead"
+max_evaluations = 4
+seed = 1
+parameters = [{ path = "eos.ki_factor", min = 0.1, max = 10.0, scale = "log" }]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("opt-out");
+    let (code, _, err) = pidsph(&[
+        "run",
+        optimise.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert_figure(&out.join("figures/convergence.png"));
+
+    // --no-plots leaves the figures out.
+    let bare = dir.join("bare");
+    let (code, _, err) = pidsph(&[
+        "run",
+        grid.to_str().unwrap(),
+        "--out",
+        bare.to_str().unwrap(),
+        "-q",
+        "--no-plots",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!bare.join("figures").exists());
+}
+
+#[test]
+fn plotting_a_folder_without_results_is_bad_input() {
+    let dir = fresh("plot-empty");
+    std::fs::create_dir_all(&dir).unwrap();
+    let (code, _, err) = pidsph(&["plot", dir.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("runs.csv") && err.contains("timeseries.csv"),
+        "{err}"
+    );
+    let (code, _, err) = pidsph(&["plot", dir.join("missing").to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+}
