@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use pidsph::study::orchestrate::Shard;
 
 use pidsph::config::{
     leaf_paths, param_docs, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES,
@@ -93,6 +94,44 @@ enum Command {
         /// Do not draw the study's figures at the end.
         #[arg(long)]
         no_plots: bool,
+        /// Run only shard K of N (1 <= K <= N) of the study, into shards/runs-K-of-N.csv; the
+        /// runs are split deterministically, balanced by estimated cost. Inside a SLURM array task
+        /// the shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+    },
+    /// Write a SLURM job-array script for a study (one shard per task) and a merge script that
+    /// runs after it; with --submit, submit both with sbatch.
+    Slurm {
+        /// The study file.
+        study: PathBuf,
+        /// Output folder (default results/<study name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Array tasks (default: the number of runs, at most 16).
+        #[arg(long)]
+        shards: Option<usize>,
+        /// SLURM partition.
+        #[arg(long)]
+        partition: Option<String>,
+        /// Time limit of each task (SLURM format: 30, 02:00:00, 1-00, ...).
+        #[arg(long)]
+        time: Option<String>,
+        /// CPUs per task: each task runs this many simulations at once.
+        #[arg(long, default_value_t = 1)]
+        cpus_per_task: usize,
+        /// Submit the array and the merge with sbatch.
+        #[arg(long)]
+        submit: bool,
+    },
+    /// Combine the shard tables of a study folder into runs.csv; report missing and failed runs
+    /// (exit code 1 while runs are missing: rerun the array to fill them).
+    Merge {
+        /// The study's output folder.
+        folder: PathBuf,
+        /// Do not draw the study's figures.
+        #[arg(long)]
+        no_plots: bool,
     },
     /// Draw the figures (PNG and SVG, into <folder>/figures) of a study folder or a run folder.
     Plot {
@@ -172,13 +211,29 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             quiet,
             max_steps,
             no_plots,
+            shard,
         } => {
-            let folder = run_study(&study, out, threads, dry_run, quiet, max_steps)?;
+            let shard = match shard {
+                Some(text) => Some(Shard::parse(&text)?),
+                None => Shard::from_slurm_env()?,
+            };
+            let folder = run_study(&study, out, threads, dry_run, quiet, max_steps, shard)?;
             match folder {
-                Some(folder) if !no_plots => plot(&folder, quiet),
+                // A shard's figures would show a part of the study: the merge draws them.
+                Some(folder) if !no_plots && shard.is_none() => plot(&folder, quiet),
                 _ => Ok(()),
             }
         }
+        Command::Slurm {
+            study,
+            out,
+            shards,
+            partition,
+            time,
+            cpus_per_task,
+            submit,
+        } => slurm(&study, out, shards, partition, time, cpus_per_task, submit),
+        Command::Merge { folder, no_plots } => merge(&folder, no_plots),
         Command::Plot { folder } => plot(&folder, false),
         Command::Bench {
             steps,
@@ -527,6 +582,100 @@ fn plot(folder: &Path, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn slurm(
+    study_path: &Path,
+    out: Option<PathBuf>,
+    shards: Option<usize>,
+    partition: Option<String>,
+    time: Option<String>,
+    cpus_per_task: usize,
+    submit: bool,
+) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(study_path)
+        .map_err(|e| input_error!("{}: cannot read the study: {e}", study_path.display()))?;
+    let study = pidsph::study::definition::parse(study_path, &text)?;
+    if study.file.optimise.is_some() {
+        return Err(input_error!(
+            "{}: an optimisation runs its evaluations in sequence of generations; run it on one allocated node (README: cluster users)",
+            study_path.display()
+        )
+        .into());
+    }
+    let runs = pidsph::study::expand(&study, &text)?;
+    let name = study.file.name.get_ref().clone();
+    let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
+    let options = pidsph::study::slurm::SlurmOptions {
+        out: out.clone(),
+        shards: shards.unwrap_or(runs.len().clamp(1, 16)),
+        partition,
+        time,
+        cpus_per_task,
+    };
+    let scripts = pidsph::study::slurm::write_scripts(study_path, &name, &options)?;
+    println!(
+        "study `{name}`: {} runs in {} array tasks; wrote {} and {}",
+        runs.len(),
+        options.shards,
+        scripts.array.display(),
+        scripts.merge.display()
+    );
+    if submit {
+        let (array, merge) = pidsph::study::slurm::submit(&scripts)?;
+        println!(
+            "submitted array job {array} and merge job {merge} (after the array); results in {}",
+            out.display()
+        );
+    } else {
+        println!(
+            "submit with: jobid=$(sbatch --parsable {}) && sbatch --dependency=afterany:$jobid {}",
+            scripts.array.display(),
+            scripts.merge.display()
+        );
+    }
+    Ok(())
+}
+
+fn merge(folder: &Path, no_plots: bool) -> anyhow::Result<()> {
+    let report = pidsph::study::merge::merge(folder)?;
+    println!(
+        "merged {} tables into {}: {} of {} runs ({} failed, {} unstable)",
+        report.tables.len(),
+        folder.join("runs.csv").display(),
+        report.present,
+        report.total,
+        report.failed.len(),
+        report.unstable
+    );
+    for (id, why) in &report.failed {
+        println!("  failed {id}: {why}");
+    }
+    if !report.duplicates.is_empty() {
+        println!(
+            "  {} runs were in more than one shard table (kept once): {}",
+            report.duplicates.len(),
+            report.duplicates.join(" ")
+        );
+    }
+    if !report.complete() {
+        let list: Vec<String> = report
+            .missing
+            .iter()
+            .map(|(k, id)| format!("#{k} {id}"))
+            .collect();
+        anyhow::bail!(
+            "{} of {} runs missing ({}); rerun the array (or `pidsph run` into {}) to fill only those",
+            report.missing.len(),
+            report.total,
+            list.join(", "),
+            folder.display()
+        );
+    }
+    if !no_plots {
+        plot(folder, false)?;
+    }
+    Ok(())
+}
+
 /// Runs a study; returns its output folder (none for a dry run).
 fn run_study(
     study: &std::path::Path,
@@ -535,6 +684,7 @@ fn run_study(
     dry_run: bool,
     quiet: bool,
     max_steps: Option<u64>,
+    shard: Option<Shard>,
 ) -> anyhow::Result<Option<PathBuf>> {
     use pidsph::study::orchestrate::{ranked, run_parsed, Options};
     if threads == Some(0) {
@@ -546,6 +696,7 @@ fn run_study(
         dry_run,
         quiet,
         max_steps,
+        shard,
     };
     let text = std::fs::read_to_string(study)
         .map_err(|e| input_error!("{}: cannot read the study: {e}", study.display()))?;
@@ -574,7 +725,7 @@ fn run_study(
         count("ok"),
         count("unstable"),
         count("failed"),
-        outcome.out.join("runs.csv").display()
+        outcome.table.display()
     );
     let varied: Vec<&String> = outcome.header[1..]
         .iter()

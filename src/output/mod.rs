@@ -46,7 +46,8 @@ impl Table {
 
 /// Writes a whole CSV file atomically: to a temporary name, then renamed into place.
 pub fn write_csv_atomic(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<()> {
-    let tmp = path.with_extension("csv.partial");
+    // A name of this process's own: shards of a study may write the same file at once.
+    let tmp = path.with_extension(format!("csv.{}.partial", std::process::id()));
     {
         let mut w = csv::Writer::from_path(&tmp).map_err(|e| Error::csv(&tmp, e))?;
         w.write_record(header).map_err(|e| Error::csv(&tmp, e))?;
@@ -63,7 +64,7 @@ pub fn write_csv_atomic(path: &Path, header: &[String], rows: &[Vec<String>]) ->
 
 /// Writes a text file atomically.
 pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
-    let tmp = path.with_extension("partial");
+    let tmp = path.with_extension(format!("{}.partial", std::process::id()));
     {
         let mut f = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         f.write_all(text.as_bytes())

@@ -1,13 +1,16 @@
 //! The study engine: study files (`definition`), their expansion into fully resolved runs
 //! (`expand`), the parallel, resumable orchestrator (`orchestrate`), the optimiser (`optimise`)
-//! and the linear stability prediction of every run (`predict`).
+//! the linear stability prediction of every run (`predict`), and cluster runs: SLURM array scripts
+//! (`slurm`) whose shards `merge` combines.
 
 pub mod definition;
 pub mod expand;
+pub mod merge;
 pub mod optimise;
 pub mod orchestrate;
 pub mod predict;
 pub mod progress;
+pub mod slurm;
 
 pub use definition::{load, Study};
 pub use expand::{expand, RunSpec};

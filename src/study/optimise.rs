@@ -452,6 +452,8 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
             "# The optimisation as run by pidsph {}.\n{text}",
             env!("CARGO_PKG_VERSION")
         ),
+        ".lock",
+        &[],
     )?;
     let table_path = out.join("runs.csv");
     let cache = read_existing(&table_path, &header)?;

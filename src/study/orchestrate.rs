@@ -37,6 +37,93 @@ pub struct Options {
     pub quiet: bool,
     /// Smoke mode: every run stops after this many steps (`numerics.max_steps`).
     pub max_steps: Option<u64>,
+    /// Run only this shard's part of the study, into its own table (`--shard`, SLURM arrays).
+    pub shard: Option<Shard>,
+}
+
+/// One of `count` deterministic, cost-balanced parts of a study (`index` from 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl Shard {
+    /// `K/N` with `1 <= K <= N` (the option `--shard`).
+    pub fn parse(text: &str) -> Result<Shard> {
+        let parsed = text.split_once('/').and_then(|(k, n)| {
+            Some((
+                k.trim().parse::<usize>().ok()?,
+                n.trim().parse::<usize>().ok()?,
+            ))
+        });
+        match parsed {
+            Some((k, n)) if n >= 1 && (1..=n).contains(&k) => Ok(Shard {
+                index: k - 1,
+                count: n,
+            }),
+            _ => Err(input_error!(
+                "--shard {text}: expected K/N with 1 <= K <= N, for example 2/4"
+            )),
+        }
+    }
+
+    /// The shard of a SLURM array task: `SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN` of
+    /// `SLURM_ARRAY_TASK_COUNT`, when those are set.
+    pub fn from_slurm_env() -> Result<Option<Shard>> {
+        let var = |name: &str| std::env::var(name).ok();
+        let (Some(id), Some(count)) = (var("SLURM_ARRAY_TASK_ID"), var("SLURM_ARRAY_TASK_COUNT"))
+        else {
+            return Ok(None);
+        };
+        let number = |name: &str, v: &str| {
+            v.trim()
+                .parse::<usize>()
+                .map_err(|_| input_error!("{name} = `{v}` is not a task number"))
+        };
+        let id = number("SLURM_ARRAY_TASK_ID", &id)?;
+        let count = number("SLURM_ARRAY_TASK_COUNT", &count)?;
+        let min = match var("SLURM_ARRAY_TASK_MIN") {
+            Some(m) => number("SLURM_ARRAY_TASK_MIN", &m)?,
+            None => 0,
+        };
+        match id.checked_sub(min) {
+            Some(index) if index < count => Ok(Some(Shard { index, count })),
+            _ => Err(input_error!(
+                "SLURM_ARRAY_TASK_ID {id} is not within the array (min {min}, count {count}); pidsph slurm writes arrays 0..N-1"
+            )),
+        }
+    }
+
+    /// `K-of-N` (K from 1), for file names.
+    pub fn tag(&self) -> String {
+        format!("{}-of-{}", self.index + 1, self.count)
+    }
+
+    /// The shard's table inside the study folder.
+    pub fn table(&self, out: &Path) -> PathBuf {
+        out.join("shards").join(format!("runs-{}.csv", self.tag()))
+    }
+}
+
+/// The runs of each of `count` shards: longest estimated cost first, each to the shard with the
+/// least cost so far (ties to the lowest shard), so shards finish together; deterministic.
+pub fn assign_shards(costs: &[f64], count: usize) -> Vec<Vec<usize>> {
+    let mut order: Vec<usize> = (0..costs.len()).collect();
+    order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]).then(a.cmp(&b)));
+    let mut load = vec![0.0_f64; count];
+    let mut shards = vec![Vec::new(); count];
+    for k in order {
+        let target = (0..count)
+            .min_by(|&a, &b| load[a].total_cmp(&load[b]).then(a.cmp(&b)))
+            .unwrap_or(0);
+        load[target] += costs[k];
+        shards[target].push(k);
+    }
+    for s in &mut shards {
+        s.sort_unstable();
+    }
+    shards
 }
 
 /// One finished run, as in `runs.csv`.
@@ -53,6 +140,8 @@ pub struct Row {
 #[derive(Debug, Clone)]
 pub struct Outcome {
     pub out: PathBuf,
+    /// The table written: `runs.csv`, or a shard's `shards/runs-K-of-N.csv`.
+    pub table: PathBuf,
     pub total: usize,
     /// Runs already in `runs.csv` from an earlier, interrupted invocation.
     pub resumed: usize,
@@ -61,12 +150,12 @@ pub struct Outcome {
     pub header: Vec<String>,
 }
 
-/// Holds `.lock` in the study folder while alive.
+/// Holds a lock file (`.lock`, or `.lock-<shard>`) in the study folder while alive.
 pub(crate) struct Lock(PathBuf);
 
 impl Lock {
-    pub(crate) fn take(dir: &Path) -> Result<Lock> {
-        let path = dir.join(".lock");
+    pub(crate) fn take(dir: &Path, name: &str) -> Result<Lock> {
+        let path = dir.join(name);
         for _ in 0..2 {
             match OpenOptions::new().write(true).create_new(true).open(&path) {
                 Ok(mut f) => {
@@ -117,11 +206,19 @@ fn fingerprint(study: &Study, runs: &[RunSpec]) -> String {
     fnv_hex(&text)
 }
 
-/// Creates (or reopens) a study folder: takes its lock, refuses a folder of another
-/// definition (`fingerprint`), and writes `study.toml`.
-pub(crate) fn prepare_folder(out: &Path, name: &str, fp: &str, study_text: &str) -> Result<Lock> {
+/// Creates (or reopens) a study folder: takes the lock `lock_name`, refuses a folder of another
+/// definition (`fingerprint`), and writes `study.toml` and `.study-runs` (the run ids in study
+/// order, which `pidsph merge` checks the tables against).
+pub(crate) fn prepare_folder(
+    out: &Path,
+    name: &str,
+    fp: &str,
+    study_text: &str,
+    lock_name: &str,
+    run_ids: &[&str],
+) -> Result<Lock> {
     fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
-    let lock = Lock::take(out)?;
+    let lock = Lock::take(out, lock_name)?;
     let fp_path = out.join(".study-fingerprint");
     match fs::read_to_string(&fp_path) {
         Ok(old) if old.trim() != fp => {
@@ -142,6 +239,9 @@ pub(crate) fn prepare_folder(out: &Path, name: &str, fp: &str, study_text: &str)
         }
     }
     write_text_atomic(&out.join("study.toml"), study_text)?;
+    let mut ids = run_ids.join("\n");
+    ids.push('\n');
+    write_text_atomic(&out.join(".study-runs"), &ids)?;
     Ok(lock)
 }
 
@@ -360,6 +460,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
             total / 3e6
         );
         return Ok(Outcome {
+            table: out.join("runs.csv"),
             out,
             total: runs.len(),
             resumed: 0,
@@ -368,6 +469,11 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         });
     }
 
+    let run_ids: Vec<&str> = runs.iter().map(|r| r.run_id.as_str()).collect();
+    let lock_name = match options.shard {
+        Some(s) => format!(".lock-{}", s.tag()),
+        None => ".lock".to_string(),
+    };
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
@@ -377,24 +483,66 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
             env!("CARGO_PKG_VERSION"),
             runs.len()
         ),
+        &lock_name,
+        &run_ids,
     )?;
 
     write_predictions(&out, &columns, &runs)?;
-    let table_path = out.join("runs.csv");
-    let existing = read_existing(&table_path, &header)?;
-    let done: HashSet<&str> = existing.keys().map(String::as_str).collect();
-    let pending: Vec<&RunSpec> = runs
+    // A shard runs its part into its own table; runs already merged into runs.csv count as done.
+    let (table_path, mine, merged) = match options.shard {
+        Some(shard) => {
+            let mut costs = Vec::with_capacity(runs.len());
+            for r in &runs {
+                let (particles, steps) = estimate(r)?;
+                costs.push(particles as f64 * steps);
+            }
+            let mine: HashSet<usize> = assign_shards(&costs, shard.count)
+                .swap_remove(shard.index)
+                .into_iter()
+                .collect();
+            let path = shard.table(&out);
+            if let Some(dir) = path.parent() {
+                fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            }
+            let merged = read_existing(&out.join("runs.csv"), &header)?;
+            (path, Some(mine), merged)
+        }
+        None => (out.join("runs.csv"), None, BTreeMap::new()),
+    };
+    let runs_here: Vec<&RunSpec> = runs
         .iter()
+        .filter(|r| mine.as_ref().is_none_or(|m| m.contains(&r.index)))
+        .collect();
+    let existing = read_existing(&table_path, &header)?;
+    let done: HashSet<&str> = existing
+        .keys()
+        .chain(merged.keys())
+        .map(String::as_str)
+        .collect();
+    let pending: Vec<&RunSpec> = runs_here
+        .iter()
+        .copied()
         .filter(|r| !done.contains(r.run_id.as_str()))
         .collect();
-    let resumed = runs.len() - pending.len();
+    let resumed = runs_here.len() - pending.len();
     let table = open_table(&table_path, &header)?;
-    let total = runs.len();
+    let total = runs_here.len();
     if !options.quiet {
+        let part = options
+            .shard
+            .map(|s| {
+                format!(
+                    " (shard {} of {} of the study's {})",
+                    s.index + 1,
+                    s.count,
+                    runs.len()
+                )
+            })
+            .unwrap_or_default();
         eprintln!(
-            "study `{}`: {total} runs, {resumed} already done, into {}",
+            "study `{}`: {total} runs{part}, {resumed} already done, into {}",
             study.file.name.get_ref(),
-            out.display()
+            table_path.display()
         );
     }
     let reporter = Reporter::new(total, resumed, "runs", options.quiet);
@@ -429,13 +577,16 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
             .collect()
     });
     let mut by_id: BTreeMap<String, Vec<String>> = existing;
+    for (id, cells) in merged {
+        by_id.entry(id).or_insert(cells);
+    }
     for r in results {
         let (index, cells) = r?;
         by_id.insert(runs[index].run_id.clone(), cells);
     }
     // The finished table in study order (rows were appended in completion order).
-    let mut rows = Vec::with_capacity(runs.len());
-    for spec in &runs {
+    let mut rows = Vec::with_capacity(runs_here.len());
+    for spec in &runs_here {
         if let Some(cells) = by_id.get(&spec.run_id) {
             let scores = scores_from_cells(&header, cells);
             rows.push(Row {
@@ -453,6 +604,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
     }
     Ok(Outcome {
         out,
+        table: table_path,
         total,
         resumed,
         rows,
