@@ -143,7 +143,8 @@ pub fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineCha
                 .map_err(err)?
                 .label(&s.label)
                 .legend(move |(x, y)| Circle::new((x + 10, y), 4, legend_style));
-        } else if s.dashed {
+        } else if s.dashed || k >= PALETTE.len() {
+            // The second cycle of colours is dashed, so no two curves look alike.
             chart
                 .draw_series(DashedLineSeries::new(points, 8, 5, style))
                 .map_err(err)?

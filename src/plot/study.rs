@@ -243,7 +243,10 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                 &format!("{prefix}profile-{quantity}"),
             )?);
         }
+        // Every run's snapshots, then one colour scale per field and time for all runs, so that
+        // Tait and PID (say) are compared on the same colours.
         let mut used = Vec::new();
+        let mut fields: Vec<(String, f64, String, Figure)> = Vec::new();
         for ((dir, name), run) in dirs.iter().zip(&names).zip(group) {
             let mut tag = file_safe(name);
             if used.contains(&tag) {
@@ -253,41 +256,69 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             let dp = config(dir).map(|c| c.dp()).unwrap_or(0.01);
             for (t, path) in field_files(dir) {
                 for (column, figure) in field_figures(&path, dp, &format!("{name}, t = {t} s"))? {
-                    written.push(save(
-                        &figure,
-                        out,
-                        &format!("{prefix}field-{tag}-{t}-{column}"),
-                    )?);
+                    fields.push((tag.clone(), t, column, figure));
                 }
             }
+        }
+        let mut ranges: BTreeMap<(String, String), (f64, f64)> = BTreeMap::new();
+        for (_, t, column, figure) in &fields {
+            if let Figure::Field(f) = figure {
+                let r = ranges
+                    .entry((t.to_string(), column.clone()))
+                    .or_insert(f.range);
+                *r = (r.0.min(f.range.0), r.1.max(f.range.1));
+            }
+        }
+        for (tag, t, column, mut figure) in fields {
+            if let Figure::Field(f) = &mut figure {
+                f.range = ranges[&(t.to_string(), column.clone())];
+            }
+            written.push(save(
+                &figure,
+                out,
+                &format!("{prefix}field-{tag}-{t}-{column}"),
+            )?);
         }
     }
     Ok(written)
 }
 
-/// The study's dimensions: zip groups and single axes, each as its parameter paths (the last is
-/// the one shown on a figure's axis). Without a readable study file, each varied column.
-fn dimensions(folder: &Path, runs: &[Run]) -> Vec<Vec<String>> {
+/// The study's dimensions: zip groups and single axes, each as its parameter paths and its number
+/// of values (tuples of a zip group). Without a readable study file, each varied column.
+fn dimensions(folder: &Path, runs: &[Run]) -> Vec<(Vec<String>, usize)> {
     let path = folder.join("study.toml");
     let parsed = std::fs::read_to_string(&path)
         .ok()
         .and_then(|text| crate::study::definition::parse(&path, &text).ok());
     if let Some(study) = parsed {
         if study.file.sample.is_none() && study.file.optimise.is_none() {
-            let mut dims: Vec<(Option<String>, Vec<String>)> = Vec::new();
+            let mut dims: Vec<(Option<String>, Vec<String>, usize)> = Vec::new();
             for a in &study.file.axes {
                 let a = a.get_ref();
-                match dims.iter_mut().find(|(z, _)| z.is_some() && *z == a.zip) {
-                    Some((_, paths)) => paths.push(a.path.clone()),
-                    None => dims.push((a.zip.clone(), vec![a.path.clone()])),
+                match dims.iter_mut().find(|(z, _, _)| z.is_some() && *z == a.zip) {
+                    Some((_, paths, _)) => paths.push(a.path.clone()),
+                    None => dims.push((
+                        a.zip.clone(),
+                        vec![a.path.clone()],
+                        crate::study::definition::axis_len(a),
+                    )),
                 }
             }
-            return dims.into_iter().map(|(_, p)| p).collect();
+            return dims.into_iter().map(|(_, p, n)| (p, n)).collect();
         }
         return Vec::new();
     }
+    let all: Vec<&Run> = runs.iter().collect();
     runs.first()
-        .map(|r| r.varied.iter().map(|(p, _)| vec![p.clone()]).collect())
+        .map(|r| {
+            r.varied
+                .iter()
+                .map(|(p, _)| {
+                    let n = numeric_values(&all, p).map_or(0, |v| v.len());
+                    (vec![p.clone()], n)
+                })
+                .collect()
+        })
         .unwrap_or_default()
 }
 
@@ -324,15 +355,99 @@ fn cell_position(values: &[f64], v: f64) -> f64 {
     i as f64 + f
 }
 
+/// Each score against the one numeric dimension `x`, a line per combination of the other
+/// (categorical) dimensions, log scale; for at most [`OVERLAY_MAX_RUNS`] lines.
+fn score_lines(runs: &[Run], x: &str, x_group: &[String], out: &Path) -> Result<Vec<PathBuf>> {
+    let value = |r: &Run, c: &str| r.cells.get(c).and_then(|v| v.parse::<f64>().ok());
+    // Lines: runs that agree on every varied parameter outside x's dimension.
+    let key = |r: &Run| -> Vec<String> {
+        r.varied
+            .iter()
+            .filter(|(p, _)| !x_group.contains(p))
+            .map(|(_, v)| v.clone())
+            .collect()
+    };
+    let mut groups: Vec<(Vec<String>, Vec<&Run>)> = Vec::new();
+    for r in runs {
+        let k = key(r);
+        match groups.iter_mut().find(|(g, _)| *g == k) {
+            Some((_, list)) => list.push(r),
+            None => groups.push((k, vec![r])),
+        }
+    }
+    if groups.len() > OVERLAY_MAX_RUNS || groups.len() < 2 {
+        return Ok(Vec::new());
+    }
+    let firsts: Vec<&Run> = groups.iter().map(|(_, g)| g[0]).collect();
+    let names = labels(&firsts);
+    let mut written = Vec::new();
+    for &(score, log) in HEATMAP_SCORES {
+        let series: Vec<Series> = groups
+            .iter()
+            .zip(&names)
+            .map(|((_, g), name)| {
+                let mut points: Vec<(f64, f64)> = g
+                    .iter()
+                    .filter_map(|r| Some((value(r, x)?, value(r, score)?)))
+                    .collect();
+                points.sort_by(|a, b| a.0.total_cmp(&b.0));
+                Series::line(name.clone(), points)
+            })
+            .filter(|s| !s.points.is_empty())
+            .collect();
+        if series.is_empty() {
+            continue;
+        }
+        let chart = LineChart {
+            title: format!("{score} against {x}"),
+            x_label: label(x),
+            y_label: if log {
+                format!("|{score}| (-, log scale)")
+            } else {
+                label(score)
+            },
+            series,
+            log_y: log,
+        };
+        written.push(save(
+            &Figure::Lines(chart),
+            out,
+            &format!("scores-{score}"),
+        )?);
+    }
+    Ok(written)
+}
+
 /// Heatmaps of the scores over the study's two swept dimensions (one set per value of a third).
 fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
     let all: Vec<&Run> = runs.iter().collect();
-    let dims: Vec<String> = dimensions(folder, runs)
+    // Each dimension shown by its last numeric path that tells its values apart (a zip group
+    // whose every path repeats values cannot be an axis).
+    let varied: Vec<(Vec<String>, usize)> = dimensions(folder, runs)
         .into_iter()
-        .filter_map(|paths| paths.last().cloned())
-        .filter(|p| numeric_values(&all, p).is_some_and(|v| v.len() > 1))
+        .filter(|(_, n)| *n > 1)
         .collect();
-    if dims.len() < 2 || dims.len() > 3 {
+    let swept = varied.len();
+    let dims: Vec<String> = varied
+        .iter()
+        .cloned()
+        .filter_map(|(paths, n)| {
+            paths
+                .into_iter()
+                .rev()
+                .find(|p| numeric_values(&all, p).is_some_and(|v| v.len() == n))
+        })
+        .collect();
+    if dims.len() == 1 && swept > 1 {
+        let group = varied
+            .iter()
+            .find(|(paths, _)| paths.contains(&dims[0]))
+            .map(|(paths, _)| paths.clone())
+            .unwrap_or_default();
+        return score_lines(runs, &dims[0], &group, out);
+    }
+    // Every swept dimension must be a numeric axis, or cells would hold several runs.
+    if dims.len() != swept || !(2..=3).contains(&dims.len()) {
         return Ok(Vec::new());
     }
     // K_i on the horizontal axis when swept, so the predicted boundary is a vertical staircase.
