@@ -373,7 +373,7 @@ fn stability(
     points: usize,
     out: Option<PathBuf>,
 ) -> anyhow::Result<()> {
-    use pidsph::stability::{map, predict, MAP_COLUMNS};
+    use pidsph::stability::{map, map_columns, predict};
     let ki = parse_range("ki", ki)?;
     let kd = parse_range("kd", kd)?;
     if points == 0 {
@@ -431,9 +431,8 @@ fn stability(
     let out =
         out.unwrap_or_else(|| PathBuf::from(format!("results/stability-{}", config.case.name())));
     std::fs::create_dir_all(&out)?;
-    let header: Vec<String> = MAP_COLUMNS.iter().map(|c| c.to_string()).collect();
     let path = out.join("stability.csv");
-    pidsph::output::write_csv_atomic(&path, &header, &map(&config, ki, kd, points))?;
+    pidsph::output::write_csv_atomic(&path, &map_columns(), &map(&config, ki, kd, points))?;
     println!(
         "  map of {points} x {points} gains written to {}",
         path.display()

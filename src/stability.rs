@@ -220,10 +220,8 @@ pub fn largest_real_part(a2: f64, a1: f64, a0: f64) -> f64 {
     quadratic.max(r)
 }
 
-/// Columns of the (K_i, K_d) map.
-pub const MAP_COLUMNS: &[&str] = &[
-    "ki_factor",
-    "kd_factor",
+/// The prediction's columns, shared by the map and the per-run `stability.csv` of a study.
+pub const PREDICTION_COLUMNS: &[&str] = &[
     "ki",
     "kd",
     "margin",
@@ -233,7 +231,29 @@ pub const MAP_COLUMNS: &[&str] = &[
     "settling_rate",
 ];
 
-/// The predicted map over a log grid of gain factors, rows of [`MAP_COLUMNS`].
+/// The cells of [`PREDICTION_COLUMNS`].
+pub fn prediction_cells(p: &Prediction) -> Vec<String> {
+    vec![
+        num(p.ki),
+        num(p.kd),
+        num(p.margin),
+        num(p.growth_rate),
+        u8::from(p.stable()).to_string(),
+        num(p.ki_factor_critical()),
+        num(p.settling_rate),
+    ]
+}
+
+/// Columns of the (K_i, K_d) map: the two factors, then [`PREDICTION_COLUMNS`].
+pub fn map_columns() -> Vec<String> {
+    ["ki_factor", "kd_factor"]
+        .iter()
+        .chain(PREDICTION_COLUMNS)
+        .map(|c| c.to_string())
+        .collect()
+}
+
+/// The predicted map over a log grid of gain factors, rows of [`map_columns`].
 pub fn map(config: &Config, ki: (f64, f64), kd: (f64, f64), points: usize) -> Vec<Vec<String>> {
     let mut table = Vec::new();
     let axis = |(lo, hi): (f64, f64), i: usize| {
@@ -248,25 +268,12 @@ pub fn map(config: &Config, ki: (f64, f64), kd: (f64, f64), points: usize) -> Ve
         for b in 0..points {
             let ki_factor = axis(ki, b);
             let p = predict_with_gains(config, ki_factor, kd_factor);
-            table.push(prediction_row(ki_factor, kd_factor, &p));
+            let mut row = vec![num(ki_factor), num(kd_factor)];
+            row.extend(prediction_cells(&p));
+            table.push(row);
         }
     }
     table
-}
-
-/// One row of [`MAP_COLUMNS`].
-pub fn prediction_row(ki_factor: f64, kd_factor: f64, p: &Prediction) -> Vec<String> {
-    vec![
-        num(ki_factor),
-        num(kd_factor),
-        num(p.ki),
-        num(p.kd),
-        num(p.margin),
-        num(p.growth_rate),
-        u8::from(p.stable()).to_string(),
-        num(p.ki_factor_critical()),
-        num(p.settling_rate),
-    ]
 }
 
 #[cfg(test)]

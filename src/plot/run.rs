@@ -52,6 +52,38 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
     ]
 }
 
+/// A time series of `column` (one or several runs), with the experiments added to the front.
+pub fn time_series_chart(
+    title: String,
+    column: &str,
+    mut series: Vec<Series>,
+    case: Option<&CaseConfig>,
+) -> Figure {
+    if column == "front_x" {
+        if let Some(c) = case {
+            series.extend(front_references(c));
+        }
+    }
+    Figure::Lines(LineChart {
+        title,
+        x_label: label("t"),
+        y_label: label(column),
+        series,
+        log_y: false,
+    })
+}
+
+/// A vertical profile of `quantity`: value across, height up.
+pub fn profile_chart(title: String, quantity: &str, series: Vec<Series>) -> Figure {
+    Figure::Lines(LineChart {
+        title,
+        x_label: label(quantity),
+        y_label: label("y"),
+        series,
+        log_y: false,
+    })
+}
+
 /// Snapshots `fields_<t>.csv` of a run, by time.
 pub fn field_files(run: &Path) -> Vec<(f64, PathBuf)> {
     let mut files: Vec<(f64, PathBuf)> = std::fs::read_dir(run)
@@ -180,24 +212,13 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
             let Some(points) = table.pairs("t", &column) else {
                 continue;
             };
-            let mut series = vec![Series::line(column.clone(), points)];
-            if column == "front_x" {
-                if let Some(c) = &config {
-                    series.extend(front_references(c));
-                }
-            }
-            let chart = LineChart {
-                title: column.clone(),
-                x_label: label("t"),
-                y_label: label(&column),
-                series,
-                log_y: false,
-            };
-            written.push(save(
-                &Figure::Lines(chart),
-                out,
-                &format!("timeseries-{column}"),
-            )?);
+            let figure = time_series_chart(
+                column.clone(),
+                &column,
+                vec![Series::line(column.clone(), points)],
+                config.as_ref(),
+            );
+            written.push(save(&figure, out, &format!("timeseries-{column}"))?);
         }
     }
     if let Some(profiles) = profile_series(run)? {
@@ -207,18 +228,12 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
             analytic,
         } in profiles
         {
-            let chart = LineChart {
-                title: format!("{quantity} profile"),
-                x_label: label(quantity),
-                y_label: label("y"),
-                series: vec![measured, analytic],
-                log_y: false,
-            };
-            written.push(save(
-                &Figure::Lines(chart),
-                out,
-                &format!("profile-{quantity}"),
-            )?);
+            let figure = profile_chart(
+                format!("{quantity} profile"),
+                quantity,
+                vec![measured, analytic],
+            );
+            written.push(save(&figure, out, &format!("profile-{quantity}"))?);
         }
     }
     let dp = config.as_ref().map(CaseConfig::dp).unwrap_or(0.01);

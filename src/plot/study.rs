@@ -5,7 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::run::{
-    config, field_figures, field_files, front_references, profile_series, series_columns, Profile,
+    config, field_figures, field_files, profile_chart, profile_series, series_columns,
+    time_series_chart, Profile,
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
 use crate::error::Result;
@@ -184,30 +185,21 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             }
         }
         for column in columns {
-            let mut series: Vec<Series> = tables
+            let series: Vec<Series> = tables
                 .iter()
                 .zip(&names)
                 .filter_map(|(t, name)| {
                     Some(Series::line(name.clone(), t.as_ref()?.pairs("t", &column)?))
                 })
                 .collect();
-            if column == "front_x" {
-                if let Some(c) = config(&dirs[0]) {
-                    series.extend(front_references(&c));
-                }
-            }
-            let chart = LineChart {
-                title: format!("{case}: {column}"),
-                x_label: label("t"),
-                y_label: label(&column),
+            let case_config = config(&dirs[0]);
+            let figure = time_series_chart(
+                format!("{case}: {column}"),
+                &column,
                 series,
-                log_y: false,
-            };
-            written.push(save(
-                &Figure::Lines(chart),
-                out,
-                &format!("{prefix}timeseries-{column}"),
-            )?);
+                case_config.as_ref(),
+            );
+            written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
         }
         // Profiles: each run's measured curve, the analytic ones of the first run.
         let mut profiles: BTreeMap<&str, Vec<Series>> = BTreeMap::new();
@@ -230,18 +222,8 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
         }
         for (quantity, mut series) in profiles {
             series.rotate_left(1);
-            let chart = LineChart {
-                title: format!("{case}: {quantity} profile"),
-                x_label: label(quantity),
-                y_label: label("y"),
-                series,
-                log_y: false,
-            };
-            written.push(save(
-                &Figure::Lines(chart),
-                out,
-                &format!("{prefix}profile-{quantity}"),
-            )?);
+            let figure = profile_chart(format!("{case}: {quantity} profile"), quantity, series);
+            written.push(save(&figure, out, &format!("{prefix}profile-{quantity}"))?);
         }
         // Every run's snapshots, then one colour scale per field and time for all runs, so that
         // Tait and PID (say) are compared on the same colours.

@@ -34,14 +34,7 @@ impl EquationOfState for Clamped {
         "pid-clamped"
     }
 
-    fn uses_density_rate(&self) -> bool {
-        self.pid.uses_density_rate()
-    }
-
-    #[inline(always)]
-    fn pressure(&self, local: Local) -> f64 {
-        self.pid.pressure(local)
-    }
+    pid_pressure!();
 
     #[inline(always)]
     fn integral_rate(&self, local: Local) -> f64 {

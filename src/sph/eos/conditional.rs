@@ -38,17 +38,10 @@ impl EquationOfState for Conditional {
         "pid-conditional"
     }
 
-    fn uses_density_rate(&self) -> bool {
-        self.pid.uses_density_rate()
-    }
+    pid_pressure!();
 
     fn uses_completeness(&self) -> bool {
         true
-    }
-
-    #[inline(always)]
-    fn pressure(&self, local: Local) -> f64 {
-        self.pid.pressure(local)
     }
 
     #[inline(always)]

@@ -12,6 +12,21 @@
 //! `pid-self-tuning` (a run-wide integral gain adapted from the measured error). Each reduces to
 //! `pid` exactly when its adaptation is switched off.
 
+/// The methods a variant takes unchanged from its `pid: Pid` field: whether it reads the
+/// density rate, and eq. 19's pressure.
+macro_rules! pid_pressure {
+    () => {
+        fn uses_density_rate(&self) -> bool {
+            self.pid.uses_density_rate()
+        }
+
+        #[inline(always)]
+        fn pressure(&self, local: Local) -> f64 {
+            self.pid.pressure(local)
+        }
+    };
+}
+
 pub mod clamped;
 pub mod conditional;
 pub mod leaky;

@@ -63,14 +63,7 @@ impl EquationOfState for SelfTuning {
         "pid-self-tuning"
     }
 
-    fn uses_density_rate(&self) -> bool {
-        self.pid.uses_density_rate()
-    }
-
-    #[inline(always)]
-    fn pressure(&self, local: Local) -> f64 {
-        self.pid.pressure(local)
-    }
+    pid_pressure!();
 
     #[inline(always)]
     fn integral_rate(&self, local: Local) -> f64 {
