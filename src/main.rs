@@ -387,8 +387,9 @@ fn stability(
             .into());
         }
         let path = Path::new(target);
-        let study = pidsph::study::load(path)?;
-        let text = std::fs::read_to_string(path)?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| input_error!("{}: cannot read the study: {e}", path.display()))?;
+        let study = pidsph::study::definition::parse(path, &text)?;
         let out = out.unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
         let runs = pidsph::study::expand(&study, &text)?;
         std::fs::create_dir_all(&out)?;

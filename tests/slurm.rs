@@ -28,6 +28,9 @@ impl Cluster {
     /// Starts the cluster, or explains why not: `None` (skip) unless SLURM is required.
     fn start() -> Option<Cluster> {
         let required = std::env::var("PIDSPH_REQUIRE_SLURM").is_ok_and(|v| v == "1");
+        // Daemons left by an earlier, interrupted run of this test hold the ports: stop them.
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("slurm-cluster");
+        let _ = Command::new(script()).arg("stop").arg(&dir).status();
         let dir = fresh("slurm-cluster");
         let output = Command::new(script()).arg("start").arg(&dir).output();
         let failure = match output {

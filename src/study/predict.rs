@@ -12,8 +12,9 @@ use super::orchestrate::varied_values;
 use super::RunSpec;
 
 /// Columns after `run_id` and the varied parameters, before the prediction's own
-/// (`stability::PREDICTION_COLUMNS`).
-pub const SCALE_COLUMNS: &[&str] = &["k", "sound_speed", "h", "height_over_h"];
+/// (`stability::PREDICTION_COLUMNS`): the lowest mode's wave number k (1/m), c (m/s), h (m) and
+/// `length_over_h`, the body's length `pi / (2k)` over h (H/h for the hydrostatic column).
+pub const SCALE_COLUMNS: &[&str] = &["k", "sound_speed", "h", "length_over_h"];
 
 /// Writes `<out>/stability.csv`: one row per run, in study order.
 pub fn write_predictions(out: &Path, varied_columns: &[String], runs: &[RunSpec]) -> Result<()> {
