@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use rayon::prelude::*;
 
-use super::eos::{EquationOfState, Local};
+use super::eos::EquationOfState;
 use super::kernel::WendlandC2;
 use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::Particles;
@@ -323,69 +323,48 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Predictor: half step with the forces at n.
-        explicit_step(p, eos, rho0, half, [half, 0.0, half]);
+        eos.advance_integrals(p, None, half);
+        euler_density(p, half, rho0);
+        drift_kick(p, half, 0.0, half);
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
         let p = &mut self.particles;
         let s = &self.saved;
-        // One pass: the integral and the density from the half step's state (before either is
-        // overwritten), then velocity and position.
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            integral,
-            completeness,
-            fluid,
-            ..
-        } = p;
+        eos.advance_integrals(p, Some(&s.integral), dt);
+        (&mut p.rho[..], &p.drho[..], &s.rho[..], &p.fluid[..])
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(rho, drho, rho_start, &fluid)| {
+                let e = -drho * dt / *rho;
+                *rho = rho_start * (2.0 - e) / (2.0 + e);
+                if !fluid {
+                    *rho = rho.max(rho0);
+                }
+            });
         (
-            (
-                &mut integral[..],
-                &mut rho[..],
-                &drho[..],
-                &completeness[..],
-            ),
-            (&mut x[..], &mut y[..], &mut vx[..], &mut vy[..]),
-            (&ax[..], &ay[..], &fluid[..]),
-            (&s.integral[..], &s.rho[..]),
-            (&s.x[..], &s.y[..], &s.vx[..], &s.vy[..]),
+            &mut p.x[..],
+            &mut p.y[..],
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &s.x[..],
+            &s.y[..],
+            &s.vx[..],
+            &s.vy[..],
+            &p.fluid[..],
         )
             .into_par_iter()
             .with_min_len(MIN_LEN)
-            .for_each(
-                |(
-                    (r, rho, &drho, &completeness),
-                    (x, y, vx, vy),
-                    (&ax, &ay, &fluid),
-                    (&r0, &rho_start),
-                    (&x0, &y0, &vx0, &vy0),
-                )| {
-                    let local = Local {
-                        rho: *rho,
-                        drho,
-                        integral: *r,
-                        completeness,
-                    };
-                    *r = eos.next_integral(local, r0, dt);
-                    let e = -drho * dt / *rho;
-                    *rho = rho_start * (2.0 - e) / (2.0 + e);
-                    if fluid {
-                        *vx = vx0 + dt * ax;
-                        *vy = vy0 + dt * ay;
-                        *x = x0 + half * (*vx + vx0);
-                        *y = y0 + half * (*vy + vy0);
-                    } else {
-                        *rho = rho.max(rho0);
-                    }
-                },
-            );
+            .for_each(|(x, y, vx, vy, ax, ay, x0, y0, vx0, vy0, &fluid)| {
+                if fluid {
+                    *vx = vx0 + dt * ax;
+                    *vy = vy0 + dt * ay;
+                    *x = x0 + half * (*vx + vx0);
+                    *y = y0 + half * (*vy + vy0);
+                }
+            });
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = false;
@@ -403,7 +382,9 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        explicit_step(p, eos, rho0, dt, [dt, 0.5 * dt * dt, dt]);
+        eos.advance_integrals(p, None, dt);
+        euler_density(p, dt, rho0);
+        drift_kick(p, dt, 0.5 * dt * dt, dt);
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
@@ -493,10 +474,10 @@ impl Simulation {
         let start = Instant::now();
         let p = &mut self.particles;
         let list = &self.neighbours;
+        pack(&mut self.packed, p);
         let shepard = eos.uses_completeness();
         if eos.uses_density_rate() && !self.params.lagged_density_rate {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
-            pack(&mut self.packed, p, None);
             if shepard {
                 interact::<V, true, false, true>(&ctx, list, p, &self.packed);
             } else {
@@ -504,14 +485,15 @@ impl Simulation {
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
-            pack_pressures(&mut self.packed, p, eos);
+            eos.pressures(p);
+            pack_pressure(&mut self.packed, &p.p);
             let a = interact::<V, false, true, false>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
         } else {
-            // Tait, or PID with the previous evaluation's drho/dt: EOS and packing in one pass,
-            // then one fused pair pass.
-            pack(&mut self.packed, p, Some(eos));
+            // Tait, or PID with the previous evaluation's drho/dt: EOS, then one fused pass.
+            eos.pressures(p);
+            pack_pressure(&mut self.packed, &p.p);
             let a = if shepard {
                 interact::<V, true, true, true>(&ctx, list, p, &self.packed)
             } else {
@@ -639,141 +621,70 @@ struct Packed {
     aux: [f64; 4],
 }
 
-/// Packs positions, velocities and densities; with `eos`, also computes every pressure (into
-/// `p.p`) and packs its term, in the same pass (otherwise [`pack_pressures`] follows).
-fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOfState>) {
+/// Packs positions, velocities and densities (pressure terms follow in `pack_pressure`).
+fn pack(packed: &mut Vec<Packed>, p: &Particles) {
     packed.resize(p.len(), Packed::default());
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        rho,
-        drho,
-        integral,
-        completeness,
-        p: pressure,
-        ..
-    } = p;
     (
         &mut packed[..],
-        &mut pressure[..],
-        (&x[..], &y[..], &vx[..], &vy[..]),
-        (&rho[..], &drho[..], &integral[..], &completeness[..]),
+        &p.x[..],
+        &p.y[..],
+        &p.vx[..],
+        &p.vy[..],
+        &p.rho[..],
     )
         .into_par_iter()
         .with_min_len(MIN_LEN)
-        .for_each(
-            |(k, pr, (&x, &y, &vx, &vy), (&rho, &drho, &integral, &completeness))| {
-                let inv_rho = 1.0 / rho;
-                let p_term = match eos {
-                    Some(eos) => {
-                        *pr = eos.pressure(Local {
-                            rho,
-                            drho,
-                            integral,
-                            completeness,
-                        });
-                        *pr * inv_rho * inv_rho
-                    }
-                    None => 0.0,
-                };
-                *k = Packed {
-                    kin: [x, y, vx, vy],
-                    aux: [inv_rho, p_term, rho, 0.0],
-                }
-            },
-        );
-}
-
-/// Every pressure (into `p.p`) and its packed term `p / rho^2`, after a separate density pass.
-fn pack_pressures(packed: &mut [Packed], p: &mut Particles, eos: &dyn EquationOfState) {
-    let Particles {
-        rho,
-        drho,
-        integral,
-        completeness,
-        p: pressure,
-        ..
-    } = p;
-    (
-        packed,
-        &mut pressure[..],
-        &rho[..],
-        &drho[..],
-        &integral[..],
-        &completeness[..],
-    )
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .for_each(|(k, pr, &rho, &drho, &integral, &completeness)| {
-            *pr = eos.pressure(Local {
-                rho,
-                drho,
-                integral,
-                completeness,
-            });
-            k.aux[1] = *pr * k.aux[0] * k.aux[0];
+        .for_each(|(k, &x, &y, &vx, &vy, &rho)| {
+            *k = Packed {
+                kin: [x, y, vx, vy],
+                aux: [1.0 / rho, 0.0, rho, 0.0],
+            }
         });
 }
 
-/// One pass of forward Euler updates, each particle from its own state at the start:
-/// the integral (eq. 20, `R += dt_rho dR/dt`), the density (eq. 11, `rho += dt_rho drho/dt`, wall
-/// densities kept at or above rho0, the dynamic boundary's floor as in DualSPHysics), and for
-/// fluid particles `x += dt_x v + dt2_x a`, then `v += dt_v a` (`[dt_x, dt2_x, dt_v]`).
-fn explicit_step(
-    p: &mut Particles,
-    eos: &dyn EquationOfState,
-    rho0: f64,
-    dt_rho: f64,
-    [dt_x, dt2_x, dt_v]: [f64; 3],
-) {
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        ax,
-        ay,
-        rho,
-        drho,
-        integral,
-        completeness,
-        fluid,
-        ..
-    } = p;
+/// Forward Euler on the density, `rho += dt drho/dt`, with wall densities kept at or above
+/// rho0 (the dynamic boundary condition's floor, as DualSPHysics).
+fn euler_density(p: &mut Particles, dt: f64, rho0: f64) {
+    (&mut p.rho[..], &p.drho[..], &p.fluid[..])
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(rho, drho, &fluid)| {
+            *rho += dt * drho;
+            if !fluid {
+                *rho = rho.max(rho0);
+            }
+        });
+}
+
+/// Moves fluid particles, `x += dt_x v + dt2_x a`, then `v += dt_v a` (walls stay put).
+fn drift_kick(p: &mut Particles, dt_x: f64, dt2_x: f64, dt_v: f64) {
     (
-        (
-            &mut integral[..],
-            &mut rho[..],
-            &drho[..],
-            &completeness[..],
-        ),
-        (&mut x[..], &mut y[..], &mut vx[..], &mut vy[..]),
-        (&ax[..], &ay[..], &fluid[..]),
+        &mut p.x[..],
+        &mut p.y[..],
+        &mut p.vx[..],
+        &mut p.vy[..],
+        &p.ax[..],
+        &p.ay[..],
+        &p.fluid[..],
     )
         .into_par_iter()
         .with_min_len(MIN_LEN)
-        .for_each(
-            |((r, rho, &drho, &completeness), (x, y, vx, vy), (&ax, &ay, &fluid))| {
-                let local = Local {
-                    rho: *rho,
-                    drho,
-                    integral: *r,
-                    completeness,
-                };
-                *r = eos.next_integral(local, *r, dt_rho);
-                *rho += dt_rho * drho;
-                if fluid {
-                    *x += dt_x * *vx + dt2_x * ax;
-                    *y += dt_x * *vy + dt2_x * ay;
-                    *vx += dt_v * ax;
-                    *vy += dt_v * ay;
-                } else {
-                    *rho = rho.max(rho0);
-                }
-            },
-        );
+        .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
+            if fluid {
+                *x += dt_x * *vx + dt2_x * ax;
+                *y += dt_x * *vy + dt2_x * ay;
+                *vx += dt_v * ax;
+                *vy += dt_v * ay;
+            }
+        });
+}
+
+/// `p_term = p / rho^2` of every packed particle.
+fn pack_pressure(packed: &mut [Packed], pressure: &[f64]) {
+    (packed, pressure)
+        .into_par_iter()
+        .with_min_len(MIN_LEN)
+        .for_each(|(k, &p)| k.aux[1] = p * k.aux[0] * k.aux[0]);
 }
 
 /// Constants of one force evaluation.

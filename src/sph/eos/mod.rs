@@ -35,7 +35,11 @@ pub mod scheduled;
 pub mod self_tuning;
 pub mod tait;
 
+use rayon::prelude::*;
+
+use super::particles::Particles;
 use super::simulation::StepStats;
+use super::MIN_LEN;
 
 pub use clamped::Clamped;
 pub use conditional::Conditional;
@@ -90,10 +94,70 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
         1.0
     }
 
-    /// One particle's integral after a step: `bound(base + dt dR/dt(local))` (eq. 20), the rate
-    /// at the state `local`, from the integral `base` at the step's start.
-    #[inline(always)]
-    fn next_integral(&self, local: Local, base: f64, dt: f64) -> f64 {
-        self.bound_integral(base + dt * self.integral_rate(local))
+    /// Pressures of all particles into `p.p`, in parallel. One dynamic call per pass; the loop
+    /// is static.
+    fn pressures(&self, p: &mut Particles) {
+        let Particles {
+            rho,
+            drho,
+            integral,
+            completeness,
+            p: pressure,
+            ..
+        } = p;
+        (
+            &mut pressure[..],
+            &rho[..],
+            &drho[..],
+            &integral[..],
+            &completeness[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(p, &rho, &drho, &integral, &completeness)| {
+                *p = self.pressure(Local {
+                    rho,
+                    drho,
+                    integral,
+                    completeness,
+                })
+            });
+    }
+
+    /// Advances every particle's integral, `R_i = base_i + dt dR/dt(rho_i, R_i, s_i)` (eq. 20),
+    /// with the rate at the current state; `base` is the current `R` when `None`.
+    fn advance_integrals(&self, p: &mut Particles, base: Option<&[f64]>, dt: f64) {
+        let Particles {
+            rho,
+            drho,
+            integral,
+            completeness,
+            ..
+        } = p;
+        let step = |r: &mut f64, r0: f64, rho: f64, drho: f64, completeness: f64| {
+            let rate = self.integral_rate(Local {
+                rho,
+                drho,
+                integral: *r,
+                completeness,
+            });
+            *r = self.bound_integral(r0 + dt * rate);
+        };
+        match base {
+            None => (&mut integral[..], &rho[..], &drho[..], &completeness[..])
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
+                .for_each(|(r, &rho, &drho, &s)| step(r, *r, rho, drho, s)),
+            Some(base) => (
+                &mut integral[..],
+                base,
+                &rho[..],
+                &drho[..],
+                &completeness[..],
+            )
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
+                .for_each(|(r, &r0, &rho, &drho, &s)| step(r, r0, rho, drho, s)),
+        }
     }
 }
