@@ -323,48 +323,80 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Predictor: half step with the forces at n.
-        eos.advance_integrals(p, None, half);
-        euler_density(p, half, rho0);
-        drift_kick(p, half, 0.0, half);
+        explicit_step(p, eos, rho0, half, [half, 0.0, half]);
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
         let p = &mut self.particles;
         let s = &self.saved;
-        eos.advance_integrals(p, Some(&s.integral), dt);
-        (&mut p.rho[..], &p.drho[..], &s.rho[..], &p.fluid[..])
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(rho, drho, rho_start, &fluid)| {
-                let e = -drho * dt / *rho;
-                *rho = rho_start * (2.0 - e) / (2.0 + e);
-                if !fluid {
-                    *rho = rho.max(rho0);
-                }
-            });
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            integral,
+            completeness,
+            fluid,
+            ..
+        } = p;
+        let c = STEP_CHUNK;
         (
-            &mut p.x[..],
-            &mut p.y[..],
-            &mut p.vx[..],
-            &mut p.vy[..],
-            &p.ax[..],
-            &p.ay[..],
-            &s.x[..],
-            &s.y[..],
-            &s.vx[..],
-            &s.vy[..],
-            &p.fluid[..],
+            (
+                integral.par_chunks_mut(c),
+                rho.par_chunks_mut(c),
+                x.par_chunks_mut(c),
+                y.par_chunks_mut(c),
+                vx.par_chunks_mut(c),
+                vy.par_chunks_mut(c),
+            ),
+            (
+                drho.par_chunks(c),
+                completeness.par_chunks(c),
+                ax.par_chunks(c),
+                ay.par_chunks(c),
+                fluid.par_chunks(c),
+            ),
+            (
+                s.integral.par_chunks(c),
+                s.rho.par_chunks(c),
+                s.x.par_chunks(c),
+                s.y.par_chunks(c),
+                s.vx.par_chunks(c),
+                s.vy.par_chunks(c),
+            ),
         )
             .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(x, y, vx, vy, ax, ay, x0, y0, vx0, vy0, &fluid)| {
-                if fluid {
-                    *vx = vx0 + dt * ax;
-                    *vy = vy0 + dt * ay;
-                    *x = x0 + half * (*vx + vx0);
-                    *y = y0 + half * (*vy + vy0);
-                }
-            });
+            .for_each(
+                |(
+                    (integral, rho, x, y, vx, vy),
+                    (drho, completeness, ax, ay, fluid),
+                    (r0, rho_start, x0, y0, vx0, vy0),
+                )| {
+                    // The integral from the half step's density, before the density moves on.
+                    eos.advance_integrals(integral, Some(r0), rho, drho, completeness, dt);
+                    for (((rho, &drho), &rho_start), &fluid) in
+                        rho.iter_mut().zip(drho).zip(rho_start).zip(fluid)
+                    {
+                        let e = -drho * dt / *rho;
+                        *rho = rho_start * (2.0 - e) / (2.0 + e);
+                        if !fluid {
+                            *rho = rho.max(rho0);
+                        }
+                    }
+                    for k in 0..x.len() {
+                        if fluid[k] {
+                            vx[k] = vx0[k] + dt * ax[k];
+                            vy[k] = vy0[k] + dt * ay[k];
+                            x[k] = x0[k] + half * (vx[k] + vx0[k]);
+                            y[k] = y0[k] + half * (vy[k] + vy0[k]);
+                        }
+                    }
+                },
+            );
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = false;
@@ -382,9 +414,7 @@ impl Simulation {
         let rho0 = self.params.rho0;
         let p = &mut self.particles;
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        eos.advance_integrals(p, None, dt);
-        euler_density(p, dt, rho0);
-        drift_kick(p, dt, 0.5 * dt * dt, dt);
+        explicit_step(p, eos, rho0, dt, [dt, 0.5 * dt * dt, dt]);
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
@@ -474,10 +504,10 @@ impl Simulation {
         let start = Instant::now();
         let p = &mut self.particles;
         let list = &self.neighbours;
-        pack(&mut self.packed, p);
         let shepard = eos.uses_completeness();
         if eos.uses_density_rate() && !self.params.lagged_density_rate {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
+            pack(&mut self.packed, p, None);
             if shepard {
                 interact::<V, true, false, true>(&ctx, list, p, &self.packed);
             } else {
@@ -485,15 +515,14 @@ impl Simulation {
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
-            eos.pressures(p);
-            pack_pressure(&mut self.packed, &p.p);
+            pack_pressures(&mut self.packed, p, eos);
             let a = interact::<V, false, true, false>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
         } else {
-            // Tait, or PID with the previous evaluation's drho/dt: EOS, then one fused pass.
-            eos.pressures(p);
-            pack_pressure(&mut self.packed, &p.p);
+            // Tait, or PID with the previous evaluation's drho/dt: EOS while packing, then one
+            // fused pair pass.
+            pack(&mut self.packed, p, Some(eos));
             let a = if shepard {
                 interact::<V, true, true, true>(&ctx, list, p, &self.packed)
             } else {
@@ -621,70 +650,158 @@ struct Packed {
     aux: [f64; 4],
 }
 
-/// Packs positions, velocities and densities (pressure terms follow in `pack_pressure`).
-fn pack(packed: &mut Vec<Packed>, p: &Particles) {
+/// Particles per work item of the per-particle passes around the pair loops. Each stage of the
+/// step is one parallel region over such chunks, with plain (vectorisable) loops inside and one
+/// dynamic EOS call per chunk: many small parallel regions cost two threads more in wake-ups than
+/// they save.
+const STEP_CHUNK: usize = MIN_LEN;
+
+/// Packs positions, velocities and densities; with `eos`, also computes the pressures (into
+/// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows).
+fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOfState>) {
     packed.resize(p.len(), Packed::default());
+    let Particles {
+        x,
+        y,
+        vx,
+        vy,
+        rho,
+        drho,
+        integral,
+        completeness,
+        p: pressure,
+        ..
+    } = p;
+    let c = STEP_CHUNK;
     (
-        &mut packed[..],
-        &p.x[..],
-        &p.y[..],
-        &p.vx[..],
-        &p.vy[..],
-        &p.rho[..],
+        packed.par_chunks_mut(c),
+        pressure.par_chunks_mut(c),
+        (
+            x.par_chunks(c),
+            y.par_chunks(c),
+            vx.par_chunks(c),
+            vy.par_chunks(c),
+        ),
+        (
+            rho.par_chunks(c),
+            drho.par_chunks(c),
+            integral.par_chunks(c),
+            completeness.par_chunks(c),
+        ),
     )
         .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .for_each(|(k, &x, &y, &vx, &vy, &rho)| {
-            *k = Packed {
-                kin: [x, y, vx, vy],
-                aux: [1.0 / rho, 0.0, rho, 0.0],
-            }
-        });
+        .for_each(
+            |(packed, pressure, (x, y, vx, vy), (rho, drho, integral, completeness))| {
+                if let Some(eos) = eos {
+                    eos.pressures(pressure, rho, drho, integral, completeness);
+                }
+                for k in 0..packed.len() {
+                    let inv_rho = 1.0 / rho[k];
+                    let p_term = if eos.is_some() {
+                        pressure[k] * inv_rho * inv_rho
+                    } else {
+                        0.0
+                    };
+                    packed[k] = Packed {
+                        kin: [x[k], y[k], vx[k], vy[k]],
+                        aux: [inv_rho, p_term, rho[k], 0.0],
+                    };
+                }
+            },
+        );
 }
 
-/// Forward Euler on the density, `rho += dt drho/dt`, with wall densities kept at or above
-/// rho0 (the dynamic boundary condition's floor, as DualSPHysics).
-fn euler_density(p: &mut Particles, dt: f64, rho0: f64) {
-    (&mut p.rho[..], &p.drho[..], &p.fluid[..])
-        .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .for_each(|(rho, drho, &fluid)| {
-            *rho += dt * drho;
-            if !fluid {
-                *rho = rho.max(rho0);
-            }
-        });
-}
-
-/// Moves fluid particles, `x += dt_x v + dt2_x a`, then `v += dt_v a` (walls stay put).
-fn drift_kick(p: &mut Particles, dt_x: f64, dt2_x: f64, dt_v: f64) {
+/// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
+fn pack_pressures(packed: &mut [Packed], p: &mut Particles, eos: &dyn EquationOfState) {
+    let Particles {
+        rho,
+        drho,
+        integral,
+        completeness,
+        p: pressure,
+        ..
+    } = p;
+    let c = STEP_CHUNK;
     (
-        &mut p.x[..],
-        &mut p.y[..],
-        &mut p.vx[..],
-        &mut p.vy[..],
-        &p.ax[..],
-        &p.ay[..],
-        &p.fluid[..],
+        packed.par_chunks_mut(c),
+        pressure.par_chunks_mut(c),
+        rho.par_chunks(c),
+        drho.par_chunks(c),
+        integral.par_chunks(c),
+        completeness.par_chunks(c),
     )
         .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .for_each(|(x, y, vx, vy, ax, ay, &fluid)| {
-            if fluid {
-                *x += dt_x * *vx + dt2_x * ax;
-                *y += dt_x * *vy + dt2_x * ay;
-                *vx += dt_v * ax;
-                *vy += dt_v * ay;
+        .for_each(|(packed, pressure, rho, drho, integral, completeness)| {
+            eos.pressures(pressure, rho, drho, integral, completeness);
+            for (k, &p) in packed.iter_mut().zip(&*pressure) {
+                k.aux[1] = p * k.aux[0] * k.aux[0];
             }
         });
 }
 
-/// `p_term = p / rho^2` of every packed particle.
-fn pack_pressure(packed: &mut [Packed], pressure: &[f64]) {
-    (packed, pressure)
+/// One explicit stage: the integral (eq. 20, `R += dt_rho dR/dt`), then forward Euler on the
+/// density (eq. 11, `rho += dt_rho drho/dt`, wall densities kept at or above rho0, the dynamic
+/// boundary's floor as in DualSPHysics), then for fluid particles `x += dt_x v + dt2_x a` and
+/// `v += dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay put.
+fn explicit_step(
+    p: &mut Particles,
+    eos: &dyn EquationOfState,
+    rho0: f64,
+    dt_rho: f64,
+    [dt_x, dt2_x, dt_v]: [f64; 3],
+) {
+    let Particles {
+        x,
+        y,
+        vx,
+        vy,
+        ax,
+        ay,
+        rho,
+        drho,
+        integral,
+        completeness,
+        fluid,
+        ..
+    } = p;
+    let c = STEP_CHUNK;
+    (
+        (
+            integral.par_chunks_mut(c),
+            rho.par_chunks_mut(c),
+            x.par_chunks_mut(c),
+            y.par_chunks_mut(c),
+            vx.par_chunks_mut(c),
+            vy.par_chunks_mut(c),
+        ),
+        (
+            drho.par_chunks(c),
+            completeness.par_chunks(c),
+            ax.par_chunks(c),
+            ay.par_chunks(c),
+            fluid.par_chunks(c),
+        ),
+    )
         .into_par_iter()
-        .with_min_len(MIN_LEN)
-        .for_each(|(k, &p)| k.aux[1] = p * k.aux[0] * k.aux[0]);
+        .for_each(
+            |((integral, rho, x, y, vx, vy), (drho, completeness, ax, ay, fluid))| {
+                eos.advance_integrals(integral, None, rho, drho, completeness, dt_rho);
+                for ((rho, &drho), &fluid) in rho.iter_mut().zip(drho).zip(fluid) {
+                    *rho += dt_rho * drho;
+                    if !fluid {
+                        *rho = rho.max(rho0);
+                    }
+                }
+                for k in 0..x.len() {
+                    if fluid[k] {
+                        x[k] += dt_x * vx[k] + dt2_x * ax[k];
+                        y[k] += dt_x * vy[k] + dt2_x * ay[k];
+                        vx[k] += dt_v * ax[k];
+                        vy[k] += dt_v * ay[k];
+                    }
+                }
+            },
+        );
 }
 
 /// Constants of one force evaluation.

@@ -35,11 +35,7 @@ pub mod scheduled;
 pub mod self_tuning;
 pub mod tait;
 
-use rayon::prelude::*;
-
-use super::particles::Particles;
 use super::simulation::StepStats;
-use super::MIN_LEN;
 
 pub use clamped::Clamped;
 pub use conditional::Conditional;
@@ -94,70 +90,54 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
         1.0
     }
 
-    /// Pressures of all particles into `p.p`, in parallel. One dynamic call per pass; the loop
-    /// is static.
-    fn pressures(&self, p: &mut Particles) {
-        let Particles {
-            rho,
-            drho,
-            integral,
-            completeness,
-            p: pressure,
-            ..
-        } = p;
-        (
-            &mut pressure[..],
-            &rho[..],
-            &drho[..],
-            &integral[..],
-            &completeness[..],
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(p, &rho, &drho, &integral, &completeness)| {
-                *p = self.pressure(Local {
-                    rho,
-                    drho,
-                    integral,
-                    completeness,
-                })
-            });
-    }
-
-    /// Advances every particle's integral, `R_i = base_i + dt dR/dt(rho_i, R_i, s_i)` (eq. 20),
-    /// with the rate at the current state; `base` is the current `R` when `None`.
-    fn advance_integrals(&self, p: &mut Particles, base: Option<&[f64]>, dt: f64) {
-        let Particles {
-            rho,
-            drho,
-            integral,
-            completeness,
-            ..
-        } = p;
-        let step = |r: &mut f64, r0: f64, rho: f64, drho: f64, completeness: f64| {
-            let rate = self.integral_rate(Local {
+    /// Pressures of a run of particles (slices of equal length) into `p`, sequentially: the
+    /// caller splits the store into chunks and runs them in parallel, one dynamic call per chunk,
+    /// the loop itself static (and vectorised where the model allows).
+    fn pressures(
+        &self,
+        p: &mut [f64],
+        rho: &[f64],
+        drho: &[f64],
+        integral: &[f64],
+        completeness: &[f64],
+    ) {
+        for ((((p, &rho), &drho), &integral), &completeness) in p
+            .iter_mut()
+            .zip(rho)
+            .zip(drho)
+            .zip(integral)
+            .zip(completeness)
+        {
+            *p = self.pressure(Local {
                 rho,
                 drho,
-                integral: *r,
+                integral,
                 completeness,
             });
+        }
+    }
+
+    /// Advances a run of particles' integrals, `R_i = base_i + dt dR/dt(rho_i, R_i, s_i)`
+    /// (eq. 20), with the rate at the current state; `base` is the current `R` when `None`.
+    /// Sequential, like [`EquationOfState::pressures`].
+    fn advance_integrals(
+        &self,
+        integral: &mut [f64],
+        base: Option<&[f64]>,
+        rho: &[f64],
+        drho: &[f64],
+        completeness: &[f64],
+        dt: f64,
+    ) {
+        for (k, r) in integral.iter_mut().enumerate() {
+            let rate = self.integral_rate(Local {
+                rho: rho[k],
+                drho: drho[k],
+                integral: *r,
+                completeness: completeness[k],
+            });
+            let r0 = base.map_or(*r, |b| b[k]);
             *r = self.bound_integral(r0 + dt * rate);
-        };
-        match base {
-            None => (&mut integral[..], &rho[..], &drho[..], &completeness[..])
-                .into_par_iter()
-                .with_min_len(MIN_LEN)
-                .for_each(|(r, &rho, &drho, &s)| step(r, *r, rho, drho, s)),
-            Some(base) => (
-                &mut integral[..],
-                base,
-                &rho[..],
-                &drho[..],
-                &completeness[..],
-            )
-                .into_par_iter()
-                .with_min_len(MIN_LEN)
-                .for_each(|(r, &r0, &rho, &drho, &s)| step(r, r0, rho, drho, s)),
         }
     }
 }
