@@ -329,74 +329,38 @@ impl Simulation {
         let eos = &*self.eos;
         let p = &mut self.particles;
         let s = &self.saved;
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            integral,
-            completeness,
-            fluid,
-            ..
-        } = p;
         let c = STEP_CHUNK;
-        (
-            (
-                integral.par_chunks_mut(c),
-                rho.par_chunks_mut(c),
-                x.par_chunks_mut(c),
-                y.par_chunks_mut(c),
-                vx.par_chunks_mut(c),
-                vy.par_chunks_mut(c),
-            ),
-            (
-                drho.par_chunks(c),
-                completeness.par_chunks(c),
-                ax.par_chunks(c),
-                ay.par_chunks(c),
-                fluid.par_chunks(c),
-            ),
-            (
-                s.integral.par_chunks(c),
-                s.rho.par_chunks(c),
-                s.x.par_chunks(c),
-                s.y.par_chunks(c),
-                s.vx.par_chunks(c),
-                s.vy.par_chunks(c),
-            ),
-        )
-            .into_par_iter()
-            .for_each(
-                |(
-                    (integral, rho, x, y, vx, vy),
-                    (drho, completeness, ax, ay, fluid),
-                    (r0, rho_start, x0, y0, vx0, vy0),
-                )| {
-                    // The integral from the half step's density, before the density moves on.
-                    eos.advance_integrals(integral, Some(r0), rho, drho, completeness, dt);
-                    for (((rho, &drho), &rho_start), &fluid) in
-                        rho.iter_mut().zip(drho).zip(rho_start).zip(fluid)
-                    {
-                        let e = -drho * dt / *rho;
-                        *rho = rho_start * (2.0 - e) / (2.0 + e);
-                        if !fluid {
-                            *rho = rho.max(rho0);
-                        }
+        let start = (
+            s.integral.par_chunks(c),
+            s.rho.par_chunks(c),
+            s.x.par_chunks(c),
+            s.y.par_chunks(c),
+            s.vx.par_chunks(c),
+            s.vy.par_chunks(c),
+        );
+        stage_chunks(p)
+            .zip(start)
+            .for_each(|(k, (r0, rho_start, x0, y0, vx0, vy0))| {
+                // The integral from the half step's density, before the density moves on.
+                eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
+                for (((rho, &drho), &rho_start), &fluid) in
+                    k.rho.iter_mut().zip(k.drho).zip(rho_start).zip(k.fluid)
+                {
+                    let e = -drho * dt / *rho;
+                    *rho = rho_start * (2.0 - e) / (2.0 + e);
+                    if !fluid {
+                        *rho = rho.max(rho0);
                     }
-                    for k in 0..x.len() {
-                        if fluid[k] {
-                            vx[k] = vx0[k] + dt * ax[k];
-                            vy[k] = vy0[k] + dt * ay[k];
-                            x[k] = x0[k] + half * (vx[k] + vx0[k]);
-                            y[k] = y0[k] + half * (vy[k] + vy0[k]);
-                        }
+                }
+                for i in 0..k.x.len() {
+                    if k.fluid[i] {
+                        k.vx[i] = vx0[i] + dt * k.ax[i];
+                        k.vy[i] = vy0[i] + dt * k.ay[i];
+                        k.x[i] = x0[i] + half * (k.vx[i] + vx0[i]);
+                        k.y[i] = y0[i] + half * (k.vy[i] + vy0[i]);
                     }
-                },
-            );
+                }
+            });
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = false;
@@ -750,6 +714,43 @@ fn explicit_step(
     dt_rho: f64,
     [dt_x, dt2_x, dt_v]: [f64; 3],
 ) {
+    stage_chunks(p).for_each(|k| {
+        eos.advance_integrals(k.integral, None, k.rho, k.drho, k.completeness, dt_rho);
+        for ((rho, &drho), &fluid) in k.rho.iter_mut().zip(k.drho).zip(k.fluid) {
+            *rho += dt_rho * drho;
+            if !fluid {
+                *rho = rho.max(rho0);
+            }
+        }
+        for i in 0..k.x.len() {
+            if k.fluid[i] {
+                k.x[i] += dt_x * k.vx[i] + dt2_x * k.ax[i];
+                k.y[i] += dt_x * k.vy[i] + dt2_x * k.ay[i];
+                k.vx[i] += dt_v * k.ax[i];
+                k.vy[i] += dt_v * k.ay[i];
+            }
+        }
+    });
+}
+
+/// One chunk of what an integrator stage updates (integral, density, position, velocity) and
+/// reads (density rate, completeness, acceleration, fluid flag).
+struct StageChunk<'a> {
+    integral: &'a mut [f64],
+    rho: &'a mut [f64],
+    x: &'a mut [f64],
+    y: &'a mut [f64],
+    vx: &'a mut [f64],
+    vy: &'a mut [f64],
+    drho: &'a [f64],
+    completeness: &'a [f64],
+    ax: &'a [f64],
+    ay: &'a [f64],
+    fluid: &'a [bool],
+}
+
+/// The particle store in chunks of [`STEP_CHUNK`], in parallel, for an integrator stage.
+fn stage_chunks(p: &mut Particles) -> impl IndexedParallelIterator<Item = StageChunk<'_>> {
     let Particles {
         x,
         y,
@@ -783,25 +784,21 @@ fn explicit_step(
         ),
     )
         .into_par_iter()
-        .for_each(
-            |((integral, rho, x, y, vx, vy), (drho, completeness, ax, ay, fluid))| {
-                eos.advance_integrals(integral, None, rho, drho, completeness, dt_rho);
-                for ((rho, &drho), &fluid) in rho.iter_mut().zip(drho).zip(fluid) {
-                    *rho += dt_rho * drho;
-                    if !fluid {
-                        *rho = rho.max(rho0);
-                    }
-                }
-                for k in 0..x.len() {
-                    if fluid[k] {
-                        x[k] += dt_x * vx[k] + dt2_x * ax[k];
-                        y[k] += dt_x * vy[k] + dt2_x * ay[k];
-                        vx[k] += dt_v * ax[k];
-                        vy[k] += dt_v * ay[k];
-                    }
-                }
+        .map(
+            |((integral, rho, x, y, vx, vy), (drho, completeness, ax, ay, fluid))| StageChunk {
+                integral,
+                rho,
+                x,
+                y,
+                vx,
+                vy,
+                drho,
+                completeness,
+                ax,
+                ay,
+                fluid,
             },
-        );
+        )
 }
 
 /// Constants of one force evaluation.
