@@ -84,7 +84,7 @@ pub fn measure(
             integration: t.integration - times_before.integration,
         };
         let after = resident_bytes();
-        let particles = sim.particles.len();
+        let particles = sim.particles().len();
         let pairs = sim.pair_count();
         Ok(BenchResult {
             label: label.to_string(),

@@ -65,7 +65,7 @@ pub fn run_with_report(
         mut observer,
     } = cases::build(config)?;
     let mut scores = Scores::empty();
-    scores.particles = sim.particles.len();
+    scores.particles = sim.particles().len();
 
     let mut series = match out {
         Some(dir) => {

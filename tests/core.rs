@@ -64,7 +64,7 @@ fn periodic_box(
 }
 
 fn momentum(sim: &Simulation) -> [f64; 2] {
-    let p = &sim.particles;
+    let p = &sim.particles();
     let m = sim.params.mass;
     [
         p.vx.iter().map(|v| m * v).sum(),
@@ -105,13 +105,13 @@ fn momentum_and_mass_are_conserved() {
         );
         let p0 = momentum(&sim);
         let scale: f64 = sim
-            .particles
+            .particles()
             .vx
             .iter()
-            .zip(&sim.particles.vy)
+            .zip(&sim.particles().vy)
             .map(|(a, b)| sim.params.mass * (a * a + b * b).sqrt())
             .sum();
-        let n = sim.particles.len();
+        let n = sim.particles().len();
         for _ in 0..400 {
             sim.step();
         }
@@ -123,10 +123,10 @@ fn momentum_and_mass_are_conserved() {
                 "pid={use_pid}: momentum {p0:?} -> {p1:?}"
             );
         }
-        let mut ids = sim.particles.id.clone();
+        let mut ids = sim.particles().id.clone();
         ids.sort_unstable();
         assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
-        assert_eq!(sim.particles.fluid_count(), n);
+        assert_eq!(sim.particles().fluid_count(), n);
     }
 }
 
@@ -235,7 +235,7 @@ fn neighbour_list_never_misses_a_pair_inside_the_support() {
     let support_sq = 4.0 * h * h;
     for _ in 0..150 {
         sim.step();
-        let p = &sim.particles;
+        let p = &sim.particles();
         let list = sim.neighbour_list();
         for i in 0..p.len() {
             let listed = list.of(i);

@@ -120,7 +120,7 @@ fn vtk_snapshots_round_trip() {
             .map(|(_, v)| v.clone())
             .unwrap_or_else(|| panic!("no array {name}"))
     };
-    let p = &sim.particles;
+    let p = &sim.particles();
     let n = p.len();
     assert_eq!(get("density"), p.rho);
     assert_eq!(get("pressure"), p.p);

@@ -3,9 +3,12 @@
 //! something when it is on, and the predicted stability boundary separates columns that settle
 //! from columns that do not.
 
-use pidsph::config::{Config, Setting};
+use pidsph::cases::equation_of_state;
+use pidsph::config::{Config, Setting, EOS_NAMES};
 use pidsph::run::run;
 use pidsph::scores::{Scores, Status};
+use pidsph::sph::eos::Local;
+use pidsph::sph::StepStats;
 use pidsph::stability::predict;
 
 fn simulate(case: &str, settings: &[Setting]) -> Scores {
@@ -131,6 +134,64 @@ fn linear_prediction_separates_settling_from_sloshing_columns() {
             oscillation < 1e-4,
             stable,
             "K_i = {ki} x critical: density_oscillation {oscillation:e}"
+        );
+    }
+}
+
+/// The core packs the next evaluation's pressures before a step's statistics exist, so `adapt`
+/// must leave every model's pressure law alone (it may change the integral's law: the
+/// self-tuning gain must move here, or the test would not adapt anything).
+#[test]
+fn adapting_never_changes_a_pressure() {
+    let locals: Vec<Local> = (0..40)
+        .map(|k| {
+            let s = k as f64 / 40.0;
+            Local {
+                rho: 1000.0 * (0.98 + 0.04 * s),
+                drho: 300.0 * (s - 0.5),
+                integral: 0.05 * (0.5 - s),
+                completeness: 0.6 + 0.5 * s,
+            }
+        })
+        .collect();
+    for &name in EOS_NAMES {
+        let config = Config::resolve(
+            "hydrostatic",
+            &[
+                Setting::new("eos.model", name),
+                Setting::new("eos.tuning.rate", 5.0),
+            ],
+        )
+        .expect("valid configuration");
+        let mut eos = equation_of_state(&config, 30.0, 0.014);
+        let before: Vec<(f64, f64)> = locals
+            .iter()
+            .map(|&l| (eos.pressure(l), eos.integral_rate(l)))
+            .collect();
+        for step in 0..2000 {
+            let t = step as f64 * 1e-3;
+            let stats = StepStats {
+                mean_density: 1.0 + 2e-3 + 1e-3 * (40.0 * t).sin(),
+                density_error_mean: 3e-3,
+                density_error_max: 2e-2,
+                div_rms: 0.5,
+                ..Default::default()
+            };
+            eos.adapt(&stats, 1e-3);
+        }
+        let mut rate_changed = false;
+        for (&l, &(p, rate)) in locals.iter().zip(&before) {
+            assert_eq!(
+                eos.pressure(l).to_bits(),
+                p.to_bits(),
+                "{name}: pressure of {l:?}"
+            );
+            rate_changed |= eos.integral_rate(l) != rate;
+        }
+        assert_eq!(
+            rate_changed,
+            name == "pid-self-tuning",
+            "{name}: whether adapting changed the integral's rate"
         );
     }
 }

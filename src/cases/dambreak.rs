@@ -152,7 +152,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
 /// before a gap wider than the kernel support `2h` (so isolated spray ahead of the body is
 /// ignored), plus half a spacing.
 pub fn surge_front(sim: &Simulation, dp: f64, band: &mut Vec<f64>) -> f64 {
-    let p = &sim.particles;
+    let p = &sim.particles();
     band.clear();
     band.extend(
         (0..p.len())
@@ -178,7 +178,7 @@ pub fn surge_front(sim: &Simulation, dp: f64, band: &mut Vec<f64>) -> f64 {
 /// `sum_j V_j p_j W_j / sum_j V_j W_j`, as DualSPHysics' MeasureTool; zero where the kernel sum
 /// is below 0.1 (no fluid near).
 pub fn probe_pressure(sim: &Simulation, kernel: &WendlandC2, x: f64, y: f64) -> f64 {
-    let p = &sim.particles;
+    let p = &sim.particles();
     let support_sq = kernel.support_sq();
     let (mut sum_w, mut sum_pw) = (0.0, 0.0);
     for i in 0..p.len() {

@@ -129,7 +129,7 @@ impl CaseObserver for HydrostaticObserver {
         out: Option<&Path>,
     ) -> Result<()> {
         sim.refresh_forces();
-        let p = &sim.particles;
+        let p = &sim.particles();
         let (mut sum_sq, mut n) = (0.0, 0usize);
         let bins = (self.height / self.dp).round() as usize;
         let mut rho_sum = vec![0.0; bins];

@@ -18,7 +18,7 @@ pub fn field_path(dir: &Path, t: f64) -> PathBuf {
 
 /// Writes every particle's fields, ordered by particle id, to `path`.
 pub fn write_fields(path: &Path, sim: &Simulation) -> Result<()> {
-    let p = &sim.particles;
+    let p = &sim.particles();
     let mut order: Vec<usize> = (0..p.len()).collect();
     order.sort_unstable_by_key(|&i| p.id[i]);
     let rows: Vec<Vec<String>> = order

@@ -60,7 +60,7 @@ fn data_array(out: &mut String, ty: &str, name: &str, components: usize, values:
 /// The `.vtu` text of the current state. Floats use Rust's shortest round-trip form, so reading
 /// them back gives the same values.
 pub fn vtu_text(sim: &Simulation) -> String {
-    let p = &sim.particles;
+    let p = &sim.particles();
     let n = p.len();
     let f = |v: &[f64]| v.iter().map(|x| format!("{x:?}")).collect::<Vec<_>>();
     let mut out = String::with_capacity(n * 200);

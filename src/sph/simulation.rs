@@ -106,7 +106,9 @@ pub struct PhaseTimes {
 /// The owned state of one run.
 pub struct Simulation {
     pub params: SimParams,
-    pub particles: Particles,
+    /// Read through [`Simulation::particles`]: the step keeps copies of the state (the packed
+    /// pair-loop records, the start of a step) that outside writes would bypass.
+    particles: Particles,
     pub kernel: WendlandC2,
     eos: Box<dyn EquationOfState>,
     viscosity: Viscosity,
@@ -131,8 +133,11 @@ pub struct Simulation {
     last_stats: StepStats,
     saved: SavedState,
     /// What the pair loops read of each neighbour, packed into one cache line per particle
-    /// and refreshed before each evaluation (see [`Packed`]).
+    /// by the stage that produced the state (see [`Packed`]).
     packed: Vec<Packed>,
+    /// Whether `packed` (and `particles.p`, where pressures are packed) describe the current
+    /// state; a rebuild re-sorts the store and clears it.
+    packed_current: bool,
     /// Time spent per phase since the start.
     pub times: PhaseTimes,
     partial_stats: Vec<PartialStats>,
@@ -149,6 +154,30 @@ struct SavedState {
     ay: Vec<f64>,
     rho: Vec<f64>,
     integral: Vec<f64>,
+}
+
+impl SavedState {
+    /// Makes the store's state the start state without copying it: the store's buffers and
+    /// these trade places, and the stage that follows writes every particle of the store's.
+    /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
+    fn take_from(&mut self, p: &mut Particles, with_accel: bool) {
+        let n = p.len();
+        for (mine, store) in [
+            (&mut self.x, &mut p.x),
+            (&mut self.y, &mut p.y),
+            (&mut self.vx, &mut p.vx),
+            (&mut self.vy, &mut p.vy),
+            (&mut self.rho, &mut p.rho),
+            (&mut self.integral, &mut p.integral),
+        ] {
+            mine.resize(n, 0.0);
+            std::mem::swap(mine, store);
+        }
+        if with_accel {
+            self.ax.clone_from(&p.ax);
+            self.ay.clone_from(&p.ay);
+        }
+    }
 }
 
 /// Particles per parallel work item of the pair loops.
@@ -199,12 +228,18 @@ impl Simulation {
             last_stats: StepStats::default(),
             saved: SavedState::default(),
             packed: Vec::new(),
+            packed_current: false,
             times: PhaseTimes::default(),
             partial_stats: Vec::new(),
         };
         sim.rebuild_neighbours();
         sim.last_stats = sim.measure();
         sim
+    }
+
+    /// The particle store (fluid and walls, sorted by cell; `id` gives the original order).
+    pub fn particles(&self) -> &Particles {
+        &self.particles
     }
 
     /// The equation of state of this run.
@@ -253,7 +288,8 @@ impl Simulation {
             Integrator::PaperVerlet => self.step_paper_verlet(),
         }
         self.steps += 1;
-        self.last_stats = self.measure();
+        // The last stage summed the statistics of each chunk (`partial_stats`).
+        self.last_stats = self.finish_stats();
         self.eos.adapt(&self.last_stats, self.dt);
         let inner = (self.times.neighbours - before.neighbours)
             + (self.times.density_pass - before.density_pass)
@@ -299,6 +335,8 @@ impl Simulation {
         self.build_y.clone_from(&self.particles.y);
         self.max_displacement = 0.0;
         self.rebuilds += 1;
+        // The store was re-sorted.
+        self.packed_current = false;
         self.times.neighbours += start.elapsed();
     }
 
@@ -318,16 +356,17 @@ impl Simulation {
         let max_accel = self.evaluate(t);
         let dt = self.time_step(max_accel);
         let half = 0.5 * dt;
-        self.save_state(false);
-        let eos = &*self.eos;
-        let rho0 = self.params.rho0;
-        let p = &mut self.particles;
+        self.saved.take_from(&mut self.particles, false);
         // Predictor: half step with the forces at n.
-        explicit_step(p, eos, rho0, half, [half, 0.0, half]);
+        self.explicit_stage(half, [half, 0.0, half]);
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
-        let p = &mut self.particles;
+        let rho0 = self.params.rho0;
+        // Pressures while packing, unless a density pass must come first (they then need this
+        // evaluation's drho/dt).
+        let packing = (!self.separate_density_pass()).then_some(&*self.eos);
+        let stats = StatsContext::of(&self.params);
         let s = &self.saved;
         let c = STEP_CHUNK;
         let start = (
@@ -338,29 +377,39 @@ impl Simulation {
             s.vx.par_chunks(c),
             s.vy.par_chunks(c),
         );
-        stage_chunks(p)
+        let built = (self.build_x.par_chunks(c), self.build_y.par_chunks(c));
+        stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
-            .for_each(|(k, (r0, rho_start, x0, y0, vx0, vy0))| {
-                // The integral from the half step's density, before the density moves on.
-                eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
-                for (((rho, &drho), &rho_start), &fluid) in
-                    k.rho.iter_mut().zip(k.drho).zip(rho_start).zip(k.fluid)
-                {
-                    let e = -drho * dt / *rho;
-                    *rho = rho_start * (2.0 - e) / (2.0 + e);
-                    if !fluid {
-                        *rho = rho.max(rho0);
+            .zip(built)
+            .map(
+                |((mut k, (r0, rho_start, x0, y0, vx0, vy0)), (build_x, build_y))| {
+                    // The integral from the half step's density, before the density moves on.
+                    eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
+                    for (((rho, &drho), &rho_start), &fluid) in
+                        k.rho.iter_mut().zip(k.drho).zip(rho_start).zip(k.fluid)
+                    {
+                        let e = -drho * dt / *rho;
+                        *rho = rho_start * (2.0 - e) / (2.0 + e);
+                        if !fluid {
+                            *rho = rho.max(rho0);
+                        }
                     }
-                }
-                for i in 0..k.x.len() {
-                    if k.fluid[i] {
-                        k.vx[i] = vx0[i] + dt * k.ax[i];
-                        k.vy[i] = vy0[i] + dt * k.ay[i];
-                        k.x[i] = x0[i] + half * (k.vx[i] + vx0[i]);
-                        k.y[i] = y0[i] + half * (k.vy[i] + vy0[i]);
+                    for i in 0..k.x.len() {
+                        if k.fluid[i] {
+                            k.vx[i] = vx0[i] + dt * k.ax[i];
+                            k.vy[i] = vy0[i] + dt * k.ay[i];
+                            k.x[i] = x0[i] + half * (k.vx[i] + vx0[i]);
+                            k.y[i] = y0[i] + half * (k.vy[i] + vy0[i]);
+                        }
                     }
-                }
-            });
+                    // The next step's first evaluation and this step's statistics, while the
+                    // chunk is in cache.
+                    k.pack(packing);
+                    stats.chunk(&k, build_x, build_y)
+                },
+            )
+            .collect_into_vec(&mut self.partial_stats);
+        self.packed_current = true;
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = false;
@@ -373,12 +422,9 @@ impl Simulation {
         }
         let max_accel = self.fluid_max_accel();
         let dt = self.time_step(max_accel);
-        self.save_state(true);
-        let eos = &*self.eos;
-        let rho0 = self.params.rho0;
-        let p = &mut self.particles;
+        self.saved.take_from(&mut self.particles, true);
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        explicit_step(p, eos, rho0, dt, [dt, 0.5 * dt * dt, dt]);
+        self.explicit_stage(dt, [dt, 0.5 * dt * dt, dt]);
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
@@ -402,35 +448,72 @@ impl Simulation {
                     *vy = vy0 + 0.5 * dt * (ay0 + ay);
                 }
             });
+        // The velocities changed after the last packing.
+        self.packed_current = false;
+        self.collect_stats();
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = true;
     }
 
-    /// Keeps the state at the start of a step; the accelerations only when the scheme needs
-    /// them (`with_accel`).
-    fn save_state(&mut self, with_accel: bool) {
-        let p = &self.particles;
-        let s = &mut self.saved;
-        // Two halves copied in parallel (the copies are memory-bound, one per core).
-        rayon::join(
-            || {
-                s.x.clone_from(&p.x);
-                s.y.clone_from(&p.y);
-                s.vx.clone_from(&p.vx);
-                if with_accel {
-                    s.ax.clone_from(&p.ax);
-                }
-            },
-            || {
-                s.vy.clone_from(&p.vy);
-                s.rho.clone_from(&p.rho);
-                s.integral.clone_from(&p.integral);
-                if with_accel {
-                    s.ay.clone_from(&p.ay);
-                }
-            },
+    /// One explicit stage from the start state (`saved`) into the store: the integral (eq. 20,
+    /// `R = R0 + dt_rho dR/dt`), then forward Euler on the density (eq. 11,
+    /// `rho = rho0 + dt_rho drho/dt`, wall densities kept at or above the reference density, the
+    /// dynamic boundary's floor as in DualSPHysics), then for fluid particles
+    /// `x = x0 + dt_x v0 + dt2_x a` and `v = v0 + dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay
+    /// put. The rates are those of the last evaluation, at the start state. Packs the result
+    /// for the next evaluation.
+    fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3]) {
+        let eos = &*self.eos;
+        let rho0 = self.params.rho0;
+        // Pressures while packing, unless a density pass must come first (they then need this
+        // evaluation's drho/dt).
+        let packing = (!self.separate_density_pass()).then_some(&*self.eos);
+        let s = &self.saved;
+        let c = STEP_CHUNK;
+        let start = (
+            s.integral.par_chunks(c),
+            s.rho.par_chunks(c),
+            s.x.par_chunks(c),
+            s.y.par_chunks(c),
+            s.vx.par_chunks(c),
+            s.vy.par_chunks(c),
         );
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(start)
+            .for_each(|(mut k, (r0, rho_start, x0, y0, vx0, vy0))| {
+                // The rate reads the integral itself: start from R0 in place.
+                k.integral.copy_from_slice(r0);
+                eos.advance_integrals(k.integral, None, rho_start, k.drho, k.completeness, dt_rho);
+                for (((rho, &rho_start), &drho), &fluid) in
+                    k.rho.iter_mut().zip(rho_start).zip(k.drho).zip(k.fluid)
+                {
+                    *rho = rho_start + dt_rho * drho;
+                    if !fluid {
+                        *rho = rho.max(rho0);
+                    }
+                }
+                for i in 0..k.x.len() {
+                    if k.fluid[i] {
+                        k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
+                        k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
+                        k.vx[i] = vx0[i] + dt_v * k.ax[i];
+                        k.vy[i] = vy0[i] + dt_v * k.ay[i];
+                    } else {
+                        k.x[i] = x0[i];
+                        k.y[i] = y0[i];
+                        k.vx[i] = vx0[i];
+                        k.vy[i] = vy0[i];
+                    }
+                }
+                k.pack(packing);
+            });
+        self.packed_current = true;
+    }
+
+    /// Whether an evaluation runs a density pass before the force pass.
+    fn separate_density_pass(&self) -> bool {
+        self.eos.uses_density_rate() && !self.params.lagged_density_rate
     }
 
     fn fluid_max_accel(&self) -> f64 {
@@ -466,12 +549,18 @@ impl Simulation {
             visc,
         };
         let start = Instant::now();
+        let separate_density_pass = self.separate_density_pass();
+        let packing = (!separate_density_pass).then_some(eos);
         let p = &mut self.particles;
+        // The last integrator stage packed the state it produced, unless a rebuild re-sorted it.
+        if !self.packed_current {
+            pack(&mut self.packed, p, packing);
+            self.packed_current = true;
+        }
         let list = &self.neighbours;
         let shepard = eos.uses_completeness();
-        if eos.uses_density_rate() && !self.params.lagged_density_rate {
+        if separate_density_pass {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
-            pack(&mut self.packed, p, None);
             if shepard {
                 interact::<V, true, false, true>(&ctx, list, p, &self.packed);
             } else {
@@ -486,7 +575,6 @@ impl Simulation {
         } else {
             // Tait, or PID with the previous evaluation's drho/dt: EOS while packing, then one
             // fused pair pass.
-            pack(&mut self.packed, p, Some(eos));
             let a = if shepard {
                 interact::<V, true, true, true>(&ctx, list, p, &self.packed)
             } else {
@@ -497,57 +585,27 @@ impl Simulation {
         }
     }
 
-    /// Statistics over fluid particles, and the displacement since the last neighbour build.
-    /// Sequential, so that sums do not depend on the thread count.
+    /// Statistics of the current state, in a pass of their own (at the start, and after a
+    /// paper-scheme step; the symplectic corrector sums them while updating).
     fn measure(&mut self) -> StepStats {
-        let p = &self.particles;
-        let b = self.params.bounds;
-        let px = self.params.periodicity.x.is_some();
-        let py = self.params.periodicity.y.is_some();
-        let (mx, my) = (
-            MinImage::new(self.params.periodicity.x),
-            MinImage::new(self.params.periodicity.y),
-        );
-        let inv_rho0 = 1.0 / self.params.rho0;
-        let (build_x, build_y) = (&self.build_x, &self.build_y);
-        // Partial sums over fixed chunks, combined in chunk order: the same result whatever the
-        // thread count.
-        let chunk_stats = |chunk: usize| {
-            let mut s = PartialStats::default();
-            let start = chunk * STATS_CHUNK;
-            for i in start..(start + STATS_CHUNK).min(p.len()) {
-                if !p.fluid[i] {
-                    continue;
-                }
-                s.n += 1;
-                let ratio = p.rho[i] * inv_rho0;
-                s.sum_rho += ratio;
-                let err = (ratio - 1.0).abs();
-                s.sum_err += err;
-                s.max_err = s.max_err.max(err);
-                s.sum_div2 += p.div[i] * p.div[i];
-                let v2 = p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i];
-                s.sum_v2 += v2;
-                s.max_v2 = s.max_v2.max(v2);
-                let dx = mx.wrap(p.x[i] - build_x[i]);
-                let dy = my.wrap(p.y[i] - build_y[i]);
-                s.max_d2 = s.max_d2.max(dx * dx + dy * dy);
-                let inside_x = px || (p.x[i] >= b.xmin && p.x[i] <= b.xmax);
-                let inside_y = py || (p.y[i] >= b.ymin && p.y[i] <= b.ymax);
-                if !(inside_x && inside_y) {
-                    s.outside += 1;
-                }
-                let finite = p.x[i].is_finite() && p.y[i].is_finite();
-                if !(finite && v2.is_finite() && ratio.is_finite()) {
-                    s.non_finite = true;
-                }
-            }
-            s
-        };
-        (0..p.len().div_ceil(STATS_CHUNK))
-            .into_par_iter()
-            .map(chunk_stats)
+        self.collect_stats();
+        self.finish_stats()
+    }
+
+    /// Sums the statistics of each chunk of the store into `partial_stats`.
+    fn collect_stats(&mut self) {
+        let stats = StatsContext::of(&self.params);
+        let c = STEP_CHUNK;
+        let built = (self.build_x.par_chunks(c), self.build_y.par_chunks(c));
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(built)
+            .map(|(k, (build_x, build_y))| stats.chunk(&k, build_x, build_y))
             .collect_into_vec(&mut self.partial_stats);
+    }
+
+    /// Combines `partial_stats` in chunk order, so that the sums do not depend on the thread
+    /// count, and keeps the displacement since the last neighbour build.
+    fn finish_stats(&mut self) -> StepStats {
         let t = self
             .partial_stats
             .iter()
@@ -567,8 +625,62 @@ impl Simulation {
     }
 }
 
-/// Particles per chunk of the statistics pass.
-const STATS_CHUNK: usize = 4096;
+/// Constants of the statistics (see [`StepStats`]), summed over fluid particles chunk by chunk.
+struct StatsContext {
+    bounds: Bounds,
+    periodic_x: bool,
+    periodic_y: bool,
+    mx: MinImage,
+    my: MinImage,
+    inv_rho0: f64,
+}
+
+impl StatsContext {
+    fn of(params: &SimParams) -> Self {
+        Self {
+            bounds: params.bounds,
+            periodic_x: params.periodicity.x.is_some(),
+            periodic_y: params.periodicity.y.is_some(),
+            mx: MinImage::new(params.periodicity.x),
+            my: MinImage::new(params.periodicity.y),
+            inv_rho0: 1.0 / params.rho0,
+        }
+    }
+
+    /// The sums of one chunk; `build_x`, `build_y` are its positions at the last neighbour build.
+    fn chunk(&self, k: &StageChunk, build_x: &[f64], build_y: &[f64]) -> PartialStats {
+        let b = self.bounds;
+        let mut s = PartialStats::default();
+        for i in 0..k.x.len() {
+            if !k.fluid[i] {
+                continue;
+            }
+            s.n += 1;
+            let ratio = k.rho[i] * self.inv_rho0;
+            s.sum_rho += ratio;
+            let err = (ratio - 1.0).abs();
+            s.sum_err += err;
+            s.max_err = s.max_err.max(err);
+            s.sum_div2 += k.div[i] * k.div[i];
+            let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
+            s.sum_v2 += v2;
+            s.max_v2 = s.max_v2.max(v2);
+            let dx = self.mx.wrap(k.x[i] - build_x[i]);
+            let dy = self.my.wrap(k.y[i] - build_y[i]);
+            s.max_d2 = s.max_d2.max(dx * dx + dy * dy);
+            let inside_x = self.periodic_x || (k.x[i] >= b.xmin && k.x[i] <= b.xmax);
+            let inside_y = self.periodic_y || (k.y[i] >= b.ymin && k.y[i] <= b.ymax);
+            if !(inside_x && inside_y) {
+                s.outside += 1;
+            }
+            let finite = k.x[i].is_finite() && k.y[i].is_finite();
+            if !(finite && v2.is_finite() && ratio.is_finite()) {
+                s.non_finite = true;
+            }
+        }
+        s
+    }
+}
 
 /// Sums and extremes of the statistics over one chunk of particles.
 #[derive(Debug, Clone, Copy, Default)]
@@ -621,58 +733,11 @@ struct Packed {
 const STEP_CHUNK: usize = MIN_LEN;
 
 /// Packs positions, velocities and densities; with `eos`, also computes the pressures (into
-/// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows).
+/// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows). The
+/// integrator stages pack as they go ([`StageChunk::pack`]); this is for a state they did not
+/// produce (the first, and one just re-sorted).
 fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOfState>) {
-    packed.resize(p.len(), Packed::default());
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        rho,
-        drho,
-        integral,
-        completeness,
-        p: pressure,
-        ..
-    } = p;
-    let c = STEP_CHUNK;
-    (
-        packed.par_chunks_mut(c),
-        pressure.par_chunks_mut(c),
-        (
-            x.par_chunks(c),
-            y.par_chunks(c),
-            vx.par_chunks(c),
-            vy.par_chunks(c),
-        ),
-        (
-            rho.par_chunks(c),
-            drho.par_chunks(c),
-            integral.par_chunks(c),
-            completeness.par_chunks(c),
-        ),
-    )
-        .into_par_iter()
-        .for_each(
-            |(packed, pressure, (x, y, vx, vy), (rho, drho, integral, completeness))| {
-                if let Some(eos) = eos {
-                    eos.pressures(pressure, rho, drho, integral, completeness);
-                }
-                for k in 0..packed.len() {
-                    let inv_rho = 1.0 / rho[k];
-                    let p_term = if eos.is_some() {
-                        pressure[k] * inv_rho * inv_rho
-                    } else {
-                        0.0
-                    };
-                    packed[k] = Packed {
-                        kin: [x[k], y[k], vx[k], vy[k]],
-                        aux: [inv_rho, p_term, rho[k], 0.0],
-                    };
-                }
-            },
-        );
+    stage_chunks(p, packed).for_each(|mut k| k.pack(eos));
 }
 
 /// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
@@ -703,38 +768,9 @@ fn pack_pressures(packed: &mut [Packed], p: &mut Particles, eos: &dyn EquationOf
         });
 }
 
-/// One explicit stage: the integral (eq. 20, `R += dt_rho dR/dt`), then forward Euler on the
-/// density (eq. 11, `rho += dt_rho drho/dt`, wall densities kept at or above rho0, the dynamic
-/// boundary's floor as in DualSPHysics), then for fluid particles `x += dt_x v + dt2_x a` and
-/// `v += dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay put.
-fn explicit_step(
-    p: &mut Particles,
-    eos: &dyn EquationOfState,
-    rho0: f64,
-    dt_rho: f64,
-    [dt_x, dt2_x, dt_v]: [f64; 3],
-) {
-    stage_chunks(p).for_each(|k| {
-        eos.advance_integrals(k.integral, None, k.rho, k.drho, k.completeness, dt_rho);
-        for ((rho, &drho), &fluid) in k.rho.iter_mut().zip(k.drho).zip(k.fluid) {
-            *rho += dt_rho * drho;
-            if !fluid {
-                *rho = rho.max(rho0);
-            }
-        }
-        for i in 0..k.x.len() {
-            if k.fluid[i] {
-                k.x[i] += dt_x * k.vx[i] + dt2_x * k.ax[i];
-                k.y[i] += dt_x * k.vy[i] + dt2_x * k.ay[i];
-                k.vx[i] += dt_v * k.ax[i];
-                k.vy[i] += dt_v * k.ay[i];
-            }
-        }
-    });
-}
-
-/// One chunk of what an integrator stage updates (integral, density, position, velocity) and
-/// reads (density rate, completeness, acceleration, fluid flag).
+/// One chunk of what an integrator stage updates (integral, density, position, velocity, and
+/// the packed copy with the pressure) and reads (density rate, completeness, acceleration,
+/// fluid flag, divergence).
 struct StageChunk<'a> {
     integral: &'a mut [f64],
     rho: &'a mut [f64],
@@ -742,15 +778,51 @@ struct StageChunk<'a> {
     y: &'a mut [f64],
     vx: &'a mut [f64],
     vy: &'a mut [f64],
+    pressure: &'a mut [f64],
+    packed: &'a mut [Packed],
     drho: &'a [f64],
     completeness: &'a [f64],
     ax: &'a [f64],
     ay: &'a [f64],
     fluid: &'a [bool],
+    div: &'a [f64],
 }
 
-/// The particle store in chunks of [`STEP_CHUNK`], in parallel, for an integrator stage.
-fn stage_chunks(p: &mut Particles) -> impl IndexedParallelIterator<Item = StageChunk<'_>> {
+impl StageChunk<'_> {
+    /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
+    /// `pressure`, one dynamic call for the chunk).
+    fn pack(&mut self, eos: Option<&dyn EquationOfState>) {
+        if let Some(eos) = eos {
+            eos.pressures(
+                self.pressure,
+                self.rho,
+                self.drho,
+                self.integral,
+                self.completeness,
+            );
+        }
+        for k in 0..self.packed.len() {
+            let inv_rho = 1.0 / self.rho[k];
+            let p_term = if eos.is_some() {
+                self.pressure[k] * inv_rho * inv_rho
+            } else {
+                0.0
+            };
+            self.packed[k] = Packed {
+                kin: [self.x[k], self.y[k], self.vx[k], self.vy[k]],
+                aux: [inv_rho, p_term, self.rho[k], 0.0],
+            };
+        }
+    }
+}
+
+/// The particle store and its packed copy (resized to the store) in chunks of [`STEP_CHUNK`],
+/// in parallel, for an integrator stage.
+fn stage_chunks<'a>(
+    p: &'a mut Particles,
+    packed: &'a mut Vec<Packed>,
+) -> impl IndexedParallelIterator<Item = StageChunk<'a>> {
+    packed.resize(p.len(), Packed::default());
     let Particles {
         x,
         y,
@@ -763,6 +835,8 @@ fn stage_chunks(p: &mut Particles) -> impl IndexedParallelIterator<Item = StageC
         integral,
         completeness,
         fluid,
+        div,
+        p: pressure,
         ..
     } = p;
     let c = STEP_CHUNK;
@@ -774,6 +848,8 @@ fn stage_chunks(p: &mut Particles) -> impl IndexedParallelIterator<Item = StageC
             y.par_chunks_mut(c),
             vx.par_chunks_mut(c),
             vy.par_chunks_mut(c),
+            pressure.par_chunks_mut(c),
+            packed.par_chunks_mut(c),
         ),
         (
             drho.par_chunks(c),
@@ -781,22 +857,29 @@ fn stage_chunks(p: &mut Particles) -> impl IndexedParallelIterator<Item = StageC
             ax.par_chunks(c),
             ay.par_chunks(c),
             fluid.par_chunks(c),
+            div.par_chunks(c),
         ),
     )
         .into_par_iter()
         .map(
-            |((integral, rho, x, y, vx, vy), (drho, completeness, ax, ay, fluid))| StageChunk {
+            |(
+                (integral, rho, x, y, vx, vy, pressure, packed),
+                (drho, completeness, ax, ay, fluid, div),
+            )| StageChunk {
                 integral,
                 rho,
                 x,
                 y,
                 vx,
                 vy,
+                pressure,
+                packed,
                 drho,
                 completeness,
                 ax,
                 ay,
                 fluid,
+                div,
             },
         )
 }
@@ -866,18 +949,16 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEP
                         continue;
                     }
                     let own = Own::new(&packed[i]);
-                    let mut sums = [Lanes::ZERO; 4];
                     let neighbours = list.of(i);
-                    for group in neighbours.chunks(LANES) {
-                        // Lanes past the end of the list point at the particle itself, whose
-                        // contribution is exactly zero.
-                        let mut js = [i; LANES];
-                        for (slot, &j) in js.iter_mut().zip(group) {
-                            *slot = j as usize;
-                        }
-                        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, &own, packed, js, &mut sums);
-                    }
-                    let [sum_div, sum_ax, sum_ay, sum_w] = sums;
+                    // A wall's acceleration stays zero and its completeness 1: it needs only
+                    // the density sum.
+                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
+                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
+                            ctx, &own, packed, i, neighbours,
+                        )
+                    } else {
+                        neighbour_sums::<V, true, false, false>(ctx, &own, packed, i, neighbours)
+                    };
                     if DENSITY {
                         // (v_j - v_i) = -dv
                         let d = -mass * lane_sum(sum_div);
@@ -940,6 +1021,29 @@ impl Own {
             p_term: Lanes::splat(me.aux[1]),
         }
     }
+}
+
+/// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
+/// (`own`) over its `neighbours`, `LANES` at a time.
+#[inline(always)]
+fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    i: usize,
+    neighbours: &[u32],
+) -> [Lanes; 4] {
+    let mut sums = [Lanes::ZERO; 4];
+    for group in neighbours.chunks(LANES) {
+        // Lanes past the end of the list point at the particle itself, whose contribution is
+        // exactly zero.
+        let mut js = [i; LANES];
+        for (slot, &j) in js.iter_mut().zip(group) {
+            *slot = j as usize;
+        }
+        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, own, packed, js, &mut sums);
+    }
+    sums
 }
 
 /// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to

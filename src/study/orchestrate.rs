@@ -406,7 +406,7 @@ fn estimate(spec: &RunSpec) -> Result<(usize, f64)> {
     } else {
         steps
     };
-    Ok((setup.sim.particles.len(), steps))
+    Ok((setup.sim.particles().len(), steps))
 }
 
 /// Runs (or with `dry_run`, lists) the study in `path`.

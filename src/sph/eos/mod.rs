@@ -83,6 +83,9 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     }
 
     /// Adapts run-wide state after each step from the step's statistics (self-tuning gains).
+    /// It may change the integral's law (`integral_rate`, `bound_integral`) but never
+    /// `pressure`: the step's last stage packs the next evaluation's pressures before the
+    /// statistics exist.
     fn adapt(&mut self, _stats: &StepStats, _dt: f64) {}
 
     /// Run-wide multiplier of the integral gain (1 unless the model adapts it), for output.
