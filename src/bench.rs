@@ -21,6 +21,9 @@ pub struct BenchResult {
     pub times: PhaseTimes,
     /// Resident memory added by building and running the case, per particle (bytes).
     pub bytes_per_particle: Option<f64>,
+    /// Heap memory the run holds at the end, by capacity, per particle (bytes): exact, and
+    /// unaffected by memory the allocator kept from earlier configurations.
+    pub heap_bytes_per_particle: f64,
 }
 
 impl BenchResult {
@@ -86,6 +89,7 @@ pub fn measure(
         let after = resident_bytes();
         let particles = sim.particles().len();
         let pairs = sim.pair_count();
+        let heap_bytes_per_particle = sim.heap_bytes() as f64 / particles as f64;
         Ok(BenchResult {
             label: label.to_string(),
             threads,
@@ -94,6 +98,7 @@ pub fn measure(
             steps,
             seconds,
             times,
+            heap_bytes_per_particle,
             bytes_per_particle: before
                 .zip(after)
                 .map(|(b, a)| (a - b).max(0.0) / particles as f64),

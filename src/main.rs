@@ -517,7 +517,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         "particle-steps per second (all particles), median and best of {repeat}; time shares of the median run"
     );
     println!(
-        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>18}",
+        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>8} {:>18}",
         "case (EOS ".to_string() + eos + ")",
         "thr",
         "particles",
@@ -530,6 +530,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         "force%",
         "integ%",
         "B/part",
+        "heap B/p",
         "pairs/p",
         "pair-steps/s/core"
     );
@@ -545,7 +546,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         let total = r.seconds.max(1e-12);
         let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
         println!(
-            "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8} {:>8.1} {:>18.4e}",
+            "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8} {:>8.0} {:>8.1} {:>18.4e}",
             r.label,
             r.threads,
             r.particles,
@@ -560,6 +561,7 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
             memory
                 .map(|b| format!("{b:.0}"))
                 .unwrap_or_else(|| "-".into()),
+            r.heap_bytes_per_particle,
             r.pairs_per_particle(),
             r.rate_per_core() * r.pairs_per_particle()
         );

@@ -8,7 +8,7 @@
 
 use rayon::prelude::*;
 
-use super::particles::{Particles, PermuteScratch};
+use super::particles::{heap_bytes, Particles, PermuteScratch};
 
 /// A periodic axis: positions wrap into `[origin, origin + length)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -225,7 +225,6 @@ pub struct NeighbourList {
     cell_of: Vec<u32>,
     cell_start: Vec<u32>,
     order: Vec<u32>,
-    sorted_cell_of: Vec<u32>,
     tiling: Tiling,
     permute_scratch: PermuteScratch,
 }
@@ -265,13 +264,36 @@ impl NeighbourList {
         self.len() == 0
     }
 
+    /// Heap memory the list and its search buffers hold (bytes), reserved room included.
+    pub fn heap_bytes(&self) -> usize {
+        let chunks: usize = self
+            .chunks
+            .iter()
+            .map(|c| heap_bytes(&c.offsets) + heap_bytes(&c.indices))
+            .sum();
+        chunks
+            + heap_bytes(&self.chunks)
+            + heap_bytes(&self.cell_of)
+            + heap_bytes(&self.cell_start)
+            + heap_bytes(&self.order)
+            + heap_bytes(&self.tiling.rank)
+            + heap_bytes(&self.tiling.tile_at)
+            + self.permute_scratch.heap_bytes()
+    }
+
     /// Total number of stored (directed) pairs.
     pub fn pair_count(&self) -> usize {
         self.chunks.iter().map(|c| c.indices.len()).sum()
     }
 
-    /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
-    pub fn rebuild(&mut self, particles: &mut Particles, periodicity: &Periodicity) {
+    /// Wraps positions on periodic axes, sorts the particles by cell (through the two buffers
+    /// `f64_scratch`, see [`Particles::permute`]) and rebuilds the list.
+    pub fn rebuild(
+        &mut self,
+        particles: &mut Particles,
+        periodicity: &Periodicity,
+        f64_scratch: [&mut Vec<f64>; 2],
+    ) {
         wrap_positions(&mut particles.x, periodicity.x);
         wrap_positions(&mut particles.y, periodicity.y);
         let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
@@ -312,12 +334,11 @@ impl NeighbourList {
             }
             self.cell_start[0] = 0;
         }
-        particles.permute(&self.order, &mut self.permute_scratch);
-        let unsorted = &self.cell_of;
-        self.sorted_cell_of.clear();
-        self.sorted_cell_of
-            .par_extend(self.order.par_iter().map(|&i| unsorted[i as usize]));
-        std::mem::swap(&mut self.cell_of, &mut self.sorted_cell_of);
+        particles.permute(&self.order, f64_scratch, &mut self.permute_scratch);
+        // The cell of each sorted particle, from the cell ranges (no second array).
+        for (c, w) in self.cell_start.windows(2).enumerate() {
+            self.cell_of[w[0] as usize..w[1] as usize].fill(c as u32);
+        }
 
         let n_chunks = n.div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Chunk::default);
@@ -326,70 +347,94 @@ impl NeighbourList {
         let (cell_of, cell_start) = (&self.cell_of, &self.cell_start);
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
+        let build_chunk = |chunk_index: usize, buf: &mut Chunk| {
+            buf.offsets.clear();
+            buf.offsets.push(0);
+            buf.indices.clear();
+            let start = chunk_index * CHUNK;
+            for i in start..(start + CHUNK).min(n) {
+                let c = cell_of[i] as usize;
+                let (cx, cy) = tiles.coords(c);
+                let (xi, yi, fluid_i) = (xs[i], ys[i], fluid[i]);
+                for oy in -1..=1 {
+                    let Some(ny) = gy.neighbour(cy, oy) else {
+                        continue;
+                    };
+                    // The row's (up to) three cells as particle ranges; ranges that touch
+                    // (consecutive keys, mostly: cells of one tile row) become one, so most
+                    // rows are one loop instead of three.
+                    let mut ranges = [(0usize, 0usize); 3];
+                    let mut count = 0;
+                    for ox in -1..=1 {
+                        let Some(nx) = gx.neighbour(cx, ox) else {
+                            continue;
+                        };
+                        let cell = tiles.key(nx, ny);
+                        let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
+                        if count > 0 && ranges[count - 1].1 == a {
+                            ranges[count - 1].1 = b;
+                        } else {
+                            ranges[count] = (a, b);
+                            count += 1;
+                        }
+                    }
+                    for &(a, b) in &ranges[..count] {
+                        // Branchless append: every candidate is written, and the end
+                        // advances only for accepted ones (acceptance is unpredictable,
+                        // so a branch here would mostly be mispredicted).
+                        let mut w = buf.indices.len();
+                        buf.indices.resize(w + (b - a), 0);
+                        for j in a..b {
+                            let dx = mx.wrap(xi - xs[j]);
+                            let dy = my.wrap(yi - ys[j]);
+                            // Wall-wall pairs are left out: walls never move, so such a
+                            // pair adds exactly nothing to any sum.
+                            let accept =
+                                (dx * dx + dy * dy < cutoff_sq) & (j != i) & (fluid_i | fluid[j]);
+                            buf.indices[w] = j as u32;
+                            w += accept as usize;
+                        }
+                        buf.indices.truncate(w);
+                    }
+                }
+                buf.offsets.push(buf.indices.len() as u32);
+            }
+        };
         self.chunks
             .par_iter_mut()
             .enumerate()
-            .for_each(|(chunk_index, buf)| {
-                // Room for what the chunk held last time and a little more (at first, 30
-                // neighbours a particle), reserved exactly: little slack capacity, and no
-                // power-of-two sized buffers, whose page-aligned copies made the pair loops
-                // 2.5 times slower on one thread (cache-set and 4K-aliasing conflicts, measured).
-                let previous = buf.indices.len();
-                buf.offsets.clear();
-                buf.offsets.push(0);
-                buf.indices.clear();
-                buf.indices
-                    .reserve_exact((previous + previous / 16).max(30 * CHUNK) + 24);
-                let start = chunk_index * CHUNK;
-                for i in start..(start + CHUNK).min(n) {
-                    let c = cell_of[i] as usize;
-                    let (cx, cy) = tiles.coords(c);
-                    let (xi, yi, fluid_i) = (xs[i], ys[i], fluid[i]);
-                    for oy in -1..=1 {
-                        let Some(ny) = gy.neighbour(cy, oy) else {
-                            continue;
-                        };
-                        // The row's (up to) three cells as particle ranges; ranges that touch
-                        // (consecutive keys, mostly: cells of one tile row) become one, so most
-                        // rows are one loop instead of three.
-                        let mut ranges = [(0usize, 0usize); 3];
-                        let mut count = 0;
-                        for ox in -1..=1 {
-                            let Some(nx) = gx.neighbour(cx, ox) else {
-                                continue;
-                            };
-                            let cell = tiles.key(nx, ny);
-                            let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
-                            if count > 0 && ranges[count - 1].1 == a {
-                                ranges[count - 1].1 = b;
-                            } else {
-                                ranges[count] = (a, b);
-                                count += 1;
-                            }
-                        }
-                        for &(a, b) in &ranges[..count] {
-                            // Branchless append: every candidate is written, and the end
-                            // advances only for accepted ones (acceptance is unpredictable,
-                            // so a branch here would mostly be mispredicted).
-                            let mut w = buf.indices.len();
-                            buf.indices.resize(w + (b - a), 0);
-                            for j in a..b {
-                                let dx = mx.wrap(xi - xs[j]);
-                                let dy = my.wrap(yi - ys[j]);
-                                // Wall-wall pairs are left out: walls never move, so such a
-                                // pair adds exactly nothing to any sum.
-                                let accept = (dx * dx + dy * dy < cutoff_sq)
-                                    & (j != i)
-                                    & (fluid_i | fluid[j]);
-                                buf.indices[w] = j as u32;
-                                w += accept as usize;
-                            }
-                            buf.indices.truncate(w);
-                        }
-                    }
-                    buf.offsets.push(buf.indices.len() as u32);
-                }
+            .for_each(|(chunk_index, chunk)| {
+                // Built in this thread's scratch buffer, then copied into the chunk's own.
+                BUILD_SCRATCH.with_borrow_mut(|buf| {
+                    build_chunk(chunk_index, buf);
+                    chunk.store(buf);
+                });
             });
+    }
+}
+
+thread_local! {
+    /// Each worker's buffer for building a chunk of the list: it grows to the largest chunk
+    /// once and is reused, so the chunks themselves are sized exactly (growing them in place
+    /// left slack capacity and, reallocated at every rebuild, holes in the allocator's arenas:
+    /// resident memory up to 590 bytes a particle, measured).
+    static BUILD_SCRATCH: std::cell::RefCell<Chunk> = std::cell::RefCell::default();
+}
+
+impl Chunk {
+    /// Copies `built` in, reallocating only when it does not fit (then with an eighth more
+    /// room), so that a list's buffer is reused while the list breathes, and few holes are
+    /// left in the allocator's arenas. Sizes stay away from powers of two, whose page-aligned
+    /// copies made the pair loops 2.5 times slower on one thread (cache-set and 4K-aliasing
+    /// conflicts, measured).
+    fn store(&mut self, built: &Chunk) {
+        let len = built.indices.len();
+        if self.indices.capacity() < len {
+            self.indices = Vec::with_capacity(len + len / 8 + 24);
+        }
+        self.indices.clear();
+        self.indices.extend_from_slice(&built.indices);
+        self.offsets.clone_from(&built.offsets);
     }
 }
 
@@ -427,7 +472,7 @@ mod tests {
         }
         let cutoff = 0.11;
         let mut list = NeighbourList::new(cutoff);
-        list.rebuild(&mut p, &periodicity);
+        list.rebuild(&mut p, &periodicity, [&mut Vec::new(), &mut Vec::new()]);
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let mut pairs_found = 0;
         for i in 0..p.len() {

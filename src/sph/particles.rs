@@ -45,6 +45,56 @@ impl Particles {
         self.x.is_empty()
     }
 
+    /// Heap memory the store holds (bytes): the capacity of every field.
+    pub fn heap_bytes(&self) -> usize {
+        self.f64_fields()
+            .iter()
+            .map(|v| heap_bytes(v))
+            .sum::<usize>()
+            + heap_bytes(&self.id)
+            + heap_bytes(&self.fluid)
+    }
+
+    /// Drops the room that pushing one particle at a time left in every field (up to the next
+    /// power of two).
+    pub fn shrink_to_fit(&mut self) {
+        self.id.shrink_to_fit();
+        self.fluid.shrink_to_fit();
+        for v in [
+            &mut self.x,
+            &mut self.y,
+            &mut self.vx,
+            &mut self.vy,
+            &mut self.ax,
+            &mut self.ay,
+            &mut self.rho,
+            &mut self.drho,
+            &mut self.div,
+            &mut self.p,
+            &mut self.integral,
+            &mut self.completeness,
+        ] {
+            v.shrink_to_fit();
+        }
+    }
+
+    fn f64_fields(&self) -> [&Vec<f64>; 12] {
+        [
+            &self.x,
+            &self.y,
+            &self.vx,
+            &self.vy,
+            &self.ax,
+            &self.ay,
+            &self.rho,
+            &self.drho,
+            &self.div,
+            &self.p,
+            &self.integral,
+            &self.completeness,
+        ]
+    }
+
     /// Number of fluid particles.
     pub fn fluid_count(&self) -> usize {
         self.fluid.iter().filter(|&&f| f).count()
@@ -73,15 +123,16 @@ impl Particles {
     }
 
     /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
-    /// in two parallel groups.
-    pub fn permute(&mut self, order: &[u32], scratch: &mut PermuteScratch) {
+    /// in two parallel groups, each through one of the two `f64s` buffers (any contents; they
+    /// come back holding old fields' buffers, of the store's length).
+    pub fn permute(
+        &mut self,
+        order: &[u32],
+        [f64s, f64s_b]: [&mut Vec<f64>; 2],
+        scratch: &mut PermuteScratch,
+    ) {
         debug_assert_eq!(order.len(), self.len());
-        let PermuteScratch {
-            f64s,
-            f64s_b,
-            u32s,
-            bools,
-        } = scratch;
+        let PermuteScratch { u32s, bools } = scratch;
         let (kinematics, rest) = (
             [
                 &mut self.x,
@@ -118,13 +169,24 @@ impl Particles {
     }
 }
 
-/// Reusable buffers for [`Particles::permute`], so that re-sorting allocates nothing.
+/// Heap memory a vector holds (bytes): its capacity, used or not.
+pub fn heap_bytes<T>(v: &Vec<T>) -> usize {
+    v.capacity() * std::mem::size_of::<T>()
+}
+
+/// Reusable buffers for [`Particles::permute`]'s integer and flag fields, so that re-sorting
+/// allocates nothing.
 #[derive(Debug, Clone, Default)]
 pub struct PermuteScratch {
-    f64s: Vec<f64>,
-    f64s_b: Vec<f64>,
     u32s: Vec<u32>,
     bools: Vec<bool>,
+}
+
+impl PermuteScratch {
+    /// Heap memory the buffers hold (bytes).
+    pub fn heap_bytes(&self) -> usize {
+        heap_bytes(&self.u32s) + heap_bytes(&self.bools)
+    }
 }
 
 fn permute_into<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {

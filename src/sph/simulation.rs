@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use super::eos::EquationOfState;
 use super::kernel::WendlandC2;
 use super::neighbours::{MinImage, NeighbourList, Periodicity};
-use super::particles::Particles;
+use super::particles::{heap_bytes, Particles};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
 /// Time integration scheme (`numerics.integrator`).
@@ -198,6 +198,8 @@ impl Simulation {
         viscosity: Viscosity,
     ) -> Self {
         let kernel = WendlandC2::new(params.h);
+        let mut particles = particles;
+        particles.shrink_to_fit();
         let mut params = params;
         // A periodic axis needs three grid cells of a cutoff across its length.
         for axis in [params.periodicity.x, params.periodicity.y]
@@ -255,6 +257,24 @@ impl Simulation {
     /// The current neighbour list.
     pub fn neighbour_list(&self) -> &NeighbourList {
         &self.neighbours
+    }
+
+    /// Heap memory the run holds (bytes): the particle store, the neighbour list and search
+    /// buffers, the start-of-step state, the packed copy and the positions at the last build,
+    /// by capacity (reserved room included).
+    pub fn heap_bytes(&self) -> usize {
+        let s = &self.saved;
+        let saved: usize = [&s.x, &s.y, &s.vx, &s.vy, &s.ax, &s.ay, &s.rho, &s.integral]
+            .iter()
+            .map(|v| heap_bytes(v))
+            .sum();
+        self.particles.heap_bytes()
+            + self.neighbours.heap_bytes()
+            + saved
+            + heap_bytes(&self.packed)
+            + heap_bytes(&self.build_x)
+            + heap_bytes(&self.build_y)
+            + heap_bytes(&self.partial_stats)
     }
 
     /// Number of directed pairs in the neighbour list.
@@ -329,8 +349,12 @@ impl Simulation {
 
     fn rebuild_neighbours(&mut self) {
         let start = Instant::now();
-        self.neighbours
-            .rebuild(&mut self.particles, &self.params.periodicity);
+        self.neighbours.rebuild(
+            &mut self.particles,
+            &self.params.periodicity,
+            // The start-of-step buffers hold nothing between steps.
+            [&mut self.saved.x, &mut self.saved.y],
+        );
         self.build_x.clone_from(&self.particles.x);
         self.build_y.clone_from(&self.particles.y);
         self.max_displacement = 0.0;
