@@ -8,6 +8,7 @@
 
 use rayon::prelude::*;
 
+use super::lanes::{Lanes, LANES};
 use super::particles::{heap_bytes, Particles, PermuteScratch};
 
 /// A periodic axis: positions wrap into `[origin, origin + length)`.
@@ -347,6 +348,7 @@ impl NeighbourList {
         let (cell_of, cell_start) = (&self.cell_of, &self.cell_start);
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
+        let cutoff_sq4 = Lanes::splat(cutoff_sq);
         let build_chunk = |chunk_index: usize, buf: &mut Chunk| {
             buf.offsets.clear();
             buf.offsets.push(0);
@@ -381,10 +383,35 @@ impl NeighbourList {
                     for &(a, b) in &ranges[..count] {
                         // Branchless append: every candidate is written, and the end
                         // advances only for accepted ones (acceptance is unpredictable,
-                        // so a branch here would mostly be mispredicted).
+                        // so a branch here would mostly be mispredicted). The distances
+                        // of `LANES` candidates at a time in SIMD, then the rest one by
+                        // one; the same pairs in the same order either way.
                         let mut w = buf.indices.len();
                         buf.indices.resize(w + (b - a), 0);
-                        for j in a..b {
+                        let (xi4, yi4) = (Lanes::splat(xi), Lanes::splat(yi));
+                        let mut j = a;
+                        while j + LANES <= b {
+                            let xj = Lanes::new(std::array::from_fn(|k| xs[j + k]));
+                            let yj = Lanes::new(std::array::from_fn(|k| ys[j + k]));
+                            let dx = mx.wrap_lanes(xi4 - xj);
+                            let dy = my.wrap_lanes(yi4 - yj);
+                            let mut accept =
+                                (dx * dx + dy * dy).simd_lt(cutoff_sq4).to_bitmask();
+                            if !fluid_i {
+                                for k in 0..LANES {
+                                    accept &= !((!fluid[j + k] as u32) << k);
+                                }
+                            }
+                            if (j..j + LANES).contains(&i) {
+                                accept &= !(1 << (i - j));
+                            }
+                            for k in 0..LANES {
+                                buf.indices[w] = (j + k) as u32;
+                                w += ((accept >> k) & 1) as usize;
+                            }
+                            j += LANES;
+                        }
+                        for j in j..b {
                             let dx = mx.wrap(xi - xs[j]);
                             let dy = my.wrap(yi - ys[j]);
                             // Wall-wall pairs are left out: walls never move, so such a
