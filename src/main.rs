@@ -534,11 +534,19 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
         "pairs/p",
         "pair-steps/s/core"
     );
-    for (label, case, settings, threads) in plan {
-        let mut runs = Vec::new();
-        for _ in 0..repeat {
-            runs.push(measure(&label, case, &settings, warmup, steps, threads)?);
+    // Repetitions in rounds over the whole plan, so that a configuration's repetitions are
+    // spread over the benchmark's time, and the one- and two-thread runs of a case alternate:
+    // this machine's speed drifts by 10-20% over minutes (other tenants share its memory).
+    let mut rounds: Vec<Vec<pidsph::bench::BenchResult>> = Vec::new();
+    for _ in 0..repeat {
+        let mut round = Vec::new();
+        for (label, case, settings, threads) in &plan {
+            round.push(measure(label, case, settings, warmup, steps, *threads)?);
         }
+        rounds.push(round);
+    }
+    for (k, _) in plan.iter().enumerate() {
+        let mut runs: Vec<_> = rounds.iter().map(|round| round[k].clone()).collect();
         let memory = runs[0].bytes_per_particle;
         runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
         let best = runs[runs.len() - 1].rate_per_core();
@@ -564,6 +572,25 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
             r.heap_bytes_per_particle,
             r.pairs_per_particle(),
             r.rate_per_core() * r.pairs_per_particle()
+        );
+    }
+    // Two-thread speed-up of one run, from the runs of the same round (back to back).
+    let index = |threads: usize| {
+        plan.iter()
+            .position(|(label, _, _, t)| label.contains("(default)") && *t == threads)
+    };
+    if let (Some(one), Some(two)) = (index(1), index(2)) {
+        let mut ratios: Vec<f64> = rounds
+            .iter()
+            .map(|round| round[two].rate() / round[one].rate())
+            .collect();
+        ratios.sort_by(f64::total_cmp);
+        println!(
+            "two threads against one on the default dam break, per round: median {:.2} (from {:.2} to {:.2}, {} rounds)",
+            ratios[ratios.len() / 2],
+            ratios[0],
+            ratios[ratios.len() - 1],
+            ratios.len()
         );
     }
     Ok(())

@@ -395,8 +395,7 @@ impl NeighbourList {
                             let yj = Lanes::new(std::array::from_fn(|k| ys[j + k]));
                             let dx = mx.wrap_lanes(xi4 - xj);
                             let dy = my.wrap_lanes(yi4 - yj);
-                            let mut accept =
-                                (dx * dx + dy * dy).simd_lt(cutoff_sq4).to_bitmask();
+                            let mut accept = (dx * dx + dy * dy).simd_lt(cutoff_sq4).to_bitmask();
                             if !fluid_i {
                                 for k in 0..LANES {
                                     accept &= !((!fluid[j + k] as u32) << k);
