@@ -433,7 +433,7 @@ fn stability(
         out.unwrap_or_else(|| PathBuf::from(format!("results/stability-{}", config.case.name())));
     std::fs::create_dir_all(&out)?;
     let path = out.join("stability.csv");
-    pidsph::output::write_csv_atomic(&path, &map_columns(), &map(&config, ki, kd, points))?;
+    pidsph::output::write_csv_atomic(&path, &map_columns(), map(&config, ki, kd, points))?;
     println!(
         "  map of {points} x {points} gains written to {}",
         path.display()

@@ -16,27 +16,28 @@ pub fn field_path(dir: &Path, t: f64) -> PathBuf {
     dir.join(format!("fields_{t:.4}.csv"))
 }
 
-/// Writes every particle's fields, ordered by particle id, to `path`.
+/// Writes every particle's fields, ordered by particle id, to `path`, one row at a time (a
+/// table of strings held whole would cost about 500 bytes a particle at the peak).
 pub fn write_fields(path: &Path, sim: &Simulation) -> Result<()> {
     let p = &sim.particles();
-    let mut order: Vec<usize> = (0..p.len()).collect();
-    order.sort_unstable_by_key(|&i| p.id[i]);
-    let rows: Vec<Vec<String>> = order
-        .into_iter()
-        .map(|i| {
-            vec![
-                p.id[i].to_string(),
-                (p.fluid[i] as u8).to_string(),
-                num(p.x[i]),
-                num(p.y[i]),
-                num(p.vx[i]),
-                num(p.vy[i]),
-                num(p.rho[i]),
-                num(p.p[i]),
-                num(p.div[i]),
-            ]
-        })
-        .collect();
+    let mut order: Vec<u32> = vec![0; p.len()];
+    for (i, &id) in p.id.iter().enumerate() {
+        order[id as usize] = i as u32;
+    }
+    let rows = order.into_iter().map(|i| {
+        let i = i as usize;
+        [
+            p.id[i].to_string(),
+            (p.fluid[i] as u8).to_string(),
+            num(p.x[i]),
+            num(p.y[i]),
+            num(p.vx[i]),
+            num(p.vy[i]),
+            num(p.rho[i]),
+            num(p.p[i]),
+            num(p.div[i]),
+        ]
+    });
     let header: Vec<String> = FIELD_COLUMNS.iter().map(|s| s.to_string()).collect();
-    write_csv_atomic(path, &header, &rows)
+    write_csv_atomic(path, &header, rows)
 }

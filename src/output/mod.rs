@@ -44,8 +44,17 @@ impl Table {
     }
 }
 
-/// Writes a whole CSV file atomically: to a temporary name, then renamed into place.
-pub fn write_csv_atomic(path: &Path, header: &[String], rows: &[Vec<String>]) -> Result<()> {
+/// Writes a whole CSV file atomically: to a temporary name, then renamed into place. The rows
+/// are written as they come, so a lazy iterator keeps only one row in memory.
+pub fn write_csv_atomic<R, T>(
+    path: &Path,
+    header: &[String],
+    rows: impl IntoIterator<Item = R>,
+) -> Result<()>
+where
+    R: IntoIterator<Item = T>,
+    T: AsRef<[u8]>,
+{
     // A name of this process's own: shards of a study may write the same file at once.
     let tmp = path.with_extension(format!("csv.{}.partial", std::process::id()));
     {

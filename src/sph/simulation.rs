@@ -157,6 +157,30 @@ struct SavedState {
 }
 
 impl SavedState {
+    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`]:
+    /// `(integral, rho, x, y, vx, vy)`.
+    #[allow(clippy::type_complexity)]
+    fn chunks(
+        &self,
+    ) -> (
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+    ) {
+        let c = STEP_CHUNK;
+        (
+            self.integral.par_chunks(c),
+            self.rho.par_chunks(c),
+            self.x.par_chunks(c),
+            self.y.par_chunks(c),
+            self.vx.par_chunks(c),
+            self.vy.par_chunks(c),
+        )
+    }
+
     /// Makes the store's state the start state without copying it: the store's buffers and
     /// these trade places, and the stage that follows writes every particle of the store's.
     /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
@@ -391,16 +415,8 @@ impl Simulation {
         // evaluation's drho/dt).
         let packing = (!self.separate_density_pass()).then_some(&*self.eos);
         let stats = StatsContext::of(&self.params);
-        let s = &self.saved;
         let c = STEP_CHUNK;
-        let start = (
-            s.integral.par_chunks(c),
-            s.rho.par_chunks(c),
-            s.x.par_chunks(c),
-            s.y.par_chunks(c),
-            s.vx.par_chunks(c),
-            s.vy.par_chunks(c),
-        );
+        let start = self.saved.chunks();
         let built = (self.build_x.par_chunks(c), self.build_y.par_chunks(c));
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
@@ -493,16 +509,7 @@ impl Simulation {
         // Pressures while packing, unless a density pass must come first (they then need this
         // evaluation's drho/dt).
         let packing = (!self.separate_density_pass()).then_some(&*self.eos);
-        let s = &self.saved;
-        let c = STEP_CHUNK;
-        let start = (
-            s.integral.par_chunks(c),
-            s.rho.par_chunks(c),
-            s.x.par_chunks(c),
-            s.y.par_chunks(c),
-            s.vx.par_chunks(c),
-            s.vy.par_chunks(c),
-        );
+        let start = self.saved.chunks();
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
             .for_each(|(mut k, (r0, rho_start, x0, y0, vx0, vy0))| {
