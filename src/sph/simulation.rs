@@ -411,9 +411,7 @@ impl Simulation {
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
         let rho0 = self.params.rho0;
-        // Pressures while packing, unless a density pass must come first (they then need this
-        // evaluation's drho/dt).
-        let packing = (!self.separate_density_pass()).then_some(&*self.eos);
+        let packing = packing_eos(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params);
         let c = STEP_CHUNK;
         let start = self.saved.chunks();
@@ -506,9 +504,7 @@ impl Simulation {
     fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3]) {
         let eos = &*self.eos;
         let rho0 = self.params.rho0;
-        // Pressures while packing, unless a density pass must come first (they then need this
-        // evaluation's drho/dt).
-        let packing = (!self.separate_density_pass()).then_some(&*self.eos);
+        let packing = packing_eos(&*self.eos, &self.params);
         let start = self.saved.chunks();
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
@@ -540,11 +536,6 @@ impl Simulation {
                 k.pack(packing);
             });
         self.packed_current = true;
-    }
-
-    /// Whether an evaluation runs a density pass before the force pass.
-    fn separate_density_pass(&self) -> bool {
-        self.eos.uses_density_rate() && !self.params.lagged_density_rate
     }
 
     fn fluid_max_accel(&self) -> f64 {
@@ -580,8 +571,8 @@ impl Simulation {
             visc,
         };
         let start = Instant::now();
-        let separate_density_pass = self.separate_density_pass();
-        let packing = (!separate_density_pass).then_some(eos);
+        let density_first = separate_density_pass(eos, &self.params);
+        let packing = packing_eos(eos, &self.params);
         let p = &mut self.particles;
         // The last integrator stage packed the state it produced, unless a rebuild re-sorted it.
         if !self.packed_current {
@@ -590,7 +581,7 @@ impl Simulation {
         }
         let list = &self.neighbours;
         let shepard = eos.uses_completeness();
-        if separate_density_pass {
+        if density_first {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
             if shepard {
                 interact::<V, true, false, true>(&ctx, list, p, &self.packed);
@@ -755,6 +746,20 @@ struct Packed {
     kin: [f64; 4],
     /// `[1 / rho, p / rho^2, rho, 0]`.
     aux: [f64; 4],
+}
+
+/// Whether an evaluation runs a density pass before the force pass: the pressure needs this
+/// evaluation's `drho/dt`.
+fn separate_density_pass(eos: &dyn EquationOfState, params: &SimParams) -> bool {
+    eos.uses_density_rate() && !params.lagged_density_rate
+}
+
+/// The EOS to compute pressures with while packing: none when a density pass must come first.
+fn packing_eos<'a>(
+    eos: &'a dyn EquationOfState,
+    params: &SimParams,
+) -> Option<&'a dyn EquationOfState> {
+    (!separate_density_pass(eos, params)).then_some(eos)
 }
 
 /// Particles per work item of the per-particle passes around the pair loops. Each stage of the
