@@ -135,6 +135,11 @@ impl AxisCells {
 
 const CHUNK: usize = 1024;
 
+/// Neighbours a particle's list has room for from the start: a full support at
+/// `h = sqrt(2) dp` holds about 24, the skin adds up to 8 (24.5 on average in the moving dam
+/// break, measured).
+const RESERVED_PER_PARTICLE: usize = 32;
+
 /// Cells along a side of a tile.
 const TILE: usize = 8;
 
@@ -448,15 +453,20 @@ thread_local! {
 }
 
 impl Chunk {
-    /// Copies `built` in, reallocating only when it does not fit (then with an eighth more
-    /// room), so that a list's buffer is reused while the list breathes, and few holes are
-    /// left in the allocator's arenas. Sizes stay away from powers of two, whose page-aligned
-    /// copies made the pair loops 2.5 times slower on one thread (cache-set and 4K-aliasing
-    /// conflicts, measured).
+    /// Copies `built` in. The buffer has room for `RESERVED_PER_PARTICLE` neighbours a particle
+    /// from the start, and is reallocated (with an eighth more) only when a list no longer fits:
+    /// a buffer reallocated as the flow changes left holes in the allocator's arenas (the whole
+    /// dam break's resident peak 463 bytes a particle above the baseline, against 384 with the
+    /// room reserved once, measured), while room never written costs no resident memory.
+    /// Sizes stay away from powers of two, whose page-aligned copies made the pair loops 2.5
+    /// times slower on one thread (cache-set and 4K-aliasing conflicts, measured).
     fn store(&mut self, built: &Chunk) {
         let len = built.indices.len();
         if self.indices.capacity() < len {
-            self.indices = Vec::with_capacity(len + len / 8 + 24);
+            self.indices = {
+                let particles = built.offsets.len() - 1;
+                Vec::with_capacity((len + len / 8).max(RESERVED_PER_PARTICLE * particles) + 24)
+            };
         }
         self.indices.clear();
         self.indices.extend_from_slice(&built.indices);
