@@ -446,9 +446,9 @@ impl NeighbourList {
 
 thread_local! {
     /// Each worker's buffer for building a chunk of the list: it grows to the largest chunk
-    /// once and is reused, so the chunks themselves are sized exactly (growing them in place
-    /// left slack capacity and, reallocated at every rebuild, holes in the allocator's arenas:
-    /// resident memory up to 590 bytes a particle, measured).
+    /// once and is reused, so the chunks' own buffers are never grown in place ([`Chunk::store`];
+    /// growing them in place left holes in the allocator's arenas: resident memory up to 590
+    /// bytes a particle, measured).
     static BUILD_SCRATCH: std::cell::RefCell<Chunk> = std::cell::RefCell::default();
 }
 
