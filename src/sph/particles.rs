@@ -60,38 +60,73 @@ impl Particles {
     pub fn shrink_to_fit(&mut self) {
         self.id.shrink_to_fit();
         self.fluid.shrink_to_fit();
-        for v in [
-            &mut self.x,
-            &mut self.y,
-            &mut self.vx,
-            &mut self.vy,
-            &mut self.ax,
-            &mut self.ay,
-            &mut self.rho,
-            &mut self.drho,
-            &mut self.div,
-            &mut self.p,
-            &mut self.integral,
-            &mut self.completeness,
-        ] {
+        for v in self.f64_fields_mut() {
             v.shrink_to_fit();
         }
     }
 
     fn f64_fields(&self) -> [&Vec<f64>; 12] {
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+            ..
+        } = self;
         [
-            &self.x,
-            &self.y,
-            &self.vx,
-            &self.vy,
-            &self.ax,
-            &self.ay,
-            &self.rho,
-            &self.drho,
-            &self.div,
-            &self.p,
-            &self.integral,
-            &self.completeness,
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+        ]
+    }
+
+    /// Every `f64` field, in the order of [`Particles::f64_fields`].
+    fn f64_fields_mut(&mut self) -> [&mut Vec<f64>; 12] {
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+            ..
+        } = self;
+        [
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
         ]
     }
 

@@ -777,31 +777,13 @@ fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOf
 }
 
 /// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
-fn pack_pressures(packed: &mut [Packed], p: &mut Particles, eos: &dyn EquationOfState) {
-    let Particles {
-        rho,
-        drho,
-        integral,
-        completeness,
-        p: pressure,
-        ..
-    } = p;
-    let c = STEP_CHUNK;
-    (
-        packed.par_chunks_mut(c),
-        pressure.par_chunks_mut(c),
-        rho.par_chunks(c),
-        drho.par_chunks(c),
-        integral.par_chunks(c),
-        completeness.par_chunks(c),
-    )
-        .into_par_iter()
-        .for_each(|(packed, pressure, rho, drho, integral, completeness)| {
-            eos.pressures(pressure, rho, drho, integral, completeness);
-            for (k, &p) in packed.iter_mut().zip(&*pressure) {
-                k.aux[1] = p * k.aux[0] * k.aux[0];
-            }
-        });
+fn pack_pressures(packed: &mut Vec<Packed>, p: &mut Particles, eos: &dyn EquationOfState) {
+    stage_chunks(p, packed).for_each(|mut k| {
+        k.pressures(eos);
+        for (record, &p) in k.packed.iter_mut().zip(&*k.pressure) {
+            record.aux[1] = p * record.aux[0] * record.aux[0];
+        }
+    });
 }
 
 /// One chunk of what an integrator stage updates (integral, density, position, velocity, and
@@ -825,17 +807,22 @@ struct StageChunk<'a> {
 }
 
 impl StageChunk<'_> {
+    /// The chunk's pressures (one dynamic call).
+    fn pressures(&mut self, eos: &dyn EquationOfState) {
+        eos.pressures(
+            self.pressure,
+            self.rho,
+            self.drho,
+            self.integral,
+            self.completeness,
+        );
+    }
+
     /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
     /// `pressure`, one dynamic call for the chunk).
     fn pack(&mut self, eos: Option<&dyn EquationOfState>) {
         if let Some(eos) = eos {
-            eos.pressures(
-                self.pressure,
-                self.rho,
-                self.drho,
-                self.integral,
-                self.completeness,
-            );
+            self.pressures(eos);
         }
         for k in 0..self.packed.len() {
             let inv_rho = 1.0 / self.rho[k];
