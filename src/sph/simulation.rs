@@ -405,8 +405,9 @@ impl Simulation {
         let dt = self.time_step(max_accel);
         let half = 0.5 * dt;
         self.saved.take_from(&mut self.particles, false);
-        // Predictor: half step with the forces at n.
-        self.explicit_stage(half, [half, 0.0, half]);
+        // Predictor: half step with the forces at n. The corrector recomputes every position
+        // and velocity from the start state, so the half step's live only in the packed records.
+        self.explicit_stage(half, [half, 0.0, half], StageTarget::PackedOnly);
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
@@ -438,6 +439,12 @@ impl Simulation {
                             k.vy[i] = vy0[i] + dt * k.ay[i];
                             k.x[i] = x0[i] + half * (k.vx[i] + vx0[i]);
                             k.y[i] = y0[i] + half * (k.vy[i] + vy0[i]);
+                        } else {
+                            // The predictor left the store's positions of walls unwritten too.
+                            k.x[i] = x0[i];
+                            k.y[i] = y0[i];
+                            k.vx[i] = vx0[i];
+                            k.vy[i] = vy0[i];
                         }
                     }
                     // The next step's first evaluation and this step's statistics, while the
@@ -462,7 +469,7 @@ impl Simulation {
         let dt = self.time_step(max_accel);
         self.saved.take_from(&mut self.particles, true);
         // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        self.explicit_stage(dt, [dt, 0.5 * dt * dt, dt]);
+        self.explicit_stage(dt, [dt, 0.5 * dt * dt, dt], StageTarget::Store);
         self.evaluate(t + dt);
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
@@ -494,14 +501,15 @@ impl Simulation {
         self.forces_current = true;
     }
 
-    /// One explicit stage from the start state (`saved`) into the store: the integral (eq. 20,
+    /// One explicit stage from the start state (`saved`): the integral (eq. 20,
     /// `R = R0 + dt_rho dR/dt`), then forward Euler on the density (eq. 11,
     /// `rho = rho0 + dt_rho drho/dt`, wall densities kept at or above the reference density, the
     /// dynamic boundary's floor as in DualSPHysics), then for fluid particles
     /// `x = x0 + dt_x v0 + dt2_x a` and `v = v0 + dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay
     /// put. The rates are those of the last evaluation, at the start state. Packs the result
-    /// for the next evaluation.
-    fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3]) {
+    /// for the next evaluation; the integral and density always go to the store, positions,
+    /// velocities and pressures only for [`StageTarget::Store`].
+    fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3], target: StageTarget) {
         let eos = &*self.eos;
         let rho0 = self.params.rho0;
         let packing = packing_eos(&*self.eos, &self.params);
@@ -520,20 +528,40 @@ impl Simulation {
                         *rho = rho.max(rho0);
                     }
                 }
-                for i in 0..k.x.len() {
-                    if k.fluid[i] {
-                        k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
-                        k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
-                        k.vx[i] = vx0[i] + dt_v * k.ax[i];
-                        k.vy[i] = vy0[i] + dt_v * k.ay[i];
-                    } else {
-                        k.x[i] = x0[i];
-                        k.y[i] = y0[i];
-                        k.vx[i] = vx0[i];
-                        k.vy[i] = vy0[i];
+                match target {
+                    StageTarget::Store => {
+                        for i in 0..k.x.len() {
+                            if k.fluid[i] {
+                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
+                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
+                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
+                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
+                            } else {
+                                k.x[i] = x0[i];
+                                k.y[i] = y0[i];
+                                k.vx[i] = vx0[i];
+                                k.vy[i] = vy0[i];
+                            }
+                        }
+                        k.pack(packing);
+                    }
+                    StageTarget::PackedOnly => {
+                        for i in 0..k.x.len() {
+                            k.packed[i].kin = if k.fluid[i] {
+                                [
+                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
+                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
+                                    vx0[i] + dt_v * k.ax[i],
+                                    vy0[i] + dt_v * k.ay[i],
+                                ]
+                            } else {
+                                [x0[i], y0[i], vx0[i], vy0[i]]
+                            };
+                        }
+                        let mut pressure = [0.0; STEP_CHUNK];
+                        k.pack_aux(packing, Some(&mut pressure[..k.x.len()]));
                     }
                 }
-                k.pack(packing);
             });
         self.packed_current = true;
     }
@@ -762,6 +790,18 @@ fn packing_eos<'a>(
     (!separate_density_pass(eos, params)).then_some(eos)
 }
 
+/// Where an explicit integrator stage puts the positions, velocities and pressures it
+/// produces.
+#[derive(Debug, Clone, Copy)]
+enum StageTarget {
+    /// Into the store and the packed records: the stage produces the step's new state.
+    Store,
+    /// Only into the packed records, for the evaluation that follows (the symplectic predictor:
+    /// the corrector recomputes the store's from the start state). Saves writing four arrays
+    /// and the pressures a step (and reading them in first).
+    PackedOnly,
+}
+
 /// Particles per work item of the per-particle passes around the pair loops. Each stage of the
 /// step is one parallel region over such chunks, with plain (vectorisable) loops inside and one
 /// dynamic EOS call per chunk: many small parallel regions cost two threads more in wake-ups than
@@ -778,12 +818,7 @@ fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOf
 
 /// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
 fn pack_pressures(packed: &mut Vec<Packed>, p: &mut Particles, eos: &dyn EquationOfState) {
-    stage_chunks(p, packed).for_each(|mut k| {
-        k.pressures(eos);
-        for (record, &p) in k.packed.iter_mut().zip(&*k.pressure) {
-            record.aux[1] = p * record.aux[0] * record.aux[0];
-        }
-    });
+    stage_chunks(p, packed).for_each(|mut k| k.pack_aux(Some(eos), None));
 }
 
 /// One chunk of what an integrator stage updates (integral, density, position, velocity, and
@@ -807,34 +842,40 @@ struct StageChunk<'a> {
 }
 
 impl StageChunk<'_> {
-    /// The chunk's pressures (one dynamic call).
-    fn pressures(&mut self, eos: &dyn EquationOfState) {
-        eos.pressures(
-            self.pressure,
-            self.rho,
-            self.drho,
-            self.integral,
-            self.completeness,
-        );
-    }
-
     /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
     /// `pressure`, one dynamic call for the chunk).
     fn pack(&mut self, eos: Option<&dyn EquationOfState>) {
-        if let Some(eos) = eos {
-            self.pressures(eos);
-        }
         for k in 0..self.packed.len() {
-            let inv_rho = 1.0 / self.rho[k];
+            self.packed[k].kin = [self.x[k], self.y[k], self.vx[k], self.vy[k]];
+        }
+        self.pack_aux(eos, None);
+    }
+
+    /// Packs the density terms of the chunk's records; with `eos`, computes the pressures (one
+    /// dynamic call for the chunk) into `scratch`, or the store's `pressure` without, and packs
+    /// their terms (otherwise zero, for [`pack_pressures`] to fill in after the density pass).
+    fn pack_aux(&mut self, eos: Option<&dyn EquationOfState>, scratch: Option<&mut [f64]>) {
+        let pressure = match scratch {
+            Some(s) => s,
+            None => &mut *self.pressure,
+        };
+        if let Some(eos) = eos {
+            eos.pressures(
+                pressure,
+                self.rho,
+                self.drho,
+                self.integral,
+                self.completeness,
+            );
+        }
+        for ((record, &rho), &p) in self.packed.iter_mut().zip(&*self.rho).zip(&*pressure) {
+            let inv_rho = 1.0 / rho;
             let p_term = if eos.is_some() {
-                self.pressure[k] * inv_rho * inv_rho
+                p * inv_rho * inv_rho
             } else {
                 0.0
             };
-            self.packed[k] = Packed {
-                kin: [self.x[k], self.y[k], self.vx[k], self.vy[k]],
-                aux: [inv_rho, p_term, self.rho[k], 0.0],
-            };
+            record.aux = [inv_rho, p_term, rho, 0.0];
         }
     }
 }
