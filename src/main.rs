@@ -64,6 +64,9 @@ enum Command {
         /// Only the default dam break, on 1 and 2 threads.
         #[arg(long)]
         quick: bool,
+        /// Only this case's sizes: `dambreak` or `hydrostatic`.
+        #[arg(long)]
+        case: Option<String>,
         /// Repetitions of each measurement; the table gives the median and the best.
         #[arg(long, default_value_t = 3)]
         repeat: usize,
@@ -240,8 +243,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             warmup,
             eos,
             quick,
+            case,
             repeat,
-        } => bench(steps, warmup, &eos, quick, repeat),
+        } => bench(steps, warmup, &eos, quick, case.as_deref(), repeat),
     }
 }
 
@@ -471,9 +475,26 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyhow::Result<()> {
+fn bench(
+    steps: u64,
+    warmup: u64,
+    eos: &str,
+    quick: bool,
+    only_case: Option<&str>,
+    repeat: usize,
+) -> anyhow::Result<()> {
     if repeat == 0 {
         return Err(input_error!("--repeat must be at least 1").into());
+    }
+    const BENCH_CASES: [&str; 2] = ["dambreak", "hydrostatic"];
+    if let Some(c) = only_case {
+        if !BENCH_CASES.contains(&c) {
+            return Err(input_error!(
+                "--case {c}: unknown case; valid: {}",
+                BENCH_CASES.join(", ")
+            )
+            .into());
+        }
     }
     use pidsph::bench::measure;
     let eos_setting = Setting::new("eos.model", eos);
@@ -512,6 +533,9 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
                 1,
             ));
         }
+    }
+    if let Some(c) = only_case {
+        plan.retain(|(_, case, _, _)| *case == c);
     }
     println!(
         "particle-steps per second (all particles), median and best of {repeat}; time shares of the median run"
@@ -593,7 +617,63 @@ fn bench(steps: u64, warmup: u64, eos: &str, quick: bool, repeat: usize) -> anyh
             ratios.len()
         );
     }
+    for case in BENCH_CASES {
+        print_size_ratio(&plan, &rounds, case);
+    }
     Ok(())
+}
+
+/// Prints how much more a particle-step (and a pair-step) costs at the largest one-thread size
+/// of `case` than at the smallest, per round (back to back, so the machine's drift cancels).
+fn print_size_ratio(
+    plan: &[(String, &str, Vec<Setting>, usize)],
+    rounds: &[Vec<pidsph::bench::BenchResult>],
+    case: &str,
+) {
+    let sizes: Vec<usize> = (0..plan.len())
+        .filter(|&k| plan[k].1 == case && plan[k].3 == 1)
+        .collect();
+    let by_size = |k: &&usize| rounds[0][**k].particles;
+    let (Some(&small), Some(&large)) = (
+        sizes.iter().min_by_key(by_size),
+        sizes.iter().max_by_key(by_size),
+    ) else {
+        return;
+    };
+    if small == large {
+        return;
+    }
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        (v[v.len() / 2], v[0], v[v.len() - 1])
+    };
+    let per_particle = median(
+        rounds
+            .iter()
+            .map(|r| r[small].rate() / r[large].rate())
+            .collect(),
+    );
+    let per_pair = median(
+        rounds
+            .iter()
+            .map(|r| {
+                (r[small].rate() * r[small].pairs_per_particle())
+                    / (r[large].rate() * r[large].pairs_per_particle())
+            })
+            .collect(),
+    );
+    let r = &rounds[0];
+    println!(
+        "{case}: cost at {} particles against {} (one thread), per round: per particle-step {:.2} (from {:.2} to {:.2}), per pair-step {:.2} (from {:.2} to {:.2})",
+        r[large].particles,
+        r[small].particles,
+        per_particle.0,
+        per_particle.1,
+        per_particle.2,
+        per_pair.0,
+        per_pair.1,
+        per_pair.2,
+    );
 }
 
 fn plot(folder: &Path, quiet: bool) -> anyhow::Result<()> {
