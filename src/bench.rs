@@ -105,3 +105,32 @@ pub fn measure(
         })
     })
 }
+
+/// Speed of a compute-only reference loop (independent fused multiply-adds in SIMD lanes, no
+/// memory traffic) per thread, when `threads` threads run it at once (multiply-adds per second
+/// per thread). On a machine whose cores are shared with other tenants this tells the
+/// machine's own two-thread scaling at the moment apart from the code's.
+pub fn reference_rate(threads: usize) -> Result<f64> {
+    use crate::sph::lanes::{Lanes, LANES};
+    const CHAINS: usize = 12;
+    const ITERATIONS: usize = 80_000_000;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| crate::input_error!("cannot start {threads} threads: {e}"))?;
+    let start = Instant::now();
+    let sums = pool.broadcast(|_| {
+        let m = std::hint::black_box(Lanes::splat(0.999_999));
+        let c = std::hint::black_box(Lanes::splat(1e-7));
+        let mut acc: [Lanes; CHAINS] = std::array::from_fn(|k| Lanes::splat(k as f64));
+        for _ in 0..ITERATIONS {
+            for a in &mut acc {
+                *a = a.mul_add(m, c);
+            }
+        }
+        acc.iter().map(|a| a.reduce_add()).sum::<f64>()
+    });
+    std::hint::black_box(sums);
+    let seconds = start.elapsed().as_secs_f64();
+    Ok((CHAINS * ITERATIONS * LANES) as f64 / seconds)
+}

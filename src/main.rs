@@ -561,12 +561,16 @@ fn bench(
     // Repetitions in rounds over the whole plan, so that a configuration's repetitions are
     // spread over the benchmark's time, and the one- and two-thread runs of a case alternate:
     // this machine's speed drifts by 10-20% over minutes (other tenants share its memory).
+    // Each round also times a compute-only loop on one and on two threads, beside the runs.
     let mut rounds: Vec<Vec<pidsph::bench::BenchResult>> = Vec::new();
+    let mut reference_ratios: Vec<f64> = Vec::new();
     for _ in 0..repeat {
         let mut round = Vec::new();
+        let one = pidsph::bench::reference_rate(1)?;
         for (label, case, settings, threads) in &plan {
             round.push(measure(label, case, settings, warmup, steps, *threads)?);
         }
+        reference_ratios.push(2.0 * pidsph::bench::reference_rate(2)? / one);
         rounds.push(round);
     }
     for (k, _) in plan.iter().enumerate() {
@@ -609,14 +613,29 @@ fn bench(
             .map(|round| round[two].rate() / round[one].rate())
             .collect();
         ratios.sort_by(f64::total_cmp);
+        // The fastest run of each is the one least disturbed by other tenants.
+        let best = |k: usize| {
+            rounds
+                .iter()
+                .map(|round| round[k].rate())
+                .fold(0.0, f64::max)
+        };
         println!(
-            "two threads against one on the default dam break, per round: median {:.2} (from {:.2} to {:.2}, {} rounds)",
+            "two threads against one on the default dam break, per round: median {:.2} (from {:.2} to {:.2}, {} rounds); fastest against fastest {:.2}",
             ratios[ratios.len() / 2],
             ratios[0],
             ratios[ratios.len() - 1],
-            ratios.len()
+            ratios.len(),
+            best(two) / best(one)
         );
     }
+    reference_ratios.sort_by(f64::total_cmp);
+    println!(
+        "the machine itself: a compute-only loop (no memory traffic) on two threads against one, per round: median {:.2} (from {:.2} to {:.2}; 2.00 on two free cores)",
+        reference_ratios[reference_ratios.len() / 2],
+        reference_ratios[0],
+        reference_ratios[reference_ratios.len() - 1],
+    );
     for case in BENCH_CASES {
         print_size_ratio(&plan, &rounds, case);
     }

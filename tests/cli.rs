@@ -123,6 +123,23 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
         assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
         assert!(!out.exists(), "{args:?}: bad input left an output folder");
     }
+    // The benchmark checks its options before running anything.
+    for (args, words) in [
+        (
+            &["bench", "--case", "nocase"][..],
+            &["--case", "nocase", "dambreak", "hydrostatic"][..],
+        ),
+        (&["bench", "--repeat", "0"][..], &["--repeat"][..]),
+    ] {
+        let (code, _, stderr) = pidsph(args);
+        assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
+        for w in words {
+            assert!(
+                stderr.contains(w),
+                "{args:?}: message lacks `{w}`: {stderr}"
+            );
+        }
+    }
     // Usage errors (clap) are bad input too.
     assert_eq!(pidsph(&["simulate"]).0, 2);
     assert_eq!(pidsph(&["frobnicate"]).0, 2);
