@@ -9,7 +9,7 @@
 use rayon::prelude::*;
 
 use super::lanes::{Lanes, LANES};
-use super::particles::{heap_bytes, Particles, PermuteScratch};
+use super::particles::{heap_bytes, Particles};
 
 /// A periodic axis: positions wrap into `[origin, origin + length)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -228,11 +228,10 @@ pub struct NeighbourList {
     cutoff: f64,
     particles: usize,
     chunks: Vec<Chunk>,
-    cell_of: Vec<u32>,
     cell_start: Vec<u32>,
-    order: Vec<u32>,
     tiling: Tiling,
-    permute_scratch: PermuteScratch,
+    /// The re-sort's buffer for the fluid flags (the other fields go through borrowed buffers).
+    fluid_scratch: Vec<bool>,
 }
 
 impl NeighbourList {
@@ -279,12 +278,10 @@ impl NeighbourList {
             .sum();
         chunks
             + heap_bytes(&self.chunks)
-            + heap_bytes(&self.cell_of)
             + heap_bytes(&self.cell_start)
-            + heap_bytes(&self.order)
             + heap_bytes(&self.tiling.rank)
             + heap_bytes(&self.tiling.tile_at)
-            + self.permute_scratch.heap_bytes()
+            + heap_bytes(&self.fluid_scratch)
     }
 
     /// Total number of stored (directed) pairs.
@@ -292,14 +289,19 @@ impl NeighbourList {
         self.chunks.iter().map(|c| c.indices.len()).sum()
     }
 
-    /// Wraps positions on periodic axes, sorts the particles by cell (through the two buffers
-    /// `f64_scratch`, see [`Particles::permute`]) and rebuilds the list.
+    /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
+    /// `scratch`: four buffers of any contents that come back resized to the particle count
+    /// (the caller's start-of-step state, which holds nothing between steps): two carry the
+    /// re-sort of the `f64` fields ([`Particles::permute`]), and two are viewed as integers
+    /// for the cell keys and sort order and for the re-sort of the ids, so the list keeps no
+    /// per-particle buffers of its own beyond the flags'.
     pub fn rebuild(
         &mut self,
         particles: &mut Particles,
         periodicity: &Periodicity,
-        f64_scratch: [&mut Vec<f64>; 2],
+        scratch: [&mut Vec<f64>; 4],
     ) {
+        let [f64_a, f64_b, sort_buffer, id_buffer] = scratch;
         wrap_positions(&mut particles.x, periodicity.x);
         wrap_positions(&mut particles.y, periodicity.y);
         let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
@@ -309,30 +311,31 @@ impl NeighbourList {
         let n_cells = tiles.keys();
         let n = particles.len();
 
+        // An f64 holds two u32: the cell keys and the sort order share one buffer.
+        sort_buffer.resize(n, 0.0);
+        let (cell_of, order) = bytemuck::cast_slice_mut::<f64, u32>(sort_buffer).split_at_mut(n);
+        id_buffer.resize(n.div_ceil(2), 0.0);
+        let id_scratch = bytemuck::cast_slice_mut::<f64, u32>(id_buffer);
+
         // Counting sort of particles by cell (cells in row-major order, rows along x).
-        self.cell_of.clear();
-        self.cell_of.par_extend(
-            particles
-                .x
-                .par_iter()
-                .zip(&particles.y)
-                .map(|(&x, &y)| tiles.key(gx.cell(x), gy.cell(y)) as u32),
-        );
+        cell_of
+            .par_iter_mut()
+            .zip(particles.x.par_iter().zip(&particles.y))
+            .for_each(|(c, (&x, &y))| *c = tiles.key(gx.cell(x), gy.cell(y)) as u32);
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
-        for &c in &self.cell_of {
+        for &c in cell_of.iter() {
             self.cell_start[c as usize + 1] += 1;
         }
         for c in 0..n_cells {
             self.cell_start[c + 1] += self.cell_start[c];
         }
-        self.order.clear();
-        self.order.resize(n, 0);
         {
-            // `cell_start[c]` is used as the insertion cursor, then restored.
-            for (i, &c) in self.cell_of.iter().enumerate() {
+            // `cell_start[c]` is used as the insertion cursor, then restored; every slot of
+            // `order` is written once.
+            for (i, &c) in cell_of.iter().enumerate() {
                 let slot = &mut self.cell_start[c as usize];
-                self.order[*slot as usize] = i as u32;
+                order[*slot as usize] = i as u32;
                 *slot += 1;
             }
             for c in (1..=n_cells).rev() {
@@ -340,17 +343,18 @@ impl NeighbourList {
             }
             self.cell_start[0] = 0;
         }
-        particles.permute(&self.order, f64_scratch, &mut self.permute_scratch);
+        particles.permute(order, [f64_a, f64_b], id_scratch, &mut self.fluid_scratch);
         // The cell of each sorted particle, from the cell ranges (no second array).
         for (c, w) in self.cell_start.windows(2).enumerate() {
-            self.cell_of[w[0] as usize..w[1] as usize].fill(c as u32);
+            cell_of[w[0] as usize..w[1] as usize].fill(c as u32);
         }
+        let cell_of = &*cell_of;
 
         let n_chunks = n.div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Chunk::default);
         self.particles = n;
         let (xs, ys, fluid) = (&particles.x, &particles.y, &particles.fluid);
-        let (cell_of, cell_start) = (&self.cell_of, &self.cell_start);
+        let cell_start = &self.cell_start;
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
         let cutoff_sq4 = Lanes::splat(cutoff_sq);
@@ -508,7 +512,9 @@ mod tests {
         }
         let cutoff = 0.11;
         let mut list = NeighbourList::new(cutoff);
-        list.rebuild(&mut p, &periodicity, [&mut Vec::new(), &mut Vec::new()]);
+        let mut scratch: [Vec<f64>; 4] = Default::default();
+        let [a, b, c, d] = &mut scratch;
+        list.rebuild(&mut p, &periodicity, [a, b, c, d]);
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let mut pairs_found = 0;
         for i in 0..p.len() {

@@ -159,15 +159,16 @@ impl Particles {
 
     /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
     /// in two parallel groups, each through one of the two `f64s` buffers (any contents; they
-    /// come back holding old fields' buffers, of the store's length).
+    /// come back holding old fields' buffers, of the store's length); the ids through `u32s`
+    /// (at least the store's length) and the flags through `bools`.
     pub fn permute(
         &mut self,
         order: &[u32],
         [f64s, f64s_b]: [&mut Vec<f64>; 2],
-        scratch: &mut PermuteScratch,
+        u32s: &mut [u32],
+        bools: &mut Vec<bool>,
     ) {
         debug_assert_eq!(order.len(), self.len());
-        let PermuteScratch { u32s, bools } = scratch;
         let (kinematics, rest) = (
             [
                 &mut self.x,
@@ -197,7 +198,11 @@ impl Particles {
                 for field in rest {
                     permute_into(field, order, f64s_b);
                 }
-                permute_into(id, order, u32s);
+                let ids = &mut u32s[..id.len()];
+                for (slot, &k) in ids.iter_mut().zip(order) {
+                    *slot = id[k as usize];
+                }
+                id.copy_from_slice(ids);
                 permute_into(fluid, order, bools);
             },
         );
@@ -207,21 +212,6 @@ impl Particles {
 /// Heap memory a vector holds (bytes): its capacity, used or not.
 pub fn heap_bytes<T>(v: &Vec<T>) -> usize {
     v.capacity() * std::mem::size_of::<T>()
-}
-
-/// Reusable buffers for [`Particles::permute`]'s integer and flag fields, so that re-sorting
-/// allocates nothing.
-#[derive(Debug, Clone, Default)]
-pub struct PermuteScratch {
-    u32s: Vec<u32>,
-    bools: Vec<bool>,
-}
-
-impl PermuteScratch {
-    /// Heap memory the buffers hold (bytes).
-    pub fn heap_bytes(&self) -> usize {
-        heap_bytes(&self.u32s) + heap_bytes(&self.bools)
-    }
 }
 
 fn permute_into<T: Copy>(field: &mut Vec<T>, order: &[u32], scratch: &mut Vec<T>) {

@@ -377,7 +377,12 @@ impl Simulation {
             &mut self.particles,
             &self.params.periodicity,
             // The start-of-step buffers hold nothing between steps.
-            [&mut self.saved.x, &mut self.saved.y],
+            [
+                &mut self.saved.x,
+                &mut self.saved.y,
+                &mut self.saved.vx,
+                &mut self.saved.vy,
+            ],
         );
         self.build_x.clone_from(&self.particles.x);
         self.build_y.clone_from(&self.particles.y);
