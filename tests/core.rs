@@ -238,7 +238,7 @@ fn neighbour_list_never_misses_a_pair_inside_the_support() {
         let p = &sim.particles();
         let list = sim.neighbour_list();
         for i in 0..p.len() {
-            let listed = list.of(i);
+            let listed = list.of(i).to_vec();
             for j in 0..p.len() {
                 let (dx, dy) = (wrap(p.x[i] - p.x[j]), wrap(p.y[i] - p.y[j]));
                 if i != j && dx * dx + dy * dy < support_sq {

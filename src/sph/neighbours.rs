@@ -214,12 +214,74 @@ impl Tiling {
 }
 
 /// The neighbours of `CHUNK` consecutive particles, as CSR: particle `c * CHUNK + l` has the
-/// neighbours `indices[offsets[l]..offsets[l + 1]]`. Each chunk is built by one worker and
-/// kept where it was built, so the list is never copied.
+/// neighbours `offsets[l]..offsets[l + 1]` of the chunk's indices. The particles of a chunk
+/// are close in space, so their neighbours' indices mostly span less than 2^16: the chunk then
+/// stores them as 16-bit differences from `base` (`narrow`, half the memory and the memory
+/// traffic of the pair loops), and as plain 32-bit indices (`wide`) otherwise.
 #[derive(Debug, Clone, Default)]
 struct Chunk {
     offsets: Vec<u32>,
+    base: u32,
+    narrow: Vec<u16>,
+    wide: Vec<u32>,
+}
+
+/// A chunk as the build writes it (32-bit indices), before [`Chunk::store`] copies it in.
+#[derive(Debug, Clone, Default)]
+struct BuiltChunk {
+    offsets: Vec<u32>,
     indices: Vec<u32>,
+}
+
+/// One particle's neighbours in the list's storage (see [`NeighbourList::of`]).
+#[derive(Debug, Clone, Copy)]
+pub enum Neighbours<'a> {
+    /// The neighbours are `base + d` for each `d`.
+    Narrow { base: u32, offsets: &'a [u16] },
+    /// The neighbours' indices.
+    Wide(&'a [u32]),
+}
+
+impl Neighbours<'_> {
+    pub fn len(&self) -> usize {
+        match self {
+            Neighbours::Narrow { offsets, .. } => offsets.len(),
+            Neighbours::Wide(indices) => indices.len(),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The neighbours' indices, in list order.
+    pub fn to_vec(&self) -> Vec<u32> {
+        match *self {
+            Neighbours::Narrow { base, offsets } => {
+                offsets.iter().map(|&d| base + u32::from(d)).collect()
+            }
+            Neighbours::Wide(indices) => indices.to_vec(),
+        }
+    }
+}
+
+/// A stored neighbour index (16-bit difference or 32-bit index), for the pair loops.
+pub trait NeighbourIndex: Copy {
+    fn get(self) -> usize;
+}
+
+impl NeighbourIndex for u16 {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self as usize
+    }
+}
+
+impl NeighbourIndex for u32 {
+    #[inline(always)]
+    fn get(self) -> usize {
+        self as usize
+    }
 }
 
 /// Verlet neighbour list of all pairs closer than `cutoff` (except wall-wall pairs).
@@ -254,10 +316,18 @@ impl NeighbourList {
 
     /// Neighbours of particle `i` (never `i` itself), in a fixed order.
     #[inline(always)]
-    pub fn of(&self, i: usize) -> &[u32] {
+    pub fn of(&self, i: usize) -> Neighbours<'_> {
         let chunk = &self.chunks[i / CHUNK];
         let l = i % CHUNK;
-        &chunk.indices[chunk.offsets[l] as usize..chunk.offsets[l + 1] as usize]
+        let range = chunk.offsets[l] as usize..chunk.offsets[l + 1] as usize;
+        if chunk.wide.is_empty() {
+            Neighbours::Narrow {
+                base: chunk.base,
+                offsets: &chunk.narrow[range],
+            }
+        } else {
+            Neighbours::Wide(&chunk.wide[range])
+        }
     }
 
     /// Number of particles the list was built for.
@@ -274,7 +344,7 @@ impl NeighbourList {
         let chunks: usize = self
             .chunks
             .iter()
-            .map(|c| heap_bytes(&c.offsets) + heap_bytes(&c.indices))
+            .map(|c| heap_bytes(&c.offsets) + heap_bytes(&c.narrow) + heap_bytes(&c.wide))
             .sum();
         chunks
             + heap_bytes(&self.chunks)
@@ -286,7 +356,10 @@ impl NeighbourList {
 
     /// Total number of stored (directed) pairs.
     pub fn pair_count(&self) -> usize {
-        self.chunks.iter().map(|c| c.indices.len()).sum()
+        self.chunks
+            .iter()
+            .map(|c| c.narrow.len() + c.wide.len())
+            .sum()
     }
 
     /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
@@ -358,7 +431,7 @@ impl NeighbourList {
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
         let cutoff_sq4 = Lanes::splat(cutoff_sq);
-        let build_chunk = |chunk_index: usize, buf: &mut Chunk| {
+        let build_chunk = |chunk_index: usize, buf: &mut BuiltChunk| {
             buf.offsets.clear();
             buf.offsets.push(0);
             buf.indices.clear();
@@ -453,7 +526,7 @@ thread_local! {
     /// once and is reused, so the chunks' own buffers are never grown in place ([`Chunk::store`];
     /// growing them in place left holes in the allocator's arenas: resident memory up to 590
     /// bytes a particle, measured).
-    static BUILD_SCRATCH: std::cell::RefCell<Chunk> = std::cell::RefCell::default();
+    static BUILD_SCRATCH: std::cell::RefCell<BuiltChunk> = std::cell::RefCell::default();
 }
 
 impl Chunk {
@@ -464,16 +537,32 @@ impl Chunk {
     /// room reserved once, measured), while room never written costs no resident memory.
     /// Sizes stay away from powers of two, whose page-aligned copies made the pair loops 2.5
     /// times slower on one thread (cache-set and 4K-aliasing conflicts, measured).
-    fn store(&mut self, built: &Chunk) {
+    /// Narrow (16-bit) when the chunk's neighbours span less than 2^16 indices; a chunk that
+    /// changes kind drops the other kind's buffer.
+    fn store(&mut self, built: &BuiltChunk) {
         let len = built.indices.len();
-        if self.indices.capacity() < len {
-            self.indices = {
-                let particles = built.offsets.len() - 1;
-                Vec::with_capacity((len + len / 8).max(RESERVED_PER_PARTICLE * particles) + 24)
-            };
+        let particles = built.offsets.len() - 1;
+        let room = (len + len / 8).max(RESERVED_PER_PARTICLE * particles) + 24;
+        let lowest = built.indices.iter().copied().min().unwrap_or(0);
+        let highest = built.indices.iter().copied().max().unwrap_or(0);
+        if highest - lowest <= u32::from(u16::MAX) {
+            if self.narrow.capacity() < len {
+                self.narrow = Vec::with_capacity(room);
+            }
+            self.wide = Vec::new();
+            self.base = lowest;
+            self.narrow.clear();
+            self.narrow
+                .extend(built.indices.iter().map(|&j| (j - lowest) as u16));
+        } else {
+            if self.wide.capacity() < len {
+                self.wide = Vec::with_capacity(room);
+            }
+            self.narrow = Vec::new();
+            self.base = 0;
+            self.wide.clear();
+            self.wide.extend_from_slice(&built.indices);
         }
-        self.indices.clear();
-        self.indices.extend_from_slice(&built.indices);
         self.offsets.clone_from(&built.offsets);
     }
 }

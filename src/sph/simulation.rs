@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use super::eos::EquationOfState;
 use super::kernel::WendlandC2;
-use super::neighbours::{MinImage, NeighbourList, Periodicity};
+use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours, Periodicity};
 use super::particles::{heap_bytes, Particles};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
@@ -1021,12 +1021,28 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEP
                     let neighbours = list.of(i);
                     // A wall's acceleration stays zero and its completeness 1: it needs only
                     // the density sum.
-                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
-                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
-                            ctx, &own, packed, i, neighbours,
-                        )
-                    } else {
-                        neighbour_sums::<V, true, false, false>(ctx, &own, packed, i, neighbours)
+                    let [sum_div, sum_ax, sum_ay, sum_w] = match (fluid[i] || !DENSITY, neighbours)
+                    {
+                        (true, Neighbours::Narrow { base, offsets }) => {
+                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, _>(
+                                ctx, &own, packed, i, base, offsets,
+                            )
+                        }
+                        (true, Neighbours::Wide(indices)) => {
+                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, _>(
+                                ctx, &own, packed, i, 0, indices,
+                            )
+                        }
+                        (false, Neighbours::Narrow { base, offsets }) => {
+                            neighbour_sums::<V, true, false, false, _>(
+                                ctx, &own, packed, i, base, offsets,
+                            )
+                        }
+                        (false, Neighbours::Wide(indices)) => {
+                            neighbour_sums::<V, true, false, false, _>(
+                                ctx, &own, packed, i, 0, indices,
+                            )
+                        }
                     };
                     if DENSITY {
                         // (v_j - v_i) = -dv
@@ -1093,22 +1109,30 @@ impl Own {
 }
 
 /// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
-/// (`own`) over its `neighbours`, `LANES` at a time.
+/// (`own`) over its neighbours `base + neighbours[k]`, `LANES` at a time.
 #[inline(always)]
-fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+fn neighbour_sums<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    N: NeighbourIndex,
+>(
     ctx: &PairContext<V>,
     own: &Own,
     packed: &[Packed],
     i: usize,
-    neighbours: &[u32],
+    base: u32,
+    neighbours: &[N],
 ) -> [Lanes; 4] {
+    let base = base as usize;
     let mut sums = [Lanes::ZERO; 4];
     for group in neighbours.chunks(LANES) {
         // Lanes past the end of the list point at the particle itself, whose contribution is
         // exactly zero.
         let mut js = [i; LANES];
         for (slot, &j) in js.iter_mut().zip(group) {
-            *slot = j as usize;
+            *slot = base + j.get();
         }
         accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, own, packed, js, &mut sums);
     }
