@@ -294,14 +294,32 @@ pub struct NeighbourList {
     tiling: Tiling,
     /// The re-sort's buffer for the fluid flags (the other fields go through borrowed buffers).
     fluid_scratch: Vec<bool>,
+    /// Chunks whose neighbours span at most this many indices store 16-bit differences
+    /// (`u16::MAX`; tests lower it to exercise the 32-bit storage).
+    max_narrow_span: u32,
 }
 
 impl NeighbourList {
     pub fn new(cutoff: f64) -> Self {
         Self {
             cutoff,
+            max_narrow_span: u32::from(u16::MAX),
             ..Default::default()
         }
+    }
+
+    /// Stores every chunk with 32-bit indices from the next rebuild on (for tests of that
+    /// storage on small cases).
+    #[cfg(test)]
+    pub(crate) fn store_wide_indices(&mut self) {
+        self.max_narrow_span = 0;
+    }
+
+    /// Chunks stored with 32-bit indices, and all chunks.
+    #[cfg(test)]
+    pub(crate) fn wide_chunks(&self) -> (usize, usize) {
+        let wide = self.chunks.iter().filter(|c| !c.wide.is_empty()).count();
+        (wide, self.chunks.len())
     }
 
     /// Changes the cutoff for the next rebuild (m).
@@ -428,6 +446,7 @@ impl NeighbourList {
         self.particles = n;
         let (xs, ys, fluid) = (&particles.x, &particles.y, &particles.fluid);
         let cell_start = &self.cell_start;
+        let max_narrow_span = self.max_narrow_span;
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let cutoff_sq = self.cutoff * self.cutoff;
         let cutoff_sq4 = Lanes::splat(cutoff_sq);
@@ -515,7 +534,7 @@ impl NeighbourList {
                 // Built in this thread's scratch buffer, then copied into the chunk's own.
                 BUILD_SCRATCH.with_borrow_mut(|buf| {
                     build_chunk(chunk_index, buf);
-                    chunk.store(buf);
+                    chunk.store(buf, max_narrow_span);
                 });
             });
     }
@@ -537,15 +556,16 @@ impl Chunk {
     /// room reserved once, measured), while room never written costs no resident memory.
     /// Sizes stay away from powers of two, whose page-aligned copies made the pair loops 2.5
     /// times slower on one thread (cache-set and 4K-aliasing conflicts, measured).
-    /// Narrow (16-bit) when the chunk's neighbours span less than 2^16 indices; a chunk that
-    /// changes kind drops the other kind's buffer.
-    fn store(&mut self, built: &BuiltChunk) {
+    /// Narrow (16-bit) when the chunk's neighbours span at most `max_narrow_span` (< 2^16)
+    /// indices; a chunk that changes kind drops the other kind's buffer.
+    fn store(&mut self, built: &BuiltChunk, max_narrow_span: u32) {
+        debug_assert!(max_narrow_span <= u32::from(u16::MAX));
         let len = built.indices.len();
         let particles = built.offsets.len() - 1;
         let room = (len + len / 8).max(RESERVED_PER_PARTICLE * particles) + 24;
         let lowest = built.indices.iter().copied().min().unwrap_or(0);
         let highest = built.indices.iter().copied().max().unwrap_or(0);
-        if highest - lowest <= u32::from(u16::MAX) {
+        if highest - lowest <= max_narrow_span {
             if self.narrow.capacity() < len {
                 self.narrow = Vec::with_capacity(room);
             }
@@ -627,6 +647,46 @@ mod tests {
         let mut ids = p.id.clone();
         ids.sort_unstable();
         assert!(ids.iter().enumerate().all(|(k, &id)| id as usize == k));
+    }
+
+    /// More than 2^16 particles over many tiles: some chunks' neighbours span more than 2^16
+    /// indices (32-bit storage), the others do not (16-bit differences); both must list exactly
+    /// the pairs a brute-force search finds (checked for a sample of the particles).
+    #[test]
+    fn narrow_and_wide_chunks_list_the_brute_force_pairs() {
+        let mut state = 7;
+        let mut p = Particles::default();
+        for _ in 0..150_000 {
+            let x = 8.0 * uniform(&mut state);
+            let y = 2.0 * uniform(&mut state);
+            p.push(x, y, 1000.0, true);
+        }
+        let cutoff = 0.03;
+        let mut list = NeighbourList::new(cutoff);
+        let mut scratch: [Vec<f64>; 4] = Default::default();
+        let [a, b, c, d] = &mut scratch;
+        list.rebuild(&mut p, &Periodicity::default(), [a, b, c, d]);
+        let (wide, all) = list.wide_chunks();
+        assert!(
+            wide > 0 && wide < all,
+            "{wide} of {all} chunks wide: the test needs both kinds"
+        );
+        let mut pairs_found = 0;
+        for i in (0..p.len()).step_by(97) {
+            let mut expected: Vec<u32> = (0..p.len() as u32)
+                .filter(|&j| {
+                    let (dx, dy) = (p.x[i] - p.x[j as usize], p.y[i] - p.y[j as usize]);
+                    j as usize != i && dx * dx + dy * dy < cutoff * cutoff
+                })
+                .collect();
+            let mut got = list.of(i).to_vec();
+            assert_eq!(got.len(), list.of(i).len());
+            expected.sort_unstable();
+            got.sort_unstable();
+            assert_eq!(got, expected, "particle {i}");
+            pairs_found += got.len();
+        }
+        assert!(pairs_found > 5 * p.len() / 97, "too few pairs to be a test");
     }
 
     #[test]

@@ -1184,3 +1184,36 @@ const _: () = {
     const fn assert_send<T: Send>() {}
     assert_send::<Simulation>();
 };
+
+#[cfg(test)]
+mod tests {
+    use crate::cases;
+    use crate::config::{Config, Setting};
+
+    /// The pair loops read 16-bit and 32-bit neighbour storage alike: a moving dam break gives
+    /// bit-identical states with every list chunk stored either way.
+    #[test]
+    fn wide_and_narrow_neighbour_storage_give_identical_runs() {
+        let config =
+            Config::resolve("dambreak", &[Setting::new("case.dp", 0.04)]).expect("valid settings");
+        let mut narrow = cases::build(&config).expect("case builds").sim;
+        let mut wide = cases::build(&config).expect("case builds").sim;
+        wide.neighbours.store_wide_indices();
+        wide.rebuild_neighbours();
+        for _ in 0..300 {
+            narrow.step();
+            wide.step();
+        }
+        assert!(wide.rebuilds > 2, "the lists must be rebuilt in the test");
+        let (wide_chunks, chunks) = wide.neighbours.wide_chunks();
+        assert_eq!(wide_chunks, chunks, "every chunk must be stored wide");
+        assert_eq!(narrow.neighbours.wide_chunks().0, 0);
+        let (a, b) = (narrow.particles(), wide.particles());
+        assert!(a.vx.iter().any(|&v| v != 0.0), "the flow must move");
+        assert_eq!(a.x, b.x);
+        assert_eq!(a.y, b.y);
+        assert_eq!(a.vx, b.vx);
+        assert_eq!(a.rho, b.rho);
+        assert_eq!(a.ax, b.ax);
+    }
+}
