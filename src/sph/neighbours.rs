@@ -405,8 +405,8 @@ impl NeighbourList {
         // An f64 holds two u32: the cell keys and the sort order share one buffer.
         sort_buffer.resize(n, 0.0);
         let (cell_of, order) = bytemuck::cast_slice_mut::<f64, u32>(sort_buffer).split_at_mut(n);
-        id_buffer.resize(n.div_ceil(2), 0.0);
-        let id_scratch = bytemuck::cast_slice_mut::<f64, u32>(id_buffer);
+        id_buffer.resize(n, 0.0);
+        let id_scratch = &mut bytemuck::cast_slice_mut::<f64, u32>(id_buffer)[..n];
 
         // Counting sort of particles by cell (cells in row-major order, rows along x).
         cell_of
