@@ -608,11 +608,12 @@ fn bench(
             .position(|(label, _, _, t)| label.contains("(default)") && *t == threads)
     };
     if let (Some(one), Some(two)) = (index(1), index(2)) {
-        let mut ratios: Vec<f64> = rounds
-            .iter()
-            .map(|round| round[two].rate() / round[one].rate())
-            .collect();
-        ratios.sort_by(f64::total_cmp);
+        let ratios = Spread::of(
+            rounds
+                .iter()
+                .map(|round| round[two].rate() / round[one].rate())
+                .collect(),
+        );
         // The fastest run of each is the one least disturbed by other tenants.
         let best = |k: usize| {
             rounds
@@ -621,20 +622,14 @@ fn bench(
                 .fold(0.0, f64::max)
         };
         println!(
-            "two threads against one on the default dam break, per round: median {:.2} (from {:.2} to {:.2}, {} rounds); fastest against fastest {:.2}",
-            ratios[ratios.len() / 2],
-            ratios[0],
-            ratios[ratios.len() - 1],
-            ratios.len(),
+            "two threads against one on the default dam break, per round: {ratios}, {} rounds; fastest against fastest {:.2}",
+            rounds.len(),
             best(two) / best(one)
         );
     }
-    reference_ratios.sort_by(f64::total_cmp);
     println!(
-        "the machine itself: a compute-only loop (no memory traffic) on two threads against one, per round: median {:.2} (from {:.2} to {:.2}; 2.00 on two free cores)",
-        reference_ratios[reference_ratios.len() / 2],
-        reference_ratios[0],
-        reference_ratios[reference_ratios.len() - 1],
+        "the machine itself: a compute-only loop (no memory traffic) on two threads against one, per round: {}; 2.00 on two free cores",
+        Spread::of(reference_ratios)
     );
     for case in BENCH_CASES {
         print_size_ratio(&plan, &rounds, case);
@@ -662,17 +657,13 @@ fn print_size_ratio(
     if small == large {
         return;
     }
-    let median = |mut v: Vec<f64>| {
-        v.sort_by(f64::total_cmp);
-        (v[v.len() / 2], v[0], v[v.len() - 1])
-    };
-    let per_particle = median(
+    let per_particle = Spread::of(
         rounds
             .iter()
             .map(|r| r[small].rate() / r[large].rate())
             .collect(),
     );
-    let per_pair = median(
+    let per_pair = Spread::of(
         rounds
             .iter()
             .map(|r| {
@@ -683,16 +674,39 @@ fn print_size_ratio(
     );
     let r = &rounds[0];
     println!(
-        "{case}: cost at {} particles against {} (one thread), per round: per particle-step {:.2} (from {:.2} to {:.2}), per pair-step {:.2} (from {:.2} to {:.2})",
+        "{case}: cost at {} particles against {} (one thread), per round: per particle-step {per_particle}, per pair-step {per_pair}",
         r[large].particles,
         r[small].particles,
-        per_particle.0,
-        per_particle.1,
-        per_particle.2,
-        per_pair.0,
-        per_pair.1,
-        per_pair.2,
     );
+}
+
+/// The median and range of per-round ratios, printed as `median M (from A to B)`.
+struct Spread {
+    median: f64,
+    lowest: f64,
+    highest: f64,
+}
+
+impl Spread {
+    /// Of at least one value.
+    fn of(mut values: Vec<f64>) -> Self {
+        values.sort_by(f64::total_cmp);
+        Spread {
+            median: values[values.len() / 2],
+            lowest: values[0],
+            highest: values[values.len() - 1],
+        }
+    }
+}
+
+impl std::fmt::Display for Spread {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "median {:.2} (from {:.2} to {:.2})",
+            self.median, self.lowest, self.highest
+        )
+    }
 }
 
 fn plot(folder: &Path, quiet: bool) -> anyhow::Result<()> {
