@@ -533,35 +533,30 @@ impl Simulation {
                         *rho = rho.max(rho0);
                     }
                 }
+                // `[x, y, vx, vy]` of particle `i` after the stage.
+                let (ax, ay, fluid) = (k.ax, k.ay, k.fluid);
+                let advanced = |i: usize| {
+                    if fluid[i] {
+                        [
+                            x0[i] + (dt_x * vx0[i] + dt2_x * ax[i]),
+                            y0[i] + (dt_x * vy0[i] + dt2_x * ay[i]),
+                            vx0[i] + dt_v * ax[i],
+                            vy0[i] + dt_v * ay[i],
+                        ]
+                    } else {
+                        [x0[i], y0[i], vx0[i], vy0[i]]
+                    }
+                };
                 match target {
                     StageTarget::Store => {
                         for i in 0..k.x.len() {
-                            if k.fluid[i] {
-                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
-                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
-                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
-                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
-                            } else {
-                                k.x[i] = x0[i];
-                                k.y[i] = y0[i];
-                                k.vx[i] = vx0[i];
-                                k.vy[i] = vy0[i];
-                            }
+                            [k.x[i], k.y[i], k.vx[i], k.vy[i]] = advanced(i);
                         }
                         k.pack(packing);
                     }
                     StageTarget::PackedOnly => {
                         for i in 0..k.x.len() {
-                            k.packed[i].kin = if k.fluid[i] {
-                                [
-                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
-                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
-                                    vx0[i] + dt_v * k.ax[i],
-                                    vy0[i] + dt_v * k.ay[i],
-                                ]
-                            } else {
-                                [x0[i], y0[i], vx0[i], vy0[i]]
-                            };
+                            k.packed[i].kin = advanced(i);
                         }
                         let mut pressure = [0.0; STEP_CHUNK];
                         k.pack_aux(packing, Some(&mut pressure[..k.x.len()]));
@@ -1021,28 +1016,12 @@ fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEP
                     let neighbours = list.of(i);
                     // A wall's acceleration stays zero and its completeness 1: it needs only
                     // the density sum.
-                    let [sum_div, sum_ax, sum_ay, sum_w] = match (fluid[i] || !DENSITY, neighbours)
-                    {
-                        (true, Neighbours::Narrow { base, offsets }) => {
-                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, _>(
-                                ctx, &own, packed, i, base, offsets,
-                            )
-                        }
-                        (true, Neighbours::Wide(indices)) => {
-                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, _>(
-                                ctx, &own, packed, i, 0, indices,
-                            )
-                        }
-                        (false, Neighbours::Narrow { base, offsets }) => {
-                            neighbour_sums::<V, true, false, false, _>(
-                                ctx, &own, packed, i, base, offsets,
-                            )
-                        }
-                        (false, Neighbours::Wide(indices)) => {
-                            neighbour_sums::<V, true, false, false, _>(
-                                ctx, &own, packed, i, 0, indices,
-                            )
-                        }
+                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
+                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
+                            ctx, &own, packed, i, neighbours,
+                        )
+                    } else {
+                        neighbour_sums::<V, true, false, false>(ctx, &own, packed, i, neighbours)
                     };
                     if DENSITY {
                         // (v_j - v_i) = -dv
@@ -1109,9 +1088,28 @@ impl Own {
 }
 
 /// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
-/// (`own`) over its neighbours `base + neighbours[k]`, `LANES` at a time.
+/// (`own`) over its `neighbours`, in either storage of the list.
 #[inline(always)]
-fn neighbour_sums<
+fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    i: usize,
+    neighbours: Neighbours,
+) -> [Lanes; 4] {
+    match neighbours {
+        Neighbours::Narrow { base, offsets } => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, base, offsets)
+        }
+        Neighbours::Wide(indices) => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, 0, indices)
+        }
+    }
+}
+
+/// [`neighbour_sums`] over the neighbours `base + neighbours[k]`, `LANES` at a time.
+#[inline(always)]
+fn sums_over<
     V: PairViscosity,
     const DENSITY: bool,
     const FORCE: bool,
