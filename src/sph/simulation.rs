@@ -533,30 +533,38 @@ impl Simulation {
                         *rho = rho.max(rho0);
                     }
                 }
-                // `[x, y, vx, vy]` of particle `i` after the stage.
-                let (ax, ay, fluid) = (k.ax, k.ay, k.fluid);
-                let advanced = |i: usize| {
-                    if fluid[i] {
-                        [
-                            x0[i] + (dt_x * vx0[i] + dt2_x * ax[i]),
-                            y0[i] + (dt_x * vy0[i] + dt2_x * ay[i]),
-                            vx0[i] + dt_v * ax[i],
-                            vy0[i] + dt_v * ay[i],
-                        ]
-                    } else {
-                        [x0[i], y0[i], vx0[i], vy0[i]]
-                    }
-                };
+                // The two targets' loops are written out: one closure giving `[x, y, vx, vy]`
+                // for both made these stages measurably slower (their share of the column's time
+                // 1-2.5 points higher at every bench size).
                 match target {
                     StageTarget::Store => {
                         for i in 0..k.x.len() {
-                            [k.x[i], k.y[i], k.vx[i], k.vy[i]] = advanced(i);
+                            if k.fluid[i] {
+                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
+                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
+                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
+                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
+                            } else {
+                                k.x[i] = x0[i];
+                                k.y[i] = y0[i];
+                                k.vx[i] = vx0[i];
+                                k.vy[i] = vy0[i];
+                            }
                         }
                         k.pack(packing);
                     }
                     StageTarget::PackedOnly => {
                         for i in 0..k.x.len() {
-                            k.packed[i].kin = advanced(i);
+                            k.packed[i].kin = if k.fluid[i] {
+                                [
+                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
+                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
+                                    vx0[i] + dt_v * k.ax[i],
+                                    vy0[i] + dt_v * k.ay[i],
+                                ]
+                            } else {
+                                [x0[i], y0[i], vx0[i], vy0[i]]
+                            };
                         }
                         let mut pressure = [0.0; STEP_CHUNK];
                         k.pack_aux(packing, Some(&mut pressure[..k.x.len()]));
