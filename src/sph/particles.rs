@@ -35,6 +35,42 @@ pub struct Particles {
     pub completeness: Vec<f64>,
 }
 
+/// The `f64` fields of a `&Particles` or `&mut Particles`, as an array of references of the
+/// same kind (one list of the fields for both).
+macro_rules! f64_fields_of {
+    ($particles:expr) => {{
+        let Particles {
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+            ..
+        } = $particles;
+        [
+            x,
+            y,
+            vx,
+            vy,
+            ax,
+            ay,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+        ]
+    }};
+}
+
 impl Particles {
     /// Number of particles, fluid and wall.
     pub fn len(&self) -> usize {
@@ -66,68 +102,12 @@ impl Particles {
     }
 
     fn f64_fields(&self) -> [&Vec<f64>; 12] {
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-            ..
-        } = self;
-        [
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-        ]
+        f64_fields_of!(self)
     }
 
     /// Every `f64` field, in the order of [`Particles::f64_fields`].
     fn f64_fields_mut(&mut self) -> [&mut Vec<f64>; 12] {
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-            ..
-        } = self;
-        [
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-        ]
+        f64_fields_of!(self)
     }
 
     /// Number of fluid particles.
