@@ -318,9 +318,10 @@ fn simulate(
             fmt(scores.density_error_max)
         );
         println!(
-            "  div_rms {} 1/s  density_oscillation {}",
+            "  div_rms {} 1/s  density_oscillation {}  grid_noise {}",
             fmt(scores.div_rms),
             fmt(scores.density_oscillation),
+            fmt(scores.grid_noise),
         );
         match config.case.name() {
             "hydrostatic" => println!("  pressure_error {}", fmt(scores.pressure_error)),
@@ -339,6 +340,19 @@ fn simulate(
             scores.wall_s,
             particle_steps / scores.wall_s.max(1e-9)
         );
+        println!(
+            "  dt set by: acoustic CFL h/c {:.1}%, force CFL sqrt(h/|a|) {:.1}%, diffusive (K_d, viscosity) {:.1}% of steps",
+            100.0 * scores.dt_acoustic_share,
+            100.0 * scores.dt_force_share,
+            100.0 * scores.dt_diffusive_share
+        );
+        if scores.particles_left > 0 {
+            println!(
+                "  {} fluid particle(s) left the tank over its walls (removed, not scored), the first at t = {:.3} s",
+                scores.particles_left,
+                scores.first_left_time.unwrap_or(0.0)
+            );
+        }
         let wall = scores.wall_s.max(1e-9);
         let share = |d: std::time::Duration| 100.0 * d.as_secs_f64() / wall;
         println!(
@@ -861,10 +875,11 @@ fn run_study(
             .count()
     };
     println!(
-        "{} runs ({} resumed): {} ok, {} unstable, {} failed; table {}",
+        "{} runs ({} resumed): {} ok, {} noisy, {} unstable, {} failed; table {}",
         outcome.rows.len(),
         outcome.resumed,
         count("ok"),
+        count("noisy"),
         count("unstable"),
         count("failed"),
         outcome.table.display()

@@ -10,7 +10,7 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::output::vtk::VtkSeries;
 use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
-use crate::scores::{instability, Scores, Status, WindowStats, SCORE_COLUMNS};
+use crate::scores::{instability, noise_verdict, Scores, Status, WindowStats, SCORE_COLUMNS};
 use crate::sph::{PhaseTimes, Simulation, StepStats};
 
 /// The columns of `timeseries.csv` common to every case.
@@ -158,10 +158,23 @@ pub fn run_with_report(
     if scores.status == Status::Ok {
         scores.status_time = Some(sim.time);
     }
-    window.fill(&mut scores);
+    window.fill(&mut scores, config.h());
     if scores.status == Status::Ok {
+        if let Some(reason) = noise_verdict(config, &scores) {
+            scores.status = Status::Noisy;
+            scores.status_reason = reason;
+        }
+    }
+    if matches!(scores.status, Status::Ok | Status::Noisy) {
         observer.finish(&mut sim, &mut scores, out)?;
     }
+    scores.particles_left = sim.escaped;
+    scores.first_left_time = sim.first_escape_time;
+    [
+        scores.dt_acoustic_share,
+        scores.dt_force_share,
+        scores.dt_diffusive_share,
+    ] = sim.dt_branches.shares();
     scores.steps = sim.steps;
     scores.sim_time = sim.time;
     scores.mean_dt = if sim.steps > 0 {

@@ -1,4 +1,6 @@
-//! Scores of a run (the column names are a contract, DESIGN.md) and the stability verdict.
+//! Scores of a run (the column names are a contract, DESIGN.md) and the verdicts: the stability
+//! watch after every step ([`instability`]) and the grid-noise verdict over the scoring window
+//! ([`noise_verdict`]).
 
 use crate::config::Config;
 use crate::sph::{Simulation, StepStats};
@@ -9,6 +11,9 @@ pub enum Status {
     Ok,
     /// Stopped early by the stability watch; a result, not an error.
     Unstable,
+    /// Ran to the end, but its velocity field is dominated by sustained grid-scale noise over
+    /// the scoring window ([`noise_verdict`]): a result a reviewer would not accept.
+    Noisy,
     /// The run itself failed (a panic or an error), recorded with its message.
     Failed,
 }
@@ -18,6 +23,7 @@ impl Status {
         match self {
             Status::Ok => "ok",
             Status::Unstable => "unstable",
+            Status::Noisy => "noisy",
             Status::Failed => "failed",
         }
     }
@@ -35,12 +41,24 @@ pub struct Scores {
     pub mean_density_offset: Option<f64>,
     pub div_rms: Option<f64>,
     pub density_oscillation: Option<f64>,
+    /// Over the window, `div_rms h / v_rms`: the velocity field's wave number in units of
+    /// `1/h`, about 0.01 for a flow resolved by the particles and about 1 for grid-scale noise.
+    pub grid_noise: Option<f64>,
     pub pressure_error: Option<f64>,
     pub front_error: Option<f64>,
     pub front_error_mm: Option<f64>,
     pub particles: usize,
+    /// Fluid particles that left the tank over its walls (removed, not scored).
+    pub particles_left: usize,
+    /// When the first of them left (s).
+    pub first_left_time: Option<f64>,
     pub steps: u64,
     pub mean_dt: f64,
+    /// The share of steps whose `dt` each branch of the time step set: `CFL h / c`,
+    /// `CFL sqrt(h / |a|)` and the diffusive branch of the derivative term and viscosity.
+    pub dt_acoustic_share: f64,
+    pub dt_force_share: f64,
+    pub dt_diffusive_share: f64,
     pub sim_time: f64,
     pub wall_s: f64,
 }
@@ -55,12 +73,18 @@ pub const SCORE_COLUMNS: &[&str] = &[
     "mean_density_offset",
     "div_rms",
     "density_oscillation",
+    "grid_noise",
     "pressure_error",
     "front_error",
     "front_error_mm",
     "particles",
+    "particles_left",
+    "first_left_time",
     "steps",
     "mean_dt",
+    "dt_acoustic_share",
+    "dt_force_share",
+    "dt_diffusive_share",
     "sim_time",
     "wall_s",
 ];
@@ -81,12 +105,18 @@ impl Scores {
             mean_density_offset: None,
             div_rms: None,
             density_oscillation: None,
+            grid_noise: None,
             pressure_error: None,
             front_error: None,
             front_error_mm: None,
             particles: 0,
+            particles_left: 0,
+            first_left_time: None,
             steps: 0,
             mean_dt: 0.0,
+            dt_acoustic_share: 0.0,
+            dt_force_share: 0.0,
+            dt_diffusive_share: 0.0,
             sim_time: 0.0,
             wall_s: 0.0,
         }
@@ -103,12 +133,18 @@ impl Scores {
             cell(self.mean_density_offset),
             cell(self.div_rms),
             cell(self.density_oscillation),
+            cell(self.grid_noise),
             cell(self.pressure_error),
             cell(self.front_error),
             cell(self.front_error_mm),
             self.particles.to_string(),
+            self.particles_left.to_string(),
+            cell(self.first_left_time),
             self.steps.to_string(),
             format!("{:e}", self.mean_dt),
+            format!("{:.4}", self.dt_acoustic_share),
+            format!("{:.4}", self.dt_force_share),
+            format!("{:.4}", self.dt_diffusive_share),
             format!("{:e}", self.sim_time),
             format!("{:.3}", self.wall_s),
         ]
@@ -124,6 +160,7 @@ pub struct WindowStats {
     err_mean: f64,
     err_max: f64,
     div_rms: f64,
+    velocity_rms: f64,
     /// Weighted running mean and sum of squared deviations of `mean_density - 1` (West 1979).
     offset_mean: f64,
     offset_m2: f64,
@@ -147,14 +184,16 @@ impl WindowStats {
         self.err_mean += w * (s.density_error_mean - self.err_mean);
         self.err_max = self.err_max.max(s.density_error_max);
         self.div_rms += w * (s.div_rms - self.div_rms);
+        self.velocity_rms += w * (s.velocity_rms - self.velocity_rms);
         let offset = s.mean_density - 1.0;
         let delta = offset - self.offset_mean;
         self.offset_mean += w * delta;
         self.offset_m2 += dt * delta * (offset - self.offset_mean);
     }
 
-    /// Writes the window scores; leaves them `None` when the window was never reached.
-    pub fn fill(&self, scores: &mut Scores) {
+    /// Writes the window scores; leaves them `None` when the window was never reached. `h` is
+    /// the smoothing length (m).
+    pub fn fill(&self, scores: &mut Scores, h: f64) {
         if self.weight <= 0.0 {
             return;
         }
@@ -163,17 +202,31 @@ impl WindowStats {
         scores.mean_density_offset = Some(self.offset_mean);
         scores.div_rms = Some(self.div_rms);
         scores.density_oscillation = Some((self.offset_m2 / self.weight).max(0.0).sqrt());
+        scores.grid_noise = (self.velocity_rms > 0.0).then(|| self.div_rms * h / self.velocity_rms);
     }
 }
 
-/// The stability watch: why the state after a step is unstable, if it is.
+/// The stability watch: why the state after a step is unstable, if it is. Particles that left
+/// the tank over its walls are not a failure (the core removes them); particles through a wall,
+/// non-finite values, speeds past the speed of sound, a density error past the bound and a
+/// collapsing step are.
 pub fn instability(config: &Config, sim: &Simulation, s: &StepStats) -> Option<String> {
     let n = &config.numerics;
     if s.non_finite {
         return Some("non-finite position, velocity or density (NaN or infinity)".into());
     }
-    if s.outside > 0 {
-        return Some(format!("{} fluid particle(s) left the domain", s.outside));
+    if s.breached > 0 {
+        return Some(format!(
+            "{} fluid particle(s) went through a wall",
+            s.breached
+        ));
+    }
+    let c = sim.params.sound_speed;
+    if s.max_speed > c {
+        return Some(format!(
+            "runaway speed {:.3e} m/s, past the speed of sound {c:.3e} m/s",
+            s.max_speed
+        ));
     }
     if s.density_error_max > n.max_density_error {
         return Some(format!(
@@ -188,6 +241,24 @@ pub fn instability(config: &Config, sim: &Simulation, s: &StepStats) -> Option<S
         ));
     }
     None
+}
+
+/// The grid-noise verdict over the scoring window: why an `ok` run is `noisy`, if it is. Noisy
+/// when the velocity field's wave number `grid_noise = div_rms h / v_rms` exceeds
+/// `scoring.max_grid_noise` (a flow the particles resolve sits near 0.01, grid-scale noise
+/// near 1) while the divergence itself is above `scoring.noise_floor U / h` (`U` the case's
+/// velocity scale, `sqrt(g H)`): a fluid at rest with a negligible jitter is not flagged.
+pub fn noise_verdict(config: &Config, scores: &Scores) -> Option<String> {
+    let s = &config.scoring;
+    let (noise, div) = (scores.grid_noise?, scores.div_rms?);
+    let h = config.h();
+    let floor = s.noise_floor * crate::cases::velocity_scale(config) / h;
+    (noise > s.max_grid_noise && div > floor).then(|| {
+        format!(
+            "grid-scale noise: div_rms h / v_rms = {noise:.3} over the window (above scoring.max_grid_noise = {}) at div_rms = {div:.3e} 1/s (above scoring.noise_floor U/h = {floor:.3e})",
+            s.max_grid_noise
+        )
+    })
 }
 
 #[cfg(test)]
@@ -226,7 +297,7 @@ mod tests {
             .sum::<f64>()
             / total;
         let mut scores = Scores::empty();
-        w.fill(&mut scores);
+        w.fill(&mut scores, 0.01);
         assert!((scores.mean_density_offset.unwrap() - mean).abs() < 1e-15);
         assert!((scores.density_oscillation.unwrap() - var.sqrt()).abs() < 1e-12);
         let max = inside

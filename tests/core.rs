@@ -19,15 +19,32 @@ fn periodic_box(
     viscosity: Viscosity,
     velocity: impl Fn(f64, f64, usize) -> [f64; 2],
 ) -> Simulation {
+    periodic_box_with((nx, ny), dp, c, integrator, eos, viscosity, |x, y, k| {
+        let [vx, vy] = velocity(x, y, k);
+        [vx, vy, RHO0, 0.0]
+    })
+}
+
+/// [`periodic_box`] with every particle's `[vx, vy, rho, integral]` from `state`.
+fn periodic_box_with(
+    (nx, ny): (usize, usize),
+    dp: f64,
+    c: f64,
+    integrator: Integrator,
+    eos: Box<dyn EquationOfState>,
+    viscosity: Viscosity,
+    state: impl Fn(f64, f64, usize) -> [f64; 4],
+) -> Simulation {
     let mut particles = Particles::default();
     for j in 0..ny {
         for i in 0..nx {
             let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
-            particles.push(x, y, RHO0, true);
-            let [vx, vy] = velocity(x, y, j * nx + i);
+            let [vx, vy, rho, integral] = state(x, y, j * nx + i);
+            particles.push(x, y, rho, true);
             let k = particles.len() - 1;
             particles.vx[k] = vx;
             particles.vy[k] = vy;
+            particles.integral[k] = integral;
         }
     }
     let h = std::f64::consts::SQRT_2 * dp;
@@ -39,9 +56,11 @@ fn periodic_box(
         gravity: [0.0, 0.0],
         gravity_ramp: 0.0,
         cfl: 0.2,
+        diffusive_cfl: 0.0,
         skin: 0.1 * h,
         max_skin: 0.5 * h,
         integrator,
+        walls: pidsph::sph::WallPressure::Tait,
         lagged_density_rate: false,
         periodicity: Periodicity {
             x: Some(PeriodicAxis {
@@ -58,6 +77,7 @@ fn periodic_box(
             xmax: f64::INFINITY,
             ymin: f64::NEG_INFINITY,
             ymax: f64::INFINITY,
+            wall_top: f64::INFINITY,
         },
     };
     Simulation::new(params, particles, eos, viscosity)
@@ -81,13 +101,17 @@ fn noise(k: usize, salt: u64) -> f64 {
 }
 
 /// In a closed periodic box without gravity the pair forces are antisymmetric, so the total
-/// momentum is conserved to round-off, for Tait and PID, with viscosity, through many
-/// neighbour-list rebuilds; and no particle (no mass) is lost or duplicated by the re-sorting.
+/// momentum is conserved to round-off, for Tait and PID, with viscosity, under both integrators,
+/// through many neighbour-list rebuilds; and no particle (no mass) is lost or duplicated by the re-sorting.
 #[test]
 fn momentum_and_mass_are_conserved() {
     let (dp, c) = (0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
-    for use_pid in [false, true] {
+    for (use_pid, integrator) in [
+        (false, Integrator::Symplectic),
+        (true, Integrator::Symplectic),
+        (true, Integrator::PaperVerlet),
+    ] {
         let tait = Tait::new(RHO0, c, 7.0);
         let eos: Box<dyn EquationOfState> = if use_pid {
             Box::new(Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h)))
@@ -98,7 +122,7 @@ fn momentum_and_mass_are_conserved() {
             (24, 20),
             dp,
             c,
-            Integrator::Symplectic,
+            integrator,
             eos,
             Viscosity::Artificial(Artificial::new(0.1, c, h)),
             |_, _, k| [0.3 + 0.5 * noise(k, 1), -0.2 + 0.5 * noise(k, 2)],
@@ -281,6 +305,231 @@ fn pid_derivative_term_damps_an_acoustic_mode_at_the_linear_rate() {
         assert!(
             (ratio / expected - 1.0).abs() < 0.1,
             "lagged={lagged}: kinetic energy fell to {ratio:.4} of its first peak, theory {expected:.4}"
+        );
+    }
+}
+
+/// Whether grid-scale noise grows in a periodic box at rest under PID's derivative term alone
+/// (`K_i = 0`, no viscosity, the diffusive branch of the time step off, so `dt = CFL h / c`):
+/// the RMS divergence after 600 steps against after the first.
+fn noise_grows(integrator: Integrator, lagged: bool, kd_factor: f64) -> bool {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let eos = Box::new(Pid::new(
+        Tait::new(RHO0, c, 7.0),
+        0.0,
+        kd_factor * pid::default_kd(c, h),
+    ));
+    let mut sim = periodic_box(
+        (20, 20),
+        dp,
+        c,
+        integrator,
+        eos,
+        Viscosity::None,
+        |_, _, k| [1e-4 * c * noise(k, 5), 1e-4 * c * noise(k, 6)],
+    );
+    sim.params.lagged_density_rate = lagged;
+    let first = sim.step().div_rms;
+    let mut last = first;
+    for _ in 0..600 {
+        last = sim.step().div_rms;
+        if !last.is_finite() {
+            return true;
+        }
+    }
+    last > first
+}
+
+/// The derivative term's time-step limit (docs/stability.md): at `dt = CFL h / c` a periodic
+/// box goes unstable at `kd_factor = z / ((G_max h)^2 CFL)`, `z` the integrator's damping limit
+/// and `G_max` the lattice's grad-div spectral radius. Measured by bisection in simulation for
+/// every integrator and density rate, the threshold lies within 15% of the derived one, with
+/// 0.85 of it stable and 1.15 of it unstable.
+#[test]
+fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
+    use pidsph::sph::time_step::{damping_limit, LatticeSpectrum};
+    use pidsph::sph::WendlandC2;
+    let dp = 0.01;
+    let spectrum = LatticeSpectrum::of(&WendlandC2::new(std::f64::consts::SQRT_2 * dp), dp);
+    for (integrator, lagged) in [
+        (Integrator::Symplectic, false),
+        (Integrator::Symplectic, true),
+        (Integrator::PaperVerlet, false),
+        (Integrator::PaperVerlet, true),
+    ] {
+        let derived = damping_limit(integrator, lagged) / (spectrum.grad_div * 0.2);
+        assert!(!noise_grows(integrator, lagged, 0.85 * derived));
+        assert!(noise_grows(integrator, lagged, 1.15 * derived));
+        let (mut stable, mut unstable) = (0.85 * derived, 1.15 * derived);
+        for _ in 0..6 {
+            let mid = 0.5 * (stable + unstable);
+            if noise_grows(integrator, lagged, mid) {
+                unstable = mid;
+            } else {
+                stable = mid;
+            }
+        }
+        let measured = 0.5 * (stable + unstable);
+        eprintln!("{integrator:?} lagged={lagged}: kd_factor threshold derived {derived:.3}, measured {measured:.3}");
+        assert!((measured / derived - 1.0).abs() < 0.15);
+    }
+}
+
+/// The real root of `s^3 + a2 s^2 + a1 s + a0` below zero (`a0 > 0`), by bisection.
+fn negative_real_root(a2: f64, a1: f64, a0: f64, scale: f64) -> f64 {
+    let f = |s: f64| ((s + a2) * s + a1) * s + a0;
+    let (mut lo, mut hi) = (-scale, 0.0);
+    assert!(f(lo) < 0.0 && f(hi) > 0.0);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if f(mid) < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    0.5 * (lo + hi)
+}
+
+/// The integral's slow mode (docs/stability.md): a density-error integral held in pressure
+/// balance, `R = R0 cos(k x)`, `rho' = -K_i R / c^2`, relaxes at the slow root of
+/// `s^3 + K_d k^2 s^2 + c^2 k^2 s + K_i k^2 = 0`, about `-K_i / c^2`. Measured in a periodic box
+/// (three times the paper's K_i, its K_d) from the integral's Fourier amplitude: within 5%.
+#[test]
+fn integral_settles_at_the_linear_theorys_slow_root() {
+    let (nx, ny, dp, c) = (40, 10, 0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let (ki, kd) = (3.0 * pid::default_ki(c, h), pid::default_kd(c, h));
+    let k = 2.0 * std::f64::consts::PI / (nx as f64 * dp);
+    let r0 = 0.1 * c * c / ki;
+    let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), ki, kd));
+    let mut sim = periodic_box_with(
+        (nx, ny),
+        dp,
+        c,
+        Integrator::Symplectic,
+        eos,
+        Viscosity::None,
+        |x, _, _| {
+            let r = r0 * (k * x).cos();
+            [0.0, 0.0, RHO0 - ki * r / (c * c), r]
+        },
+    );
+    let amplitude = |sim: &Simulation| {
+        let p = sim.particles();
+        let (mut num, mut den) = (0.0, 0.0);
+        for i in 0..p.len() {
+            let w = (k * p.x[i]).cos();
+            num += w * p.integral[i];
+            den += w * w;
+        }
+        num / den
+    };
+    let (t0, t1) = (0.1, 0.6);
+    while sim.time < t0 {
+        sim.step();
+    }
+    let (a0, s0) = (amplitude(&sim), sim.time);
+    while sim.time < t1 {
+        sim.step();
+    }
+    let measured = (amplitude(&sim) / a0).ln() / (sim.time - s0);
+    let k2 = k * k;
+    let theory = negative_real_root(kd * k2, c * c * k2, ki * k2, 100.0 * ki / (c * c));
+    eprintln!(
+        "slow root: measured {measured:.4} 1/s, theory {theory:.4}, -K_i/c^2 {:.4}",
+        -ki / (c * c)
+    );
+    assert!(
+        (measured / theory - 1.0).abs() < 0.05,
+        "{measured} vs {theory}"
+    );
+}
+
+/// Past the Routh-Hurwitz limit (`K_i > K_d c^2 k^2`, the H/h ~ 50 limit of the column) the
+/// integral pumps the acoustic mode: in a periodic box with four times the lowest mode's
+/// critical K_i, the kinetic-energy peaks grow at twice the largest real part of the cubic's
+/// roots (within 10%), as the linear theory predicts.
+#[test]
+fn acoustic_mode_grows_past_the_routh_hurwitz_limit_at_the_predicted_rate() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
+    let kd = 0.05 * pid::default_kd(c, h);
+    let ki = 4.0 * kd * c * c * k * k;
+    let growth = pidsph::stability::largest_real_part(kd * k * k, c * c * k * k, ki * k * k);
+    assert!(growth > 0.0);
+    let periods = 20;
+    let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), ki, kd));
+    let peaks = wave_peaks(Integrator::Symplectic, eos, false, periods);
+    assert_eq!(peaks.len(), periods);
+    let period = 40.0 * dp / c;
+    // Kinetic energy grows as exp(2 sigma t); fit over periods 5 to 20.
+    let measured = (peaks[periods - 1] / peaks[4]).ln() / (2.0 * (periods - 5) as f64 * period);
+    eprintln!("growth past the limit: measured {measured:.3} 1/s, theory {growth:.3}");
+    assert!(
+        (measured / growth - 1.0).abs() < 0.1,
+        "{measured} vs {growth}"
+    );
+}
+
+/// Laminar viscosity (Morris et al. 1997) against an analytical flow: a shear wave
+/// `v_x = U sin(k y)` in a periodic box decays as `exp(-nu k^2 t)`, its kinetic energy at twice
+/// that rate (within 5%).
+#[test]
+fn laminar_viscosity_decays_a_shear_wave_at_the_analytical_rate() {
+    let (n, dp, c) = (40, 0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let nu = 5e-3;
+    let k = 2.0 * std::f64::consts::PI / (n as f64 * dp);
+    let mut sim = periodic_box(
+        (n, n),
+        dp,
+        c,
+        Integrator::Symplectic,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::Laminar(pidsph::sph::viscosity::Laminar::new(nu, h)),
+        |_, y, _| [1e-3 * c * (k * y).sin(), 0.0],
+    );
+    let e0 = sim.step().kinetic_energy;
+    let t0 = sim.time;
+    let mut e1 = e0;
+    while sim.time < 0.4 {
+        e1 = sim.step().kinetic_energy;
+    }
+    let measured = -(e1 / e0).ln() / (2.0 * (sim.time - t0));
+    let theory = nu * k * k;
+    eprintln!("shear wave: measured {measured:.4} 1/s, theory {theory:.4}");
+    assert!(
+        (measured / theory - 1.0).abs() < 0.05,
+        "{measured} vs {theory}"
+    );
+}
+
+/// PID at the paper's gains (eq. 18: `K_i = 1e-3 c^3 / h`, `K_d = c h`), both density rates: an
+/// acoustic mode decays at the rate of the cubic's acoustic roots (kinetic-energy peaks fall as
+/// `exp(2 Re(s) t)`), within 10%; the integral term slows the decay a little.
+#[test]
+fn pid_at_the_papers_gains_damps_an_acoustic_mode_at_the_cubics_rate() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let (ki, kd) = (pid::default_ki(c, h), pid::default_kd(c, h));
+    let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
+    let k2 = k * k;
+    let slow = negative_real_root(kd * k2, c * c * k2, ki * k2, 100.0 * ki / (c * c));
+    // The acoustic pair's real part: the three roots sum to -K_d k^2.
+    let theory = 0.5 * (-kd * k2 - slow);
+    let period = 40.0 * dp / c;
+    for lagged in [false, true] {
+        let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), ki, kd));
+        let peaks = wave_peaks(Integrator::Symplectic, eos, lagged, 6);
+        assert_eq!(peaks.len(), 6, "lagged={lagged}: blew up");
+        let measured = (peaks[5] / peaks[1]).ln() / (2.0 * 4.0 * period);
+        eprintln!("paper gains, lagged={lagged}: decay {measured:.3} 1/s, theory {theory:.3}");
+        assert!(
+            (measured / theory - 1.0).abs() < 0.1,
+            "{measured} vs {theory}"
         );
     }
 }

@@ -29,6 +29,7 @@ fn column(table: &str, name: &str) -> Vec<f64> {
 fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dambreak-coarse");
     let mut results = Vec::new();
+    let mut wall_pressure = Vec::new();
     for eos in ["tait", "pid"] {
         let config = Config::resolve("dambreak", &coarse(eos, 0.8)).unwrap();
         let out = dir.join(eos);
@@ -62,7 +63,41 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         let fluid = column(&fields, "fluid");
         let xs = column(&fields, "x");
         let ys = column(&fields, "y");
-        assert_eq!(fluid.len(), scores.particles);
+        let pressure = column(&fields, "pressure");
+        // Mass: every fluid particle is in the snapshot unless it left over a wall.
+        let fluid_now = fluid.iter().filter(|&&f| f == 1.0).count();
+        let fluid_start = Config::resolve("dambreak", &coarse(eos, 0.0001))
+            .map(|c| {
+                pidsph::cases::build(&c)
+                    .unwrap()
+                    .sim
+                    .particles()
+                    .fluid_count()
+            })
+            .unwrap();
+        assert_eq!(fluid_now + scores.particles_left, fluid_start, "{eos}");
+        // Walls: no wall without fluid inside its kernel support carries pressure (brute force).
+        let h = 0.02 * std::f64::consts::SQRT_2;
+        for w in (0..fluid.len()).filter(|&k| fluid[k] == 0.0) {
+            let wet = (0..fluid.len()).any(|k| {
+                fluid[k] == 1.0 && (xs[k] - xs[w]).powi(2) + (ys[k] - ys[w]).powi(2) < 4.0 * h * h
+            });
+            if !wet {
+                assert_eq!(
+                    pressure[w], 0.0,
+                    "{eos}: dry wall at ({}, {})",
+                    xs[w], ys[w]
+                );
+            }
+        }
+        // The first wall layer under the thin layer (1 < x < 3 m), for the comparison below.
+        let under: Vec<f64> = (0..fluid.len())
+            .filter(|&k| {
+                fluid[k] == 0.0 && (ys[k] + 0.01).abs() < 1e-9 && xs[k] > 1.0 && xs[k] < 3.0
+            })
+            .map(|k| pressure[k])
+            .collect();
+        wall_pressure.push(under.iter().sum::<f64>() / under.len() as f64);
         for k in 0..fluid.len() {
             if fluid[k] == 1.0 {
                 assert!(
@@ -83,10 +118,18 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         pid_offset < tait_offset,
         "PID {pid_offset:e} vs Tait {tait_offset:e}"
     );
-    // Same cost per simulated second: mean time steps within 5%.
-    assert!((pid.mean_dt / tait.mean_dt - 1.0).abs() < 0.05);
-    // Mass: the same particles at the end as at the start.
-    assert_eq!(pid.particles, tait.particles);
+    // "Without a smaller time step": every step of both runs is set by eq. 12's acoustic
+    // branch, neither by the force branch nor by the derivative term's diffusive one.
+    for s in [tait, pid] {
+        assert_eq!(s.dt_acoustic_share, 1.0, "{:?}", s);
+    }
+    // PID's (Tait-law) walls do not wind up: under the thin layer their mean pressure is within
+    // 30% of Tait's (walls that carry PID's integral: +63%, measured).
+    let (tait_walls, pid_walls) = (wall_pressure[0], wall_pressure[1]);
+    assert!(
+        (pid_walls / tait_walls - 1.0).abs() < 0.3,
+        "walls under the thin layer: PID {pid_walls:.0} Pa, Tait {tait_walls:.0} Pa"
+    );
 }
 
 /// Before release, the front stands at the column's edge; the Martin & Moyce reference is

@@ -49,8 +49,19 @@ fn tait_offset_matches_the_linearised_analytic_value_and_pid_removes_it() {
         "{:?}",
         pid.pressure_error
     );
-    // A settled column: the mean density no longer swings.
-    assert!(pid.density_oscillation.unwrap() < 1e-4);
+    // PID settles the column's sloshing too: its mean density swings less than Tait's.
+    let (pid_swing, tait_swing) = (
+        pid.density_oscillation.unwrap(),
+        tait.density_oscillation.unwrap(),
+    );
+    assert!(
+        pid_swing < 0.5 * tait_swing,
+        "density_oscillation PID {pid_swing:e}, Tait {tait_swing:e}"
+    );
+    // Both default runs are clean of grid-scale noise (status ok, not noisy), by a margin.
+    for s in [&tait, &pid] {
+        assert!(s.grid_noise.unwrap() < 0.1, "{:?}", s.grid_noise);
+    }
 
     // The same with the derivative term on the current evaluation's drho/dt.
     let current = hydrostatic(&[
@@ -87,4 +98,71 @@ fn scores_do_not_depend_on_the_thread_count() {
     let two = run_with(2);
     assert_eq!(one, two);
     assert!(one.steps > 1000);
+}
+
+/// Gains past the derivative term's time-step limit (ki_factor 2.05, kd_factor 8.06: the
+/// optimum an objective blind to noise once found) saturate in grid-scale noise under the
+/// paper's eq. 12 and are flagged `noisy`; with the diffusive branch of the time step (the
+/// default) the same gains run clean, at a smaller step.
+#[test]
+fn gains_past_the_time_step_limit_are_noisy_without_the_diffusive_branch_and_clean_with_it() {
+    let gains = [
+        Setting::new("eos.model", "pid"),
+        Setting::new("eos.ki_factor", 2.05),
+        Setting::new("eos.kd_factor", 8.06),
+    ];
+    let mut off = gains.to_vec();
+    off.push(Setting::new("numerics.diffusive_cfl", 0.0));
+    let without = hydrostatic(&off);
+    assert_eq!(without.status, Status::Noisy, "{}", without.status_reason);
+    assert!(without.status_reason.contains("grid-scale noise"));
+    assert!(without.grid_noise.unwrap() > 1.0);
+    assert_eq!(without.dt_diffusive_share, 0.0);
+
+    let with = hydrostatic(&gains);
+    assert_eq!(with.status, Status::Ok, "{}", with.status_reason);
+    assert!(with.grid_noise.unwrap() < 0.01, "{:?}", with.grid_noise);
+    assert!(with.div_rms.unwrap() < 1e-3 * without.div_rms.unwrap());
+    // Every step is bound by the diffusive branch, at 0.8 of the derived limit: dt = 0.8 * 2 /
+    // (8.06 * 1.25) h / c against the acoustic 0.2 h / c.
+    assert_eq!(with.dt_diffusive_share, 1.0);
+    let ratio = without.mean_dt / with.mean_dt;
+    let expected = 0.2 / (0.8 * 2.0 / (8.06 * 1.25));
+    assert!(
+        (ratio / expected - 1.0).abs() < 0.01,
+        "{ratio} against {expected}"
+    );
+}
+
+/// The probe's kernel interpolation against the hydrostatic pressure `rho0 g (H - y)` at known
+/// depths of the settled PID column (within 3% of `rho0 g H`), and the paper's own scheme
+/// (`paper-verlet`, eq. 10-11) with PID: stable, and its offset a tenth of Tait's or less.
+#[test]
+fn probe_reads_the_hydrostatic_pressure_and_pid_settles_under_the_papers_scheme() {
+    let config = Config::resolve("hydrostatic", &[Setting::new("eos.model", "pid")]).unwrap();
+    let mut sim = pidsph::cases::build(&config).unwrap().sim;
+    while sim.time < config.numerics.end_time {
+        sim.step();
+    }
+    let kernel = pidsph::sph::WendlandC2::new(config.h());
+    let (rho0, g, height) = (1000.0, 9.81, 1.0);
+    for y in [0.2, 0.5, 0.8] {
+        let p = pidsph::cases::dambreak::probe_pressure(&sim, &kernel, 0.1, y);
+        let exact = rho0 * g * (height - y);
+        assert!(
+            (p - exact).abs() < 0.03 * rho0 * g * height,
+            "probe at y = {y}: {p:.1} Pa, hydrostatic {exact:.1} Pa"
+        );
+    }
+
+    let paper = hydrostatic(&[
+        Setting::new("eos.model", "pid"),
+        Setting::new("numerics.integrator", "paper-verlet"),
+    ]);
+    assert_eq!(paper.status, Status::Ok, "{}", paper.status_reason);
+    let offset = paper.mean_density_offset.unwrap();
+    assert!(
+        offset.abs() < 0.1 * analytic_tait_offset(),
+        "paper-verlet PID offset {offset:e}"
+    );
 }

@@ -36,6 +36,17 @@ fn assert_close(a: &str, b: &str, what: &str) {
     }
 }
 
+/// The paper's default runs pass every verdict: `ok` (neither `noisy` nor `unstable`), with a
+/// `grid_noise` well below the `noisy` threshold of 0.3.
+fn assert_committed_runs_are_clean(runs: &BTreeMap<String, (Vec<String>, Vec<String>)>) {
+    for (model, (header, row)) in runs {
+        let cell = |name: &str| &row[header.iter().position(|h| h == name).unwrap()];
+        assert_eq!(cell("status"), "ok", "{model}: {}", cell("status_reason"));
+        let noise: f64 = cell("grid_noise").parse().unwrap();
+        assert!(noise < 0.1, "{model}: grid_noise {noise}");
+    }
+}
+
 #[test]
 fn committed_hydrostatic_results_are_reproduced() {
     let committed = Path::new("results/paper-hydrostatic");
@@ -54,6 +65,7 @@ fn committed_hydrostatic_results_are_reproduced() {
         new.keys().collect::<Vec<_>>(),
         old.keys().collect::<Vec<_>>()
     );
+    assert_committed_runs_are_clean(&old);
     for (model, (header, row)) in &new {
         let (old_header, old_row) = &old[model];
         assert_eq!(header, old_header);
@@ -91,6 +103,7 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
         new.keys().collect::<Vec<_>>(),
         old.keys().collect::<Vec<_>>()
     );
+    assert_committed_runs_are_clean(&old);
     for (model, (_, row)) in &new {
         let (_, old_row) = &old[model];
         let short = Csv::read(&run_dir(&out, row).join("timeseries.csv")).unwrap();

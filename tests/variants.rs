@@ -105,10 +105,16 @@ fn every_variant_is_pid_when_its_adaptation_is_off_and_differs_when_on() {
             &column_off,
             &format!("{model} switched off, column"),
         );
+        // Switched on, the variant changes the flow beyond round-off (which is 1e-12 here).
         let switched_on = simulate("dambreak", &dambreak(&with(&on)));
+        let change = fingerprint(&switched_on)
+            .iter()
+            .zip(fingerprint(&pid))
+            .map(|(a, b)| (a - b).abs() / a.abs().max(b.abs()))
+            .fold(0.0, f64::max);
         assert!(
-            fingerprint(&switched_on) != fingerprint(&pid),
-            "{model} switched on changed nothing"
+            change > 1e-4,
+            "{model} switched on changed the scores by {change:e} only"
         );
     }
 }

@@ -113,9 +113,11 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         gravity: [0.0, -g],
         gravity_ramp: 0.0,
         cfl: config.numerics.cfl,
+        diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
         integrator: integrator(config),
+        walls: config.eos.walls.model(),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         periodicity: Periodicity::default(),
         bounds: Bounds {
@@ -123,6 +125,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
             xmax: tank_length + reach,
             ymin: -reach,
             ymax: 10.0 * case.tank_height.max(column_h),
+            wall_top: n_height as f64 * dp,
         },
     };
     let sim = Simulation::new(

@@ -70,9 +70,11 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         gravity: [0.0, -case.gravity],
         gravity_ramp: case.gravity_ramp,
         cfl: config.numerics.cfl,
+        diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
         integrator: integrator(config),
+        walls: config.eos.walls.model(),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         periodicity: Periodicity {
             x: Some(PeriodicAxis {
@@ -86,6 +88,7 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
             xmax: f64::INFINITY,
             ymin: -(case.wall_layers as f64) * dp,
             ymax: 3.0 * height,
+            wall_top: f64::INFINITY,
         },
     };
     let sim = Simulation::new(

@@ -72,6 +72,14 @@ pub fn case_sound_speed(config: &Config) -> f64 {
     }
 }
 
+/// The velocity scale of a configuration's case, `sqrt(g H)` with H the column's height (m/s).
+pub fn velocity_scale(config: &Config) -> f64 {
+    match &config.case {
+        CaseConfig::Hydrostatic(c) => (c.gravity * c.height).sqrt(),
+        CaseConfig::Dambreak(c) => (c.gravity * c.column_height).sqrt(),
+    }
+}
+
 /// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m);
 /// the gains follow `eos.gain_scaling` ([`crate::stability::gains`]).
 pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfState> {

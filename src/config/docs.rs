@@ -41,6 +41,11 @@ const COMMON: &[ParamDoc] = &[
         "what the gain factors multiply: paper (eq. 18: 1e-3 c^3/h and c h), critical (K_d = kd_factor c h, K_i = ki_factor K_d c^2 k^2, a fraction of the lowest mode's stability limit) or body (eq. 18 with h replaced by the body's length / 50: the same gains at every resolution); docs/stability.md",
     ),
     doc(
+        "eos.walls",
+        "-",
+        "pressure law of the wall particles: tait (Tait of the wall density floored at rho0, as DualSPHysics' DBC: no integral, no derivative term), eos (the run's EOS with its integral, density floored at rho0) or eos-unfloored (the run's EOS without the floor); a dry wall (no fluid in its support) is reset to rho0 under each. Default: eos for the hydrostatic column (a steady load), tait for the dam break (docs/eos.md, Walls)",
+    ),
+    doc(
         "eos.clamp.limit",
         "rho0 c^2",
         "pid-clamped: bound on |K_i R|; the integral is clamped to it after every update",
@@ -92,14 +97,19 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "numerics.integrator",
         "-",
-        "symplectic (predictor-corrector, stable for every EOS) or paper-verlet (eq. 10-11)",
+        "symplectic (predictor-corrector; amplification 1.0003 per step without damping at CFL 0.2, stable with any viscosity or K_d) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",
     ),
     doc(
         "numerics.density_rate",
         "-",
-        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
+        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old under symplectic, a whole step under paper-verlet; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
     ),
     doc("numerics.cfl", "-", "CFL number of the adaptive time step (eq. 12), in (0, 1]"),
+    doc(
+        "numerics.diffusive_cfl",
+        "-",
+        "our extension of eq. 12: dt <= diffusive_cfl z h^2 / ((G_max h)^2 (K_d + nu_eff)), the derived grid-scale stability bound of the derivative term and viscosity (docs/stability.md); in [0, 1], 0 = off (the paper's eq. 12)",
+    ),
     doc("numerics.end_time", "s", "simulated time"),
     doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp"),
     doc(
@@ -131,6 +141,16 @@ const COMMON: &[ParamDoc] = &[
         "scoring.window_fraction",
         "-",
         "scores average over this last fraction of the simulated time, in (0, 1]",
+    ),
+    doc(
+        "scoring.max_grid_noise",
+        "-",
+        "a run is noisy when grid_noise = div_rms h / v_rms over the window exceeds this (a resolved flow ~0.01, grid-scale noise ~1) ...",
+    ),
+    doc(
+        "scoring.noise_floor",
+        "U/h",
+        "... and div_rms over the window exceeds this many U/h, U = sqrt(g H) (a fluid at rest with a negligible jitter is not noisy)",
     ),
     doc("output.interval", "s", "time between rows of timeseries.csv"),
     doc(

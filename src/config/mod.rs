@@ -132,6 +132,8 @@ pub struct EosConfig {
     pub kd_factor: f64,
     /// What the two factors multiply ([`crate::stability::gains`]).
     pub gain_scaling: GainScaling,
+    /// The pressure law of the wall particles ([`crate::sph::WallPressure`]).
+    pub walls: WallsName,
     /// `pid-clamped`: anti-windup bound.
     pub clamp: ClampConfig,
     /// `pid-conditional`: integration only with a complete kernel support.
@@ -157,6 +159,25 @@ pub enum GainScaling {
 }
 
 pub const GAIN_SCALING_NAMES: &[&str] = &["paper", "critical", "body"];
+
+/// `eos.walls`: the pressure law of the wall particles (src/sph/boundary.rs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum WallsName {
+    Tait,
+    Eos,
+    EosUnfloored,
+}
+
+impl WallsName {
+    pub fn model(self) -> crate::sph::WallPressure {
+        match self {
+            WallsName::Tait => crate::sph::WallPressure::Tait,
+            WallsName::Eos => crate::sph::WallPressure::Eos,
+            WallsName::EosUnfloored => crate::sph::WallPressure::EosUnfloored,
+        }
+    }
+}
 
 /// `eos.clamp.*` (src/sph/eos/clamped.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -283,6 +304,9 @@ pub struct NumericsConfig {
     pub density_rate: DensityRateName,
     /// CFL number of eq. 12.
     pub cfl: f64,
+    /// Fraction of the derived stability bound of the derivative term and viscosity allowed by
+    /// the time step's diffusive branch (our extension of eq. 12); 0 switches it off.
+    pub diffusive_cfl: f64,
     /// Simulated time (s).
     pub end_time: f64,
     /// `h = coefh sqrt(2) dp`.
@@ -309,7 +333,7 @@ pub enum IntegratorName {
 pub const INTEGRATOR_NAMES: &[&str] = &["symplectic", "paper-verlet"];
 
 /// The density rate in the PID derivative term: of the previous force evaluation (`previous`,
-/// the default: half a step old in the symplectic scheme, one fused pass, so PID costs what
+/// the default: half a step old in the symplectic scheme, a whole step in the paper's, one fused pass, so PID costs what
 /// Tait costs, as the paper states) or of the same evaluation (`current`: a density pass before
 /// the force pass, about 30% more per step). Both damp an acoustic mode at the linear rate
 /// `K_d k^2 / 2` (tested) and give the same hydrostatic and dam-break scores to a few percent.
@@ -326,6 +350,10 @@ pub enum DensityRateName {
 pub struct ScoringConfig {
     /// The scoring window: this last fraction of the simulated time.
     pub window_fraction: f64,
+    /// A run is `noisy` when its window's `grid_noise` exceeds this ...
+    pub max_grid_noise: f64,
+    /// ... and its window's `div_rms` exceeds this many `U / h` (`U = sqrt(g H)`).
+    pub noise_floor: f64,
 }
 
 /// What a run writes.
@@ -374,6 +402,7 @@ impl Config {
             integrator: IntegratorName::Symplectic,
             density_rate: DensityRateName::Previous,
             cfl: 0.2,
+            diffusive_cfl: 0.8,
             end_time: 1.0,
             coefh: 1.0,
             neighbour_skin: 0.1,
@@ -389,6 +418,7 @@ impl Config {
             ki_factor: 1.0,
             kd_factor: 1.0,
             gain_scaling: GainScaling::Paper,
+            walls: WallsName::Tait,
             clamp: ClampConfig { limit: 0.02 },
             conditional: ConditionalConfig {
                 threshold: 0.9,
@@ -411,6 +441,8 @@ impl Config {
         };
         let scoring = ScoringConfig {
             window_fraction: 0.25,
+            max_grid_noise: 0.3,
+            noise_floor: 1e-4,
         };
         let output = OutputConfig {
             interval: 0.01,
@@ -428,7 +460,12 @@ impl Config {
                     gravity_ramp: 0.5,
                     wall_layers: 3,
                 }),
-                eos: eos.clone(),
+                // A steady load: the walls' integral removes the DBC layering next to the
+                // bottom (docs/eos.md, "Walls").
+                eos: EosConfig {
+                    walls: WallsName::Eos,
+                    ..eos.clone()
+                },
                 viscosity: viscosity.clone(),
                 numerics: NumericsConfig {
                     end_time: 6.0,

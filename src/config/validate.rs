@@ -72,6 +72,12 @@ impl Config {
             n.cfl > 0.0 && n.cfl <= 1.0,
             "in (0, 1]",
         )?;
+        check(
+            "numerics.diffusive_cfl",
+            n.diffusive_cfl,
+            (0.0..=1.0).contains(&n.diffusive_cfl),
+            "in [0, 1] (0 switches the diffusive branch off)",
+        )?;
         positive("numerics.end_time", n.end_time)?;
         positive("numerics.coefh", n.coefh)?;
         check(
@@ -103,6 +109,8 @@ impl Config {
             w > 0.0 && w <= 1.0,
             "in (0, 1]",
         )?;
+        positive("scoring.max_grid_noise", self.scoring.max_grid_noise)?;
+        non_negative("scoring.noise_floor", self.scoring.noise_floor)?;
         positive("output.interval", self.output.interval)?;
         non_negative("output.vtk_interval", self.output.vtk_interval)?;
         match &self.case {

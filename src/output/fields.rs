@@ -17,13 +17,12 @@ pub fn field_path(dir: &Path, t: f64) -> PathBuf {
 }
 
 /// Writes every particle's fields, ordered by particle id, to `path`, one row at a time (a
-/// table of strings held whole would cost about 500 bytes a particle at the peak).
+/// table of strings held whole would cost about 500 bytes a particle at the peak). Particles
+/// that left the tank are no longer in the store: their ids are missing.
 pub fn write_fields(path: &Path, sim: &Simulation) -> Result<()> {
     let p = &sim.particles();
-    let mut order: Vec<u32> = vec![0; p.len()];
-    for (i, &id) in p.id.iter().enumerate() {
-        order[id as usize] = i as u32;
-    }
+    let mut order: Vec<u32> = (0..p.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| p.id[i as usize]);
     let rows = order.into_iter().map(|i| {
         let i = i as usize;
         [

@@ -1,19 +1,24 @@
 //! The embedded 2D SPH core: kernel, particle store, neighbour search, equations of state,
 //! viscosity and the time loop. It knows nothing of studies, files or progress bars.
 
+pub mod boundary;
 pub mod eos;
+pub mod forces;
 pub mod kernel;
 pub mod lanes;
 pub mod neighbours;
 pub mod particles;
 pub mod simulation;
+pub mod time_step;
 pub mod viscosity;
 
+pub use boundary::WallPressure;
 pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};
 pub use particles::Particles;
 pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
+pub use time_step::{DtBranch, DtBranchCounts};
 pub use viscosity::Viscosity;
 
 /// Smallest parallel work item of the per-particle (not pair) loops: below it, threads cost more

@@ -137,6 +137,16 @@ impl Particles {
         self.completeness.push(1.0);
     }
 
+    /// Keeps only the particles for which `keep(i)` holds, in their order.
+    pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        let kept: Vec<usize> = (0..self.len()).filter(|&i| keep(i)).collect();
+        for v in self.f64_fields_mut() {
+            *v = kept.iter().map(|&i| v[i]).collect();
+        }
+        self.id = kept.iter().map(|&i| self.id[i]).collect();
+        self.fluid = kept.iter().map(|&i| self.fluid[i]).collect();
+    }
+
     /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
     /// in two parallel groups, each through one of the two `f64s` buffers (any contents; they
     /// come back holding old fields' buffers, of the store's length); the ids through `u32s`

@@ -4,13 +4,15 @@
 
 use std::time::{Duration, Instant};
 
-use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use rayon::prelude::*;
 
+use super::boundary::{self, WallPressure};
 use super::eos::EquationOfState;
+use super::forces::{interact, Packed, PairContext};
 use super::kernel::WendlandC2;
-use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours, Periodicity};
+use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
+use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
 /// Time integration scheme (`numerics.integrator`).
@@ -19,7 +21,9 @@ pub enum Integrator {
     /// Symplectic position-Verlet predictor-corrector (as DualSPHysics' "Symplectic"): a half
     /// step, forces at the half step, a full step; density closed with
     /// `rho^{n+1} = rho^n (2 - e) / (2 + e)`, `e = -(drho/dt)^{n+1/2} dt / rho^{n+1/2}`.
-    /// Two force evaluations per step; stable for Tait and PID alike (NOTES.md).
+    /// Two force evaluations per step. Without damping its grid-scale acoustic amplification is
+    /// 1.0003 per step at CFL 0.2 (docs/stability.md); any viscosity or `K_d` makes it stable,
+    /// within the time step's diffusive branch.
     Symplectic,
     /// The paper's scheme, eq. 10-11: velocity Verlet for position and velocity, forward Euler for
     /// density and for the integral (eq. 20). One force evaluation per step; the density rate and
@@ -28,13 +32,45 @@ pub enum Integrator {
     PaperVerlet,
 }
 
-/// Axis-aligned box that fluid particles must stay in (non-periodic axes only).
+/// The domain of the fluid (non-periodic axes only). Where the walls have a finite top, a fluid
+/// particle outside the box above `wall_top`, or above `ymax`, has left the tank over its walls
+/// (a splash): physics, and removed from the run, as DualSPHysics excludes its out-of-domain
+/// particles. Any other particle outside the box went through a wall: a numerical failure.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
     pub xmin: f64,
     pub xmax: f64,
     pub ymin: f64,
     pub ymax: f64,
+    /// Height of the walls' top (m); infinite where nothing can leave over a wall.
+    pub wall_top: f64,
+}
+
+/// Where a fluid particle is with respect to the domain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Place {
+    Inside,
+    /// Left over a wall's top or out of the top of the domain.
+    Escaped,
+    /// Through a wall or the bottom.
+    Breached,
+}
+
+impl Bounds {
+    fn place(&self, x: f64, y: f64, periodic_x: bool, periodic_y: bool) -> Place {
+        let inside_x = periodic_x || (x >= self.xmin && x <= self.xmax);
+        let inside_y = periodic_y || (y >= self.ymin && y <= self.ymax);
+        if inside_x && inside_y {
+            Place::Inside
+        } else if self.wall_top.is_finite()
+            && !periodic_y
+            && (y > self.ymax || (!inside_x && y > self.wall_top))
+        {
+            Place::Escaped
+        } else {
+            Place::Breached
+        }
+    }
 }
 
 /// Physical and numerical parameters of one simulation, fully resolved (SI units).
@@ -54,6 +90,9 @@ pub struct SimParams {
     pub gravity_ramp: f64,
     /// CFL number of eq. 12.
     pub cfl: f64,
+    /// Fraction of the derivative term's and viscosity's stability bound that the time step's
+    /// diffusive branch allows ([`time_step`]); 0 switches the branch off (the paper's eq. 12).
+    pub diffusive_cfl: f64,
     /// Smallest Verlet-list skin (m): the list holds pairs closer than `2h + skin`.
     pub skin: f64,
     /// Largest skin (m), lowered where a periodic axis is too short for it. At each rebuild the skin is chosen from the fastest particle so that
@@ -61,6 +100,8 @@ pub struct SimParams {
     /// column keeps the thinnest list, a dam break rebuilds less often.
     pub max_skin: f64,
     pub integrator: Integrator,
+    /// The pressure law of wall particles.
+    pub walls: WallPressure,
     /// The EOS reads `drho/dt` of the previous force evaluation instead of the current one,
     /// so density and forces fuse into one pass.
     pub lagged_density_rate: bool,
@@ -82,10 +123,14 @@ pub struct StepStats {
     pub div_rms: f64,
     /// Kinetic energy of the fluid per unit depth (J/m).
     pub kinetic_energy: f64,
+    /// RMS of the fluid speed (m/s).
+    pub velocity_rms: f64,
     /// Largest fluid speed (m/s).
     pub max_speed: f64,
-    /// Number of fluid particles outside `SimParams::bounds`.
-    pub outside: usize,
+    /// Fluid particles that went through a wall (outside `SimParams::bounds`, see [`Bounds`]).
+    pub breached: usize,
+    /// Fluid particles that left the tank over its walls in this step (removed after it).
+    pub escaped: usize,
     /// Whether any fluid position, velocity or density is NaN or infinite.
     pub non_finite: bool,
 }
@@ -121,6 +166,14 @@ pub struct Simulation {
     pub dt: f64,
     /// Neighbour-list rebuilds so far.
     pub rebuilds: u64,
+    /// Steps whose `dt` each branch of the time step set.
+    pub dt_branches: DtBranchCounts,
+    /// Fluid particles removed so far because they left the tank over its walls.
+    pub escaped: usize,
+    /// When the first of them left (s).
+    pub first_escape_time: Option<f64>,
+    /// The diffusive branch of the time step (s), constant for a run; infinite when off.
+    dt_diffusive: f64,
     /// Whether `particles.ax/ay/drho` hold the forces of the current state (paper scheme).
     forces_current: bool,
     /// Positions at the last neighbour-list build.
@@ -204,9 +257,6 @@ impl SavedState {
     }
 }
 
-/// Particles per parallel work item of the pair loops.
-const CHUNK: usize = 256;
-
 /// Steps a neighbour list should last at the current speed, when the skin allows (the cost
 /// balance of rebuilds against longer lists, measured on the dam break).
 pub const REBUILD_INTERVAL: f64 = 8.0;
@@ -235,6 +285,7 @@ impl Simulation {
         }
         let neighbours = NeighbourList::new(kernel.support() + params.skin);
         let skin = params.skin;
+        let dt_diffusive = diffusive_time_step(&params, &kernel, &*eos, &viscosity);
         let mut sim = Self {
             params,
             particles,
@@ -246,6 +297,10 @@ impl Simulation {
             steps: 0,
             dt: 0.0,
             rebuilds: 0,
+            dt_branches: DtBranchCounts::default(),
+            escaped: 0,
+            first_escape_time: None,
+            dt_diffusive,
             forces_current: false,
             build_x: Vec::new(),
             build_y: Vec::new(),
@@ -311,6 +366,11 @@ impl Simulation {
         self.params.cfl * self.params.h / self.params.sound_speed
     }
 
+    /// The diffusive branch of the time step (s): infinite when it is off or nothing damps.
+    pub fn dt_diffusive(&self) -> f64 {
+        self.dt_diffusive
+    }
+
     /// Gravity at time `t`, with the ramp.
     pub fn gravity_at(&self, t: f64) -> [f64; 2] {
         let ramp = self.params.gravity_ramp;
@@ -334,6 +394,9 @@ impl Simulation {
         self.steps += 1;
         // The last stage summed the statistics of each chunk (`partial_stats`).
         self.last_stats = self.finish_stats();
+        if self.last_stats.escaped > 0 {
+            self.remove_escaped();
+        }
         self.eos.adapt(&self.last_stats, self.dt);
         let inner = (self.times.neighbours - before.neighbours)
             + (self.times.density_pass - before.density_pass)
@@ -347,6 +410,24 @@ impl Simulation {
         let t = self.time;
         self.evaluate(t);
         self.forces_current = true;
+    }
+
+    /// Removes the fluid particles that left the tank over its walls, rebuilds the list and
+    /// measures the rest; the step's statistics keep the count that left.
+    fn remove_escaped(&mut self) {
+        let stats = StatsContext::of(&self.params);
+        let p = &self.particles;
+        let escaped = |i: usize| p.fluid[i] && stats.place(p.x[i], p.y[i]) == Place::Escaped;
+        let gone: Vec<bool> = (0..p.len()).map(escaped).collect();
+        self.particles.retain(|i| !gone[i]);
+        let left = self.last_stats.escaped;
+        self.escaped += left;
+        self.first_escape_time.get_or_insert(self.time);
+        self.rebuild_neighbours();
+        // The accelerations included the removed particles (paper scheme).
+        self.forces_current = false;
+        self.last_stats = self.measure();
+        self.last_stats.escaped = left;
     }
 
     fn maybe_rebuild(&mut self) {
@@ -393,15 +474,13 @@ impl Simulation {
         self.times.neighbours += start.elapsed();
     }
 
-    /// Eq. 12: `dt = CFL min(sqrt(h / max|a|), h / c)`.
-    fn time_step(&self, max_accel: f64) -> f64 {
-        let h = self.params.h;
-        let by_force = if max_accel > 0.0 {
-            (h / max_accel).sqrt()
-        } else {
-            f64::INFINITY
-        };
-        self.params.cfl * by_force.min(h / self.params.sound_speed)
+    /// Eq. 12 with the diffusive branch ([`time_step::time_step`]); counts the branch.
+    fn time_step(&mut self, max_accel: f64) -> f64 {
+        let p = &self.params;
+        let (dt, branch) =
+            time_step::time_step(p.cfl, p.h, p.sound_speed, max_accel, self.dt_diffusive);
+        self.dt_branches.add(branch);
+        dt
     }
 
     fn step_symplectic(&mut self) {
@@ -416,8 +495,8 @@ impl Simulation {
         self.evaluate(t + half);
         // Corrector: full step with the forces at n + 1/2.
         let eos = &*self.eos;
-        let rho0 = self.params.rho0;
-        let packing = packing_eos(&*self.eos, &self.params);
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params);
         let c = STEP_CHUNK;
         let start = self.saved.chunks();
@@ -429,15 +508,11 @@ impl Simulation {
                 |((mut k, (r0, rho_start, x0, y0, vx0, vy0)), (build_x, build_y))| {
                     // The integral from the half step's density, before the density moves on.
                     eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
-                    for (((rho, &drho), &rho_start), &fluid) in
-                        k.rho.iter_mut().zip(k.drho).zip(rho_start).zip(k.fluid)
-                    {
+                    for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
                         let e = -drho * dt / *rho;
                         *rho = rho_start * (2.0 - e) / (2.0 + e);
-                        if !fluid {
-                            *rho = rho.max(rho0);
-                        }
                     }
+                    k.update_walls(walls, rho0);
                     for i in 0..k.x.len() {
                         if k.fluid[i] {
                             k.vx[i] = vx0[i] + dt * k.ax[i];
@@ -454,7 +529,7 @@ impl Simulation {
                     }
                     // The next step's first evaluation and this step's statistics, while the
                     // chunk is in cache.
-                    k.pack(packing);
+                    k.pack(&packing);
                     stats.chunk(&k, build_x, build_y)
                 },
             )
@@ -516,8 +591,8 @@ impl Simulation {
     /// velocities and pressures only for [`StageTarget::Store`].
     fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3], target: StageTarget) {
         let eos = &*self.eos;
-        let rho0 = self.params.rho0;
-        let packing = packing_eos(&*self.eos, &self.params);
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
         let start = self.saved.chunks();
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
@@ -525,14 +600,10 @@ impl Simulation {
                 // The rate reads the integral itself: start from R0 in place.
                 k.integral.copy_from_slice(r0);
                 eos.advance_integrals(k.integral, None, rho_start, k.drho, k.completeness, dt_rho);
-                for (((rho, &rho_start), &drho), &fluid) in
-                    k.rho.iter_mut().zip(rho_start).zip(k.drho).zip(k.fluid)
-                {
+                for ((rho, &rho_start), &drho) in k.rho.iter_mut().zip(rho_start).zip(k.drho) {
                     *rho = rho_start + dt_rho * drho;
-                    if !fluid {
-                        *rho = rho.max(rho0);
-                    }
                 }
+                k.update_walls(walls, rho0);
                 // The two targets' loops are written out: one closure giving `[x, y, vx, vy]`
                 // for both made these stages measurably slower (their share of the column's time
                 // 1-2.5 points higher at every bench size).
@@ -551,7 +622,7 @@ impl Simulation {
                                 k.vy[i] = vy0[i];
                             }
                         }
-                        k.pack(packing);
+                        k.pack(&packing);
                     }
                     StageTarget::PackedOnly => {
                         for i in 0..k.x.len() {
@@ -567,7 +638,7 @@ impl Simulation {
                             };
                         }
                         let mut pressure = [0.0; STEP_CHUNK];
-                        k.pack_aux(packing, Some(&mut pressure[..k.x.len()]));
+                        k.pack_aux(&packing, Some(&mut pressure[..k.x.len()]));
                     }
                 }
             });
@@ -608,11 +679,11 @@ impl Simulation {
         };
         let start = Instant::now();
         let density_first = separate_density_pass(eos, &self.params);
-        let packing = packing_eos(eos, &self.params);
+        let packing = packing(eos, &self.params);
         let p = &mut self.particles;
         // The last integrator stage packed the state it produced, unless a rebuild re-sorted it.
         if !self.packed_current {
-            pack(&mut self.packed, p, packing);
+            pack(&mut self.packed, p, &packing);
             self.packed_current = true;
         }
         let list = &self.neighbours;
@@ -626,7 +697,7 @@ impl Simulation {
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
-            pack_pressures(&mut self.packed, p, eos);
+            pack_pressures(&mut self.packed, p, eos, self.params.walls);
             let a = interact::<V, false, true, false>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
@@ -676,8 +747,10 @@ impl Simulation {
             density_error_max: t.max_err,
             div_rms: (t.sum_div2 / nf).sqrt(),
             kinetic_energy: 0.5 * self.params.mass * t.sum_v2,
+            velocity_rms: (t.sum_v2 / nf).sqrt(),
             max_speed: t.max_v2.sqrt(),
-            outside: t.outside,
+            breached: t.breached,
+            escaped: t.escaped,
             non_finite: t.non_finite || !t.max_d2.is_finite(),
         }
     }
@@ -706,8 +779,11 @@ impl StatsContext {
     }
 
     /// The sums of one chunk; `build_x`, `build_y` are its positions at the last neighbour build.
+    fn place(&self, x: f64, y: f64) -> Place {
+        self.bounds.place(x, y, self.periodic_x, self.periodic_y)
+    }
+
     fn chunk(&self, k: &StageChunk, build_x: &[f64], build_y: &[f64]) -> PartialStats {
-        let b = self.bounds;
         let mut s = PartialStats::default();
         for i in 0..k.x.len() {
             if !k.fluid[i] {
@@ -726,10 +802,10 @@ impl StatsContext {
             let dx = self.mx.wrap(k.x[i] - build_x[i]);
             let dy = self.my.wrap(k.y[i] - build_y[i]);
             s.max_d2 = s.max_d2.max(dx * dx + dy * dy);
-            let inside_x = self.periodic_x || (k.x[i] >= b.xmin && k.x[i] <= b.xmax);
-            let inside_y = self.periodic_y || (k.y[i] >= b.ymin && k.y[i] <= b.ymax);
-            if !(inside_x && inside_y) {
-                s.outside += 1;
+            match self.place(k.x[i], k.y[i]) {
+                Place::Inside => {}
+                Place::Escaped => s.escaped += 1,
+                Place::Breached => s.breached += 1,
             }
             let finite = k.x[i].is_finite() && k.y[i].is_finite();
             if !(finite && v2.is_finite() && ratio.is_finite()) {
@@ -751,7 +827,8 @@ struct PartialStats {
     sum_v2: f64,
     max_v2: f64,
     max_d2: f64,
-    outside: usize,
+    breached: usize,
+    escaped: usize,
     non_finite: bool,
 }
 
@@ -766,22 +843,37 @@ impl PartialStats {
             sum_v2: self.sum_v2 + o.sum_v2,
             max_v2: self.max_v2.max(o.max_v2),
             max_d2: self.max_d2.max(o.max_d2),
-            outside: self.outside + o.outside,
+            breached: self.breached + o.breached,
+            escaped: self.escaped + o.escaped,
             non_finite: self.non_finite || o.non_finite,
         }
     }
 }
 
-/// What a pair loop reads of a neighbour, in one 64-byte cache line: position, velocity,
-/// `1 / rho` (for `V_j = m / rho_j`), `p / rho^2` and `rho`. No division is left in the loops
-/// for these, and a neighbour costs one cache line instead of one per field.
-#[derive(Debug, Clone, Copy, Default)]
-#[repr(C, align(64))]
-struct Packed {
-    /// `[x, y, vx, vy]`.
-    kin: [f64; 4],
-    /// `[1 / rho, p / rho^2, rho, 0]`.
-    aux: [f64; 4],
+/// The diffusive branch of the time step of a run (s): `diffusive_cfl z / mu_max`, with
+/// `mu_max` the largest grid-scale damping rate of the derivative term (`K_d (G_max h)^2 / h^2`)
+/// and the viscosity on the run's lattice (spacing `sqrt(m / rho0)`), `z` the integrator's
+/// damping limit ([`time_step::damping_limit`]).
+fn diffusive_time_step(
+    params: &SimParams,
+    kernel: &WendlandC2,
+    eos: &dyn EquationOfState,
+    viscosity: &Viscosity,
+) -> f64 {
+    if params.diffusive_cfl <= 0.0 {
+        return f64::INFINITY;
+    }
+    let dp = (params.mass / params.rho0).sqrt();
+    let spectrum = LatticeSpectrum::of(kernel, dp);
+    let h2 = params.h * params.h;
+    let kd = if eos.uses_density_rate() {
+        eos.derivative_gain()
+    } else {
+        0.0
+    };
+    let mu_max = (kd * spectrum.grad_div + viscosity.grid_damping(&spectrum)) / h2;
+    let limit = time_step::damping_limit(params.integrator, params.lagged_density_rate);
+    time_step::diffusive_dt(params.diffusive_cfl, limit, mu_max)
 }
 
 /// Whether an evaluation runs a density pass before the force pass: the pressure needs this
@@ -790,12 +882,20 @@ fn separate_density_pass(eos: &dyn EquationOfState, params: &SimParams) -> bool 
     eos.uses_density_rate() && !params.lagged_density_rate
 }
 
-/// The EOS to compute pressures with while packing: none when a density pass must come first.
-fn packing_eos<'a>(
-    eos: &'a dyn EquationOfState,
-    params: &SimParams,
-) -> Option<&'a dyn EquationOfState> {
-    (!separate_density_pass(eos, params)).then_some(eos)
+/// How a stage computes the pressures it packs.
+struct Packing<'a> {
+    /// The EOS to compute pressures with while packing: none when a density pass must come
+    /// first.
+    eos: Option<&'a dyn EquationOfState>,
+    /// The walls' pressure law.
+    walls: WallPressure,
+}
+
+fn packing<'a>(eos: &'a dyn EquationOfState, params: &SimParams) -> Packing<'a> {
+    Packing {
+        eos: (!separate_density_pass(eos, params)).then_some(eos),
+        walls: params.walls,
+    }
 }
 
 /// Where an explicit integrator stage puts the positions, velocities and pressures it
@@ -820,13 +920,22 @@ const STEP_CHUNK: usize = MIN_LEN;
 /// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows). The
 /// integrator stages pack as they go ([`StageChunk::pack`]); this is for a state they did not
 /// produce (the first, and one just re-sorted).
-fn pack(packed: &mut Vec<Packed>, p: &mut Particles, eos: Option<&dyn EquationOfState>) {
-    stage_chunks(p, packed).for_each(|mut k| k.pack(eos));
+fn pack(packed: &mut Vec<Packed>, p: &mut Particles, packing: &Packing) {
+    stage_chunks(p, packed).for_each(|mut k| k.pack(packing));
 }
 
 /// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
-fn pack_pressures(packed: &mut Vec<Packed>, p: &mut Particles, eos: &dyn EquationOfState) {
-    stage_chunks(p, packed).for_each(|mut k| k.pack_aux(Some(eos), None));
+fn pack_pressures(
+    packed: &mut Vec<Packed>,
+    p: &mut Particles,
+    eos: &dyn EquationOfState,
+    walls: WallPressure,
+) {
+    let packing = Packing {
+        eos: Some(eos),
+        walls,
+    };
+    stage_chunks(p, packed).for_each(|mut k| k.pack_aux(&packing, None));
 }
 
 /// One chunk of what an integrator stage updates (integral, density, position, velocity, and
@@ -852,21 +961,37 @@ struct StageChunk<'a> {
 impl StageChunk<'_> {
     /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
     /// `pressure`, one dynamic call for the chunk).
-    fn pack(&mut self, eos: Option<&dyn EquationOfState>) {
+    fn pack(&mut self, packing: &Packing) {
         for k in 0..self.packed.len() {
             self.packed[k].kin = [self.x[k], self.y[k], self.vx[k], self.vy[k]];
         }
-        self.pack_aux(eos, None);
+        self.pack_aux(packing, None);
+    }
+
+    /// The wall model after a density and integral update ([`WallPressure`]): dry walls reset
+    /// to `rho0` with no integral, wet ones floored (unless unfloored), the integral kept only
+    /// where the model keeps it. The pair pass left each wall's completeness at 1 (wet) or 0.
+    fn update_walls(&mut self, walls: WallPressure, rho0: f64) {
+        for i in 0..self.rho.len() {
+            if !self.fluid[i] {
+                let wet = self.completeness[i] > boundary::WET;
+                self.rho[i] = walls.density(self.rho[i], rho0, wet);
+                if !walls.keeps_integral(wet) {
+                    self.integral[i] = 0.0;
+                }
+            }
+        }
     }
 
     /// Packs the density terms of the chunk's records; with `eos`, computes the pressures (one
     /// dynamic call for the chunk) into `scratch`, or the store's `pressure` without, and packs
     /// their terms (otherwise zero, for [`pack_pressures`] to fill in after the density pass).
-    fn pack_aux(&mut self, eos: Option<&dyn EquationOfState>, scratch: Option<&mut [f64]>) {
+    fn pack_aux(&mut self, packing: &Packing, scratch: Option<&mut [f64]>) {
         let pressure = match scratch {
             Some(s) => s,
             None => &mut *self.pressure,
         };
+        let eos = packing.eos;
         if let Some(eos) = eos {
             eos.pressures(
                 pressure,
@@ -875,6 +1000,13 @@ impl StageChunk<'_> {
                 self.integral,
                 self.completeness,
             );
+            if packing.walls == WallPressure::Tait {
+                for ((p, &rho), &fluid) in pressure.iter_mut().zip(&*self.rho).zip(self.fluid) {
+                    if !fluid {
+                        *p = eos.proportional_pressure(rho);
+                    }
+                }
+            }
         }
         for ((record, &rho), &p) in self.packed.iter_mut().zip(&*self.rho).zip(&*pressure) {
             let inv_rho = 1.0 / rho;
@@ -956,235 +1088,6 @@ fn stage_chunks<'a>(
         )
 }
 
-/// Constants of one force evaluation.
-struct PairContext<V> {
-    kernel: WendlandC2,
-    mass: f64,
-    mx: MinImage,
-    my: MinImage,
-    gravity: [f64; 2],
-    visc: V,
-}
-
-/// The SPH sums in gather form, each particle over its own neighbours, `LANES` neighbours at a
-/// time (deterministic whatever the thread count and SIMD width: each lane accumulates its own
-/// sum, and the lanes are added in a fixed order):
-/// - `DENSITY`: velocity divergence (eq. 7) `div_i = sum_j V_j (v_j - v_i) . grad_i W_ij` and
-///   density rate (eq. 8) `drho_i = -rho_i div_i`, for all particles;
-/// - `FORCE`: acceleration (eq. 8)
-///   `a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g` for fluid
-///   particles (walls stay at zero).
-///
-/// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
-/// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
-/// magnitude (0 without `FORCE`).
-fn interact<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
-    ctx: &PairContext<V>,
-    list: &NeighbourList,
-    p: &mut Particles,
-    packed: &[Packed],
-) -> f64 {
-    let Particles {
-        fluid,
-        ax,
-        ay,
-        drho,
-        div,
-        completeness,
-        ..
-    } = p;
-    let fluid = &*fluid;
-    let n = packed.len();
-    assert!(
-        fluid.len() == n && list.len() == n,
-        "particle arrays and neighbour list disagree in length"
-    );
-    let mass = ctx.mass;
-    let self_weight = ctx.kernel.value(0.0);
-    let max_a2 = div
-        .par_chunks_mut(CHUNK)
-        .zip(drho.par_chunks_mut(CHUNK))
-        .zip(ax.par_chunks_mut(CHUNK))
-        .zip(ay.par_chunks_mut(CHUNK))
-        .zip(completeness.par_chunks_mut(CHUNK))
-        .enumerate()
-        .map(
-            |(chunk, ((((div_c, drho_c), ax_c), ay_c), completeness_c))| {
-                let mut max_a2: f64 = 0.0;
-                let base = chunk * CHUNK;
-                for k in 0..div_c.len() {
-                    let i = base + k;
-                    let active = DENSITY || (FORCE && fluid[i]);
-                    if !active {
-                        ax_c[k] = 0.0;
-                        ay_c[k] = 0.0;
-                        continue;
-                    }
-                    let own = Own::new(&packed[i]);
-                    let neighbours = list.of(i);
-                    // A wall's acceleration stays zero and its completeness 1: it needs only
-                    // the density sum.
-                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
-                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
-                            ctx, &own, packed, i, neighbours,
-                        )
-                    } else {
-                        neighbour_sums::<V, true, false, false>(ctx, &own, packed, i, neighbours)
-                    };
-                    if DENSITY {
-                        // (v_j - v_i) = -dv
-                        let d = -mass * lane_sum(sum_div);
-                        div_c[k] = d;
-                        drho_c[k] = -own.rho * d;
-                    }
-                    if DENSITY && SHEPARD {
-                        // The padding lanes added W(0) / rho_i each; i itself counts once.
-                        let pads = (LANES - neighbours.len() % LANES) % LANES;
-                        completeness_c[k] = if fluid[i] {
-                            mass * (lane_sum(sum_w) + (1.0 - pads as f64) * self_weight / own.rho)
-                        } else {
-                            1.0
-                        };
-                    }
-                    if FORCE {
-                        if fluid[i] {
-                            let a = [
-                                mass * lane_sum(sum_ax) + ctx.gravity[0],
-                                mass * lane_sum(sum_ay) + ctx.gravity[1],
-                            ];
-                            ax_c[k] = a[0];
-                            ay_c[k] = a[1];
-                            max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);
-                        } else {
-                            ax_c[k] = 0.0;
-                            ay_c[k] = 0.0;
-                        }
-                    }
-                }
-                max_a2
-            },
-        )
-        .reduce(|| 0.0, f64::max);
-    max_a2.sqrt()
-}
-
-/// The state of particle i, broadcast to all lanes.
-struct Own {
-    rho: f64,
-    x: Lanes,
-    y: Lanes,
-    vx: Lanes,
-    vy: Lanes,
-    rho4: Lanes,
-    p_term: Lanes,
-}
-
-impl Own {
-    #[inline(always)]
-    fn new(me: &Packed) -> Self {
-        let [x, y, vx, vy] = me.kin.map(Lanes::splat);
-        Self {
-            rho: me.aux[2],
-            x,
-            y,
-            vx,
-            vy,
-            rho4: Lanes::splat(me.aux[2]),
-            p_term: Lanes::splat(me.aux[1]),
-        }
-    }
-}
-
-/// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
-/// (`own`) over its `neighbours`, in either storage of the list.
-#[inline(always)]
-fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
-    i: usize,
-    neighbours: Neighbours,
-) -> [Lanes; 4] {
-    match neighbours {
-        Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, base, offsets)
-        }
-        Neighbours::Wide(indices) => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, 0, indices)
-        }
-    }
-}
-
-/// [`neighbour_sums`] over the neighbours `base + neighbours[k]`, `LANES` at a time.
-#[inline(always)]
-fn sums_over<
-    V: PairViscosity,
-    const DENSITY: bool,
-    const FORCE: bool,
-    const SHEPARD: bool,
-    N: NeighbourIndex,
->(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
-    i: usize,
-    base: u32,
-    neighbours: &[N],
-) -> [Lanes; 4] {
-    let base = base as usize;
-    let mut sums = [Lanes::ZERO; 4];
-    for group in neighbours.chunks(LANES) {
-        // Lanes past the end of the list point at the particle itself, whose contribution is
-        // exactly zero.
-        let mut js = [i; LANES];
-        for (slot, &j) in js.iter_mut().zip(group) {
-            *slot = base + j.get();
-        }
-        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, own, packed, js, &mut sums);
-    }
-    sums
-}
-
-/// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
-/// `sums = [divergence, ax, ay, kernel sum]` (before the factor `m`).
-#[inline(always)]
-fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
-    js: [usize; LANES],
-    sums: &mut [Lanes; 4],
-) {
-    debug_assert!(js.iter().all(|&j| j < packed.len()));
-    // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
-    // count, the length of `packed` (`interact` checks that the list and the packed copy
-    // describe the same store).
-    let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
-    let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
-    let [inv_rho_j, p_term_j, rho_j, _] =
-        transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
-    let dx = ctx.mx.wrap_lanes(own.x - xj);
-    let dy = ctx.my.wrap_lanes(own.y - yj);
-    let dvx = own.vx - vxj;
-    let dvy = own.vy - vyj;
-    let r2 = dx * dx + dy * dy;
-    let r = r2.sqrt();
-    // Zero beyond the support: listed pairs just outside add nothing.
-    let f = ctx.kernel.grad_factor_or_zero(r);
-    if DENSITY {
-        sums[0] += (dvx * dx + dvy * dy) * f * inv_rho_j;
-    }
-    if DENSITY && SHEPARD {
-        sums[3] += ctx.kernel.value_or_zero(r) * inv_rho_j;
-    }
-    if FORCE {
-        let pij = own.p_term + p_term_j;
-        let [vax, vay] = ctx.visc.accel([dvx, dvy], [dx, dy], r2, f, own.rho4, rho_j);
-        sums[1] += vax - pij * f * dx;
-        sums[2] += vay - pij * f * dy;
-    }
-}
-
 /// Compile-time check that a simulation can move to a worker thread.
 const _: () = {
     const fn assert_send<T: Send>() {}
@@ -1193,6 +1096,7 @@ const _: () = {
 
 #[cfg(test)]
 mod tests {
+    use super::{Bounds, Place};
     use crate::cases;
     use crate::config::{Config, Setting};
 
@@ -1221,5 +1125,65 @@ mod tests {
         assert_eq!(a.vx, b.vx);
         assert_eq!(a.rho, b.rho);
         assert_eq!(a.ax, b.ax);
+    }
+
+    /// Fluid thrown over a wall leaves the run, counted; fluid through a wall is a breach. The
+    /// top of a coarse dam-break column is lifted 0.9 m clear of it and thrown up at 5 m/s and
+    /// left at 3 m/s: it clears the 3 m left wall and is removed, every other particle stays,
+    /// nothing breaches.
+    #[test]
+    fn fluid_thrown_over_a_wall_is_removed_and_counted() {
+        let config =
+            Config::resolve("dambreak", &[Setting::new("case.dp", 0.04)]).expect("valid settings");
+        let mut sim = cases::build(&config).expect("case builds").sim;
+        let p = &mut sim.particles;
+        let mut thrown = 0;
+        for i in 0..p.len() {
+            if p.fluid[i] && p.y[i] > 1.9 && p.x[i] > 0.3 && p.x[i] < 0.6 {
+                // Lifted clear of the column (no tension holds it), then thrown.
+                p.y[i] += 0.9;
+                p.vx[i] = -3.0;
+                p.vy[i] = 5.0;
+                thrown += 1;
+            }
+        }
+        sim.packed_current = false;
+        let fluid = sim.particles().fluid_count();
+        let mut breached = 0;
+        while sim.time < 0.8 {
+            let s = sim.step();
+            breached += s.breached;
+            assert_eq!(sim.particles().fluid_count() + sim.escaped, fluid);
+        }
+        assert_eq!(breached, 0);
+        assert!(
+            sim.escaped > thrown / 2 && sim.escaped <= thrown,
+            "{} of {thrown} thrown left",
+            sim.escaped
+        );
+        let first = sim.first_escape_time.expect("a first escape time");
+        assert!(first > 0.1 && first < 0.8, "{first}");
+        let b = sim.params.bounds;
+        let p = sim.particles();
+        for i in (0..p.len()).filter(|&i| p.fluid[i]) {
+            assert!(p.x[i] >= b.xmin && p.x[i] <= b.xmax, "x = {}", p.x[i]);
+        }
+        // Outside the box below the walls' top, or below the bottom: through a wall.
+        let place = |x, y| b.place(x, y, false, false);
+        assert_eq!(place(b.xmin - 0.1, 0.5 * b.wall_top), Place::Breached);
+        assert_eq!(place(b.xmax + 0.1, 0.5 * b.wall_top), Place::Breached);
+        assert_eq!(place(1.0, b.ymin - 0.1), Place::Breached);
+        assert_eq!(place(b.xmax + 0.1, b.wall_top + 0.1), Place::Escaped);
+        assert_eq!(place(1.0, b.ymax + 0.1), Place::Escaped);
+        assert_eq!(place(1.0, 1.0), Place::Inside);
+        // Without a wall top (the column), anything outside is a breach.
+        let closed = Bounds {
+            wall_top: f64::INFINITY,
+            ..b
+        };
+        assert_eq!(
+            closed.place(1.0, b.ymax + 0.1, false, false),
+            Place::Breached
+        );
     }
 }

@@ -380,6 +380,7 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     {
         Some("ok") => Status::Ok,
         Some("unstable") => Status::Unstable,
+        Some("noisy") => Status::Noisy,
         _ => Status::Failed,
     };
     s.density_error_mean = get("density_error_mean");
@@ -387,26 +388,35 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     s.mean_density_offset = get("mean_density_offset");
     s.div_rms = get("div_rms");
     s.density_oscillation = get("density_oscillation");
+    s.grid_noise = get("grid_noise");
     s.pressure_error = get("pressure_error");
     s.front_error = get("front_error");
     s.front_error_mm = get("front_error_mm");
     s.mean_dt = get("mean_dt").unwrap_or(0.0);
     s.particles = get("particles").unwrap_or(0.0) as usize;
+    s.particles_left = get("particles_left").unwrap_or(0.0) as usize;
+    s.first_left_time = get("first_left_time");
+    s.dt_acoustic_share = get("dt_acoustic_share").unwrap_or(0.0);
+    s.dt_force_share = get("dt_force_share").unwrap_or(0.0);
+    s.dt_diffusive_share = get("dt_diffusive_share").unwrap_or(0.0);
     s.wall_s = get("wall_s").unwrap_or(0.0);
     s
 }
 
-/// Estimated particle-steps of a run: particles times `end_time / (CFL h / c)` (the time
-/// step's upper bound, so a lower bound on the steps).
-fn estimate(spec: &RunSpec) -> Result<(usize, f64)> {
+/// Estimated particle-steps of a run: particles times `end_time` over the time step's upper
+/// bound (eq. 12's `CFL h / c` or the diffusive branch, whichever is smaller; so a lower bound
+/// on the steps).
+/// Also tells whether that bound is the diffusive branch's.
+fn estimate(spec: &RunSpec) -> Result<(usize, f64, bool)> {
     let setup = crate::cases::build(&spec.config)?;
-    let steps = spec.config.numerics.end_time / setup.sim.dt_cap();
+    let (cap, diffusive) = (setup.sim.dt_cap(), setup.sim.dt_diffusive());
+    let steps = spec.config.numerics.end_time / cap.min(diffusive);
     let steps = if spec.config.numerics.max_steps > 0 {
         steps.min(spec.config.numerics.max_steps as f64)
     } else {
         steps
     };
-    Ok((setup.sim.particles().len(), steps))
+    Ok((setup.sim.particles().len(), steps, diffusive < cap))
 }
 
 /// Runs (or with `dry_run`, lists) the study in `path`.
@@ -442,16 +452,24 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
             path.display()
         );
         let mut total = 0.0;
+        let mut diffusive = 0;
         for r in &runs {
-            let (particles, steps) = estimate(r)?;
+            let (particles, steps, bound) = estimate(r)?;
+            diffusive += bound as usize;
             total += particles as f64 * steps;
             println!(
-                "  {:>4} {} {:>7} particles ~{:>9.0} steps  {}",
+                "  {:>4} {} {:>7} particles ~{:>9.0} steps{}  {}",
                 r.index + 1,
                 r.run_id,
                 particles,
                 steps,
+                if bound { " (K_d-limited dt)" } else { "" },
                 describe(&r.varied)
+            );
+        }
+        if diffusive > 0 {
+            println!(
+                "{diffusive} run(s) have their step bound by the derivative term's limit (the diffusive branch of the time step, docs/stability.md)"
             );
         }
         println!(
@@ -493,7 +511,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         Some(shard) => {
             let mut costs = Vec::with_capacity(runs.len());
             for r in &runs {
-                let (particles, steps) = estimate(r)?;
+                let (particles, steps, _) = estimate(r)?;
                 costs.push(particles as f64 * steps);
             }
             let mine: HashSet<usize> = assign_shards(&costs, shard.count)

@@ -20,6 +20,14 @@ macro_rules! pid_pressure {
             self.pid.uses_density_rate()
         }
 
+        fn derivative_gain(&self) -> f64 {
+            self.pid.derivative_gain()
+        }
+
+        fn proportional_pressure(&self, rho: f64) -> f64 {
+            self.pid.proportional_pressure(rho)
+        }
+
         #[inline(always)]
         fn pressure(&self, local: Local) -> f64 {
             self.pid.pressure(local)
@@ -66,6 +74,12 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     /// Whether the pressure depends on `drho/dt` (the derivative term of eq. 16).
     fn uses_density_rate(&self) -> bool;
 
+    /// The largest derivative gain `K_d` (m^2/s) the model applies anywhere: the time step's
+    /// diffusive branch bounds `dt` by it. Zero for models without a derivative term.
+    fn derivative_gain(&self) -> f64 {
+        0.0
+    }
+
     /// Whether the model reads the kernel completeness (the pair pass then sums it).
     fn uses_completeness(&self) -> bool {
         false
@@ -73,6 +87,10 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
 
     /// Pressure (Pa) of one particle.
     fn pressure(&self, local: Local) -> f64;
+
+    /// The proportional (barotropic) part of the pressure, Tait's eq. 9 of `rho` (Pa): what
+    /// Tait-law walls (`eos.walls = tait`) carry under any model.
+    fn proportional_pressure(&self, rho: f64) -> f64;
 
     /// Rate of change of the density-error integral, `dR/dt` (kg/m^3); eq. 20 for PID.
     fn integral_rate(&self, local: Local) -> f64;

@@ -56,6 +56,14 @@ impl EquationOfState for Pid {
         self.kd != 0.0
     }
 
+    fn derivative_gain(&self) -> f64 {
+        self.kd
+    }
+
+    fn proportional_pressure(&self, rho: f64) -> f64 {
+        self.tait.pressure_of(rho)
+    }
+
     /// Eq. 19.
     #[inline(always)]
     fn pressure(&self, local: Local) -> f64 {

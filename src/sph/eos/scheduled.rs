@@ -45,6 +45,15 @@ impl EquationOfState for Scheduled {
         self.pid.uses_density_rate()
     }
 
+    /// The weight is at most 1: the bulk's gain.
+    fn derivative_gain(&self) -> f64 {
+        self.pid.derivative_gain()
+    }
+
+    fn proportional_pressure(&self, rho: f64) -> f64 {
+        self.pid.proportional_pressure(rho)
+    }
+
     fn uses_completeness(&self) -> bool {
         self.exponent != 0.0
     }

@@ -65,6 +65,10 @@ impl EquationOfState for Tait {
         self.pressure_of(local.rho)
     }
 
+    fn proportional_pressure(&self, rho: f64) -> f64 {
+        self.pressure_of(rho)
+    }
+
     fn integral_rate(&self, _local: Local) -> f64 {
         0.0
     }

@@ -1,0 +1,267 @@
+//! The force evaluation's pair pass (paper eq. 7-8): each particle sums over its own
+//! neighbours (gather form), `LANES` neighbours at a time in SIMD, from packed records.
+
+use rayon::prelude::*;
+
+use super::kernel::WendlandC2;
+use super::lanes::{lane_sum, transpose4, Lanes, LANES};
+use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours};
+use super::particles::Particles;
+use super::viscosity::PairViscosity;
+
+/// What a pair loop reads of a neighbour, in one 64-byte cache line: position, velocity,
+/// `1 / rho` (for `V_j = m / rho_j`), `p / rho^2` and `rho`. No division is left in the loops
+/// for these, and a neighbour costs one cache line instead of one per field.
+#[derive(Debug, Clone, Copy, Default)]
+#[repr(C, align(64))]
+pub(super) struct Packed {
+    /// `[x, y, vx, vy]`.
+    pub(super) kin: [f64; 4],
+    /// `[1 / rho, p / rho^2, rho, 0]`.
+    pub(super) aux: [f64; 4],
+}
+
+/// A wall whose fluid neighbours' kernel sum `sum_j V_j W_ij` is at most this is dry (the sum
+/// less the padding lanes' exact `W(0) / rho_i` leaves round-off when nothing is in the support).
+const DRY_SUM: f64 = 1e-9;
+
+/// Particles per parallel work item of the pair loops.
+const CHUNK: usize = 256;
+
+/// Constants of one force evaluation.
+pub(super) struct PairContext<V> {
+    pub(super) kernel: WendlandC2,
+    pub(super) mass: f64,
+    pub(super) mx: MinImage,
+    pub(super) my: MinImage,
+    pub(super) gravity: [f64; 2],
+    pub(super) visc: V,
+}
+
+/// The SPH sums in gather form, each particle over its own neighbours, `LANES` neighbours at a
+/// time (deterministic whatever the thread count and SIMD width: each lane accumulates its own
+/// sum, and the lanes are added in a fixed order):
+/// - `DENSITY`: velocity divergence (eq. 7) `div_i = sum_j V_j (v_j - v_i) . grad_i W_ij` and
+///   density rate (eq. 8) `drho_i = -rho_i div_i`, for all particles;
+/// - `FORCE`: acceleration (eq. 8)
+///   `a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g` for fluid
+///   particles (walls stay at zero).
+///
+/// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
+/// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
+/// magnitude (0 without `FORCE`).
+pub(super) fn interact<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+>(
+    ctx: &PairContext<V>,
+    list: &NeighbourList,
+    p: &mut Particles,
+    packed: &[Packed],
+) -> f64 {
+    let Particles {
+        fluid,
+        ax,
+        ay,
+        drho,
+        div,
+        completeness,
+        ..
+    } = p;
+    let fluid = &*fluid;
+    let n = packed.len();
+    assert!(
+        fluid.len() == n && list.len() == n,
+        "particle arrays and neighbour list disagree in length"
+    );
+    let mass = ctx.mass;
+    let self_weight = ctx.kernel.value(0.0);
+    let max_a2 = div
+        .par_chunks_mut(CHUNK)
+        .zip(drho.par_chunks_mut(CHUNK))
+        .zip(ax.par_chunks_mut(CHUNK))
+        .zip(ay.par_chunks_mut(CHUNK))
+        .zip(completeness.par_chunks_mut(CHUNK))
+        .enumerate()
+        .map(
+            |(chunk, ((((div_c, drho_c), ax_c), ay_c), completeness_c))| {
+                let mut max_a2: f64 = 0.0;
+                let base = chunk * CHUNK;
+                for k in 0..div_c.len() {
+                    let i = base + k;
+                    let active = DENSITY || (FORCE && fluid[i]);
+                    if !active {
+                        ax_c[k] = 0.0;
+                        ay_c[k] = 0.0;
+                        continue;
+                    }
+                    let own = Own::new(&packed[i]);
+                    let neighbours = list.of(i);
+                    // A wall's acceleration stays zero: it needs the density sum, and the kernel
+                    // sum of its (fluid) neighbours to tell whether it is wet.
+                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
+                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
+                            ctx, &own, packed, i, neighbours,
+                        )
+                    } else {
+                        neighbour_sums::<V, true, false, true>(ctx, &own, packed, i, neighbours)
+                    };
+                    // The padding lanes added W(0) / rho_i each.
+                    let pads = (LANES - neighbours.len() % LANES) % LANES;
+                    if DENSITY {
+                        // (v_j - v_i) = -dv
+                        let d = -mass * lane_sum(sum_div);
+                        div_c[k] = d;
+                        drho_c[k] = -own.rho * d;
+                    }
+                    if DENSITY && SHEPARD && fluid[i] {
+                        // i itself counts once.
+                        completeness_c[k] =
+                            mass * (lane_sum(sum_w) + (1.0 - pads as f64) * self_weight / own.rho);
+                    }
+                    if DENSITY && !fluid[i] {
+                        // 1 for a wet wall, 0 for a dry one (no fluid inside its support).
+                        let fluid_sum =
+                            mass * (lane_sum(sum_w) - pads as f64 * self_weight / own.rho);
+                        completeness_c[k] = if fluid_sum > DRY_SUM { 1.0 } else { 0.0 };
+                    }
+                    if FORCE {
+                        if fluid[i] {
+                            let a = [
+                                mass * lane_sum(sum_ax) + ctx.gravity[0],
+                                mass * lane_sum(sum_ay) + ctx.gravity[1],
+                            ];
+                            ax_c[k] = a[0];
+                            ay_c[k] = a[1];
+                            max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);
+                        } else {
+                            ax_c[k] = 0.0;
+                            ay_c[k] = 0.0;
+                        }
+                    }
+                }
+                max_a2
+            },
+        )
+        .reduce(|| 0.0, f64::max);
+    max_a2.sqrt()
+}
+
+/// The state of particle i, broadcast to all lanes.
+struct Own {
+    rho: f64,
+    x: Lanes,
+    y: Lanes,
+    vx: Lanes,
+    vy: Lanes,
+    rho4: Lanes,
+    p_term: Lanes,
+}
+
+impl Own {
+    #[inline(always)]
+    fn new(me: &Packed) -> Self {
+        let [x, y, vx, vy] = me.kin.map(Lanes::splat);
+        Self {
+            rho: me.aux[2],
+            x,
+            y,
+            vx,
+            vy,
+            rho4: Lanes::splat(me.aux[2]),
+            p_term: Lanes::splat(me.aux[1]),
+        }
+    }
+}
+
+/// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
+/// (`own`) over its `neighbours`, in either storage of the list.
+#[inline(always)]
+fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    i: usize,
+    neighbours: Neighbours,
+) -> [Lanes; 4] {
+    match neighbours {
+        Neighbours::Narrow { base, offsets } => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, base, offsets)
+        }
+        Neighbours::Wide(indices) => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, 0, indices)
+        }
+    }
+}
+
+/// [`neighbour_sums`] over the neighbours `base + neighbours[k]`, `LANES` at a time.
+#[inline(always)]
+fn sums_over<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    N: NeighbourIndex,
+>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    i: usize,
+    base: u32,
+    neighbours: &[N],
+) -> [Lanes; 4] {
+    let base = base as usize;
+    let mut sums = [Lanes::ZERO; 4];
+    for group in neighbours.chunks(LANES) {
+        // Lanes past the end of the list point at the particle itself, whose contribution is
+        // exactly zero.
+        let mut js = [i; LANES];
+        for (slot, &j) in js.iter_mut().zip(group) {
+            *slot = base + j.get();
+        }
+        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, own, packed, js, &mut sums);
+    }
+    sums
+}
+
+/// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
+/// `sums = [divergence, ax, ay, kernel sum]` (before the factor `m`).
+#[inline(always)]
+fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    js: [usize; LANES],
+    sums: &mut [Lanes; 4],
+) {
+    debug_assert!(js.iter().all(|&j| j < packed.len()));
+    // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
+    // count, the length of `packed` (`interact` checks that the list and the packed copy
+    // describe the same store).
+    let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
+    let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
+    let [inv_rho_j, p_term_j, rho_j, _] =
+        transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
+    let dx = ctx.mx.wrap_lanes(own.x - xj);
+    let dy = ctx.my.wrap_lanes(own.y - yj);
+    let dvx = own.vx - vxj;
+    let dvy = own.vy - vyj;
+    let r2 = dx * dx + dy * dy;
+    let r = r2.sqrt();
+    // Zero beyond the support: listed pairs just outside add nothing.
+    let f = ctx.kernel.grad_factor_or_zero(r);
+    if DENSITY {
+        sums[0] += (dvx * dx + dvy * dy) * f * inv_rho_j;
+    }
+    if DENSITY && SHEPARD {
+        sums[3] += ctx.kernel.value_or_zero(r) * inv_rho_j;
+    }
+    if FORCE {
+        let pij = own.p_term + p_term_j;
+        let [vax, vay] = ctx.visc.accel([dvx, dvy], [dx, dy], r2, f, own.rho4, rho_j);
+        sums[1] += vax - pij * f * dx;
+        sums[2] += vay - pij * f * dy;
+    }
+}
