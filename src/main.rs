@@ -216,6 +216,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             no_plots,
             shard,
         } => {
+            check_threads(threads)?;
             let shard = match shard {
                 Some(text) => Some(Shard::parse(&text)?),
                 None => Shard::from_slurm_env()?,
@@ -249,10 +250,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     }
 }
 
-fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
-    if threads == Some(0) {
-        return Err(input_error!("--threads must be at least 1").into());
+/// The most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
+/// The largest `pidsph stability --points` (the map has points^2 rows).
+const MAX_MAP_POINTS: usize = 2000;
+
+/// Checks `--threads`: at least 1, at most [`MAX_THREADS`].
+fn check_threads(threads: Option<usize>) -> anyhow::Result<()> {
+    match threads {
+        Some(0) => Err(input_error!("--threads must be at least 1").into()),
+        Some(n) if n > MAX_THREADS => {
+            Err(input_error!("--threads {n} is more than the limit of {MAX_THREADS}").into())
+        }
+        _ => Ok(()),
     }
+}
+
+fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
+    check_threads(threads)?;
     let mut builder = rayon::ThreadPoolBuilder::new();
     if let Some(n) = threads {
         builder = builder.num_threads(n);
@@ -394,8 +410,11 @@ fn stability(
     use pidsph::stability::{map, map_columns, predict};
     let ki = parse_range("ki", ki)?;
     let kd = parse_range("kd", kd)?;
-    if points == 0 {
-        return Err(input_error!("--points must be at least 1").into());
+    if points == 0 || points > MAX_MAP_POINTS {
+        return Err(input_error!(
+            "--points {points} must be from 1 to {MAX_MAP_POINTS} (the map has points^2 rows)"
+        )
+        .into());
     }
     if target.ends_with(".toml") {
         if eos.is_some() || !settings.is_empty() {
@@ -499,6 +518,9 @@ fn bench(
 ) -> anyhow::Result<()> {
     if repeat == 0 {
         return Err(input_error!("--repeat must be at least 1").into());
+    }
+    if steps == 0 {
+        return Err(input_error!("--steps must be at least 1 (the timed steps)").into());
     }
     const BENCH_CASES: [&str; 2] = ["dambreak", "hydrostatic"];
     if let Some(c) = only_case {
@@ -875,12 +897,13 @@ fn run_study(
             .count()
     };
     println!(
-        "{} runs ({} resumed): {} ok, {} noisy, {} unstable, {} failed; table {}",
+        "{} runs ({} resumed): {} ok, {} noisy, {} unstable, {} timeout, {} failed; table {}",
         outcome.rows.len(),
         outcome.resumed,
         count("ok"),
         count("noisy"),
         count("unstable"),
+        count("timeout"),
         count("failed"),
         outcome.table.display()
     );

@@ -132,7 +132,17 @@ pub fn run_with_report(
     next_row += 1;
     let mut last_progress = Instant::now();
 
+    let max_wall = config.numerics.max_wall_s;
     while sim.time < end && (max_steps == 0 || sim.steps < max_steps) {
+        if max_wall > 0.0 && started.elapsed().as_secs_f64() > max_wall {
+            scores.status = Status::Timeout;
+            scores.status_reason = format!(
+                "wall-clock limit numerics.max_wall_s = {max_wall} s reached at t = {:.4} s of {end} s",
+                sim.time
+            );
+            scores.status_time = Some(sim.time);
+            break;
+        }
         let stats = sim.step();
         if let Some(reason) = instability(config, &sim, &stats) {
             scores.status = Status::Unstable;

@@ -14,6 +14,8 @@ pub enum Status {
     /// Ran to the end, but its velocity field is dominated by sustained grid-scale noise over
     /// the scoring window ([`noise_verdict`]): a result a reviewer would not accept.
     Noisy,
+    /// Stopped at its wall-clock limit (`numerics.max_wall_s`) before its end time.
+    Timeout,
     /// The run itself failed (a panic or an error), recorded with its message.
     Failed,
 }
@@ -24,6 +26,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Unstable => "unstable",
             Status::Noisy => "noisy",
+            Status::Timeout => "timeout",
             Status::Failed => "failed",
         }
     }

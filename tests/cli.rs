@@ -23,6 +23,34 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             &["nosection", "eos"],
         ),
         (&["hydrostatic", "--set", "case.dp=0"], &["case.dp", "> 0"]),
+        (
+            &["hydrostatic", "--set", "case.dp=1e-9"],
+            &["numerics.max_particles", "2.000e17"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.width=1e9"],
+            &["numerics.max_particles", "case.width = 1000000000"],
+        ),
+        (
+            &["dambreak", "--set", "case.tank_height=1e5"],
+            &["numerics.max_particles", "case.tank_height = 100000"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.dp=1e300"],
+            &["case.dp", "1e300"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.min_dt_fraction=0"],
+            &["numerics.min_dt_fraction", "(0, 1)"],
+        ),
+        (
+            &["hydrostatic", "--set", "numerics.max_wall_s=-1"],
+            &["numerics.max_wall_s", ">= 0"],
+        ),
+        (
+            &["hydrostatic", "--threads", "100000"],
+            &["--threads", "1024"],
+        ),
         (&["hydrostatic", "--set", "case.dp=-0.01"], &["case.dp"]),
         (
             &["hydrostatic", "--set", "case.dp=abc"],
@@ -130,6 +158,21 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             &["--case", "nocase", "dambreak", "hydrostatic"][..],
         ),
         (&["bench", "--repeat", "0"][..], &["--repeat"][..]),
+        (&["bench", "--steps", "0"][..], &["--steps"][..]),
+        (
+            &["stability", "hydrostatic", "--points", "100000"][..],
+            &["--points", "2000"][..],
+        ),
+        (
+            &[
+                "run",
+                "studies/quick.toml",
+                "--threads",
+                "100000",
+                "--dry-run",
+            ][..],
+            &["--threads", "1024"][..],
+        ),
     ] {
         let (code, _, stderr) = pidsph(args);
         assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
@@ -216,4 +259,25 @@ fn list_shows_every_parameter_with_default_and_unit() {
         assert!(stdout.contains(needle), "list lacks {needle}");
     }
     assert_eq!(pidsph(&["list", "nocase"]).0, 2);
+}
+
+/// A job script never carries what a shell or sbatch would read as another line: an `--out` with
+/// a newline is refused (exit 2) and no script is written.
+#[test]
+fn slurm_scripts_refuse_paths_that_would_inject_a_command() {
+    let root = scratch("slurm-inject");
+    std::fs::create_dir_all(&root).unwrap();
+    let out = root.join("a\ntouch injected\n");
+    let (code, _, stderr) = pidsph(&[
+        "slurm",
+        "studies/quick.toml",
+        "--shards",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("control character"), "{stderr}");
+    assert!(!out.exists());
+    assert_eq!(std::fs::read_dir(&root).unwrap().count(), 0);
 }

@@ -172,19 +172,30 @@ fn wave_peaks(
     lagged_density_rate: bool,
     periods: usize,
 ) -> Vec<f64> {
+    wave_peaks_with(
+        integrator,
+        eos,
+        Viscosity::None,
+        lagged_density_rate,
+        periods,
+    )
+}
+
+/// [`wave_peaks`] with a viscosity model.
+fn wave_peaks_with(
+    integrator: Integrator,
+    eos: Box<dyn EquationOfState>,
+    viscosity: Viscosity,
+    lagged_density_rate: bool,
+    periods: usize,
+) -> Vec<f64> {
     let (nx, ny, dp, c) = (40, 10, 0.01, 10.0);
     let length = nx as f64 * dp;
     let k = 2.0 * std::f64::consts::PI / length;
     let amplitude = 1e-3 * c;
-    let mut sim = periodic_box(
-        (nx, ny),
-        dp,
-        c,
-        integrator,
-        eos,
-        Viscosity::None,
-        |x, _, _| [amplitude * (k * x).sin(), 0.0],
-    );
+    let mut sim = periodic_box((nx, ny), dp, c, integrator, eos, viscosity, |x, _, _| {
+        [amplitude * (k * x).sin(), 0.0]
+    });
     sim.params.lagged_density_rate = lagged_density_rate;
     // The SPH sound speed on this lattice is within a few percent of c; a peak per period of
     // `length / c` still samples each cycle of the kinetic energy (which has half that period).
@@ -376,6 +387,15 @@ fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
     }
 }
 
+/// Prints a measured rate beside its theory and asserts they agree within `tolerance`.
+fn assert_rate(what: &str, measured: f64, theory: f64, tolerance: f64) {
+    eprintln!("{what}: measured {measured:.4} 1/s, theory {theory:.4}");
+    assert!(
+        (measured / theory - 1.0).abs() < tolerance,
+        "{what}: measured {measured} against theory {theory}"
+    );
+}
+
 /// The real root of `s^3 + a2 s^2 + a1 s + a0` below zero (`a0 > 0`), by bisection.
 fn negative_real_root(a2: f64, a1: f64, a0: f64, scale: f64) -> f64 {
     let f = |s: f64| ((s + a2) * s + a1) * s + a0;
@@ -437,14 +457,9 @@ fn integral_settles_at_the_linear_theorys_slow_root() {
     let measured = (amplitude(&sim) / a0).ln() / (sim.time - s0);
     let k2 = k * k;
     let theory = negative_real_root(kd * k2, c * c * k2, ki * k2, 100.0 * ki / (c * c));
-    eprintln!(
-        "slow root: measured {measured:.4} 1/s, theory {theory:.4}, -K_i/c^2 {:.4}",
-        -ki / (c * c)
-    );
-    assert!(
-        (measured / theory - 1.0).abs() < 0.05,
-        "{measured} vs {theory}"
-    );
+    assert_rate("slow root", measured, theory, 0.05);
+    // The slow root is close to -K_i / c^2.
+    assert!((theory * c * c / -ki - 1.0).abs() < 0.01);
 }
 
 /// Past the Routh-Hurwitz limit (`K_i > K_d c^2 k^2`, the H/h ~ 50 limit of the column) the
@@ -467,11 +482,7 @@ fn acoustic_mode_grows_past_the_routh_hurwitz_limit_at_the_predicted_rate() {
     let period = 40.0 * dp / c;
     // Kinetic energy grows as exp(2 sigma t); fit over periods 5 to 20.
     let measured = (peaks[periods - 1] / peaks[4]).ln() / (2.0 * (periods - 5) as f64 * period);
-    eprintln!("growth past the limit: measured {measured:.3} 1/s, theory {growth:.3}");
-    assert!(
-        (measured / growth - 1.0).abs() < 0.1,
-        "{measured} vs {growth}"
-    );
+    assert_rate("growth past the limit", measured, growth, 0.1);
 }
 
 /// Laminar viscosity (Morris et al. 1997) against an analytical flow: a shear wave
@@ -500,11 +511,7 @@ fn laminar_viscosity_decays_a_shear_wave_at_the_analytical_rate() {
     }
     let measured = -(e1 / e0).ln() / (2.0 * (sim.time - t0));
     let theory = nu * k * k;
-    eprintln!("shear wave: measured {measured:.4} 1/s, theory {theory:.4}");
-    assert!(
-        (measured / theory - 1.0).abs() < 0.05,
-        "{measured} vs {theory}"
-    );
+    assert_rate("shear wave", measured, theory, 0.05);
 }
 
 /// PID at the paper's gains (eq. 18: `K_i = 1e-3 c^3 / h`, `K_d = c h`), both density rates: an
@@ -526,10 +533,35 @@ fn pid_at_the_papers_gains_damps_an_acoustic_mode_at_the_cubics_rate() {
         let peaks = wave_peaks(Integrator::Symplectic, eos, lagged, 6);
         assert_eq!(peaks.len(), 6, "lagged={lagged}: blew up");
         let measured = (peaks[5] / peaks[1]).ln() / (2.0 * 4.0 * period);
-        eprintln!("paper gains, lagged={lagged}: decay {measured:.3} 1/s, theory {theory:.3}");
-        assert!(
-            (measured / theory - 1.0).abs() < 0.1,
-            "{measured} vs {theory}"
+        assert_rate(
+            &format!("paper gains, lagged={lagged}"),
+            measured,
+            theory,
+            0.1,
         );
     }
+}
+
+/// Monaghan's artificial viscosity against its continuum limit: linearised, the pair term is
+/// `alpha c h / 8 (lap v + 2 grad div v)` in 2D (the kernel's second moment), which damps a
+/// longitudinal wave at `3 alpha c h k^2 / 16`; acting on approaching pairs only, it works during
+/// the compression half of each cycle, so the amplitude decays at half that, `3 alpha c h k^2 / 32`
+/// (kinetic-energy peaks at twice it). Measured on a standing wave, within 10%.
+#[test]
+fn artificial_viscosity_damps_an_acoustic_mode_at_its_continuum_rate() {
+    let (dp, c, alpha) = (0.01, 10.0, 0.5);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
+    let theory = 3.0 * alpha * c * h * k * k / 32.0;
+    let periods = 10;
+    let peaks = wave_peaks_with(
+        Integrator::Symplectic,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::Artificial(Artificial::new(alpha, c, h)),
+        false,
+        periods,
+    );
+    let period = 40.0 * dp / c;
+    let measured = -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
+    assert_rate("artificial viscosity", measured, theory, 0.1);
 }

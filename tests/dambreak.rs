@@ -66,15 +66,11 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         let pressure = column(&fields, "pressure");
         // Mass: every fluid particle is in the snapshot unless it left over a wall.
         let fluid_now = fluid.iter().filter(|&&f| f == 1.0).count();
-        let fluid_start = Config::resolve("dambreak", &coarse(eos, 0.0001))
-            .map(|c| {
-                pidsph::cases::build(&c)
-                    .unwrap()
-                    .sim
-                    .particles()
-                    .fluid_count()
-            })
-            .unwrap();
+        let fluid_start = pidsph::cases::build(&config)
+            .unwrap()
+            .sim
+            .particles()
+            .fluid_count();
         assert_eq!(fluid_now + scores.particles_left, fluid_start, "{eos}");
         // Walls: no wall without fluid inside its kernel support carries pressure (brute force).
         let h = 0.02 * std::f64::consts::SQRT_2;

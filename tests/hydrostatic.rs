@@ -166,3 +166,45 @@ fn probe_reads_the_hydrostatic_pressure_and_pid_settles_under_the_papers_scheme(
         "paper-verlet PID offset {offset:e}"
     );
 }
+
+/// Every run ends: a wall-clock limit (`numerics.max_wall_s`) stops a run as `timeout` with a
+/// reason, its scores up to there; and the particle-count estimate the size check uses is the
+/// count the cases build (brute force on several geometries).
+#[test]
+fn a_run_past_its_wall_clock_limit_ends_as_timeout_and_sizes_are_estimated_exactly() {
+    let timed = hydrostatic(&[
+        Setting::new("eos.model", "pid"),
+        Setting::new("numerics.end_time", 1000.0),
+        Setting::new("numerics.max_wall_s", 0.5),
+    ]);
+    assert_eq!(timed.status, Status::Timeout, "{}", timed.status_reason);
+    assert!(timed.status_reason.contains("numerics.max_wall_s"));
+    assert!(timed.sim_time > 0.0 && timed.sim_time < 1000.0);
+    assert!(timed.wall_s < 5.0, "{}", timed.wall_s);
+    for (case, settings) in [
+        ("hydrostatic", vec![]),
+        (
+            "hydrostatic",
+            vec![
+                Setting::new("case.dp", 0.013),
+                Setting::new("case.width", 0.37),
+            ],
+        ),
+        ("dambreak", vec![Setting::new("case.dp", 0.02)]),
+        (
+            "dambreak",
+            vec![
+                Setting::new("case.dp", 0.033),
+                Setting::new("case.wall_layers", 2),
+            ],
+        ),
+    ] {
+        let config = Config::resolve(case, &settings).unwrap();
+        let built = pidsph::cases::build(&config).unwrap().sim.particles().len();
+        assert_eq!(
+            config.case.estimated_particles(),
+            built as f64,
+            "{case} {settings:?}"
+        );
+    }
+}

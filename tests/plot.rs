@@ -215,3 +215,55 @@ fn plotting_a_folder_without_results_is_bad_input() {
     let (code, _, err) = pidsph(&["plot", dir.join("missing").to_str().unwrap()]);
     assert_eq!(code, 2, "{err}");
 }
+
+/// Names read from a folder never steer where figures go or what is read: a time-series column
+/// named `x/../../../../escaped` gives a figure inside `figures/`, nothing above it, and a
+/// `runs.csv` whose run id climbs out of the folder is refused (exit 2, the row named).
+#[test]
+fn names_from_data_cannot_write_or_read_outside_the_folder() {
+    let root = fresh("plot-escape");
+    let run = root.join("a").join("b").join("run");
+    let (code, _, err) = pidsph(&[
+        "simulate",
+        "hydrostatic",
+        "--set",
+        "numerics.end_time=0.05",
+        "--out",
+        run.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let series = run.join("timeseries.csv");
+    let text = std::fs::read_to_string(&series).unwrap();
+    std::fs::write(
+        &series,
+        text.replacen("mean_density", "x/../../../../escaped", 1),
+    )
+    .unwrap();
+    let (code, _, err) = pidsph(&["plot", run.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let escaped = |dir: &Path| {
+        std::fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .any(|e| e.file_name().to_string_lossy().contains("escaped"))
+    };
+    assert!(escaped(&run.join("figures")), "{:?}", figures(&run));
+    for dir in [&root, &root.join("a"), &root.join("a").join("b"), &run] {
+        assert!(!escaped(dir), "a figure escaped into {}", dir.display());
+    }
+
+    let study = root.join("study");
+    std::fs::create_dir_all(&study).unwrap();
+    std::fs::write(
+        study.join("runs.csv"),
+        "run_id,eos.ki_factor,status\n0123456789abcdef,1,ok\n../../../etc,2,ok\n",
+    )
+    .unwrap();
+    let (code, _, err) = pidsph(&["plot", study.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("row 3") && err.contains("not a run id"),
+        "{err}"
+    );
+}

@@ -349,3 +349,59 @@ values = [1.0, 3000.0]
     let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(table.matches(",failed,").count(), 2, "{table}");
 }
+
+/// Sizes that would exhaust the machine are refused before anything is allocated (exit 2, the
+/// parameter, the estimate and the limit named), in a bounded time; a study that raises its
+/// `max_runs` may ask for more; scoring values must be finite.
+#[test]
+fn studies_too_large_or_with_non_finite_scoring_are_refused_before_anything_runs() {
+    let dir = scratch("study-limits");
+    let head = "name = \"bad\"\ndescription = \"d\"\ncase = \"hydrostatic\"\n";
+    let axis = "[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n";
+    let big_axis = |path: &str, count: &str| {
+        format!("[[axes]]\npath = \"{path}\"\nlog = {{ min = 0.1, max = 10.0, count = {count} }}\n")
+    };
+    let swarm = "[optimise]\nsolver = \"particle-swarm\"\nmax_evaluations = 10\nseed = 1\nparticles = 1000000000000\nparameters = [{ path = \"eos.ki_factor\", min = 0.1, max = 10.0 }]\n";
+    let cases: Vec<(String, Vec<&str>)> = vec![
+        (format!("{head}{}", big_axis("eos.ki_factor", "100000000")), vec!["1.000e8", "max_runs", "100000"]),
+        (format!("{head}{}", big_axis("eos.ki_factor", "1000000000000")), vec!["1.000e12", "max_runs"]),
+        (
+            format!("{head}{}{}{}", big_axis("eos.ki_factor", "10000"), big_axis("eos.kd_factor", "10000"), big_axis("eos.gamma", "10000")),
+            vec!["1.000e12", "max_runs"],
+        ),
+        (format!("{head}[sample]\nmethod = \"random\"\ncount = 100000000\nseed = 1\nranges = [{{ path = \"eos.ki_factor\", min = 1.0, max = 2.0 }}]\n"), vec!["1.000e8", "max_runs"]),
+        (format!("{head}{swarm}"), vec!["1.000e12", "swarm", "max_runs"]),
+        (format!("{head}[base]\n\"case.dp\" = 1e-9\n{axis}"), vec!["2.000e17", "numerics.max_particles", "case.dp"]),
+        (format!("{head}[base]\n\"case.dp\" = 1e-5\n{axis}"), vec!["numerics.max_particles"]),
+        (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nunstable = {{ rank = \"penalty\", value = nan }}\n"), vec!["penalty", "finite"]),
+        (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nunstable = {{ rank = \"penalty\", value = -inf }}\n"), vec!["penalty", "finite"]),
+        (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = inf }}\n"), vec!["density_error_mean", "finite"]),
+    ];
+    let start = std::time::Instant::now();
+    common::assert_studies_refused(&dir, &cases);
+    assert!(
+        start.elapsed().as_secs() < 30,
+        "refusing took {:?}",
+        start.elapsed()
+    );
+    // The same under --dry-run.
+    let path = dir.join("tiny-dp.toml");
+    std::fs::write(&path, format!("{head}[base]\n\"case.dp\" = 1e-9\n{axis}")).unwrap();
+    let (code, _, stderr) = pidsph(&["run", path.to_str().unwrap(), "--dry-run"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("numerics.max_particles"), "{stderr}");
+    // A study's own `max_runs` is the limit: 3 runs are refused under 2 and listed under 3.
+    let path = dir.join("limit.toml");
+    for (limit, expected) in [(2, 2), (3, 0)] {
+        std::fs::write(
+            &path,
+            format!(
+                "max_runs = {limit}\n{head}{}",
+                big_axis("eos.ki_factor", "3")
+            ),
+        )
+        .unwrap();
+        let (code, _, stderr) = pidsph(&["run", path.to_str().unwrap(), "--dry-run", "-q"]);
+        assert_eq!(code, expected, "max_runs = {limit}: {stderr}");
+    }
+}

@@ -135,7 +135,17 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "numerics.min_dt_fraction",
         "-",
-        "the run is unstable once dt falls below this fraction of CFL h/c",
+        "the run is unstable once dt falls below this fraction of CFL h/c, in (0, 1)",
+    ),
+    doc(
+        "numerics.max_wall_s",
+        "s",
+        "a run ends as timeout after this much wall-clock time (0: no limit); a timed-out run is no longer a pure function of its configuration",
+    ),
+    doc(
+        "numerics.max_particles",
+        "-",
+        "the most particles a case may build, checked from its geometry before anything is allocated (about 300 bytes each)",
     ),
     doc(
         "scoring.window_fraction",

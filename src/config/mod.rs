@@ -55,6 +55,26 @@ impl CaseConfig {
             CaseConfig::Dambreak(c) => c.dp,
         }
     }
+
+    /// The number of particles (fluid and wall) the case's builder makes, from its geometry
+    /// alone, in floating point (so an absurd size cannot overflow): the lattice counts of
+    /// `cases::hydrostatic::build` and `cases::dambreak::build`.
+    pub fn estimated_particles(&self) -> f64 {
+        let cells = |length: f64, dp: f64| (length / dp).round().max(1.0);
+        match self {
+            CaseConfig::Hydrostatic(c) => {
+                let nx = cells(c.width, c.dp);
+                nx * cells(c.height, c.dp) + c.wall_layers as f64 * nx
+            }
+            CaseConfig::Dambreak(c) => {
+                let layers = c.wall_layers as f64;
+                let fluid = cells(c.column_width, c.dp) * cells(c.column_height, c.dp);
+                let bottom = layers * ((c.tank_length / c.dp).round() + 2.0 * layers);
+                let sides = 2.0 * layers * (c.tank_height / c.dp).round();
+                fluid + bottom + sides
+            }
+        }
+    }
 }
 
 /// 2D dam break (paper section 4.2, Fig. 4-8), after DualSPHysics' `CaseDambreakVal2D`: a water
@@ -321,6 +341,10 @@ pub struct NumericsConfig {
     pub max_density_error: f64,
     /// A run is unstable once dt falls below this fraction of `CFL h / c`.
     pub min_dt_fraction: f64,
+    /// A run ends as `timeout` after this many seconds of wall-clock time (0: no limit).
+    pub max_wall_s: f64,
+    /// The most particles a case may build (refused before anything is allocated).
+    pub max_particles: u64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -364,6 +388,14 @@ pub struct OutputConfig {
     pub interval: f64,
     /// Interval between VTK particle snapshots (s); 0 switches them off.
     pub vtk_interval: f64,
+}
+
+/// Whether `text` has the form of a run id ([`Config::run_id`]: 16 lower-case hex digits).
+pub fn is_run_id(text: &str) -> bool {
+    text.len() == 16
+        && text
+            .bytes()
+            .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
 }
 
 /// FNV-1a hash of a text as 16 hex digits: stable across runs, platforms and versions.
@@ -410,6 +442,8 @@ impl Config {
             max_steps: 0,
             max_density_error: 0.3,
             min_dt_fraction: 1e-3,
+            max_wall_s: 0.0,
+            max_particles: 4_000_000,
         };
         let eos = EosConfig {
             model: EosModel::Pid,

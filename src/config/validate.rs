@@ -10,8 +10,19 @@ fn check(path: &str, value: f64, ok: bool, valid: &str) -> Result<()> {
         Ok(())
     } else {
         Err(input_error!(
-            "parameter `{path}` = {value} is invalid: must be {valid}"
+            "parameter `{path}` = {} is invalid: must be {valid}",
+            short(value)
         ))
+    }
+}
+
+/// A number as written, or in scientific notation when that is long (1e300 has 301 digits).
+fn short(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() > 12 {
+        format!("{v:e}")
+    } else {
+        plain
     }
 }
 
@@ -79,6 +90,7 @@ impl Config {
             "in [0, 1] (0 switches the diffusive branch off)",
         )?;
         positive("numerics.end_time", n.end_time)?;
+        non_negative("numerics.max_wall_s", n.max_wall_s)?;
         positive("numerics.coefh", n.coefh)?;
         check(
             "numerics.neighbour_skin",
@@ -99,8 +111,8 @@ impl Config {
         check(
             "numerics.min_dt_fraction",
             n.min_dt_fraction,
-            n.min_dt_fraction >= 0.0 && n.min_dt_fraction < 1.0,
-            "in [0, 1)",
+            n.min_dt_fraction > 0.0 && n.min_dt_fraction < 1.0,
+            "in (0, 1): a collapsing step must end the run",
         )?;
         let w = self.scoring.window_fraction;
         check(
@@ -118,6 +130,12 @@ impl Config {
                 positive("case.dp", c.dp)?;
                 positive("case.height", c.height)?;
                 positive("case.width", c.width)?;
+                check(
+                    "case.dp",
+                    c.dp,
+                    c.dp <= 0.5 * c.height,
+                    &format!("at most case.height / 2 = {} m", 0.5 * c.height),
+                )?;
                 positive("case.c_factor", c.c_factor)?;
                 non_negative("case.sound_speed", c.sound_speed)?;
                 positive("case.gravity", c.gravity)?;
@@ -147,6 +165,16 @@ impl Config {
                 positive("case.tank_height", c.tank_height)?;
                 positive("case.column_width", c.column_width)?;
                 positive("case.column_height", c.column_height)?;
+                let smallest = c.column_width.min(c.column_height);
+                check(
+                    "case.dp",
+                    c.dp,
+                    c.dp <= 0.5 * smallest,
+                    &format!(
+                        "at most half the column's smaller side, {} m",
+                        0.5 * smallest
+                    ),
+                )?;
                 positive("case.c_factor", c.c_factor)?;
                 non_negative("case.sound_speed", c.sound_speed)?;
                 positive("case.gravity", c.gravity)?;
@@ -190,6 +218,30 @@ impl Config {
                     check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
                 }
             }
+        }
+        let particles = self.case.estimated_particles();
+        if particles > n.max_particles as f64 {
+            let sizes: Vec<(&str, f64)> = match &self.case {
+                CaseConfig::Hydrostatic(c) => {
+                    vec![("dp", c.dp), ("width", c.width), ("height", c.height)]
+                }
+                CaseConfig::Dambreak(c) => vec![
+                    ("dp", c.dp),
+                    ("column_width", c.column_width),
+                    ("column_height", c.column_height),
+                    ("tank_length", c.tank_length),
+                    ("tank_height", c.tank_height),
+                ],
+            };
+            let sizes: Vec<String> = sizes
+                .iter()
+                .map(|(k, v)| format!("case.{k} = {}", short(*v)))
+                .collect();
+            return Err(input_error!(
+                "the case's geometry ({}) asks for about {particles:.3e} particles, above numerics.max_particles = {} (about 300 bytes of memory each); raise numerics.max_particles to run it",
+                sizes.join(", "),
+                n.max_particles
+            ));
         }
         Ok(())
     }

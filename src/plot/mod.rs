@@ -61,10 +61,14 @@ fn register_font() {
     });
 }
 
-/// Writes `figure` as `<dir>/<name>.png` and `.svg`; returns the PNG's path.
+/// Writes `figure` as `<dir>/<name>.png` and `.svg`; returns the PNG's path. Names come from
+/// the data (column names, run ids, probe names), so they are made file names first: anything but
+/// letters, digits, `.`, `_`, `=` and `-` becomes `_`, and no name starts with a dot, so every
+/// figure lands in `dir`.
 pub fn save(figure: &Figure, dir: &Path, name: &str) -> Result<PathBuf> {
     register_font();
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let name = file_name(name);
     let png = dir.join(format!("{name}.png"));
     let svg = dir.join(format!("{name}.svg"));
     let failed = |path: &Path, e: String| input_error!("{}: cannot draw: {e}", path.display());
@@ -77,6 +81,26 @@ pub fn save(figure: &Figure, dir: &Path, name: &str) -> Result<PathBuf> {
         figure.draw(&root).map_err(|e| failed(&svg, e))?;
     }
     Ok(png)
+}
+
+/// `name` as a file name of its own (see [`save`]).
+pub fn file_name(name: &str) -> String {
+    let safe: String = name
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '=' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let safe = safe.trim_start_matches('.');
+    if safe.is_empty() {
+        "_".to_string()
+    } else {
+        safe.to_string()
+    }
 }
 
 /// A CSV table read whole: header and text cells.

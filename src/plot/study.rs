@@ -10,6 +10,7 @@ use super::run::{
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
 use crate::error::Result;
+use crate::input_error;
 use crate::plot::charts::format_tick;
 
 /// Score columns drawn as heatmaps (log colour scale unless noted).
@@ -31,9 +32,23 @@ struct Run {
     cells: BTreeMap<String, String>,
 }
 
+/// The rows of a study's `runs.csv`. A run id must be one of ours (16 hex digits: it names a
+/// folder under `runs/`), so no row read from a folder can make the figures read outside it.
 fn read_runs(folder: &Path) -> Result<Vec<Run>> {
-    let table = Csv::read(&folder.join("runs.csv"))?;
+    let path = folder.join("runs.csv");
+    let table = Csv::read(&path)?;
     let status_at = table.index("status").unwrap_or(table.header.len());
+    for (k, row) in table.rows.iter().enumerate() {
+        let id = row.first().map(String::as_str).unwrap_or_default();
+        if !crate::config::is_run_id(id) {
+            return Err(input_error!(
+                "{}: row {}: `{}` is not a run id (16 hex digits)",
+                path.display(),
+                k + 2,
+                id.escape_debug()
+            ));
+        }
+    }
     Ok(table
         .rows
         .iter()

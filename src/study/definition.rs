@@ -62,7 +62,14 @@ pub struct StudyFile {
     /// An optimisation instead of axes and samples.
     #[serde(default)]
     pub optimise: Option<Spanned<Optimise>>,
+    /// The most runs (or optimisation evaluations and swarm particles) the study may ask for;
+    /// [`DEFAULT_MAX_RUNS`] unless given. Checked before anything is expanded or allocated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_runs: Option<usize>,
 }
+
+/// The most runs a study may ask for unless it sets `max_runs`.
+pub const DEFAULT_MAX_RUNS: usize = 100_000;
 
 /// An optimisation: argmin chooses the parameters, within bounds, to minimise the study's
 /// scoring (summed over `cases` with their weights).
@@ -327,6 +334,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             ));
         }
     }
+    check_run_count(path, &file)?;
     if let Some(sample) = &file.sample {
         let s = sample.get_ref();
         let here = at(sample.span().start);
@@ -371,6 +379,20 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                     "{here}: scoring `weights` is empty; weight one or more of: {}",
                     RANKABLE.join(", ")
                 ));
+            }
+            if let UnstableRank::Penalty(p) = spec.unstable {
+                if !p.is_finite() {
+                    return Err(input_error!(
+                        "{here}: scoring `unstable` penalty = {p} must be a finite number"
+                    ));
+                }
+            }
+            for (column, value) in spec.weights.iter().chain(&spec.constraints) {
+                if !value.is_finite() {
+                    return Err(input_error!(
+                        "{here}: scoring weight or constraint of `{column}` = {value} must be a finite number"
+                    ));
+                }
             }
             for (column, limit) in &spec.constraints {
                 if !RANKABLE.contains(&column.as_str()) {
@@ -417,6 +439,37 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
         file,
         scoring,
     })
+}
+
+/// Refuses a study that asks for more runs than its `max_runs`: the grid's product (each zip group
+/// one dimension) times the sample count, or an optimisation's evaluations and swarm size,
+/// estimated in floating point before anything is expanded.
+fn check_run_count(path: &Path, file: &StudyFile) -> Result<()> {
+    let limit = file.max_runs.unwrap_or(DEFAULT_MAX_RUNS);
+    let mut groups = std::collections::BTreeSet::new();
+    let mut runs = 1.0f64;
+    for axis in &file.axes {
+        let a = axis.get_ref();
+        if a.zip.as_ref().is_none_or(|g| groups.insert(g.clone())) {
+            runs *= axis_len(a) as f64;
+        }
+    }
+    if let Some(s) = &file.sample {
+        runs *= s.get_ref().count.max(1) as f64;
+    }
+    let mut what = "runs";
+    if let Some(o) = &file.optimise {
+        let o = o.get_ref();
+        runs = o.max_evaluations.max(o.particles.unwrap_or(0)) as f64;
+        what = "optimisation evaluations (or swarm particles)";
+    }
+    if runs > limit as f64 {
+        return Err(input_error!(
+            "{}: the study asks for {runs:.3e} {what}, above its limit `max_runs` = {limit}; set `max_runs = N` at the top of the study file to allow more",
+            path.display()
+        ));
+    }
+    Ok(())
 }
 
 fn check_optimise(here: &str, o: &Optimise) -> Result<()> {

@@ -381,6 +381,7 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
         Some("ok") => Status::Ok,
         Some("unstable") => Status::Unstable,
         Some("noisy") => Status::Noisy,
+        Some("timeout") => Status::Timeout,
         _ => Status::Failed,
     };
     s.density_error_mean = get("density_error_mean");

@@ -41,6 +41,19 @@ fn absolute(path: &Path) -> Result<PathBuf> {
     Ok(cwd.join(path))
 }
 
+/// Refuses a path that no script line can carry: a control character (a newline would end an
+/// `#SBATCH` line or a command and start another). Everything else is quoted ([`quoted`]).
+fn script_safe(what: &str, path: &Path) -> Result<()> {
+    let text = path.display().to_string();
+    if text.chars().any(char::is_control) {
+        return Err(input_error!(
+            "{what} {}: a path with a control character (newline, tab, ...) cannot be written into a job script",
+            text.escape_debug()
+        ));
+    }
+    Ok(())
+}
+
 /// Quotes a path for `sh`.
 fn quoted(path: &Path) -> String {
     format!("'{}'", path.display().to_string().replace('\'', "'\\''"))
@@ -82,6 +95,13 @@ pub fn write_scripts(study: &Path, name: &str, o: &SlurmOptions) -> Result<Scrip
     let exe = std::env::current_exe().map_err(|e| Error::io(Path::new("pidsph"), e))?;
     let study = absolute(study)?;
     let out = absolute(&o.out)?;
+    for (what, path) in [
+        ("the pidsph binary", &exe),
+        ("the study", &study),
+        ("--out", &out),
+    ] {
+        script_safe(what, path)?;
+    }
     let dir = out.join("slurm");
     fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let mut header = format!(
