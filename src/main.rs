@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
-use pidsph::study::orchestrate::Shard;
+use pidsph::study::orchestrate::{Options, Shard};
 
 use pidsph::config::{
     leaf_paths, param_docs, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES,
@@ -48,6 +48,9 @@ enum Command {
         /// Print nothing but errors.
         #[arg(long, short)]
         quiet: bool,
+        /// Write into an --out folder of files pidsph did not write (overwriting its own names).
+        #[arg(long)]
+        force: bool,
     },
     /// Benchmark the core: particle-steps per second per core on the dam break and the
     /// hydrostatic column at several sizes, where the time goes, and memory per particle.
@@ -97,6 +100,9 @@ enum Command {
         /// Do not draw the study's figures at the end.
         #[arg(long)]
         no_plots: bool,
+        /// Write into an --out folder of files pidsph did not write (overwriting its own names).
+        #[arg(long)]
+        force: bool,
         /// Run only shard K of N (1 <= K <= N) of the study, into shards/runs-K-of-N.csv; the
         /// runs are split deterministically, balanced by estimated cost. Inside a SLURM array task
         /// the shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
@@ -194,7 +200,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
             threads,
             quiet,
-        } => simulate(&case, eos, &settings, out, threads, quiet),
+            force,
+        } => simulate(&case, eos, &settings, out, threads, quiet, force),
         Command::List { case } => list(case.as_deref()),
         Command::Stability {
             target,
@@ -215,13 +222,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             max_steps,
             no_plots,
             shard,
+            force,
         } => {
             check_threads(threads)?;
             let shard = match shard {
                 Some(text) => Some(Shard::parse(&text)?),
                 None => Shard::from_slurm_env()?,
             };
-            let folder = run_study(&study, out, threads, dry_run, quiet, max_steps, shard)?;
+            let folder = run_study(
+                &study,
+                Options {
+                    out,
+                    threads,
+                    dry_run,
+                    quiet,
+                    max_steps,
+                    shard,
+                    force,
+                },
+            )?;
             match folder {
                 // A shard's figures would show a part of the study: the merge draws them.
                 Some(folder) if !no_plots && shard.is_none() => plot(&folder, quiet),
@@ -295,6 +314,7 @@ fn simulate(
     out: Option<PathBuf>,
     threads: Option<usize>,
     quiet: bool,
+    force: bool,
 ) -> anyhow::Result<()> {
     let config = case_config(case, eos, settings)?;
     let run_id = config.run_id();
@@ -302,6 +322,7 @@ fn simulate(
         PathBuf::from("results/simulate").join(format!("{}-{run_id}", config.case.name()))
     });
     let pool = thread_pool(threads)?;
+    pidsph::output::claim_folder(&out, force)?;
     let end = config.numerics.end_time;
     let show_progress = !quiet && std::io::stderr().is_terminal();
     let report = move |t: f64| {
@@ -855,27 +876,9 @@ fn merge(folder: &Path, no_plots: bool) -> anyhow::Result<()> {
 }
 
 /// Runs a study; returns its output folder (none for a dry run).
-fn run_study(
-    study: &std::path::Path,
-    out: Option<PathBuf>,
-    threads: Option<usize>,
-    dry_run: bool,
-    quiet: bool,
-    max_steps: Option<u64>,
-    shard: Option<Shard>,
-) -> anyhow::Result<Option<PathBuf>> {
-    use pidsph::study::orchestrate::{ranked, run_parsed, Options};
-    if threads == Some(0) {
-        return Err(input_error!("--threads must be at least 1").into());
-    }
-    let options = Options {
-        out,
-        threads,
-        dry_run,
-        quiet,
-        max_steps,
-        shard,
-    };
+fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option<PathBuf>> {
+    use pidsph::study::orchestrate::{ranked, run_parsed};
+    let dry_run = options.dry_run;
     let text = std::fs::read_to_string(study)
         .map_err(|e| input_error!("{}: cannot read the study: {e}", study.display()))?;
     let parsed = pidsph::study::definition::parse(study, &text)?;

@@ -281,3 +281,68 @@ fn slurm_scripts_refuse_paths_that_would_inject_a_command() {
     assert!(!out.exists());
     assert_eq!(std::fs::read_dir(&root).unwrap().count(), 0);
 }
+
+/// pidsph never overwrites files it did not write: `--out` at a folder of other files is refused
+/// (exit 2, the files untouched) unless `--force`, `pidsph run s.toml --out .` beside its own study
+/// file is refused, and a file given as `--out` is bad input, reported once.
+#[test]
+fn output_folders_of_other_files_are_refused_unless_forced() {
+    let dir = scratch("foreign-out");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mine = dir.join("timeseries.csv");
+    std::fs::write(&mine, "my own data\n").unwrap();
+    let args = |force: bool| {
+        let mut a = vec![
+            "simulate",
+            "hydrostatic",
+            "--set",
+            "numerics.end_time=0.01",
+            "-q",
+            "--out",
+            dir.to_str().unwrap(),
+        ];
+        if force {
+            a.push("--force");
+        }
+        a
+    };
+    let (code, _, stderr) = pidsph(&args(false));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("--force") && stderr.contains(".pidsph"),
+        "{stderr}"
+    );
+    assert_eq!(std::fs::read_to_string(&mine).unwrap(), "my own data\n");
+    let (code, _, stderr) = pidsph(&args(true));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(dir.join("summary.csv").exists());
+    // Now ours: a second run needs no --force.
+    assert_eq!(pidsph(&args(false)).0, 0);
+
+    let study_dir = scratch("foreign-study");
+    std::fs::create_dir_all(&study_dir).unwrap();
+    let study = study_dir.join("s.toml");
+    let text = std::fs::read_to_string("studies/quick.toml").unwrap();
+    std::fs::write(&study, &text).unwrap();
+    // The study's own folder as --out, as `--out .` run beside it.
+    let out = &study_dir;
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--max-steps",
+        "2",
+    ]);
+    assert_eq!(code, 2, "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(&study).unwrap(),
+        text,
+        "the study file was rewritten"
+    );
+
+    let file = study_dir.join("s.toml");
+    let (code, _, stderr) = pidsph(&["simulate", "hydrostatic", "--out", file.to_str().unwrap()]);
+    assert_eq!(code, 2, "{stderr}");
+    assert_eq!(stderr.matches("is a file").count(), 1, "{stderr}");
+}

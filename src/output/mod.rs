@@ -9,6 +9,47 @@ use std::io::Write;
 use std::path::Path;
 
 use crate::error::{Error, Result};
+use crate::input_error;
+
+/// The file that marks a folder as pidsph's output ([`claim_folder`]).
+pub const MARKER: &str = ".pidsph";
+
+/// Makes `dir` an output folder of ours, or refuses it: a folder that does not exist is created,
+/// an empty one or one with our [`MARKER`] (or a study's `.study-fingerprint`, from before the
+/// marker) is taken; a folder of other files is refused unless `force`, so pidsph never
+/// overwrites files it did not write. A file where the folder should be is refused.
+pub fn claim_folder(dir: &Path, force: bool) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        return Err(input_error!(
+            "--out {}: is a file, not a folder",
+            dir.display()
+        ));
+    }
+    if let Ok(entries) = fs::read_dir(dir) {
+        let names: Vec<String> = entries
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .collect();
+        let ours = names.is_empty()
+            || names
+                .iter()
+                .any(|n| n == MARKER || n == ".study-fingerprint");
+        if !ours && !force {
+            return Err(input_error!(
+                "--out {}: the folder holds {} entries that pidsph did not write (no {MARKER} marker); choose a new or empty folder, or pass --force to write into it",
+                dir.display(),
+                names.len()
+            ));
+        }
+    }
+    fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let marker = dir.join(MARKER);
+    if !marker.exists() {
+        fs::write(&marker, "This folder was written by pidsph.\n")
+            .map_err(|e| Error::io(&marker, e))?;
+    }
+    Ok(())
+}
 
 /// A streaming CSV table with a fixed header, flushed row by row.
 pub struct Table {

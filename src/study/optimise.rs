@@ -454,6 +454,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         ),
         ".lock",
         &[],
+        options.force,
     )?;
     let table_path = out.join("runs.csv");
     let cache = read_existing(&table_path, &header)?;

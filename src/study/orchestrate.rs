@@ -39,6 +39,8 @@ pub struct Options {
     pub max_steps: Option<u64>,
     /// Run only this shard's part of the study, into its own table (`--shard`, SLURM arrays).
     pub shard: Option<Shard>,
+    /// Write into an output folder that is not one of ours ([`crate::output::claim_folder`]).
+    pub force: bool,
 }
 
 /// One of `count` deterministic, cost-balanced parts of a study (`index` from 0).
@@ -209,6 +211,7 @@ fn fingerprint(study: &Study, runs: &[RunSpec]) -> String {
 /// Creates (or reopens) a study folder: takes the lock `lock_name`, refuses a folder of another
 /// definition (`fingerprint`), and writes `study.toml` and `.study-runs` (the run ids in study
 /// order, which `pidsph merge` checks the tables against).
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn prepare_folder(
     out: &Path,
     name: &str,
@@ -216,8 +219,9 @@ pub(crate) fn prepare_folder(
     study_text: &str,
     lock_name: &str,
     run_ids: &[&str],
+    force: bool,
 ) -> Result<Lock> {
-    fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    crate::output::claim_folder(out, force)?;
     let lock = Lock::take(out, lock_name)?;
     let fp_path = out.join(".study-fingerprint");
     match fs::read_to_string(&fp_path) {
@@ -504,6 +508,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         ),
         &lock_name,
         &run_ids,
+        options.force,
     )?;
 
     write_predictions(&out, &columns, &runs)?;

@@ -102,6 +102,7 @@ pub fn write_scripts(study: &Path, name: &str, o: &SlurmOptions) -> Result<Scrip
     ] {
         script_safe(what, path)?;
     }
+    crate::output::claim_folder(&out, false)?;
     let dir = out.join("slurm");
     fs::create_dir_all(&dir).map_err(|e| Error::io(&dir, e))?;
     let mut header = format!(
