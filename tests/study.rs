@@ -337,12 +337,21 @@ values = [1.0, 3000.0]
     let out = dir.join("blocked");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("runs"), "a file where the run folders go").unwrap();
+    // A folder of a file pidsph did not write: taken only with --force.
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{stderr}");
     let (code, stdout, stderr) = pidsph(&[
         "run",
         path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
         "--quiet",
+        "--force",
     ]);
     assert_eq!(code, 0, "{stderr}");
     assert!(stdout.contains("2 failed"), "{stdout}");
