@@ -103,6 +103,9 @@ enum Command {
         /// Write into an --out folder of files pidsph did not write (overwriting its own names).
         #[arg(long)]
         force: bool,
+        /// Run again the runs that a previous invocation recorded as `failed`.
+        #[arg(long)]
+        retry_failed: bool,
         /// Run only shard K of N (1 <= K <= N) of the study, into shards/runs-K-of-N.csv; the
         /// runs are split deterministically, balanced by estimated cost. Inside a SLURM array task
         /// the shard comes from SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT.
@@ -184,11 +187,35 @@ fn main() -> ExitCode {
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            let input = e.downcast_ref::<Error>().is_some_and(Error::is_input);
+            // Our errors already carry their cause in their text; others show their chain.
+            let ours = e.downcast_ref::<Error>();
+            let text = match ours {
+                Some(inner) => inner.to_string(),
+                None => format!("{e:#}"),
+            };
+            eprintln!("error: {}", shortened_lines(&text));
+            let input = ours.is_some_and(Error::is_input);
             ExitCode::from(if input { 2 } else { 1 })
         }
     }
+}
+
+/// The longest line of an error message; longer ones are cut with an ellipsis.
+const MAX_ERROR_LINE: usize = 400;
+
+/// `text` with every line longer than [`MAX_ERROR_LINE`] characters cut.
+fn shortened_lines(text: &str) -> String {
+    text.lines()
+        .map(|line| {
+            if line.chars().count() > MAX_ERROR_LINE {
+                let cut: String = line.chars().take(MAX_ERROR_LINE).collect();
+                format!("{cut}...")
+            } else {
+                line.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
@@ -223,6 +250,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             no_plots,
             shard,
             force,
+            retry_failed,
         } => {
             check_threads(threads)?;
             let shard = match shard {
@@ -239,6 +267,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     max_steps,
                     shard,
                     force,
+                    retry_failed,
                 },
             )?;
             match folder {
@@ -801,6 +830,15 @@ fn slurm(
         .into());
     }
     let runs = pidsph::study::expand(&study, &text)?;
+    if let Some(n) = shards {
+        if n > runs.len() {
+            return Err(input_error!(
+                "--shards {n} is more than the study's {} runs (a task would have nothing to do)",
+                runs.len()
+            )
+            .into());
+        }
+    }
     let name = study.file.name.get_ref().clone();
     let out = out.unwrap_or_else(|| PathBuf::from("results").join(&name));
     let options = pidsph::study::slurm::SlurmOptions {

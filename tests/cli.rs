@@ -40,6 +40,10 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             &["case.dp", "1e300"],
         ),
         (
+            &["hydrostatic", "--set", "numerics.coefh=100"],
+            &["numerics.coefh", "(0, 4]"],
+        ),
+        (
             &["hydrostatic", "--set", "numerics.min_dt_fraction=0"],
             &["numerics.min_dt_fraction", "(0, 1)"],
         ),
@@ -50,6 +54,14 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
         (
             &["hydrostatic", "--threads", "100000"],
             &["--threads", "1024"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 3.9 }]",
+            ],
+            &["case.probes[0]", "missing field `y`"],
         ),
         (&["hydrostatic", "--set", "case.dp=-0.01"], &["case.dp"]),
         (
@@ -173,6 +185,10 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             ][..],
             &["--threads", "1024"][..],
         ),
+        (
+            &["slurm", "studies/quick.toml", "--shards", "50"][..],
+            &["--shards 50", "4 runs"][..],
+        ),
     ] {
         let (code, _, stderr) = pidsph(args);
         assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
@@ -183,6 +199,12 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             );
         }
     }
+    // A long error line is cut with an ellipsis.
+    let long = format!("eos.model={}", "x".repeat(2000));
+    let (code, _, stderr) = pidsph(&["simulate", "hydrostatic", "--set", &long]);
+    assert_eq!(code, 2);
+    assert!(stderr.lines().all(|l| l.chars().count() <= 420), "{stderr}");
+    assert!(stderr.contains("..."), "{stderr}");
     // Usage errors (clap) are bad input too.
     assert_eq!(pidsph(&["simulate"]).0, 2);
     assert_eq!(pidsph(&["frobnicate"]).0, 2);

@@ -333,7 +333,9 @@ values = [1.0, 3000.0]
     assert!(table.contains(",unstable,"), "{table}");
     assert!(stdout.contains("unstable"), "{stdout}");
 
-    // A run whose folder cannot be written fails, with the message, and the study finishes.
+    // A run whose folder cannot be written is the environment's failure, not the run's: the
+    // study stops at once (exit 1, the path named), records no verdict for it, and leaves no
+    // temporary file; once the folder can be written, resuming runs every run.
     let out = dir.join("blocked");
     std::fs::create_dir_all(&out).unwrap();
     std::fs::write(out.join("runs"), "a file where the run folders go").unwrap();
@@ -345,7 +347,7 @@ values = [1.0, 3000.0]
         out.to_str().unwrap(),
     ]);
     assert_eq!(code, 2, "{stderr}");
-    let (code, stdout, stderr) = pidsph(&[
+    let (code, _, stderr) = pidsph(&[
         "run",
         path.to_str().unwrap(),
         "--out",
@@ -353,10 +355,95 @@ values = [1.0, 3000.0]
         "--quiet",
         "--force",
     ]);
-    assert_eq!(code, 0, "{stderr}");
-    assert!(stdout.contains("2 failed"), "{stdout}");
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("runs"), "{stderr}");
     let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
-    assert_eq!(table.matches(",failed,").count(), 2, "{table}");
+    assert_eq!(table.lines().count(), 1, "no verdict recorded: {table}");
+    assert!(no_temporary_files(&out));
+    std::fs::remove_file(out.join("runs")).unwrap();
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("0 failed"), "{stdout}");
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert_eq!(table.lines().count(), 3, "{table}");
+}
+
+/// No `.partial` or `.tmp` file of an atomic write or a lock is left anywhere in `dir`.
+fn no_temporary_files(dir: &Path) -> bool {
+    std::fs::read_dir(dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .all(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let leftover = name.ends_with(".partial") || name.ends_with(".tmp");
+            let below = e.path().is_dir() && !no_temporary_files(&e.path());
+            !leftover && !below
+        })
+}
+
+/// `--retry-failed` runs again what a previous invocation recorded as `failed` (and only with
+/// it); a damaged row in the middle of `runs.csv` is refused with its line number instead of
+/// silently discarding every row after it.
+#[test]
+fn failed_runs_are_retried_on_request_and_a_damaged_table_is_refused() {
+    let dir = scratch("study-retry");
+    let out = dir.join("out");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "run",
+            "studies/quick.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "-q",
+            "--no-plots",
+            "--max-steps",
+            "3",
+        ];
+        args.extend_from_slice(extra);
+        pidsph(&args)
+    };
+    assert_eq!(run(&[]).0, 0);
+    let path = out.join("runs.csv");
+    let table = std::fs::read_to_string(&path).unwrap();
+    // Mark the second run failed, as a crashed run would be recorded.
+    let mut lines: Vec<String> = table.lines().map(str::to_string).collect();
+    lines[2] = lines[2].replacen(",ok,", ",failed,", 1);
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let (code, stdout, _) = run(&[]);
+    assert_eq!(code, 0);
+    assert!(
+        stdout.contains("1 failed"),
+        "kept without the flag: {stdout}"
+    );
+    let (code, stdout, stderr) = run(&["--retry-failed"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("4 ok") && stdout.contains("0 failed"),
+        "{stdout}"
+    );
+
+    // Damage in the middle: line 3 of 5.
+    let table = std::fs::read_to_string(&path).unwrap();
+    let mut lines: Vec<String> = table.lines().map(str::to_string).collect();
+    lines[2] = "not,a,row".to_string();
+    std::fs::write(&path, lines.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = run(&[]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(
+        stderr.contains("runs.csv:3") && stderr.contains("damaged"),
+        "{stderr}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&path).unwrap().lines().count(),
+        5,
+        "nothing discarded"
+    );
 }
 
 /// Sizes that would exhaust the machine are refused before anything is allocated (exit 2, the
@@ -385,6 +472,7 @@ fn studies_too_large_or_with_non_finite_scoring_are_refused_before_anything_runs
         (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nunstable = {{ rank = \"penalty\", value = nan }}\n"), vec!["penalty", "finite"]),
         (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nunstable = {{ rank = \"penalty\", value = -inf }}\n"), vec!["penalty", "finite"]),
         (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = inf }}\n"), vec!["density_error_mean", "finite"]),
+        (format!("name = \"{}\"\ndescription = \"d\"\ncase = \"hydrostatic\"\n{axis}", "n".repeat(300)), vec!["300 characters", "1 to 100"]),
     ];
     let start = std::time::Instant::now();
     common::assert_studies_refused(&dir, &cases);
@@ -412,5 +500,139 @@ fn studies_too_large_or_with_non_finite_scoring_are_refused_before_anything_runs
         .unwrap();
         let (code, _, stderr) = pidsph(&["run", path.to_str().unwrap(), "--dry-run", "-q"]);
         assert_eq!(code, expected, "max_runs = {limit}: {stderr}");
+    }
+}
+
+/// `pidsph merge` takes the study's lock: while another live process holds it, the merge is
+/// refused and runs.csv is untouched; once it is free the merge goes through. The lock a run
+/// takes always holds its owner's pid (written before the lock appears).
+#[test]
+fn merge_waits_for_a_study_running_in_the_folder() {
+    let dir = scratch("merge-lock");
+    let out = dir.join("out");
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        "studies/quick.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--no-plots",
+        "--max-steps",
+        "3",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    std::fs::write(out.join(".lock"), format!("{}\n", std::process::id())).unwrap();
+    let (code, _, stderr) = pidsph(&["merge", out.to_str().unwrap(), "--no-plots"]);
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("another pidsph"), "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("runs.csv")).unwrap(),
+        table
+    );
+    std::fs::remove_file(out.join(".lock")).unwrap();
+    let (code, _, stderr) = pidsph(&["merge", out.to_str().unwrap(), "--no-plots"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!out.join(".lock").exists(), "the merge left its lock");
+    let leftovers: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// A tmpfs mounted for a test, unmounted when dropped.
+struct Tmpfs(PathBuf);
+
+impl Tmpfs {
+    /// Mounts a tmpfs of `size` (`mount -o size=...`) at `dir`; `None` where that is not allowed
+    /// (not root), which CI (as root) does not accept.
+    fn mount(dir: &Path, size: &str) -> Option<Tmpfs> {
+        std::fs::create_dir_all(dir).unwrap();
+        let mounted = std::process::Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        if !mounted {
+            assert!(
+                std::env::var_os("CI").is_none(),
+                "CI runs as root: the disk-full test must mount its tmpfs"
+            );
+            eprintln!("skipped: cannot mount a tmpfs here (needs root)");
+            return None;
+        }
+        Some(Tmpfs(dir.to_path_buf()))
+    }
+
+    fn resize(&self, size: &str) {
+        let status = std::process::Command::new("mount")
+            .args(["-o", &format!("remount,size={size}")])
+            .arg(&self.0)
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+}
+
+impl Drop for Tmpfs {
+    fn drop(&mut self) {
+        let _ = std::process::Command::new("umount").arg(&self.0).status();
+    }
+}
+
+/// A full disk: the study stops at the first failed write (exit 1, "No space left on device"
+/// and the file named), the table keeps only complete rows of runs that really finished, no
+/// temporary file stays, and no run is recorded as failed; after the disk is freed, resuming
+/// finishes the study without running the finished runs again.
+#[test]
+fn a_full_disk_stops_the_study_and_a_resume_after_freeing_it_finishes() {
+    let dir = scratch("disk-full");
+    let Some(disk) = Tmpfs::mount(&dir.join("mnt"), "200k") else {
+        return;
+    };
+    let out = disk.0.join("study");
+    let run = || {
+        pidsph(&[
+            "run",
+            "studies/quick.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            "1",
+            "-q",
+            "--no-plots",
+        ])
+    };
+    let (code, _, stderr) = run();
+    assert_eq!(code, 1, "{stderr}");
+    assert!(stderr.contains("No space left on device"), "{stderr}");
+    assert!(stderr.contains(out.to_str().unwrap()), "{stderr}");
+    let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let rows: Vec<&str> = table.lines().skip(1).collect();
+    assert!(rows.len() < 4, "the disk never filled: {table}");
+    assert!(rows.iter().all(|r| r.contains(",ok,")), "{table}");
+    assert!(no_temporary_files(&out));
+    let finished: Vec<(String, std::time::SystemTime)> = rows
+        .iter()
+        .map(|r| {
+            let id = r.split(',').next().unwrap().to_string();
+            let at = std::fs::metadata(out.join("runs").join(&id).join("summary.csv"))
+                .and_then(|m| m.modified())
+                .unwrap();
+            (id, at)
+        })
+        .collect();
+
+    disk.resize("4m");
+    let (code, stdout, stderr) = run();
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("4 ok"), "{stdout}");
+    for (id, at) in finished {
+        let again = std::fs::metadata(out.join("runs").join(&id).join("summary.csv"))
+            .and_then(|m| m.modified())
+            .unwrap();
+        assert_eq!(again, at, "run {id} was run again");
     }
 }

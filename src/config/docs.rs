@@ -111,7 +111,7 @@ const COMMON: &[ParamDoc] = &[
         "our extension of eq. 12: dt <= diffusive_cfl z h^2 / ((G_max h)^2 (K_d + nu_eff)), the derived grid-scale stability bound of the derivative term and viscosity (docs/stability.md); in [0, 1], 0 = off (the paper's eq. 12)",
     ),
     doc("numerics.end_time", "s", "simulated time"),
-    doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp"),
+    doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp, in (0, 4]"),
     doc(
         "numerics.neighbour_skin",
         "h",

@@ -419,12 +419,33 @@ fn case_error_path(table: &toml::Table) -> Option<String> {
         "dambreak" => toml::from_str::<DambreakCase>(&text).err(),
         _ => None,
     }?;
-    let key = error
+    let Some(key) = error
         .span()
-        .and_then(|span| paths::path_at(&text, span.start))?;
-    // Inside an array of tables (`[[probes]]`) the innermost key is reported; keep the array.
+        .and_then(|span| paths::path_at(&text, span.start))
+    else {
+        return incomplete_probe(&case);
+    };
+    // Inside an array of tables (`[[probes]]`) the innermost key is reported; keep the array, and
+    // name the probe that lacks a key.
     let key = key.split('.').next().unwrap_or(&key).to_string();
+    if key == "probes" {
+        if let Some(probe) = incomplete_probe(&case) {
+            return Some(probe);
+        }
+    }
     Some(format!("case.{key}"))
+}
+
+/// `case.probes[i]` for the first probe that lacks one of its keys (a missing field has no span).
+fn incomplete_probe(case: &toml::Table) -> Option<String> {
+    let probes = case.get("probes")?.as_array()?;
+    probes.iter().enumerate().find_map(|(i, p)| {
+        let p = p.as_table()?;
+        ["name", "x", "y"]
+            .iter()
+            .any(|k| !p.contains_key(*k))
+            .then(|| format!("case.probes[{i}]"))
+    })
 }
 
 impl Config {

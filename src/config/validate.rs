@@ -91,7 +91,13 @@ impl Config {
         )?;
         positive("numerics.end_time", n.end_time)?;
         non_negative("numerics.max_wall_s", n.max_wall_s)?;
-        positive("numerics.coefh", n.coefh)?;
+        // Past a sensible kernel the smoothing length is what is wrong, not a width it outgrows.
+        check(
+            "numerics.coefh",
+            n.coefh,
+            n.coefh > 0.0 && n.coefh <= 4.0,
+            "in (0, 4] (h = coefh sqrt(2) dp; 1 is the paper's)",
+        )?;
         check(
             "numerics.neighbour_skin",
             n.neighbour_skin,
@@ -153,8 +159,9 @@ impl Config {
                     c.width,
                     width >= 3.0 * cutoff,
                     &format!(
-                        "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid",
-                        3.0 * cutoff
+                        "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid (h = numerics.coefh sqrt(2) dp, numerics.coefh = {})",
+                        3.0 * cutoff,
+                        n.coefh
                     ),
                 )?;
                 wall_layers(c.wall_layers, c.dp, self.h())?;

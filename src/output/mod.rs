@@ -98,7 +98,7 @@ where
 {
     // A name of this process's own: shards of a study may write the same file at once.
     let tmp = path.with_extension(format!("csv.{}.partial", std::process::id()));
-    {
+    let written = (|| {
         let mut w = csv::Writer::from_path(&tmp).map_err(|e| Error::csv(&tmp, e))?;
         w.write_record(header).map_err(|e| Error::csv(&tmp, e))?;
         for row in rows {
@@ -107,21 +107,31 @@ where
         let file = w
             .into_inner()
             .map_err(|e| Error::io(&tmp, e.into_error()))?;
-        file.sync_all().map_err(|e| Error::io(&tmp, e))?;
-    }
-    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+        file.sync_all().map_err(|e| Error::io(&tmp, e))
+    })();
+    replace_with(&tmp, path, written)
 }
 
 /// Writes a text file atomically.
 pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
     let tmp = path.with_extension(format!("{}.partial", std::process::id()));
-    {
+    let written = (|| {
         let mut f = fs::File::create(&tmp).map_err(|e| Error::io(&tmp, e))?;
         f.write_all(text.as_bytes())
             .map_err(|e| Error::io(&tmp, e))?;
-        f.sync_all().map_err(|e| Error::io(&tmp, e))?;
+        f.sync_all().map_err(|e| Error::io(&tmp, e))
+    })();
+    replace_with(&tmp, path, written)
+}
+
+/// The end of an atomic write: `tmp` takes `path`'s place once it was `written` whole; a failed
+/// write (a full disk) leaves `path` as it was and no `tmp` behind.
+fn replace_with(tmp: &Path, path: &Path, written: Result<()>) -> Result<()> {
+    let renamed = written.and_then(|()| fs::rename(tmp, path).map_err(|e| Error::io(path, e)));
+    if renamed.is_err() {
+        let _ = fs::remove_file(tmp);
     }
-    fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+    renamed
 }
 
 /// Formats a number for a CSV cell (shortest round-trip form).

@@ -68,6 +68,10 @@ pub struct StudyFile {
     pub max_runs: Option<usize>,
 }
 
+/// The longest study name (it names a folder; file systems allow 255 bytes, and the folder gets
+/// file names of its own inside and beside it).
+pub const MAX_NAME_LEN: usize = 100;
+
 /// The most runs a study may ask for unless it sets `max_runs`.
 pub const DEFAULT_MAX_RUNS: usize = 100_000;
 
@@ -263,13 +267,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
     let at = |offset: usize| location(path, text, offset);
     let name = file.name.get_ref();
     let name_ok = !name.is_empty()
+        && name.len() <= MAX_NAME_LEN
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
     if !name_ok {
+        let shown: String = name.chars().take(40).collect();
         return Err(input_error!(
-            "{}: `name` = {name:?}: must be non-empty letters, digits, - or _ (it names the output folder)",
-            at(file.name.span().start)
+            "{}: `name` = {shown:?}{} ({} characters): must be 1 to {MAX_NAME_LEN} letters, digits, - or _ (it names the output folder)",
+            at(file.name.span().start),
+            if name.chars().count() > 40 { "..." } else { "" },
+            name.chars().count()
         ));
     }
     if let Some(o) = &file.optimise {

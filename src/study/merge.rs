@@ -76,6 +76,8 @@ pub fn merge(folder: &Path) -> Result<MergeReport> {
             folder.display()
         )
     })?;
+    // A study running in the folder rewrites runs.csv itself: wait for it, never race it.
+    let _lock = super::orchestrate::Lock::take(folder, ".lock")?;
     let expected: Vec<&str> = ids_text.lines().filter(|l| !l.is_empty()).collect();
     let merged_path = folder.join("runs.csv");
     let mut tables = shard_tables(folder);

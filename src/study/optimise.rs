@@ -26,8 +26,8 @@ use rayon::prelude::*;
 use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, UnstableRank};
 use super::expand::{base_settings, RunSpec};
 use super::orchestrate::{
-    append_row, cells_of, open_table, prepare_folder, read_existing, run_caught, scores_from_cells,
-    Options,
+    append_row, cells_of, open_table, prepare_folder, read_existing, retrying, run_caught,
+    scores_from_cells, Options,
 };
 use super::progress::Reporter;
 use crate::config::{fnv_hex, Config, Setting};
@@ -109,6 +109,18 @@ struct Problem<'a> {
     max_steps: Option<u64>,
     /// The solver iteration under way (0: the initial simplex or swarm), set by [`Iterations`].
     iteration: Arc<AtomicU64>,
+    /// The first I/O failure (of the table or a run's folder): it ends the optimisation and is
+    /// what the study reports (the solver only sees its message).
+    environment: Mutex<Option<Error>>,
+}
+
+impl Problem<'_> {
+    /// Keeps the first I/O failure and gives the solver an error with its message.
+    fn environment_failure(&self, e: Error) -> Error {
+        let message = e.to_string();
+        lock(&self.environment).get_or_insert(e);
+        input_error!("{message}")
+    }
 }
 
 /// The parameter settings of an evaluation, for progress lines.
@@ -252,8 +264,10 @@ impl Problem<'_> {
                 let report = |t: f64| line.update(t);
                 let scores = run_caught(&self.out, spec, Some(&report));
                 line.close();
+                let scores = scores.map_err(|e| self.environment_failure(e))?;
                 let cells = cells_of(spec, &scores);
-                append_row(&self.table, &self.table_path, &cells)?;
+                append_row(&self.table, &self.table_path, &cells)
+                    .map_err(|e| self.environment_failure(e))?;
                 lock(&self.cache).insert(spec.run_id.clone(), cells);
                 Ok(())
             })
@@ -457,7 +471,11 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         options.force,
     )?;
     let table_path = out.join("runs.csv");
-    let cache = read_existing(&table_path, &header)?;
+    let cache = retrying(
+        read_existing(&table_path, &header)?,
+        &header,
+        options.retry_failed,
+    );
     let table = open_table(&table_path, &header)?;
     // The history is replayed from the start on every invocation (cached runs make that free).
     let history_path = out.join("history.csv");
@@ -491,6 +509,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
         max_steps: options.max_steps,
         iteration: Arc::new(AtomicU64::new(0)),
+        environment: Mutex::new(None),
     };
     let d = spec.parameters.len();
     let start: Vec<f64> = base_values(study, &spec)
@@ -555,6 +574,9 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
             )))
         })
     });
+    if let Some(e) = lock(&problem.environment).take() {
+        return Err(e);
+    }
     if let Err(e) = result {
         if !problem.exhausted.load(Ordering::SeqCst) {
             return Err(input_error!(
@@ -578,7 +600,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
                 let cells = match cached {
                     Some(c) => c,
                     None => {
-                        let scores = run_caught(&problem.out, s, None);
+                        let scores = run_caught(&problem.out, s, None)?;
                         let cells = cells_of(s, &scores);
                         append_row(&problem.table, &problem.table_path, &cells)?;
                         cells

@@ -41,6 +41,24 @@ pub struct Options {
     pub shard: Option<Shard>,
     /// Write into an output folder that is not one of ours ([`crate::output::claim_folder`]).
     pub force: bool,
+    /// Run again the runs a previous invocation recorded as `failed`.
+    pub retry_failed: bool,
+}
+
+/// The rows of a table without those of `failed` runs (`--retry-failed`), when `retry`.
+pub(crate) fn retrying(
+    rows: BTreeMap<String, Vec<String>>,
+    header: &[String],
+    retry: bool,
+) -> BTreeMap<String, Vec<String>> {
+    let status = header.iter().position(|h| h == "status");
+    match (retry, status) {
+        (true, Some(k)) => rows
+            .into_iter()
+            .filter(|(_, cells)| cells.get(k).map(String::as_str) != Some("failed"))
+            .collect(),
+        _ => rows,
+    }
 }
 
 /// One of `count` deterministic, cost-balanced parts of a study (`index` from 0).
@@ -156,16 +174,25 @@ pub struct Outcome {
 pub(crate) struct Lock(PathBuf);
 
 impl Lock {
+    /// Takes the lock `name` in `dir`, in one atomic step: the process id is written to a
+    /// file of its own, which is then hard-linked to the lock's name (a link fails if the lock
+    /// exists), so no reader ever sees a lock without its owner's pid and takes it for stale.
     pub(crate) fn take(dir: &Path, name: &str) -> Result<Lock> {
         let path = dir.join(name);
+        let pid = std::process::id();
+        let own = dir.join(format!("{name}.{pid}.tmp"));
+        fs::write(&own, format!("{pid}\n")).map_err(|e| Error::io(&own, e))?;
+        let outcome = Self::link(dir, &own, &path);
+        let _ = fs::remove_file(&own);
+        outcome
+    }
+
+    fn link(dir: &Path, own: &Path, path: &Path) -> Result<Lock> {
         for _ in 0..2 {
-            match OpenOptions::new().write(true).create_new(true).open(&path) {
-                Ok(mut f) => {
-                    let _ = writeln!(f, "{}", std::process::id());
-                    return Ok(Lock(path));
-                }
+            match fs::hard_link(own, path) {
+                Ok(()) => return Ok(Lock(path.to_path_buf())),
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let pid = fs::read_to_string(&path).unwrap_or_default();
+                    let pid = fs::read_to_string(path).unwrap_or_default();
                     let pid = pid.trim();
                     let alive = !pid.is_empty() && Path::new("/proc").join(pid).exists();
                     if alive {
@@ -175,9 +202,9 @@ impl Lock {
                         ));
                     }
                     // A stale lock of a killed process.
-                    fs::remove_file(&path).map_err(|e| Error::io(&path, e))?;
+                    fs::remove_file(path).map_err(|e| Error::io(path, e))?;
                 }
-                Err(e) => return Err(Error::io(&path, e)),
+                Err(e) => return Err(Error::io(path, e)),
             }
         }
         Err(input_error!(
@@ -290,6 +317,20 @@ pub(crate) fn read_existing(
         }
         good_end = line_end;
     }
+    // What follows the last good row is a torn last line (a kill mid-write), cut away; a bad line
+    // with complete lines after it is damage in the middle, which resuming must not discard.
+    let complete_after = bytes[good_end..]
+        .split(|&b| b == b'\n')
+        .skip(1)
+        .filter(|l| !l.iter().all(u8::is_ascii_whitespace))
+        .count();
+    if complete_after > 0 {
+        let line = bytes[..good_end].iter().filter(|&&b| b == b'\n').count() + 1;
+        return Err(input_error!(
+            "{}:{line}: a damaged row in the middle of the table ({complete_after} more lines after it); repair or remove that line, then resume",
+            path.display()
+        ));
+    }
     if good_end < bytes.len() {
         let f = OpenOptions::new()
             .write(true)
@@ -329,16 +370,21 @@ pub(crate) fn open_table(path: &Path, header: &[String]) -> Result<Mutex<fs::Fil
 }
 
 /// Runs one spec into `runs/<run_id>/`, catching panics and errors as `failed` runs.
+/// Runs one spec into its folder. A panic or a failure of the run itself is its verdict
+/// (`failed`, with the message); an I/O failure (a full disk, a folder that cannot be written) is
+/// the environment's, never the run's verdict: it is returned as an error, so the study stops
+/// with it and a resume runs the spec again.
 pub(crate) fn run_caught(
     out: &Path,
     spec: &RunSpec,
     progress: Option<crate::run::Progress>,
-) -> Scores {
+) -> Result<Scores> {
     let dir = out.join("runs").join(&spec.run_id);
     match catch_unwind(AssertUnwindSafe(|| run(&spec.config, Some(&dir), progress))) {
-        Ok(Ok(s)) => s,
-        Ok(Err(e)) => failed(&e.to_string()),
-        Err(payload) => failed(&panic_message(payload.as_ref())),
+        Ok(Ok(s)) => Ok(s),
+        Ok(Err(e @ (Error::Io { .. } | Error::Csv { .. }))) => Err(e),
+        Ok(Err(e)) => Ok(failed(&e.to_string())),
+        Err(payload) => Ok(failed(&panic_message(payload.as_ref()))),
     }
 }
 
@@ -529,7 +575,11 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
                 fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
             }
             let merged = read_existing(&out.join("runs.csv"), &header)?;
-            (path, Some(mine), merged)
+            (
+                path,
+                Some(mine),
+                retrying(merged, &header, options.retry_failed),
+            )
         }
         None => (out.join("runs.csv"), None, BTreeMap::new()),
     };
@@ -537,7 +587,11 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         .iter()
         .filter(|r| mine.as_ref().is_none_or(|m| m.contains(&r.index)))
         .collect();
-    let existing = read_existing(&table_path, &header)?;
+    let existing = retrying(
+        read_existing(&table_path, &header)?,
+        &header,
+        options.retry_failed,
+    );
     let done: HashSet<&str> = existing
         .keys()
         .chain(merged.keys())
@@ -579,16 +633,23 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         b.build()
             .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
     };
+    // An I/O failure (of the table or of a run's folder) stops the study: no run starts after it.
+    let stop = std::sync::atomic::AtomicBool::new(false);
     let results: Vec<Result<(usize, Vec<String>)>> = pool.install(|| {
         pending
             .par_iter()
             .with_max_len(1)
+            .filter(|_| !stop.load(std::sync::atomic::Ordering::SeqCst))
             .map(|spec| {
+                let stopping = |e: Error| {
+                    stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                    e
+                };
                 let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
                 let report = |t: f64| line.update(t);
-                let scores = run_caught(&out, spec, Some(&report));
+                let scores = run_caught(&out, spec, Some(&report)).map_err(stopping)?;
                 let cells = cells_of(spec, &scores);
-                append_row(&table, &table_path, &cells)?;
+                append_row(&table, &table_path, &cells).map_err(stopping)?;
                 line.finish(&format!(
                     "{} {} ({:.1} s) {}",
                     spec.run_id,
