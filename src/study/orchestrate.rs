@@ -171,6 +171,7 @@ pub struct Outcome {
 }
 
 /// Holds a lock file (`.lock`, or `.lock-<shard>`) in the study folder while alive.
+#[derive(Debug)]
 pub(crate) struct Lock(PathBuf);
 
 impl Lock {
@@ -714,4 +715,35 @@ pub fn ranked(rows: &[Row]) -> Vec<&Row> {
         (None, None) => a.index.cmp(&b.index),
     });
     v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Lock;
+
+    /// The lock appears with its owner's pid already in it (a hard link of a complete file), a
+    /// second taker is refused while the owner lives, no temporary file stays, and dropping the
+    /// lock frees the folder.
+    #[test]
+    fn the_lock_is_whole_when_it_appears_and_keeps_a_second_taker_out() {
+        let dir = std::env::temp_dir().join(format!("pidsph-lock-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let lock = Lock::take(&dir, ".lock").expect("a free folder");
+        let pid = std::fs::read_to_string(dir.join(".lock")).unwrap();
+        assert_eq!(pid.trim(), std::process::id().to_string());
+        let second = Lock::take(&dir, ".lock").expect_err("the owner is alive");
+        assert!(second.to_string().contains("another pidsph"), "{second}");
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, vec![".lock".to_string()]);
+        drop(lock);
+        assert!(!dir.join(".lock").exists());
+        // A stale lock of a process that is gone is taken over.
+        std::fs::write(dir.join(".lock"), "999999999\n").unwrap();
+        let _taken = Lock::take(&dir, ".lock").expect("a stale lock");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }
