@@ -52,7 +52,8 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
     ]
 }
 
-/// A time series of `column` (one or several runs), with the experiments added to the front.
+/// A time series of `column` (one or several runs), with the experiments added to the front,
+/// clipped to the runs' range (the experiments' fronts run far past a 4 m tank and 1 s).
 pub fn time_series_chart(
     title: String,
     column: &str,
@@ -61,7 +62,16 @@ pub fn time_series_chart(
 ) -> Figure {
     if column == "front_x" {
         if let Some(c) = case {
-            series.extend(front_references(c));
+            let (t_max, x_max) = series
+                .iter()
+                .flat_map(|s| s.points.iter())
+                .fold((0.0f64, 0.0f64), |(t, x), p| (t.max(p.0), x.max(p.1)));
+            for mut reference in front_references(c) {
+                reference
+                    .points
+                    .retain(|&(t, x)| t <= t_max && x <= 1.02 * x_max);
+                series.push(reference);
+            }
         }
     }
     Figure::Lines(LineChart {
@@ -249,4 +259,34 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
         ));
     }
     Ok(written)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+
+    /// The experiments' fronts are drawn only where the runs are: up to their last time and
+    /// furthest front (the tank's 4 m, not the experiments' 14 m).
+    #[test]
+    fn front_references_are_clipped_to_the_runs_range() {
+        let config = Config::resolve("dambreak", &[]).unwrap();
+        let run = Series::line("run", vec![(0.0, 1.0), (0.5, 3.0), (0.8, 4.0)]);
+        let Figure::Lines(chart) =
+            time_series_chart("front".into(), "front_x", vec![run], Some(&config.case))
+        else {
+            panic!("a line chart");
+        };
+        let references = &chart.series[1..];
+        assert_eq!(references.len(), 2);
+        let unclipped: usize = front_references(&config.case)
+            .iter()
+            .map(|s| s.points.len())
+            .sum();
+        let kept: usize = references.iter().map(|s| s.points.len()).sum();
+        assert!(kept > 0 && kept < unclipped, "{kept} of {unclipped}");
+        for s in references {
+            assert!(s.points.iter().all(|&(t, x)| t <= 0.8 && x <= 1.02 * 4.0));
+        }
+    }
 }
