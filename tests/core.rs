@@ -3,8 +3,8 @@
 use pidsph::sph::eos::{pid, Pid, Tait};
 use pidsph::sph::viscosity::Artificial;
 use pidsph::sph::{
-    Bounds, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
-    Simulation, Viscosity,
+    Bounds, DensityDiffusion, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity,
+    SimParams, Simulation, Viscosity,
 };
 
 const RHO0: f64 = 1000.0;
@@ -61,6 +61,7 @@ fn periodic_box_with(
         max_skin: 0.5 * h,
         integrator,
         walls: pidsph::sph::WallPressure::Tait,
+        diffusion: pidsph::sph::DensityDiffusion::None,
         lagged_density_rate: false,
         periodicity: Periodicity {
             x: Some(PeriodicAxis {
@@ -176,6 +177,7 @@ fn wave_peaks(
         integrator,
         eos,
         Viscosity::None,
+        DensityDiffusion::None,
         lagged_density_rate,
         periods,
     )
@@ -186,6 +188,7 @@ fn wave_peaks_with(
     integrator: Integrator,
     eos: Box<dyn EquationOfState>,
     viscosity: Viscosity,
+    diffusion: DensityDiffusion,
     lagged_density_rate: bool,
     periods: usize,
 ) -> Vec<f64> {
@@ -197,6 +200,7 @@ fn wave_peaks_with(
         [amplitude * (k * x).sin(), 0.0]
     });
     sim.params.lagged_density_rate = lagged_density_rate;
+    sim.params.diffusion = diffusion;
     // The SPH sound speed on this lattice is within a few percent of c; a peak per period of
     // `length / c` still samples each cycle of the kinetic energy (which has half that period).
     let period = length / c;
@@ -558,10 +562,48 @@ fn artificial_viscosity_damps_an_acoustic_mode_at_its_continuum_rate() {
         Integrator::Symplectic,
         Box::new(Tait::new(RHO0, c, 7.0)),
         Viscosity::Artificial(Artificial::new(alpha, c, h)),
+        DensityDiffusion::None,
         false,
         periods,
     );
     let period = 40.0 * dp / c;
     let measured = -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
     assert_rate("artificial viscosity", measured, theory, 0.1);
+}
+
+/// Density diffusion (Molteni & Colagrossi 2009) against its analytic damping: in the continuum
+/// limit the term is `delta h c lap rho`, so with the continuity and momentum equations an
+/// acoustic mode obeys `s^2 + delta h c k^2 s + c^2 k^2 = 0` and decays at `delta h c k^2 / 2`
+/// (kinetic-energy peaks at twice it), within 10%; Fourtakas' form (no gravity here, so no
+/// hydrostatic part) damps it alike.
+#[test]
+fn density_diffusion_damps_an_acoustic_mode_at_its_analytic_rate() {
+    let (dp, c, delta) = (0.01, 10.0, 0.1);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
+    let theory = delta * h * c * k * k / 2.0;
+    let periods = 12;
+    let period = 40.0 * dp / c;
+    for diffusion in [
+        DensityDiffusion::Molteni {
+            delta_h_c: delta * h * c,
+        },
+        DensityDiffusion::Fourtakas {
+            delta_h_c: delta * h * c,
+            rho0_over_c2: RHO0 / (c * c),
+        },
+    ] {
+        let peaks = wave_peaks_with(
+            Integrator::Symplectic,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::None,
+            diffusion,
+            false,
+            periods,
+        );
+        assert_eq!(peaks.len(), periods);
+        let measured =
+            -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
+        assert_rate(&format!("{diffusion:?}"), measured, theory, 0.1);
+    }
 }

@@ -208,3 +208,54 @@ fn a_run_past_its_wall_clock_limit_ends_as_timeout_and_sizes_are_estimated_exact
         );
     }
 }
+
+/// Density diffusion on Tait's column against the analytic density profile: Molteni &
+/// Colagrossi's term diffuses the hydrostatic density gradient, so the bottom layers drift below
+/// `rho0 (1 + rho0 g (H - y) / B)^(1/gamma)` (by 0.96 kg/m^3, measured); Fourtakas et al.'s, which
+/// discounts the hydrostatic part, keeps the column in equilibrium: every layer within 0.3 kg/m^3
+/// of it (0.16 measured), closer than without diffusion, where the layers next to the wall
+/// particles alternate (0.85).
+#[test]
+fn fourtakas_diffusion_keeps_the_column_in_equilibrium_where_molteni_drifts() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("diffusion-column");
+    let worst = |model: &str| -> (f64, f64) {
+        let config = Config::resolve(
+            "hydrostatic",
+            &[
+                Setting::new("eos.model", "tait"),
+                Setting::new("density_diffusion.model", model),
+            ],
+        )
+        .unwrap();
+        let out = dir.join(model);
+        let _ = std::fs::remove_dir_all(&out);
+        let scores = run(&config, Some(&out), None).unwrap();
+        assert_eq!(
+            scores.status,
+            Status::Ok,
+            "{model}: {}",
+            scores.status_reason
+        );
+        let profile = std::fs::read_to_string(out.join("profile.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = profile
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect();
+        let deviation = |r: &Vec<f64>| r[2] - r[5];
+        let largest = rows.iter().map(|r| deviation(r).abs()).fold(0.0, f64::max);
+        (largest, deviation(&rows[0]))
+    };
+    let (none, _) = worst("none");
+    let (fourtakas, _) = worst("fourtakas");
+    let (_, molteni_bottom) = worst("molteni");
+    assert!(fourtakas < 0.3, "Fourtakas: {fourtakas} kg/m^3");
+    assert!(
+        fourtakas < none,
+        "Fourtakas {fourtakas} against none {none}"
+    );
+    assert!(
+        molteni_bottom < -0.6,
+        "Molteni's bottom layer: {molteni_bottom} kg/m^3"
+    );
+}

@@ -118,6 +118,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         max_skin: config.numerics.max_neighbour_skin * h,
         integrator: integrator(config),
         walls: config.eos.walls.model(),
+        diffusion: super::density_diffusion(config, c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         periodicity: Periodicity::default(),
         bounds: Bounds {

@@ -7,7 +7,9 @@ pub mod hydrostatic;
 
 use std::path::Path;
 
-use crate::config::{CaseConfig, Config, EosModel, IntegratorName, ViscosityModel};
+use crate::config::{
+    CaseConfig, Config, DensityDiffusionModel, EosModel, IntegratorName, ViscosityModel,
+};
 use crate::error::Result;
 use crate::scores::Scores;
 use crate::sph::eos::self_tuning::TuningLaw;
@@ -15,7 +17,7 @@ use crate::sph::eos::{
     Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
 };
 use crate::sph::viscosity::{Artificial, Laminar};
-use crate::sph::{Integrator, Simulation, Viscosity};
+use crate::sph::{DensityDiffusion, Integrator, Simulation, Viscosity};
 
 /// What a case observes beyond the common time series and scores.
 pub trait CaseObserver: Send {
@@ -113,6 +115,20 @@ pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfS
                 },
             ))
         }
+    }
+}
+
+/// The density diffusion of a run, with speed of sound `c` (m/s) and smoothing length `h` (m).
+pub fn density_diffusion(config: &Config, c: f64, h: f64) -> DensityDiffusion {
+    let d = &config.density_diffusion;
+    let delta_h_c = d.delta * h * c;
+    match d.model {
+        DensityDiffusionModel::None => DensityDiffusion::None,
+        DensityDiffusionModel::Molteni => DensityDiffusion::Molteni { delta_h_c },
+        DensityDiffusionModel::Fourtakas => DensityDiffusion::Fourtakas {
+            delta_h_c,
+            rho0_over_c2: config.eos.rho0 / (c * c),
+        },
     }
 }
 

@@ -95,6 +95,16 @@ const COMMON: &[ParamDoc] = &[
     doc("viscosity.alpha", "-", "artificial viscosity coefficient alpha"),
     doc("viscosity.nu", "m^2/s", "kinematic viscosity of the laminar model"),
     doc(
+        "density_diffusion.model",
+        "-",
+        "density diffusion in the continuity equation, fluid-fluid pairs: none, molteni (Molteni & Colagrossi 2009) or fourtakas (Fourtakas et al. 2019: less the hydrostatic density difference, DualSPHysics' DensityDT = 2)",
+    ),
+    doc(
+        "density_diffusion.delta",
+        "-",
+        "the coefficient delta of the diffusion term delta h c sum_j psi_ij . grad W_ij V_j (0.1 in DualSPHysics' examples)",
+    ),
+    doc(
         "numerics.integrator",
         "-",
         "symplectic (predictor-corrector; amplification 1.0003 per step without damping at CFL 0.2, stable with any viscosity or K_d) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",

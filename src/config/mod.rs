@@ -24,10 +24,30 @@ pub struct Config {
     pub case: CaseConfig,
     pub eos: EosConfig,
     pub viscosity: ViscosityConfig,
+    pub density_diffusion: DensityDiffusionConfig,
     pub numerics: NumericsConfig,
     pub scoring: ScoringConfig,
     pub output: OutputConfig,
 }
+
+/// Density diffusion in the continuity equation (`density_diffusion.model`), src/sph/diffusion.rs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DensityDiffusionConfig {
+    pub model: DensityDiffusionModel,
+    /// The coefficient delta (-).
+    pub delta: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DensityDiffusionModel {
+    None,
+    Molteni,
+    Fourtakas,
+}
+
+pub const DENSITY_DIFFUSION_NAMES: &[&str] = &["none", "molteni", "fourtakas"];
 
 /// The test case and its geometry (`case.name` selects it).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -494,6 +514,10 @@ impl Config {
             alpha: 0.02,
             nu: 1e-6,
         };
+        let density_diffusion = DensityDiffusionConfig {
+            model: DensityDiffusionModel::None,
+            delta: 0.1,
+        };
         let scoring = ScoringConfig {
             window_fraction: 0.25,
             max_grid_noise: 0.3,
@@ -522,6 +546,7 @@ impl Config {
                     ..eos.clone()
                 },
                 viscosity: viscosity.clone(),
+                density_diffusion: density_diffusion.clone(),
                 numerics: NumericsConfig {
                     end_time: 6.0,
                     ..numerics.clone()
@@ -549,6 +574,7 @@ impl Config {
                 }),
                 eos,
                 viscosity,
+                density_diffusion,
                 numerics: NumericsConfig {
                     end_time: 1.0,
                     ..numerics

@@ -76,6 +76,12 @@ impl Config {
         let v = &self.viscosity;
         non_negative("viscosity.alpha", v.alpha)?;
         non_negative("viscosity.nu", v.nu)?;
+        check(
+            "density_diffusion.delta",
+            self.density_diffusion.delta,
+            (0.0..=1.0).contains(&self.density_diffusion.delta),
+            "in [0, 1]",
+        )?;
         let n = &self.numerics;
         check(
             "numerics.cfl",

@@ -3,6 +3,7 @@
 
 use rayon::prelude::*;
 
+use super::diffusion;
 use super::kernel::WendlandC2;
 use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours};
@@ -17,7 +18,7 @@ use super::viscosity::PairViscosity;
 pub(super) struct Packed {
     /// `[x, y, vx, vy]`.
     pub(super) kin: [f64; 4],
-    /// `[1 / rho, p / rho^2, rho, 0]`.
+    /// `[1 / rho, p / rho^2, rho, 1 for fluid or 0 for a wall]`.
     pub(super) aux: [f64; 4],
 }
 
@@ -36,6 +37,11 @@ pub(super) struct PairContext<V> {
     pub(super) my: MinImage,
     pub(super) gravity: [f64; 2],
     pub(super) visc: V,
+    /// Density diffusion: `delta h c` (m^2/s), the hydrostatic density gradient it discounts
+    /// (kg/m^4, Fourtakas' only) and `eta^2 = 0.01 h^2` (m^2).
+    pub(super) delta_h_c: f64,
+    pub(super) hydrostatic_gradient: f64,
+    pub(super) eta2: f64,
 }
 
 /// The SPH sums in gather form, each particle over its own neighbours, `LANES` neighbours at a
@@ -45,7 +51,9 @@ pub(super) struct PairContext<V> {
 ///   density rate (eq. 8) `drho_i = -rho_i div_i`, for all particles;
 /// - `FORCE`: acceleration (eq. 8)
 ///   `a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g` for fluid
-///   particles (walls stay at zero).
+///   particles (walls stay at zero);
+/// - `DIFFUSION` (with `DENSITY`, a [`super::diffusion`] constant): the density diffusion term
+///   added to the fluid's `drho_i` (not to `div_i`, which stays the velocity divergence).
 ///
 /// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
 /// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
@@ -55,6 +63,7 @@ pub(super) fn interact<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
+    const DIFFUSION: u8,
 >(
     ctx: &PairContext<V>,
     list: &NeighbourList,
@@ -101,12 +110,14 @@ pub(super) fn interact<
                     let neighbours = list.of(i);
                     // A wall's acceleration stays zero: it needs the density sum, and the kernel
                     // sum of its (fluid) neighbours to tell whether it is wet.
-                    let [sum_div, sum_ax, sum_ay, sum_w] = if fluid[i] || !DENSITY {
-                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD>(
+                    let [sum_div, sum_ax, sum_ay, sum_w, sum_diffusion] = if fluid[i] || !DENSITY {
+                        neighbour_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION>(
                             ctx, &own, packed, i, neighbours,
                         )
                     } else {
-                        neighbour_sums::<V, true, false, true>(ctx, &own, packed, i, neighbours)
+                        neighbour_sums::<V, true, false, true, { diffusion::NONE }>(
+                            ctx, &own, packed, i, neighbours,
+                        )
                     };
                     // The padding lanes added W(0) / rho_i each.
                     let pads = (LANES - neighbours.len() % LANES) % LANES;
@@ -115,6 +126,9 @@ pub(super) fn interact<
                         let d = -mass * lane_sum(sum_div);
                         div_c[k] = d;
                         drho_c[k] = -own.rho * d;
+                        if DIFFUSION != diffusion::NONE && fluid[i] {
+                            drho_c[k] += ctx.delta_h_c * mass * lane_sum(sum_diffusion);
+                        }
                     }
                     if DENSITY && SHEPARD && fluid[i] {
                         // i itself counts once.
@@ -149,6 +163,26 @@ pub(super) fn interact<
     max_a2.sqrt()
 }
 
+/// [`interact`] with `DENSITY`, compiled once per density-diffusion model (`kind`, a
+/// [`super::diffusion`] constant): the default (none) pays nothing for the others.
+pub(super) fn interact_density<V: PairViscosity, const FORCE: bool, const SHEPARD: bool>(
+    kind: u8,
+    ctx: &PairContext<V>,
+    list: &NeighbourList,
+    p: &mut Particles,
+    packed: &[Packed],
+) -> f64 {
+    match kind {
+        diffusion::MOLTENI => {
+            interact::<V, true, FORCE, SHEPARD, { diffusion::MOLTENI }>(ctx, list, p, packed)
+        }
+        diffusion::FOURTAKAS => {
+            interact::<V, true, FORCE, SHEPARD, { diffusion::FOURTAKAS }>(ctx, list, p, packed)
+        }
+        _ => interact::<V, true, FORCE, SHEPARD, { diffusion::NONE }>(ctx, list, p, packed),
+    }
+}
+
 /// The state of particle i, broadcast to all lanes.
 struct Own {
     rho: f64,
@@ -176,22 +210,30 @@ impl Own {
     }
 }
 
-/// The sums `[divergence, ax, ay, kernel sum]` (before the factor `m`) of particle `i`
+/// The sums `[divergence, ax, ay, kernel sum, diffusion]` (before the factor `m`) of particle `i`
 /// (`own`) over its `neighbours`, in either storage of the list.
 #[inline(always)]
-fn neighbour_sums<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+fn neighbour_sums<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    const DIFFUSION: u8,
+>(
     ctx: &PairContext<V>,
     own: &Own,
     packed: &[Packed],
     i: usize,
     neighbours: Neighbours,
-) -> [Lanes; 4] {
+) -> [Lanes; 5] {
     match neighbours {
         Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, base, offsets)
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
+                ctx, own, packed, i, base, offsets,
+            )
         }
         Neighbours::Wide(indices) => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, _>(ctx, own, packed, i, 0, indices)
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(ctx, own, packed, i, 0, indices)
         }
     }
 }
@@ -203,6 +245,7 @@ fn sums_over<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
+    const DIFFUSION: u8,
     N: NeighbourIndex,
 >(
     ctx: &PairContext<V>,
@@ -211,9 +254,9 @@ fn sums_over<
     i: usize,
     base: u32,
     neighbours: &[N],
-) -> [Lanes; 4] {
+) -> [Lanes; 5] {
     let base = base as usize;
-    let mut sums = [Lanes::ZERO; 4];
+    let mut sums = [Lanes::ZERO; 5];
     for group in neighbours.chunks(LANES) {
         // Lanes past the end of the list point at the particle itself, whose contribution is
         // exactly zero.
@@ -221,20 +264,26 @@ fn sums_over<
         for (slot, &j) in js.iter_mut().zip(group) {
             *slot = base + j.get();
         }
-        accumulate::<V, DENSITY, FORCE, SHEPARD>(ctx, own, packed, js, &mut sums);
+        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION>(ctx, own, packed, js, &mut sums);
     }
     sums
 }
 
 /// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
-/// `sums = [divergence, ax, ay, kernel sum]` (before the factor `m`).
+/// `sums = [divergence, ax, ay, kernel sum, diffusion]` (before the factor `m`).
 #[inline(always)]
-fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SHEPARD: bool>(
+fn accumulate<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    const DIFFUSION: u8,
+>(
     ctx: &PairContext<V>,
     own: &Own,
     packed: &[Packed],
     js: [usize; LANES],
-    sums: &mut [Lanes; 4],
+    sums: &mut [Lanes; 5],
 ) {
     debug_assert!(js.iter().all(|&j| j < packed.len()));
     // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
@@ -242,7 +291,7 @@ fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SH
     // describe the same store).
     let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
     let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
-    let [inv_rho_j, p_term_j, rho_j, _] =
+    let [inv_rho_j, p_term_j, rho_j, fluid_j] =
         transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
     let dx = ctx.mx.wrap_lanes(own.x - xj);
     let dy = ctx.my.wrap_lanes(own.y - yj);
@@ -257,6 +306,24 @@ fn accumulate<V: PairViscosity, const DENSITY: bool, const FORCE: bool, const SH
     }
     if DENSITY && SHEPARD {
         sums[3] += ctx.kernel.value_or_zero(r) * inv_rho_j;
+    }
+    if DENSITY && DIFFUSION != diffusion::NONE {
+        let gradient = if DIFFUSION == diffusion::FOURTAKAS {
+            Lanes::splat(ctx.hydrostatic_gradient)
+        } else {
+            Lanes::ZERO
+        };
+        sums[4] += diffusion::pair_term(
+            own.rho4,
+            rho_j,
+            inv_rho_j,
+            dy,
+            r2,
+            f,
+            Lanes::splat(ctx.eta2),
+            gradient,
+            fluid_j,
+        );
     }
     if FORCE {
         let pij = own.p_term + p_term_j;

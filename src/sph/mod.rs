@@ -2,6 +2,7 @@
 //! viscosity and the time loop. It knows nothing of studies, files or progress bars.
 
 pub mod boundary;
+pub mod diffusion;
 pub mod eos;
 pub mod forces;
 pub mod kernel;
@@ -13,6 +14,7 @@ pub mod time_step;
 pub mod viscosity;
 
 pub use boundary::WallPressure;
+pub use diffusion::DensityDiffusion;
 pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};

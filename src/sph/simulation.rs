@@ -7,8 +7,9 @@ use std::time::{Duration, Instant};
 use rayon::prelude::*;
 
 use super::boundary::{self, WallPressure};
+use super::diffusion::{self, DensityDiffusion};
 use super::eos::EquationOfState;
-use super::forces::{interact, Packed, PairContext};
+use super::forces::{interact, interact_density, Packed, PairContext};
 use super::kernel::WendlandC2;
 use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
@@ -102,6 +103,8 @@ pub struct SimParams {
     pub integrator: Integrator,
     /// The pressure law of wall particles.
     pub walls: WallPressure,
+    /// Density diffusion in the continuity equation.
+    pub diffusion: DensityDiffusion,
     /// The EOS reads `drho/dt` of the previous force evaluation instead of the current one,
     /// so density and forces fuse into one pass.
     pub lagged_density_rate: bool,
@@ -676,7 +679,11 @@ impl Simulation {
             my: MinImage::new(self.params.periodicity.y),
             gravity,
             visc,
+            delta_h_c: self.params.diffusion.delta_h_c(),
+            hydrostatic_gradient: self.params.diffusion.hydrostatic_gradient(gravity[1]),
+            eta2: 0.01 * self.params.h * self.params.h,
         };
+        let kind = self.params.diffusion.kind();
         let start = Instant::now();
         let density_first = separate_density_pass(eos, &self.params);
         let packing = packing(eos, &self.params);
@@ -691,23 +698,24 @@ impl Simulation {
         if density_first {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
             if shepard {
-                interact::<V, true, false, true>(&ctx, list, p, &self.packed);
+                interact_density::<V, false, true>(kind, &ctx, list, p, &self.packed);
             } else {
-                interact::<V, true, false, false>(&ctx, list, p, &self.packed);
+                interact_density::<V, false, false>(kind, &ctx, list, p, &self.packed);
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
             pack_pressures(&mut self.packed, p, eos, self.params.walls);
-            let a = interact::<V, false, true, false>(&ctx, list, p, &self.packed);
+            let a =
+                interact::<V, false, true, false, { diffusion::NONE }>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
         } else {
             // Tait, or PID with the previous evaluation's drho/dt: EOS while packing, then one
             // fused pair pass.
             let a = if shepard {
-                interact::<V, true, true, true>(&ctx, list, p, &self.packed)
+                interact_density::<V, true, true>(kind, &ctx, list, p, &self.packed)
             } else {
-                interact::<V, true, true, false>(&ctx, list, p, &self.packed)
+                interact_density::<V, true, false>(kind, &ctx, list, p, &self.packed)
             };
             self.times.force_pass += start.elapsed();
             a
@@ -1008,14 +1016,20 @@ impl StageChunk<'_> {
                 }
             }
         }
-        for ((record, &rho), &p) in self.packed.iter_mut().zip(&*self.rho).zip(&*pressure) {
+        for (((record, &rho), &p), &fluid) in self
+            .packed
+            .iter_mut()
+            .zip(&*self.rho)
+            .zip(&*pressure)
+            .zip(self.fluid)
+        {
             let inv_rho = 1.0 / rho;
             let p_term = if eos.is_some() {
                 p * inv_rho * inv_rho
             } else {
                 0.0
             };
-            record.aux = [inv_rho, p_term, rho, 0.0];
+            record.aux = [inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }];
         }
     }
 }
