@@ -387,6 +387,22 @@ fn no_temporary_files(dir: &Path) -> bool {
         })
 }
 
+/// `studies/quick.toml` in smoke mode (3 steps a run, no figures) into `out`, with `extra`.
+fn quick_smoke(out: &Path, extra: &[&str]) -> (i32, String, String) {
+    let mut args = vec![
+        "run",
+        "studies/quick.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--no-plots",
+        "--max-steps",
+        "3",
+    ];
+    args.extend_from_slice(extra);
+    pidsph(&args)
+}
+
 /// `--retry-failed` runs again what a previous invocation recorded as `failed` (and only with
 /// it); a damaged row in the middle of `runs.csv` is refused with its line number instead of
 /// silently discarding every row after it.
@@ -394,20 +410,7 @@ fn no_temporary_files(dir: &Path) -> bool {
 fn failed_runs_are_retried_on_request_and_a_damaged_table_is_refused() {
     let dir = scratch("study-retry");
     let out = dir.join("out");
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "run",
-            "studies/quick.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "-q",
-            "--no-plots",
-            "--max-steps",
-            "3",
-        ];
-        args.extend_from_slice(extra);
-        pidsph(&args)
-    };
+    let run = |extra: &[&str]| quick_smoke(&out, extra);
     assert_eq!(run(&[]).0, 0);
     let path = out.join("runs.csv");
     let table = std::fs::read_to_string(&path).unwrap();
@@ -510,16 +513,7 @@ fn studies_too_large_or_with_non_finite_scoring_are_refused_before_anything_runs
 fn merge_waits_for_a_study_running_in_the_folder() {
     let dir = scratch("merge-lock");
     let out = dir.join("out");
-    let (code, _, stderr) = pidsph(&[
-        "run",
-        "studies/quick.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-        "--no-plots",
-        "--max-steps",
-        "3",
-    ]);
+    let (code, _, stderr) = quick_smoke(&out, &[]);
     assert_eq!(code, 0, "{stderr}");
     let table = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     std::fs::write(out.join(".lock"), format!("{}\n", std::process::id())).unwrap();
