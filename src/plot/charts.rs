@@ -224,8 +224,10 @@ pub fn format_tick(v: f64) -> String {
 #[derive(Debug, Clone)]
 pub struct FieldChart {
     pub title: String,
-    /// `(x, y, value)` of each particle (m, m, unit of `value_label`).
+    /// `(x, y, value)` of each fluid particle (m, m, unit of `value_label`).
     pub points: Vec<(f64, f64, f64)>,
+    /// `(x, y)` of each wall particle (m), drawn in grey apart from the fluid's colour scale.
+    pub walls: Vec<(f64, f64)>,
     /// Particle spacing (m): the size of each drawn square.
     pub dp: f64,
     pub value_label: String,
@@ -237,8 +239,18 @@ pub fn draw_field<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &FieldCh
     root.fill(&WHITE).map_err(err)?;
     let (width, _) = root.dim_in_pixel();
     let (main, bar) = root.split_horizontally(width.saturating_sub(150));
-    let (x0, x1) = padded_range(f.points.iter().map(|p| p.0));
-    let (y0, y1) = padded_range(f.points.iter().map(|p| p.1));
+    let xs = f
+        .points
+        .iter()
+        .map(|p| p.0)
+        .chain(f.walls.iter().map(|w| w.0));
+    let ys = f
+        .points
+        .iter()
+        .map(|p| p.1)
+        .chain(f.walls.iter().map(|w| w.1));
+    let (x0, x1) = padded_range(xs);
+    let (y0, y1) = padded_range(ys);
     // Equal scales on both axes: widen the range that has fewer metres per pixel.
     let (w, h) = main.dim_in_pixel();
     let (plot_w, plot_h) = (
@@ -268,6 +280,15 @@ pub fn draw_field<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &FieldCh
     let (lo, hi) = f.range;
     // Slightly larger than dp, so a disordered but complete fluid reads as continuous.
     let half = 0.6 * f.dp;
+    let wall_grey = RGBColor(150, 150, 150);
+    chart
+        .draw_series(f.walls.iter().map(|&(x, y)| {
+            Rectangle::new(
+                [(x - half, y - half), (x + half, y + half)],
+                wall_grey.filled(),
+            )
+        }))
+        .map_err(err)?;
     chart
         .draw_series(f.points.iter().map(|&(x, y, v)| {
             Rectangle::new(

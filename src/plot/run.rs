@@ -125,7 +125,8 @@ fn percentiles(values: &[f64], lo: f64, hi: f64) -> (f64, f64) {
     (at(lo), at(hi))
 }
 
-/// The three field figures of one snapshot: density, pressure, velocity divergence of the fluid.
+/// The three field figures of one snapshot: density, pressure, velocity divergence of the fluid,
+/// the walls drawn in grey.
 /// Colour limits are the 1st and 99th percentiles (symmetric for the divergence), so a few
 /// impact spikes do not wash the picture out.
 pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, Figure)>> {
@@ -135,6 +136,10 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
     else {
         return Ok(Vec::new());
     };
+    let walls: Vec<(f64, f64)> = (0..fluid.len())
+        .filter(|&k| fluid[k] == 0.0)
+        .map(|k| (x[k], y[k]))
+        .collect();
     let mut figures = Vec::new();
     for (column, name) in [
         ("density", "density"),
@@ -164,6 +169,7 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
             Figure::Field(FieldChart {
                 title: format!("{name}, {title}"),
                 points,
+                walls: walls.clone(),
                 dp,
                 value_label: label(column),
                 range,
