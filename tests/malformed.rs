@@ -1,14 +1,32 @@
 //! The malformed-input suite: every parameter path of both cases given a value of the wrong type,
 //! on the command line and in a study file, and invalid values of every subcommand's options.
 //! Each must exit with code 2, a one-line message naming what is wrong (the parameter, and for
-//! files `file:line:column`), no panic and no output written, in bounded time. The closing count
-//! is printed (`cargo test --release --test malformed -- --nocapture`).
+//! files `file:line:column`), no panic and no output written, in bounded time and memory (each
+//! runs under a 1 GiB address-space limit, `ulimit -v`, so an input that made pidsph allocate
+//! gigabytes would abort instead of exiting 2). The closing count is printed
+//! (`cargo test --release --test malformed -- --nocapture`).
 
 mod common;
 
 use std::time::{Duration, Instant};
 
-use common::{fresh, pidsph};
+use common::fresh;
+
+/// `pidsph args` under a 1 GiB address-space limit: (exit code, stdout, stderr).
+fn pidsph(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new("sh")
+        .arg("-c")
+        .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
+        .arg(env!("CARGO_BIN_EXE_pidsph"))
+        .args(args)
+        .output()
+        .expect("sh runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
 use pidsph::config::param_docs;
 
 /// One refused input: the arguments, the words its message must contain.
