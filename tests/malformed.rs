@@ -10,22 +10,17 @@ mod common;
 
 use std::time::{Duration, Instant};
 
-use common::fresh;
+use common::{fresh, outcome};
 
 /// `pidsph args` under a 1 GiB address-space limit: (exit code, stdout, stderr).
 fn pidsph(args: &[&str]) -> (i32, String, String) {
-    let out = std::process::Command::new("sh")
+    let mut command = std::process::Command::new("sh");
+    command
         .arg("-c")
         .arg("ulimit -v 1048576 && exec \"$0\" \"$@\"")
         .arg(env!("CARGO_BIN_EXE_pidsph"))
-        .args(args)
-        .output()
-        .expect("sh runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
+        .args(args);
+    outcome(command)
 }
 use pidsph::config::param_docs;
 

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::time::{Duration, Instant, SystemTime};
 
-use common::fresh;
+use common::{fresh, outcome};
 use pidsph::plot::Csv;
 
 struct Cluster {
@@ -78,16 +78,9 @@ impl Cluster {
 
     /// `pidsph` with the cluster's configuration; (exit code, stdout, stderr).
     fn pidsph(&self, args: &[&str]) -> (i32, String, String) {
-        let out = self
-            .command(env!("CARGO_BIN_EXE_pidsph"))
-            .args(args)
-            .output()
-            .expect("pidsph runs");
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
+        let mut command = self.command(env!("CARGO_BIN_EXE_pidsph"));
+        command.args(args);
+        outcome(command)
     }
 
     /// Waits until no job is queued or running.

@@ -6,10 +6,14 @@ use std::process::{Command, Stdio};
 
 /// Runs `pidsph` with `args`: (exit code, stdout, stderr).
 pub fn pidsph(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_pidsph"))
-        .args(args)
-        .output()
-        .expect("the binary runs");
+    let mut command = Command::new(env!("CARGO_BIN_EXE_pidsph"));
+    command.args(args);
+    outcome(command)
+}
+
+/// Runs `command` to its end: (exit code, stdout, stderr).
+pub fn outcome(mut command: Command) -> (i32, String, String) {
+    let out = command.output().expect("the command runs");
     (
         out.status.code().unwrap_or(-1),
         String::from_utf8_lossy(&out.stdout).into_owned(),
