@@ -57,6 +57,12 @@ pub struct Scores {
     pub pressure_error: Option<f64>,
     pub front_error: Option<f64>,
     pub front_error_mm: Option<f64>,
+    /// Against a study's reference run ([`REFERENCE_COLUMNS`]): the RMS of the surge front's
+    /// difference, in units of the column's width, until the reference reaches the far wall.
+    pub front_deviation: Option<f64>,
+    /// Against a study's reference run: the RMS difference of the first probe's pressure
+    /// (its moving mean, [`crate::cases::dambreak::probe_deviation`]) in units of `rho0 g H`.
+    pub probe_deviation: Option<f64>,
     pub particles: usize,
     /// Fluid particles that left the tank over its walls (removed, not scored).
     pub particles_left: usize,
@@ -72,6 +78,10 @@ pub struct Scores {
     pub sim_time: f64,
     pub wall_s: f64,
 }
+
+/// The columns a study with a reference run (`[reference]`, [`crate::study::reference`]) adds
+/// after [`SCORE_COLUMNS`]; a run's own `summary.csv` has no reference and not these.
+pub const REFERENCE_COLUMNS: &[&str] = &["front_deviation", "probe_deviation"];
 
 /// Column names of the scores, in table order (after `run_id` and the varied parameters).
 pub const SCORE_COLUMNS: &[&str] = &[
@@ -123,6 +133,8 @@ impl Scores {
             pressure_error: None,
             front_error: None,
             front_error_mm: None,
+            front_deviation: None,
+            probe_deviation: None,
             particles: 0,
             particles_left: 0,
             first_left_time: None,
@@ -164,6 +176,11 @@ impl Scores {
             format!("{:e}", self.sim_time),
             format!("{:.3}", self.wall_s),
         ]
+    }
+
+    /// The values of [`REFERENCE_COLUMNS`], as CSV cells.
+    pub fn reference_cells(&self) -> Vec<String> {
+        vec![cell(self.front_deviation), cell(self.probe_deviation)]
     }
 }
 

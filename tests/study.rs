@@ -252,6 +252,9 @@ fn malformed_studies_exit_2_naming_the_problem() {
         (format!("{head}{axis}{axis}"), vec!["two axes", "eos.ki_factor"]),
         ("name = \"has space\"\ndescription = \"d\"\n[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n".into(), vec!["name", "letters"]),
         (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0, 1]\n"), vec!["same configuration"]),
+        (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nconstraints = {{ front_deviation = 0.1 }}\n"), vec!["front_deviation", "[reference]"]),
+        (format!("{head}{axis}[reference]\n\"eos.model\" = \"tait\"\n"), vec!["[reference]", "dam break", "bad.toml:"]),
+        (format!("name = \"bad\"\ndescription = \"d\"\ncase = \"dambreak\"\n{axis}[reference]\n\"eos.modl\" = \"tait\"\n"), vec!["[reference]", "eos.modl", "bad.toml:"]),
     ];
     assert!(cases.len() >= 15);
     common::assert_studies_refused(&dir, &cases);
@@ -259,6 +262,66 @@ fn malformed_studies_exit_2_naming_the_problem() {
     let (code, _, stderr) = pidsph(&["run", dir.join("nothing.toml").to_str().unwrap()]);
     assert_eq!(code, 2);
     assert!(stderr.contains("nothing.toml"));
+}
+
+/// A study with a reference run (`[reference]`): the reference runs first into `reference/`,
+/// the table gains the reference's columns, a run whose configuration is the reference's
+/// deviates from it by exactly zero and another run by more, and a resumed study reuses the
+/// reference instead of running it again.
+#[test]
+fn a_reference_run_scores_every_runs_front_and_probe() {
+    let dir = scratch("study-reference");
+    let path = dir.join("reference.toml");
+    // The default tank (probe p1 on the far wall, 0.2 m up), coarse and slow enough to be
+    // quick: the front reaches the far wall at about 0.55 s.
+    let settings = "\"case.dp\" = 0.04\n\"case.c_factor\" = 10.0\n\"numerics.end_time\" = 0.8\n";
+    std::fs::write(
+        &path,
+        format!(
+            "name = \"reference\"\ndescription = \"test\"\ncase = \"dambreak\"\n[base]\n{settings}\
+             [[axes]]\npath = \"eos.model\"\nvalues = [\"tait\", \"pid\"]\n\
+             [reference]\n{settings}\"eos.model\" = \"tait\"\n"
+        ),
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let args = [
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let (code, _, stderr) = pidsph(&args);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("reference run"), "{stderr}");
+    let summary = out.join("reference").join("summary.csv");
+    let written = std::fs::metadata(&summary).unwrap().modified().unwrap();
+    let table = pidsph::plot::Csv::read(&out.join("runs.csv")).unwrap();
+    let n = table.header.len();
+    assert_eq!(
+        table.header[n - 2..],
+        ["front_deviation", "probe_deviation"]
+    );
+    let value = |row: &[String], k: usize| -> f64 {
+        row[k]
+            .parse()
+            .unwrap_or_else(|_| panic!("{} = {:?}", table.header[k], row[k]))
+    };
+    let row = |model: &str| table.rows.iter().find(|r| r[1] == model).unwrap();
+    for k in [n - 2, n - 1] {
+        assert_eq!(value(row("tait"), k), 0.0, "{}", table.header[k]);
+        let pid = value(row("pid"), k);
+        assert!(pid > 0.0 && pid.is_finite(), "{}: {pid}", table.header[k]);
+    }
+    // The PID run's front stays within a few particle spacings of Tait's (0.04 m, a = 1 m).
+    assert!(value(row("pid"), n - 2) < 0.1);
+    let (code, _, stderr) = pidsph(&args);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stderr.contains("reference run"), "{stderr}");
+    assert_eq!(
+        std::fs::metadata(&summary).unwrap().modified().unwrap(),
+        written
+    );
 }
 
 /// Smoke mode: every shipped study expands, validates and runs a few steps of each run.

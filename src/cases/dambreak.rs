@@ -241,6 +241,42 @@ pub fn front_error(
     (n > 0).then(|| (sum_sq / n as f64).sqrt())
 }
 
+/// The mean of the samples `(t, v)` (sorted by time) with `|t - at| <= half`, `None` when
+/// there are none.
+fn window_mean(series: &[(f64, f64)], at: f64, half: f64) -> Option<f64> {
+    let lo = series.partition_point(|(t, _)| *t < at - half);
+    let hi = series.partition_point(|(t, _)| *t <= at + half);
+    (hi > lo).then(|| series[lo..hi].iter().map(|(_, v)| v).sum::<f64>() / (hi - lo) as f64)
+}
+
+/// How far a pressure history departs from a reference one: the RMS, over the reference's
+/// samples from its first non-zero pressure (the flow's arrival at the probe) to the end of the
+/// shorter history, of the difference of the two histories' moving means over `window` (s),
+/// divided by `scale` (Pa). The moving mean is what makes two impact histories comparable: a
+/// weakly compressible fluid's wall pressure rings at the acoustic period, so single samples
+/// of two good runs differ by their peak height (measured in results/README.md). `None` when
+/// the reference never sees the flow or the run ends before it arrives.
+pub fn probe_deviation(
+    run: &[(f64, f64)],
+    reference: &[(f64, f64)],
+    window: f64,
+    scale: f64,
+) -> Option<f64> {
+    let arrival = reference.iter().find(|(_, p)| *p != 0.0)?.0;
+    let end = run.last()?.0.min(reference.last()?.0);
+    let half = 0.5 * window;
+    let (mut sum_sq, mut n) = (0.0, 0usize);
+    for &(t, _) in reference.iter().filter(|(t, _)| *t >= arrival && *t <= end) {
+        let (Some(a), Some(b)) = (window_mean(run, t, half), window_mean(reference, t, half))
+        else {
+            continue;
+        };
+        sum_sq += ((a - b) / scale).powi(2);
+        n += 1;
+    }
+    (n > 0).then(|| (sum_sq / n as f64).sqrt())
+}
+
 struct DambreakObserver {
     case: DambreakCase,
     tank_length: f64,
@@ -320,6 +356,46 @@ mod tests {
         let ahead: Vec<_> = ko.iter().map(|(t, x)| (*t, x + 0.1)).collect();
         let e = front_error(&ahead, &ko, 1.0, 10.0).unwrap();
         assert!((e - 0.1).abs() < 1e-12);
+    }
+
+    /// A history against itself deviates by zero; against a copy shifted by a constant `d`
+    /// by `d / scale`, whatever the window; a sine of period T averaged over whole periods
+    /// vanishes, so a ringing on top of a shared mean is not counted, while with a window
+    /// much shorter than T it is counted nearly in full (RMS of a sine: amplitude / sqrt 2).
+    #[test]
+    fn probe_deviation_compares_moving_means() {
+        let dt = 1e-3;
+        let base: Vec<(f64, f64)> = (0..600)
+            .map(|k| {
+                let t = k as f64 * dt;
+                (t, if t < 0.2 { 0.0 } else { 3000.0 * (1.0 - t) })
+            })
+            .collect();
+        assert_eq!(probe_deviation(&base, &base, 0.04, 1000.0), Some(0.0));
+        let shifted: Vec<_> = base.iter().map(|(t, p)| (*t, p + 500.0)).collect();
+        let d = probe_deviation(&shifted, &base, 0.04, 1000.0).unwrap();
+        assert!((d - 0.5).abs() < 1e-12, "{d}");
+        let period = 0.01;
+        let ringing: Vec<_> = base
+            .iter()
+            .map(|(t, p)| {
+                (
+                    *t,
+                    p + 800.0 * (2.0 * std::f64::consts::PI * t / period).sin(),
+                )
+            })
+            .collect();
+        let whole_periods = probe_deviation(&ringing, &base, 4.0 * period, 1000.0).unwrap();
+        assert!(whole_periods < 0.03, "{whole_periods}");
+        let short = probe_deviation(&ringing, &base, 0.0, 1000.0).unwrap();
+        assert!((short - 0.8 / 2f64.sqrt()).abs() < 0.01, "{short}");
+        // The comparison starts where the flow reaches the probe in the reference.
+        let late: Vec<_> = base
+            .iter()
+            .map(|(t, p)| (*t, if *t < 0.3 { 0.0 } else { *p }))
+            .collect();
+        assert!(probe_deviation(&late, &base, 0.0, 1000.0).unwrap() > 0.5);
+        assert_eq!(probe_deviation(&base, &[(0.0, 0.0); 3], 0.04, 1000.0), None);
     }
 
     /// The shipped copies of the reference data equal `shared/reference/` where it is present.

@@ -28,6 +28,10 @@
 //! [scoring]
 //! weights = { density_error_mean = 1.0 }   # the ranking: a weighted sum of score columns
 //! unstable = "last"                        # unstable or failed runs rank after all others
+//!
+//! [reference]                # a dam break's reference run: the case defaults with these
+//! "eos.model" = "tait"       # settings (not the base), run first; every run's front and first
+//!                            # probe are scored against it (front_deviation, probe_deviation)
 //! ```
 //!
 //! Every error names the file, line and column, the key and what would be valid.
@@ -62,6 +66,10 @@ pub struct StudyFile {
     /// An optimisation instead of axes and samples.
     #[serde(default)]
     pub optimise: Option<Spanned<Optimise>>,
+    /// The reference run of a dam-break study: settings on the case's defaults (the base does
+    /// not apply), `"path" = value` (crate::study::reference).
+    #[serde(default)]
+    pub reference: Option<Spanned<BTreeMap<String, toml::Value>>>,
     /// The most runs (or optimisation evaluations and swarm particles) the study may ask for;
     /// [`DEFAULT_MAX_RUNS`] unless given. Checked before anything is expanded or allocated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -226,6 +234,8 @@ pub const RANKABLE: &[&str] = &[
     "pressure_error",
     "front_error",
     "front_error_mm",
+    "front_deviation",
+    "probe_deviation",
     "particles_left",
     "mean_dt",
     "dt_diffusive_share",
@@ -428,6 +438,20 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                     ));
                 }
             }
+            if file.reference.is_none() {
+                let needs: Vec<&str> = spec
+                    .weights
+                    .keys()
+                    .chain(spec.constraints.keys())
+                    .map(String::as_str)
+                    .filter(|c| crate::scores::REFERENCE_COLUMNS.contains(c))
+                    .collect();
+                if let Some(column) = needs.first() {
+                    return Err(input_error!(
+                        "{here}: `{column}` compares each run with a reference run, and the study has no [reference] section (e.g. `[reference]` with `\"eos.model\" = \"tait\"`)"
+                    ));
+                }
+            }
             if let Some(w) = spec.window_fraction {
                 if !(w > 0.0 && w <= 1.0) {
                     return Err(input_error!(
@@ -609,6 +633,8 @@ pub fn column_value(scores: &crate::scores::Scores, column: &str) -> Option<f64>
         "pressure_error" => scores.pressure_error,
         "front_error" => scores.front_error,
         "front_error_mm" => scores.front_error_mm,
+        "front_deviation" => scores.front_deviation,
+        "probe_deviation" => scores.probe_deviation,
         "mean_dt" => Some(scores.mean_dt),
         // Particle-steps per simulated second: the cost, free of timing noise.
         "cost_per_sim_second" => {

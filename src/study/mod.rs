@@ -1,6 +1,7 @@
 //! The study engine: study files (`definition`), their expansion into fully resolved runs
 //! (`expand`), the parallel, resumable orchestrator (`orchestrate`), the optimiser (`optimise`)
-//! the linear stability prediction of every run (`predict`), and cluster runs: SLURM array scripts
+//! the linear stability prediction of every run (`predict`), a dam-break study's reference run
+//! (`reference`), and cluster runs: SLURM array scripts
 //! (`slurm`) whose shards `merge` combines.
 
 pub mod definition;
@@ -10,6 +11,7 @@ pub mod optimise;
 pub mod orchestrate;
 pub mod predict;
 pub mod progress;
+pub mod reference;
 pub mod slurm;
 
 pub use definition::{load, Study};

@@ -26,15 +26,16 @@ use rayon::prelude::*;
 use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, UnstableRank};
 use super::expand::{base_settings, RunSpec};
 use super::orchestrate::{
-    append_row, cells_of, open_table, prepare_folder, read_existing, retrying, run_caught,
-    scores_from_cells, Options,
+    append_row, cells_of, open_table, prepare_folder, read_existing, retrying, run_scored,
+    scores_from_cells, table_header, Options,
 };
 use super::progress::Reporter;
+use super::reference::{self, Reference};
 use crate::config::{fnv_hex, Config, Setting};
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::write_text_atomic;
-use crate::run::summary_header;
+use crate::scores::REFERENCE_COLUMNS;
 
 /// The objective of a run that did not finish `ok` when the scoring sets no penalty: above
 /// every run that finished, even one that breaks a constraint.
@@ -107,6 +108,10 @@ struct Problem<'a> {
     cached_runs: Mutex<usize>,
     reporter: Reporter,
     max_steps: Option<u64>,
+    /// The study's reference run, if it has one.
+    reference: Option<Reference>,
+    /// The score columns of `history.csv`: [`HISTORY_SCORES`], and the reference's.
+    history_scores: Vec<&'static str>,
     /// The solver iteration under way (0: the initial simplex or swarm), set by [`Iterations`].
     iteration: Arc<AtomicU64>,
     /// The first I/O failure (of the table or a run's folder): it ends the optimisation and is
@@ -262,10 +267,10 @@ impl Problem<'_> {
                     .reporter
                     .start(&spec.run_id, spec.config.numerics.end_time);
                 let report = |t: f64| line.update(t);
-                let scores = run_caught(&self.out, spec, Some(&report));
+                let scores = run_scored(&self.out, spec, self.reference.as_ref(), Some(&report));
                 line.close();
                 let scores = scores.map_err(|e| self.environment_failure(e))?;
-                let cells = cells_of(spec, &scores);
+                let cells = cells_of(spec, &scores, self.reference.is_some());
                 append_row(&self.table, &self.table_path, &cells)
                     .map_err(|e| self.environment_failure(e))?;
                 lock(&self.cache).insert(spec.run_id.clone(), cells);
@@ -281,7 +286,7 @@ impl Problem<'_> {
                     .get(&spec.run_id)
                     .cloned()
                     .unwrap_or_default();
-                for column in HISTORY_SCORES {
+                for column in &self.history_scores {
                     let k = self.header.iter().position(|h| h == column);
                     case_scores.push(k.and_then(|k| cells.get(k)).cloned().unwrap_or_default());
                 }
@@ -415,15 +420,20 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     if cases.len() > 1 {
         columns.push("objective_case".into());
     }
-    let header = summary_header(&columns);
+    let reference_config = reference::config(study, text, options.max_steps)?;
+    let header = table_header(&columns, reference_config.is_some());
     // The definition, canonical: what must match for a folder to be resumed.
-    let definition = format!(
+    let mut definition = format!(
         "{}|{:?}|{:?}|{}",
         study.file.name.get_ref(),
         base_settings(study),
         study.scoring,
         toml::to_string(&spec).unwrap_or_default()
     );
+    if let Some(config) = &reference_config {
+        definition.push_str("|reference ");
+        definition.push_str(&config.run_id());
+    }
     // Every case must resolve at both corners of the box before anything runs.
     for corner in [0.0, 1.0] {
         let values: Vec<f64> = spec
@@ -480,6 +490,10 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     // The history is replayed from the start on every invocation (cached runs make that free).
     let history_path = out.join("history.csv");
     let _ = std::fs::remove_file(&history_path);
+    let mut history_scores = HISTORY_SCORES.to_vec();
+    if reference_config.is_some() {
+        history_scores.extend(REFERENCE_COLUMNS);
+    }
     let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
     history_header.extend(parameters.iter().cloned());
     for case in &cases {
@@ -488,10 +502,18 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         } else {
             String::new()
         };
-        history_header.extend(HISTORY_SCORES.iter().map(|c| format!("{prefix}{c}")));
+        history_header.extend(history_scores.iter().map(|c| format!("{prefix}{c}")));
     }
     history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
     let history_table = open_table(&history_path, &history_header)?;
+    let reference = match reference_config {
+        Some(config) => Some(Reference::prepare(
+            config,
+            &Reference::folder(&out, None),
+            options.quiet,
+        )?),
+        None => None,
+    };
     let problem = Problem {
         study,
         spec: &spec,
@@ -508,6 +530,8 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         cached_runs: Mutex::new(0),
         reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
         max_steps: options.max_steps,
+        reference,
+        history_scores,
         iteration: Arc::new(AtomicU64::new(0)),
         environment: Mutex::new(None),
     };
@@ -600,8 +624,8 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
                 let cells = match cached {
                     Some(c) => c,
                     None => {
-                        let scores = run_caught(&problem.out, s, None)?;
-                        let cells = cells_of(s, &scores);
+                        let scores = run_scored(&problem.out, s, problem.reference.as_ref(), None)?;
+                        let cells = cells_of(s, &scores, problem.reference.is_some());
                         append_row(&problem.table, &problem.table_path, &cells)?;
                         cells
                     }

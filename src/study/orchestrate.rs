@@ -2,7 +2,8 @@
 //! as its run completes, resumable after any crash, one process per folder.
 //!
 //! Output folder (DESIGN.md): `study.toml` (the study as run), `runs.csv` (one row per run:
-//! `run_id`, the varied parameters, the scores), `runs/<run_id>/` (each run's files).
+//! `run_id`, the varied parameters, the scores), `runs/<run_id>/` (each run's files), and for a
+//! study with a reference run `reference/` (`super::reference`).
 
 use std::collections::{BTreeMap, HashSet};
 use std::fs::{self, OpenOptions};
@@ -17,12 +18,13 @@ use super::definition::{parse, Study};
 use super::expand::{describe, expand, varied_paths, RunSpec};
 use super::predict::write_predictions;
 use super::progress::Reporter;
-use crate::config::fnv_hex;
+use super::reference::{self, Reference};
+use crate::config::{fnv_hex, Config};
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::{write_csv_atomic, write_text_atomic};
 use crate::run::{run, summary_header, summary_row};
-use crate::scores::{Scores, Status};
+use crate::scores::{Scores, Status, REFERENCE_COLUMNS};
 
 /// How to run a study.
 #[derive(Debug, Clone, Default)]
@@ -223,8 +225,12 @@ impl Drop for Lock {
 
 /// The fingerprint of a study's expansion: its name, columns and run ids in order. A folder
 /// holding another fingerprint belongs to another study definition.
-fn fingerprint(study: &Study, runs: &[RunSpec]) -> String {
+fn fingerprint(study: &Study, runs: &[RunSpec], reference: Option<&str>) -> String {
     let mut text = study.file.name.get_ref().clone();
+    if let Some(id) = reference {
+        text.push_str("|reference ");
+        text.push_str(id);
+    }
     for c in varied_paths(study) {
         text.push('|');
         text.push_str(&c);
@@ -380,13 +386,42 @@ pub(crate) fn run_caught(
     spec: &RunSpec,
     progress: Option<crate::run::Progress>,
 ) -> Result<Scores> {
-    let dir = out.join("runs").join(&spec.run_id);
+    let dir = run_folder(out, spec);
     match catch_unwind(AssertUnwindSafe(|| run(&spec.config, Some(&dir), progress))) {
         Ok(Ok(s)) => Ok(s),
         Ok(Err(e @ (Error::Io { .. } | Error::Csv { .. }))) => Err(e),
         Ok(Err(e)) => Ok(failed(&e.to_string())),
         Err(payload) => Ok(failed(&panic_message(payload.as_ref()))),
     }
+}
+
+/// A run's folder in a study's output folder.
+pub(crate) fn run_folder(out: &Path, spec: &RunSpec) -> PathBuf {
+    out.join("runs").join(&spec.run_id)
+}
+
+/// [`run_caught`], then the scores against the study's reference run, if it has one.
+pub(crate) fn run_scored(
+    out: &Path,
+    spec: &RunSpec,
+    reference: Option<&Reference>,
+    progress: Option<crate::run::Progress>,
+) -> Result<Scores> {
+    let mut scores = run_caught(out, spec, progress)?;
+    if let Some(r) = reference {
+        r.score(&spec.config, &run_folder(out, spec), &mut scores)?;
+    }
+    Ok(scores)
+}
+
+/// The header of a study's table: `run_id`, the varied parameters, the scores, and the
+/// reference's columns when the study has a reference run.
+pub(crate) fn table_header(columns: &[String], reference: bool) -> Vec<String> {
+    let mut header = summary_header(columns);
+    if reference {
+        header.extend(REFERENCE_COLUMNS.iter().map(|c| c.to_string()));
+    }
+    header
 }
 
 /// A panic's message.
@@ -398,8 +433,13 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
         .unwrap_or_else(|| "panic".to_string())
 }
 
-pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores) -> Vec<String> {
-    summary_row(&spec.run_id, &varied_values(spec), scores)
+/// A run's row of a study's table ([`table_header`]).
+pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores, reference: bool) -> Vec<String> {
+    let mut cells = summary_row(&spec.run_id, &varied_values(spec), scores);
+    if reference {
+        cells.extend(scores.reference_cells());
+    }
+    cells
 }
 
 /// The cells of a run's varied parameters, in the study's column order.
@@ -446,6 +486,8 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     s.pressure_error = get("pressure_error");
     s.front_error = get("front_error");
     s.front_error_mm = get("front_error_mm");
+    s.front_deviation = get("front_deviation");
+    s.probe_deviation = get("probe_deviation");
     s.mean_dt = get("mean_dt").unwrap_or(0.0);
     s.particles = get("particles").unwrap_or(0.0) as usize;
     s.particles_left = get("particles_left").unwrap_or(0.0) as usize;
@@ -496,7 +538,8 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
     let columns = varied_paths(study);
-    let header = summary_header(&columns);
+    let reference_config = reference::config(study, text, options.max_steps)?;
+    let header = table_header(&columns, reference_config.is_some());
 
     if options.dry_run {
         println!(
@@ -519,6 +562,12 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
                 steps,
                 if bound { " (K_d-limited dt)" } else { "" },
                 describe(&r.varied)
+            );
+        }
+        if let Some(config) = &reference_config {
+            println!(
+                "  and first the reference run {} ([reference]), compared with every run",
+                config.run_id()
             );
         }
         if diffusive > 0 {
@@ -549,7 +598,11 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
-        &fingerprint(study, &runs),
+        &fingerprint(
+            study,
+            &runs,
+            reference_config.as_ref().map(Config::run_id).as_deref(),
+        ),
         &format!(
             "# The study as run by pidsph {} ({} runs).\n{text}",
             env!("CARGO_PKG_VERSION"),
@@ -561,6 +614,14 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
     )?;
 
     write_predictions(&out, &columns, &runs)?;
+    let reference = match reference_config {
+        Some(config) => {
+            let tag = options.shard.map(|s| s.tag());
+            let dir = Reference::folder(&out, tag.as_deref());
+            Some(Reference::prepare(config, &dir, options.quiet)?)
+        }
+        None => None,
+    };
     // A shard runs its part into its own table; runs already merged into runs.csv count as done.
     let (table_path, mine, merged) = match options.shard {
         Some(shard) => {
@@ -650,8 +711,9 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
                 };
                 let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
                 let report = |t: f64| line.update(t);
-                let scores = run_caught(&out, spec, Some(&report)).map_err(stopping)?;
-                let cells = cells_of(spec, &scores);
+                let scores =
+                    run_scored(&out, spec, reference.as_ref(), Some(&report)).map_err(stopping)?;
+                let cells = cells_of(spec, &scores, reference.is_some());
                 append_row(&table, &table_path, &cells).map_err(stopping)?;
                 line.finish(&format!(
                     "{} {} ({:.1} s) {}",
