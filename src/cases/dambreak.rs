@@ -249,6 +249,14 @@ fn window_mean(series: &[(f64, f64)], at: f64, half: f64) -> Option<f64> {
     (hi > lo).then(|| series[lo..hi].iter().map(|(_, v)| v).sum::<f64>() / (hi - lo) as f64)
 }
 
+/// The moving mean of a history over `window` (s), at each of its samples.
+pub fn moving_mean(series: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
+    series
+        .iter()
+        .filter_map(|&(t, _)| Some((t, window_mean(series, t, 0.5 * window)?)))
+        .collect()
+}
+
 /// How far a pressure history departs from a reference one: the RMS, over the reference's
 /// samples from its first non-zero pressure (the flow's arrival at the probe) to the end of the
 /// shorter history, of the difference of the two histories' moving means over `window` (s),

@@ -9,9 +9,12 @@ use super::run::{
     time_series_chart, Profile,
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
+use crate::cases::dambreak::moving_mean;
+use crate::config::CaseConfig;
 use crate::error::Result;
 use crate::input_error;
 use crate::plot::charts::format_tick;
+use crate::study::reference::PROBE_WINDOW;
 
 /// Score columns drawn as heatmaps (log colour scale unless noted).
 const HEATMAP_SCORES: &[(&str, bool)] = &[
@@ -186,7 +189,7 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
         if group.len() > OVERLAY_MAX_RUNS {
             continue;
         }
-        let names = labels(group);
+        let mut names = labels(group);
         let dirs: Vec<PathBuf> = group
             .iter()
             .map(|r| folder.join("runs").join(&r.id))
@@ -196,10 +199,15 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
         } else {
             String::new()
         };
-        let tables: Vec<Option<Csv>> = dirs
+        let mut tables: Vec<Option<Csv>> = dirs
             .iter()
             .map(|d| Csv::read(&d.join("timeseries.csv")).ok())
             .collect();
+        // A study's reference run (`[reference]`) is drawn with its runs.
+        if let Ok(reference) = Csv::read(&folder.join("reference").join("timeseries.csv")) {
+            tables.push(Some(reference));
+            names.push("reference".to_string());
+        }
         let Some(first) = tables.iter().flatten().next() else {
             continue;
         };
@@ -227,6 +235,32 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                 case_config.as_ref(),
             );
             written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
+            // A probe's pressure rings at the acoustic period: also its moving mean, the
+            // quantity `probe_deviation` compares (crate::study::reference).
+            if let (true, Some(CaseConfig::Dambreak(c))) =
+                (column.starts_with("probe_"), case_config.as_ref())
+            {
+                let window = PROBE_WINDOW * (c.column_height / c.gravity).sqrt();
+                let series: Vec<Series> = tables
+                    .iter()
+                    .zip(&names)
+                    .filter_map(|(t, name)| {
+                        let raw = t.as_ref()?.pairs("t", &column)?;
+                        Some(Series::line(name.clone(), moving_mean(&raw, window)))
+                    })
+                    .collect();
+                let figure = time_series_chart(
+                    format!("{case}: {column}, {:.0} ms moving mean", window * 1e3),
+                    &column,
+                    series,
+                    case_config.as_ref(),
+                );
+                written.push(save(
+                    &figure,
+                    out,
+                    &format!("{prefix}timeseries-{column}-mean"),
+                )?);
+            }
         }
         // Profiles: each run's measured curve, the analytic ones of the first run.
         let mut profiles: BTreeMap<&str, Vec<Series>> = BTreeMap::new();
