@@ -169,3 +169,84 @@ fn committed_baselines_are_clean_and_their_hydrostatic_rows_reproduce() {
     }
     assert_eq!(rerun, 7);
 }
+
+/// The committed Lobovsky results (results/cheapest-*, issue 19) are what their studies define
+/// now and say what results/README.md says: each study's reference run has the run id its
+/// `[reference]` gives and finished `ok`; the sweeps' runs are the studies' expansions; the
+/// search's best evaluation and the verification's runs at its sound speed (dp 0.004, 0.003 in
+/// the search, 0.002) keep every bound of the study's scoring, and c_factor 12 breaks the
+/// density error's.
+#[test]
+fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
+    use pidsph::study::{expand, load, reference};
+    let bounds_kept = |table: &Csv, row: &[String], constraints: &BTreeMap<String, f64>| {
+        let cell = |name: &str| &row[table.index(name).unwrap_or_else(|| panic!("{name}"))];
+        cell("status") == "ok"
+            && constraints
+                .iter()
+                .all(|(name, limit)| cell(name).parse::<f64>().is_ok_and(|v| v <= *limit))
+    };
+    for name in [
+        "cheapest-incompressible-dambreak",
+        "cheapest-dambreak-verification",
+        "cheapest-dambreak-variants",
+    ] {
+        let path = Path::new("studies").join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let study = load(&path).unwrap();
+        let committed = Path::new("results").join(name);
+        let config = reference::config(&study, &text, None).unwrap().unwrap();
+        let summary = Csv::read(&committed.join("reference").join("summary.csv")).unwrap();
+        assert_eq!(
+            summary.rows[0][0],
+            config.run_id(),
+            "{name}: reference run id"
+        );
+        assert_eq!(summary.rows[0][summary.index("status").unwrap()], "ok");
+        let table = Csv::read(&committed.join("runs.csv")).unwrap();
+        let constraints = &study.scoring.constraints;
+        assert_eq!(
+            constraints.len(),
+            4,
+            "{name}: the four bounds of the search"
+        );
+        if name == "cheapest-incompressible-dambreak" {
+            let history = Csv::read(&committed.join("history.csv")).unwrap();
+            let objective = history.index("objective").unwrap();
+            let best = history
+                .rows
+                .iter()
+                .min_by(|a, b| {
+                    let v = |r: &Vec<String>| r[objective].parse::<f64>().unwrap();
+                    v(a).total_cmp(&v(b))
+                })
+                .unwrap();
+            let id = &best[history.index("run_ids").unwrap()];
+            let row = table.rows.iter().find(|r| &r[0] == id).unwrap();
+            assert!(bounds_kept(&table, row, constraints), "{name}: best {id}");
+            continue;
+        }
+        let mut expected: Vec<String> = expand(&study, &text)
+            .unwrap()
+            .into_iter()
+            .map(|r| r.run_id)
+            .collect();
+        let mut got: Vec<String> = table.rows.iter().map(|r| r[0].clone()).collect();
+        expected.sort();
+        got.sort();
+        assert_eq!(got, expected, "{name}: the committed runs are the study's");
+        if name == "cheapest-dambreak-verification" {
+            let c = table.index("case.c_factor").unwrap();
+            for row in &table.rows {
+                let c_factor: f64 = row[c].parse().unwrap();
+                if c_factor == 15.0 {
+                    assert!(bounds_kept(&table, row, constraints), "{}", row[0]);
+                }
+                if c_factor == 12.0 {
+                    let k = table.index("density_error_compression").unwrap();
+                    assert!(row[k].parse::<f64>().unwrap() > 5e-4, "{}", row[0]);
+                }
+            }
+        }
+    }
+}
