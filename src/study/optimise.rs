@@ -506,12 +506,19 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     }
     history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
     let history_table = open_table(&history_path, &history_header)?;
+    let pool = {
+        let mut b = rayon::ThreadPoolBuilder::new();
+        if let Some(n) = options.threads {
+            b = b.num_threads(n);
+        }
+        b.build()
+            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
+    };
+    // The reference first, on the study's threads.
     let reference = match reference_config {
-        Some(config) => Some(Reference::prepare(
-            config,
-            &Reference::folder(&out, None),
-            options.quiet,
-        )?),
+        Some(config) => Some(pool.install(|| {
+            Reference::prepare(config, &Reference::folder(&out, None), options.quiet)
+        })?),
         None => None,
     };
     let problem = Problem {
@@ -545,14 +552,6 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         })
         .unwrap_or_else(|| vec![0.5; d]);
     let max_iters = spec.max_iterations.unwrap_or(u64::MAX);
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = options.threads {
-            b = b.num_threads(n);
-        }
-        b.build()
-            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
-    };
     let solve = || -> std::result::Result<(), argmin::core::Error> {
         match spec.solver {
             SolverName::NelderMead => {

@@ -614,14 +614,6 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
     )?;
 
     write_predictions(&out, &columns, &runs)?;
-    let reference = match reference_config {
-        Some(config) => {
-            let tag = options.shard.map(|s| s.tag());
-            let dir = Reference::folder(&out, tag.as_deref());
-            Some(Reference::prepare(config, &dir, options.quiet)?)
-        }
-        None => None,
-    };
     // A shard runs its part into its own table; runs already merged into runs.csv count as done.
     let (table_path, mine, merged) = match options.shard {
         Some(shard) => {
@@ -696,6 +688,15 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         }
         b.build()
             .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
+    };
+    // The reference first, on the study's threads.
+    let reference = match reference_config {
+        Some(config) => {
+            let tag = options.shard.map(|s| s.tag());
+            let dir = Reference::folder(&out, tag.as_deref());
+            Some(pool.install(|| Reference::prepare(config, &dir, options.quiet))?)
+        }
+        None => None,
     };
     // An I/O failure (of the table or of a run's folder) stops the study: no run starts after it.
     let stop = std::sync::atomic::AtomicBool::new(false);
