@@ -27,7 +27,7 @@ use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, Unstabl
 use super::expand::{base_settings, RunSpec};
 use super::orchestrate::{
     append_row, cells_of, open_table, prepare_folder, read_existing, retrying, run_scored,
-    scores_from_cells, table_header, Options,
+    scores_from_cells, table_header, thread_pool, Options,
 };
 use super::progress::Reporter;
 use super::reference::{self, Reference};
@@ -506,14 +506,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     }
     history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
     let history_table = open_table(&history_path, &history_header)?;
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = options.threads {
-            b = b.num_threads(n);
-        }
-        b.build()
-            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
-    };
+    let pool = thread_pool(options.threads)?;
     // The reference first, on the study's threads.
     let reference = match reference_config {
         Some(config) => Some(pool.install(|| {

@@ -395,6 +395,16 @@ pub(crate) fn run_caught(
     }
 }
 
+/// The pool a study runs on: `threads` workers (default: all cores).
+pub(crate) fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    b.build()
+        .map_err(|e| input_error!("cannot start the thread pool: {e}"))
+}
+
 /// A run's folder in a study's output folder.
 pub(crate) fn run_folder(out: &Path, spec: &RunSpec) -> PathBuf {
     out.join("runs").join(&spec.run_id)
@@ -681,14 +691,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
     }
     let reporter = Reporter::new(total, resumed, "runs", options.quiet);
 
-    let pool = {
-        let mut b = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = options.threads {
-            b = b.num_threads(n);
-        }
-        b.build()
-            .map_err(|e| input_error!("cannot start the thread pool: {e}"))?
-    };
+    let pool = thread_pool(options.threads)?;
     // The reference first, on the study's threads.
     let reference = match reference_config {
         Some(config) => {
