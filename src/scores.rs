@@ -58,7 +58,7 @@ pub struct Scores {
     pub front_error: Option<f64>,
     pub front_error_mm: Option<f64>,
     /// Against a study's reference run ([`REFERENCE_COLUMNS`]): the RMS of the surge front's
-    /// difference, in units of the column's width, until the reference reaches the far wall.
+    /// difference, in units of the column's width, until either front reaches the far wall.
     pub front_deviation: Option<f64>,
     /// Against a study's reference run: the RMS difference of the first probe's pressure
     /// (its moving mean, [`crate::cases::dambreak::probe_deviation`]) in units of `rho0 g H`.

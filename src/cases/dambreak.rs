@@ -60,6 +60,11 @@ pub fn sound_speed(case: &DambreakCase) -> f64 {
     )
 }
 
+/// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
+pub fn inner_length(case: &DambreakCase) -> f64 {
+    (case.tank_length / case.dp).round() * case.dp
+}
+
 /// Builds the tank (inner region `[0, L] x [0, tank_height]`, walls of `wall_layers` rows
 /// outside it, corners filled) and the column (lattice at dp/2 from the walls).
 pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
@@ -84,7 +89,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
     let layers = case.wall_layers as usize;
     let n_len = (case.tank_length / dp).round() as usize;
     let n_height = (case.tank_height / dp).round() as usize;
-    let tank_length = n_len as f64 * dp;
+    let tank_length = inner_length(case);
     let column_edge = nx as f64 * dp;
     // Walls next to the column start in equilibrium with it; the rest at rho0.
     let wall_density = |x: f64, y: f64| {

@@ -27,8 +27,6 @@ pub const PROBE_WINDOW: f64 = 0.23;
 /// The reference run's histories.
 #[derive(Debug, Clone)]
 pub struct Reference {
-    pub config: Config,
-    pub run_id: String,
     /// The surge front (t in s, x in m).
     front: Vec<(f64, f64)>,
     /// The first probe's name and pressure (t in s, p in Pa).
@@ -65,10 +63,7 @@ pub fn config(study: &Study, text: &str, max_steps: Option<u64>) -> Result<Optio
 
 /// `(t, column)` pairs of a time series, `None` when it has no such column.
 fn history(series: &Csv, column: &str, path: &Path) -> Result<Option<Vec<(f64, f64)>>> {
-    let (Some(t), Some(k)) = (
-        series.header.iter().position(|h| h == "t"),
-        series.header.iter().position(|h| h == column),
-    ) else {
+    let (Some(t), Some(k)) = (series.index("t"), series.index(column)) else {
         return Ok(None);
     };
     let mut out = Vec::with_capacity(series.rows.len());
@@ -122,8 +117,7 @@ impl Reference {
         let run_id = config.run_id();
         let summary = dir.join("summary.csv");
         let done = Csv::read(&summary).ok().and_then(|s| {
-            let k = s.header.iter().position(|h| h == "run_id")?;
-            let status = s.header.iter().position(|h| h == "status")?;
+            let (k, status) = (s.index("run_id")?, s.index("status")?);
             let row = s.rows.first()?;
             (row.get(k)? == &run_id).then(|| row.get(status).cloned().unwrap_or_default())
         });
@@ -158,12 +152,7 @@ impl Reference {
             Some(column) => history(&series, &column, &path)?.map(|h| (column, h)),
             None => None,
         };
-        Ok(Reference {
-            config,
-            run_id,
-            front,
-            probe,
-        })
+        Ok(Reference { front, probe })
     }
 
     /// Scores a run (its folder `dir`) against the reference. A run that did not finish `ok`
@@ -178,7 +167,7 @@ impl Reference {
         let path = dir.join("timeseries.csv");
         let series = Csv::read(&path)?;
         if let Some(front) = history(&series, "front_x", &path)? {
-            let tank_length = (case.tank_length / case.dp).round() * case.dp;
+            let tank_length = crate::cases::dambreak::inner_length(case);
             scores.front_deviation =
                 front_error(&front, &self.front, case.column_width, tank_length);
         }
