@@ -259,6 +259,7 @@ fn neighbour_sums<
     neighbours: Neighbours,
     floor: f64,
 ) -> [Lanes; 5] {
+    let closed = !ctx.mx.is_periodic() && !ctx.my.is_periodic();
     // One storage of the list or the other, the list's own sums or the ghosts' (`MIRROR` is a
     // constant: each instance keeps one branch).
     match neighbours {
@@ -270,14 +271,25 @@ fn neighbour_sums<
         Neighbours::Wide(indices) if MIRROR => ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
             ctx, own, packed, i, 0, indices, floor,
         ),
-        Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
+        // Both axes closed (the dam break) leave out the minimum image's test of each group.
+        Neighbours::Narrow { base, offsets } if closed => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, _>(
                 ctx, own, packed, i, base, offsets,
             )
         }
-        Neighbours::Wide(indices) => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(ctx, own, packed, i, 0, indices)
+        Neighbours::Wide(indices) if closed => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, _>(
+                ctx, own, packed, i, 0, indices,
+            )
         }
+        Neighbours::Narrow { base, offsets } => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, _>(
+                ctx, own, packed, i, base, offsets,
+            )
+        }
+        Neighbours::Wide(indices) => sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, _>(
+            ctx, own, packed, i, 0, indices,
+        ),
     }
 }
 
@@ -289,6 +301,7 @@ fn sums_over<
     const FORCE: bool,
     const SHEPARD: bool,
     const DIFFUSION: u8,
+    const PERIODIC: bool,
     N: NeighbourIndex,
 >(
     ctx: &PairContext<V>,
@@ -300,14 +313,23 @@ fn sums_over<
 ) -> [Lanes; 5] {
     let base = base as usize;
     let mut sums = [Lanes::ZERO; 5];
-    for group in neighbours.chunks(LANES) {
+    // Whole groups index the records straight from the list (a group of unknown length went
+    // through a buffer on the stack, on the loads' critical path: measured slower).
+    let groups = neighbours.chunks_exact(LANES);
+    let rest = groups.remainder();
+    for group in groups {
+        let js = std::array::from_fn(|l| base + group[l].get());
+        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC>(
+            ctx, own, packed, js, &mut sums,
+        );
+    }
+    if !rest.is_empty() {
         // Lanes past the end of the list point at the particle itself, whose contribution is
         // exactly zero.
-        let mut js = [i; LANES];
-        for (slot, &j) in js.iter_mut().zip(group) {
-            *slot = base + j.get();
-        }
-        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION>(ctx, own, packed, js, &mut sums);
+        let js = std::array::from_fn(|l| rest.get(l).map_or(i, |j| base + j.get()));
+        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC>(
+            ctx, own, packed, js, &mut sums,
+        );
     }
     sums
 }
@@ -322,6 +344,7 @@ fn accumulate<
     const FORCE: bool,
     const SHEPARD: bool,
     const DIFFUSION: u8,
+    const PERIODIC: bool,
 >(
     ctx: &PairContext<V>,
     own: &Own,
@@ -334,10 +357,13 @@ fn accumulate<
     // count, the length of `packed` (`interact` checks that the list and the packed copy
     // describe the same store).
     let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false>(ctx, own, nb, 0.0, sums);
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, false>(
+        ctx, own, nb, 0.0, sums,
+    );
 }
 
-/// [`accumulate`] of the neighbours' records `nb`, or with `MIRROR` of their ghosts in the
+/// [`accumulate`] of the neighbours' records `nb` (the minimum image only with `PERIODIC`, which
+/// must be set when either axis is periodic), or with `MIRROR` of their ghosts in the
 /// mirror floor at height `floor` ([`super::mirror`]): position `(x_j, 2 floor - y_j)`, velocity
 /// `(vx_j, -vy_j)`, the rest the neighbour's.
 #[inline(always)]
@@ -347,6 +373,7 @@ pub(super) fn accumulate_records<
     const FORCE: bool,
     const SHEPARD: bool,
     const DIFFUSION: u8,
+    const PERIODIC: bool,
     const MIRROR: bool,
 >(
     ctx: &PairContext<V>,
@@ -358,14 +385,15 @@ pub(super) fn accumulate_records<
     let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
     let [inv_rho_j, p_term_j, rho_j, fluid_j] =
         transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
-    let dx = ctx.mx.wrap_lanes(own.x - xj);
+    let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
+    let dx = wrap(&ctx.mx, own.x - xj);
     // `dy_source` is the height difference to the neighbour itself: a ghost carries its
     // source's density, so the hydrostatic part of density diffusion is the source's.
     let (dy, dy_source, vyj) = if MIRROR {
         let ghost_y = Lanes::splat(2.0 * floor) - yj;
         (own.y - ghost_y, own.y - yj, -vyj)
     } else {
-        let dy = ctx.my.wrap_lanes(own.y - yj);
+        let dy = wrap(&ctx.my, own.y - yj);
         (dy, dy, vyj)
     };
     let dvx = own.vx - vxj;

@@ -59,13 +59,13 @@ pub(super) fn ghosts<
     for group in neighbours.chunks(LANES) {
         let nb: [&Packed; LANES] =
             std::array::from_fn(|l| group.get(l).map_or(&FAR, |j| record(base + j.get())));
-        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true>(
+        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true>(
             ctx, own, nb, floor, &mut sums,
         );
     }
     // Its own ghost, at 2 (y_i - floor) below it.
     let nb = [record(i), &FAR, &FAR, &FAR];
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true>(
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true>(
         ctx, own, nb, floor, &mut sums,
     );
     sums

@@ -56,6 +56,11 @@ impl MinImage {
         d - self.length * (d * self.inv_length).round_ties_even()
     }
 
+    /// Whether the axis is periodic (its differences need the minimum image).
+    pub fn is_periodic(&self) -> bool {
+        self.length != 0.0
+    }
+
     /// [`MinImage::wrap`] of one difference per lane. A closed axis returns `d` as it is, not
     /// `d - 0 round(0 d)`: the pair loops are bound by floating-point throughput, and skipping
     /// the wrap's four operations per axis made the first 0.02 s of the default dam break 18%

@@ -522,19 +522,20 @@ impl Simulation {
                         *rho = rho_start * (2.0 - e) / (2.0 + e);
                     }
                     k.update_walls(walls, rho0);
-                    for i in 0..k.x.len() {
-                        if k.fluid[i] {
-                            k.vx[i] = vx0[i] + dt * k.ax[i];
-                            k.vy[i] = vy0[i] + dt * k.ay[i];
-                            k.x[i] = x0[i] + half * (k.vx[i] + vx0[i]);
-                            k.y[i] = y0[i] + half * (k.vy[i] + vy0[i]);
-                        } else {
-                            // The predictor left the store's positions of walls unwritten too.
-                            k.x[i] = x0[i];
-                            k.y[i] = y0[i];
-                            k.vx[i] = vx0[i];
-                            k.vy[i] = vy0[i];
-                        }
+                    let n = k.x.len();
+                    let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
+                    let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
+                    for i in 0..n {
+                        // Walls keep the start state (the predictor left the store's positions
+                        // of walls unwritten too). Both values and a select, over slices of one
+                        // length: the loop vectorises.
+                        let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
+                        let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
+                        let f = fluid[i];
+                        k.vx[i] = if f { vx } else { vx0[i] };
+                        k.vy[i] = if f { vy } else { vy0[i] };
+                        k.x[i] = if f { x } else { x0[i] };
+                        k.y[i] = if f { y } else { y0[i] };
                     }
                     // The next step's first evaluation and this step's statistics, while the
                     // chunk is in cache.
