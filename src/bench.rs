@@ -59,14 +59,15 @@ fn resident_bytes() -> Option<f64> {
     Some(pages * 4096.0)
 }
 
-/// Builds the case of `case` with `settings` and times `steps` steps after `warmup` steps,
-/// on a pool of `threads` threads.
+/// Builds the case of `case` with `settings` and times `steps` steps after `warmup` steps, or
+/// with `steps = None` every step to the case's `numerics.end_time` (the steps `pidsph simulate`
+/// takes, without its output), on a pool of `threads` threads.
 pub fn measure(
     label: &str,
     case: &str,
     settings: &[Setting],
     warmup: u64,
-    steps: u64,
+    steps: Option<u64>,
     threads: usize,
 ) -> Result<BenchResult> {
     let config = Config::resolve(case, settings)?;
@@ -83,9 +84,12 @@ pub fn measure(
         }
         let times_before = sim.times;
         let time_before = sim.time;
+        let end = config.numerics.end_time;
         let start = Instant::now();
-        for _ in 0..steps {
+        let mut timed = 0;
+        while steps.map_or(sim.time < end, |n| timed < n) {
             sim.step();
+            timed += 1;
         }
         let seconds = start.elapsed().as_secs_f64();
         let simulated = sim.time - time_before;
@@ -105,7 +109,7 @@ pub fn measure(
             threads,
             particles,
             pairs,
-            steps,
+            steps: timed,
             seconds,
             simulated,
             times,
@@ -144,4 +148,28 @@ pub fn reference_rate(threads: usize) -> Result<f64> {
     std::hint::black_box(sums);
     let seconds = start.elapsed().as_secs_f64();
     Ok((CHAINS * ITERATIONS * LANES) as f64 / seconds)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The whole-run mode takes exactly the steps `pidsph simulate` takes to the end time, and
+    /// the fixed-count mode exactly its count after the warm-up.
+    #[test]
+    fn whole_run_mode_takes_the_runs_steps() {
+        let settings = [
+            Setting::new("case.dp", 0.1),
+            Setting::new("numerics.end_time", 0.02),
+        ];
+        let config = Config::resolve("dambreak", &settings).expect("valid settings");
+        let run = crate::run::run(&config, None, None).expect("the run");
+        let whole = measure("whole", "dambreak", &settings, 0, None, 1).expect("bench");
+        assert!(run.steps > 10, "{} steps", run.steps);
+        assert_eq!(whole.steps, run.steps);
+        assert_eq!(whole.simulated, run.sim_time);
+        let counted = measure("counted", "dambreak", &settings, 3, Some(7), 1).expect("bench");
+        assert_eq!(counted.steps, 7);
+        assert!(counted.simulated > 0.0 && counted.simulated < whole.simulated);
+    }
 }

@@ -68,6 +68,11 @@ enum Command {
         /// Only the default dam break, on 1 and 2 threads.
         #[arg(long)]
         quick: bool,
+        /// The default dam break's whole run (to t = 1 s, as `pidsph simulate dambreak`) on 1
+        /// and 2 threads: the figure a user sees, lists and rebuilds of the moving flow
+        /// included (minutes a run).
+        #[arg(long, conflicts_with_all = ["steps", "warmup", "quick", "case"])]
+        whole_run: bool,
         /// Only this case's sizes: `dambreak` or `hydrostatic`.
         #[arg(long)]
         case: Option<String>,
@@ -293,9 +298,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             warmup,
             eos,
             quick,
+            whole_run,
             case,
             repeat,
-        } => bench(steps, warmup, &eos, quick, case.as_deref(), repeat),
+        } => {
+            // The whole run: every step from the start, to the case's end time.
+            let (warmup, steps) = if whole_run {
+                (0, None)
+            } else {
+                (warmup, Some(steps))
+            };
+            bench(
+                steps,
+                warmup,
+                &eos,
+                quick || whole_run,
+                case.as_deref(),
+                repeat,
+            )
+        }
     }
 }
 
@@ -560,7 +581,7 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
 }
 
 fn bench(
-    steps: u64,
+    steps: Option<u64>,
     warmup: u64,
     eos: &str,
     quick: bool,
@@ -570,7 +591,7 @@ fn bench(
     if repeat == 0 {
         return Err(input_error!("--repeat must be at least 1").into());
     }
-    if steps == 0 {
+    if steps == Some(0) {
         return Err(input_error!("--steps must be at least 1 (the timed steps)").into());
     }
     const BENCH_CASES: [&str; 2] = ["dambreak", "hydrostatic"];

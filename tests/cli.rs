@@ -180,6 +180,10 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
         (&["bench", "--repeat", "0"][..], &["--repeat"][..]),
         (&["bench", "--steps", "0"][..], &["--steps"][..]),
         (
+            &["bench", "--whole-run", "--case", "hydrostatic"][..],
+            &["--whole-run", "--case"][..],
+        ),
+        (
             &["stability", "hydrostatic", "--points", "100000"][..],
             &["--points", "2000"][..],
         ),

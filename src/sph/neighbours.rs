@@ -149,9 +149,12 @@ impl AxisCells {
 const CHUNK: usize = 1024;
 
 /// Neighbours a particle's list has room for from the start: a full support at
-/// `h = sqrt(2) dp` holds about 24, the skin adds up to 8 (24.5 on average in the moving dam
-/// break, measured).
-const RESERVED_PER_PARTICLE: usize = 32;
+/// `h = sqrt(2) dp` holds about 24, and the skin adds up to 16 at its widest (0.5 h). The
+/// default dam break's lists grow from 21 listed neighbours a particle at rest to 33 at
+/// t = 0.73 s (measured); with room for 32, the chunks outgrew their buffers then, and the
+/// reallocated buffers' holes raised the run's resident peak to 380 bytes a particle on one
+/// thread, 410 on two, for a heap of 314 by capacity (measured).
+const RESERVED_PER_PARTICLE: usize = 40;
 
 /// Cells along a side of a tile.
 const TILE: usize = 8;
