@@ -153,7 +153,8 @@ const CHUNK: usize = 1024;
 /// default dam break's lists grow from 21 listed neighbours a particle at rest to 33 at
 /// t = 0.73 s (measured); with room for 32, the chunks outgrew their buffers then, and the
 /// reallocated buffers' holes raised the run's resident peak to 380 bytes a particle on one
-/// thread, 410 on two, for a heap of 314 by capacity (measured).
+/// thread, 410 on two, for a heap of 314 by capacity; with room for 40, 354 on two threads for
+/// a heap of 317 (measured, above a tiny run's resident memory).
 const RESERVED_PER_PARTICLE: usize = 40;
 
 /// Cells along a side of a tile.
