@@ -271,25 +271,43 @@ fn neighbour_sums<
         Neighbours::Wide(indices) if MIRROR => ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
             ctx, own, packed, i, 0, indices, floor,
         ),
-        // Both axes closed (the dam break) leave out the minimum image's test of each group.
-        Neighbours::Narrow { base, offsets } if closed => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, _>(
+        // Both axes closed (the dam break): no minimum image, nor its test in each group.
+        _ if closed => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false>(
+            ctx, own, packed, i, neighbours,
+        ),
+        _ => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true>(
+            ctx, own, packed, i, neighbours,
+        ),
+    }
+}
+
+/// [`sums_over`] in either storage of the list.
+#[inline(always)]
+fn list_sums<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    const DIFFUSION: u8,
+    const PERIODIC: bool,
+>(
+    ctx: &PairContext<V>,
+    own: &Own,
+    packed: &[Packed],
+    i: usize,
+    neighbours: Neighbours,
+) -> [Lanes; 5] {
+    match neighbours {
+        Neighbours::Narrow { base, offsets } => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, _>(
                 ctx, own, packed, i, base, offsets,
             )
         }
-        Neighbours::Wide(indices) if closed => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, _>(
+        Neighbours::Wide(indices) => {
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, _>(
                 ctx, own, packed, i, 0, indices,
             )
         }
-        Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, _>(
-                ctx, own, packed, i, base, offsets,
-            )
-        }
-        Neighbours::Wide(indices) => sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, _>(
-            ctx, own, packed, i, 0, indices,
-        ),
     }
 }
 
