@@ -30,6 +30,11 @@ const DRY_SUM: f64 = 1e-9;
 /// Particles per parallel work item of the pair loops.
 const CHUNK: usize = 256;
 
+/// Most chunks one task runs before the rest can be taken by an idle thread: rayon's own
+/// splitting leaves tasks of up to a quarter of the particles on two threads, and a thread
+/// delayed in one (a busy host, a dense region) holds up the whole pass.
+const CHUNKS_PER_TASK: usize = 4;
+
 /// Constants of one force evaluation.
 pub(super) struct PairContext<V> {
     pub(super) kernel: WendlandC2,
@@ -100,6 +105,7 @@ pub(super) fn interact<
             .zip(ay.par_chunks_mut(CHUNK))
             .zip(completeness.par_chunks_mut(CHUNK))
             .enumerate()
+            .with_max_len(CHUNKS_PER_TASK)
             .map(
                 |(chunk, ((((div_c, drho_c), ax_c), ay_c), completeness_c))| {
                     let mut max_a2: f64 = 0.0;

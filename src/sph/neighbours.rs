@@ -557,6 +557,8 @@ impl NeighbourList {
         self.chunks
             .par_iter_mut()
             .enumerate()
+            // One chunk a task: a thread delayed in one does not hold up a quarter of the list.
+            .with_max_len(1)
             .for_each(|(chunk_index, chunk)| {
                 // Built in this thread's scratch buffer, then copied into the chunk's own.
                 BUILD_SCRATCH.with_borrow_mut(|buf| {
