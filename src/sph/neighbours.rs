@@ -574,8 +574,8 @@ impl NeighbourList {
 /// written past the new end, to be overwritten or truncated). Every slot is written and the end
 /// advances by the accepted count, without a branch: acceptance is unpredictable. With AVX-512
 /// one compress and one store instead of four stores and four adds of the end (the build of the
-/// moving dam break's lists 0.88 of the time, median of six alternated runs); the same indices in the same order
-/// either way.
+/// moving dam break's lists 0.88 of the time, median of six alternated runs); the same indices
+/// in the same order either way.
 #[inline(always)]
 fn append_accepted(out: &mut [u32], w: usize, j: u32, accept: u32) -> usize {
     let room: &mut [u32; LANES] = (&mut out[w..w + LANES])
