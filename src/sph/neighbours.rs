@@ -468,9 +468,6 @@ impl NeighbourList {
         let cutoff_sq = self.cutoff * self.cutoff;
         let cutoff_sq_lanes = Lanes::splat(cutoff_sq);
         let build_chunk = |chunk_index: usize, buf: &mut BuiltChunk| {
-            // Copies of their own: the compiler then knows the list's stores do not change them,
-            // and keeps them (and the closed axes' test) out of the candidates' loop.
-            let (mx, my, cutoff_sq_lanes) = (mx, my, cutoff_sq_lanes);
             buf.offsets.clear();
             buf.offsets.push(0);
             buf.indices.clear();
@@ -535,7 +532,10 @@ impl NeighbourList {
                             if (j..j + LANES).contains(&i) {
                                 accept &= !(1 << (i - j));
                             }
-                            w = append_accepted(out, w, j as u32, accept);
+                            for k in 0..LANES {
+                                out[w] = (j + k) as u32;
+                                w += ((accept >> k) & 1) as usize;
+                            }
                             j += LANES;
                         }
                         for j in j..b {
@@ -567,75 +567,6 @@ impl NeighbourList {
                 });
             });
     }
-}
-
-/// Writes the indices `j + k` whose bit `k` is set in `accept` (`k < LANES`) to `out[w..]`, in
-/// order, and returns the new end. `out` must have room for `LANES` indices from `w` (some are
-/// written past the new end, to be overwritten or truncated). Every slot is written and the end
-/// advances by the accepted count, without a branch: acceptance is unpredictable. With AVX-512
-/// one compress and one store instead of four stores and four adds of the end (the build of the
-/// moving dam break's lists 0.88 of the time, median of six alternated runs); the same indices
-/// in the same order either way.
-#[inline(always)]
-fn append_accepted(out: &mut [u32], w: usize, j: u32, accept: u32) -> usize {
-    let room: &mut [u32; LANES] = (&mut out[w..w + LANES])
-        .try_into()
-        .expect("a slice of LANES");
-    #[cfg(all(
-        target_arch = "x86_64",
-        target_feature = "avx512f",
-        target_feature = "avx512vl"
-    ))]
-    {
-        w + append_accepted_avx512(room, j, accept)
-    }
-    #[cfg(not(all(
-        target_arch = "x86_64",
-        target_feature = "avx512f",
-        target_feature = "avx512vl"
-    )))]
-    {
-        w + append_accepted_scalar(room, j, accept)
-    }
-}
-
-/// [`append_accepted`] into four slots, one store a slot; returns the accepted count.
-#[inline(always)]
-#[cfg_attr(
-    all(
-        target_arch = "x86_64",
-        target_feature = "avx512f",
-        target_feature = "avx512vl"
-    ),
-    allow(dead_code)
-)]
-fn append_accepted_scalar(room: &mut [u32; LANES], j: u32, accept: u32) -> usize {
-    let mut end = 0;
-    for k in 0..LANES {
-        room[end] = j + k as u32;
-        end += ((accept >> k) & 1) as usize;
-    }
-    end
-}
-
-/// [`append_accepted`] into four slots with AVX-512's compress; returns the accepted count.
-#[cfg(all(
-    target_arch = "x86_64",
-    target_feature = "avx512f",
-    target_feature = "avx512vl"
-))]
-#[inline(always)]
-fn append_accepted_avx512(room: &mut [u32; LANES], j: u32, accept: u32) -> usize {
-    use std::arch::x86_64::*;
-    const _: () = assert!(LANES == 4, "one 128-bit register holds the four indices");
-    // SAFETY: the build enables AVX-512F/VL (the cfg above); `room` is four u32, the unaligned
-    // store's 16 bytes.
-    unsafe {
-        let indices = _mm_add_epi32(_mm_set1_epi32(j as i32), _mm_setr_epi32(0, 1, 2, 3));
-        let packed = _mm_maskz_compress_epi32((accept & 0b1111) as __mmask8, indices);
-        _mm_storeu_si128(room.as_mut_ptr().cast::<__m128i>(), packed);
-    }
-    (accept & 0b1111).count_ones() as usize
 }
 
 thread_local! {
@@ -698,39 +629,6 @@ fn wrap_positions(coords: &mut [f64], axis: Option<PeriodicAxis>) {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Every acceptance mask of four candidates appends exactly the accepted indices, in order,
-    /// in each implementation the build may use, and returns the accepted count.
-    #[test]
-    fn appending_accepted_candidates_keeps_exactly_those_in_order() {
-        let j = 70_000;
-        for accept in 0..16u32 {
-            let wanted: Vec<u32> = (0..LANES as u32)
-                .filter(|k| accept >> k & 1 == 1)
-                .map(|k| j + k)
-                .collect();
-            type Append = fn(&mut [u32; LANES], u32, u32) -> usize;
-            let mut implementations: Vec<Append> = vec![append_accepted_scalar];
-            #[cfg(all(
-                target_arch = "x86_64",
-                target_feature = "avx512f",
-                target_feature = "avx512vl"
-            ))]
-            implementations.push(append_accepted_avx512);
-            for append in implementations {
-                let mut room = [u32::MAX; LANES];
-                let count = append(&mut room, j, accept);
-                assert_eq!(count, wanted.len(), "mask {accept:04b}");
-                assert_eq!(&room[..count], &wanted[..], "mask {accept:04b}");
-            }
-            // Through the list's own entry point, after earlier entries it must not touch.
-            let mut out = vec![7; 3 + LANES];
-            let end = append_accepted(&mut out, 3, j, accept);
-            assert_eq!(end, 3 + wanted.len());
-            assert_eq!(&out[..3], &[7, 7, 7]);
-            assert_eq!(&out[3..end], &wanted[..]);
-        }
-    }
 
     /// A small deterministic generator (SplitMix64), so the test needs no extra crate.
     fn uniform(state: &mut u64) -> f64 {

@@ -144,13 +144,7 @@ mod tests {
     #[test]
     fn linear_fields_are_noiseless_and_a_checkerboard_is_measured() {
         let linear = |x: f64, y: f64| 5000.0 + 3.0e5 * x - 2.0e5 * y;
-        let checker = |i: usize, j: usize| {
-            if (i + j).is_multiple_of(2) {
-                10.0
-            } else {
-                -10.0
-            }
-        };
+        let checker = |i: usize, j: usize| if (i + j) % 2 == 0 { 10.0 } else { -10.0 };
         let (zero, count) = noise_of(|_, _, x, y| linear(x, y));
         assert!(count >= 396, "only {count} of 400 measured");
         assert!(zero < 1e-7, "linear field: {zero} Pa");
