@@ -305,6 +305,55 @@ fn neighbour_list_never_misses_a_pair_inside_the_support() {
     assert!(sim.rebuilds > 10, "only {} rebuilds", sim.rebuilds);
 }
 
+/// Each particle's share of the skin follows its own speed: one fast particle in a box at rest
+/// widens only its own pairs' cutoffs, so every other particle lists the same neighbours as at
+/// rest, apart from the fast one (one skin for all, set by the fastest, would lengthen every
+/// list: 0.5 h instead of 0.1 h: 36 lattice neighbours a particle instead of 24).
+#[test]
+fn a_fast_particle_widens_only_its_own_pairs() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let fast_id = 15 * 30 + 15;
+    let build = |speed: f64| {
+        periodic_box(
+            (30, 30),
+            dp,
+            c,
+            Integrator::Symplectic,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::Artificial(Artificial::new(0.1, c, h)),
+            |_, _, k| if k == fast_id { [speed, 0.0] } else { [0.0; 2] },
+        )
+    };
+    // Neighbour ids of each particle by id, the fast one left out of the others' lists.
+    let lists = |sim: &Simulation| {
+        let (p, list) = (sim.particles(), sim.neighbour_list());
+        let mut by_id = vec![Vec::new(); p.len()];
+        for i in 0..p.len() {
+            let mut ids: Vec<u32> = list
+                .of(i)
+                .to_vec()
+                .iter()
+                .map(|&j| p.id[j as usize])
+                .collect();
+            if p.id[i] as usize != fast_id {
+                ids.retain(|&j| j as usize != fast_id);
+            }
+            ids.sort_unstable();
+            by_id[p.id[i] as usize] = ids;
+        }
+        by_id
+    };
+    let (rest, moving) = (lists(&build(0.0)), lists(&build(10.0)));
+    for id in (0..rest.len()).filter(|&id| id != fast_id) {
+        assert_eq!(rest[id], moving[id], "particle {id}");
+    }
+    // The fast particle's own list reaches further, 2h + 0.25 h + 0.05 h
+    // = 2.3 h instead of 2.1 h: the lattice distances 3 dp and sqrt(10) dp come in.
+    assert_eq!(rest[fast_id].len(), 24);
+    assert_eq!(moving[fast_id].len(), 36);
+}
+
 /// A damped acoustic mode: the PID derivative term alone (K_i = 0) is a bulk viscosity whose
 /// linearised damping rate is `sigma = K_d k^2 / 2` (NOTES.md), so the kinetic-energy peaks fall
 /// as `exp(-2 sigma t)`. Both density-rate variants (the current evaluation's and the lagged

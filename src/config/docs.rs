@@ -125,12 +125,12 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "numerics.neighbour_skin",
         "h",
-        "smallest Verlet-list skin: pairs closer than 2h + skin are listed; the list is rebuilt when particles may have moved skin/2",
+        "smallest Verlet-list skin of a pair of fluid particles: each particle has a share s_i of at least skin/2 (walls none), pairs closer than 2h + s_i + s_j are listed, and the list is rebuilt before any particle moves more than its share",
     ),
     doc(
         "numerics.max_neighbour_skin",
         "h",
-        "largest skin: at each rebuild the skin grows with the fastest particle so that a list lasts about 8 steps",
+        "largest skin of a pair: at each rebuild a fluid particle's share grows with its own speed, within [skin/2, max_skin/2], so that it lasts about 8 steps",
     ),
     doc(
         "numerics.max_steps",

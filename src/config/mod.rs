@@ -397,9 +397,10 @@ pub struct NumericsConfig {
     pub end_time: f64,
     /// `h = coefh sqrt(2) dp`.
     pub coefh: f64,
-    /// Smallest Verlet-list skin in units of h.
+    /// Smallest Verlet-list skin of a pair of fluid particles in units of h (each particle's
+    /// share is half of it at least).
     pub neighbour_skin: f64,
-    /// Largest Verlet-list skin in units of h.
+    /// Largest Verlet-list skin of a pair in units of h.
     pub max_neighbour_skin: f64,
     /// Stop after this many steps (0: no limit); for smoke runs.
     pub max_steps: u64,

@@ -12,6 +12,7 @@ pub mod neighbours;
 pub mod particles;
 pub mod pressure_noise;
 pub mod simulation;
+pub mod skin;
 pub mod time_step;
 pub mod viscosity;
 

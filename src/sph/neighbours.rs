@@ -1,5 +1,6 @@
 //! Neighbour search: a uniform cell grid with particles counting-sorted by cell, producing a
-//! compact (CSR) Verlet list of all pairs closer than `cutoff = 2h + skin`.
+//! compact (CSR) Verlet list of all pairs closer than `2h + s_i + s_j`, each particle's share
+//! `s_i` of the skin given by a [`SkinRule`].
 //!
 //! The list is rebuilt only when particles may have moved far enough to bring a new pair inside
 //! the kernel support (see `Simulation`), and every rebuild re-sorts the particle store by cell so
@@ -10,6 +11,7 @@ use rayon::prelude::*;
 
 use super::lanes::{Lanes, LANES};
 use super::particles::{heap_bytes, Particles};
+use super::skin::SkinRule;
 
 /// A periodic axis: positions wrap into `[origin, origin + length)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -148,14 +150,14 @@ impl AxisCells {
 
 const CHUNK: usize = 1024;
 
-/// Neighbours a particle's list has room for from the start: a full support at
-/// `h = sqrt(2) dp` holds about 24, and the skin adds up to 16 at its widest (0.5 h). The
-/// default dam break's lists grow from 21 listed neighbours a particle at rest to 33 at
-/// t = 0.73 s (measured); with room for 32, the chunks outgrew their buffers then, and the
-/// reallocated buffers' holes raised the run's resident peak to 380 bytes a particle on one
-/// thread, 410 on two, for a heap of 314 by capacity; with room for 40, 354 on two threads for
-/// a heap of 317 (measured, above a tiny run's resident memory).
-const RESERVED_PER_PARTICLE: usize = 40;
+/// Neighbours a particle's list has room for from the start: a lattice at `h = sqrt(2) dp`
+/// lists 24 within `2.1 h`, and each particle's share of the skin follows its own speed. The
+/// default dam break's lists grow from 20.9 listed neighbours a particle at rest to 23.7 at
+/// t = 0.7 s, its fullest chunk 29.4 (measured). With one skin for all, set by the fastest
+/// particle, they grew to 33 a particle, and with room for 32 the chunks outgrew their buffers:
+/// the reallocated buffers' holes raised the run's resident peak to 380 bytes a particle on one
+/// thread, 410 on two (room for 40 then: 354 on two threads).
+const RESERVED_PER_PARTICLE: usize = 32;
 
 /// Cells along a side of a tile.
 const TILE: usize = 8;
@@ -301,10 +303,16 @@ impl NeighbourIndex for u32 {
     }
 }
 
-/// Verlet neighbour list of all pairs closer than `cutoff` (except wall-wall pairs).
+/// Verlet neighbour list of all pairs closer than `support + s_i + s_j` (except wall-wall
+/// pairs), `s_i` each particle's share of the skin.
 #[derive(Debug, Clone, Default)]
 pub struct NeighbourList {
+    /// The kernel's support (m).
+    support: f64,
+    /// The widest pair cutoff of the last build, `support + 2 max_i s_i`: the grid's cell (m).
     cutoff: f64,
+    /// Each particle's share of the skin at the last build (m), in the store's order.
+    shares: Vec<f32>,
     particles: usize,
     chunks: Vec<Chunk>,
     cell_start: Vec<u32>,
@@ -317,9 +325,11 @@ pub struct NeighbourList {
 }
 
 impl NeighbourList {
-    pub fn new(cutoff: f64) -> Self {
+    /// An empty list for a kernel of this support (m).
+    pub fn new(support: f64) -> Self {
         Self {
-            cutoff,
+            support,
+            cutoff: support,
             max_narrow_span: u32::from(u16::MAX),
             ..Default::default()
         }
@@ -339,14 +349,14 @@ impl NeighbourList {
         (wide, self.chunks.len())
     }
 
-    /// Changes the cutoff for the next rebuild (m).
-    pub fn set_cutoff(&mut self, cutoff: f64) {
-        self.cutoff = cutoff;
-    }
-
-    /// The list's cutoff radius (m).
+    /// The widest pair cutoff of the last build (m): the support and twice the largest share.
     pub fn cutoff(&self) -> f64 {
         self.cutoff
+    }
+
+    /// Each particle's share of the skin at the last build (m), in the store's order.
+    pub fn shares(&self) -> &[f32] {
+        &self.shares
     }
 
     /// Neighbours of particle `i` (never `i` itself), in a fixed order.
@@ -387,6 +397,7 @@ impl NeighbourList {
             + heap_bytes(&self.tiling.rank)
             + heap_bytes(&self.tiling.tile_at)
             + heap_bytes(&self.fluid_scratch)
+            + heap_bytes(&self.shares)
     }
 
     /// Total number of stored (directed) pairs.
@@ -397,21 +408,34 @@ impl NeighbourList {
             .sum()
     }
 
-    /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list.
+    /// Wraps positions on periodic axes, sorts the particles by cell and rebuilds the list with
+    /// each particle's share of the skin from `skin` (see [`NeighbourList::shares`]).
     /// `scratch`: four buffers of any contents that come back resized to the particle count
     /// (the caller's start-of-step state, which holds nothing between steps): two carry the
-    /// re-sort of the `f64` fields ([`Particles::permute`]), and two are viewed as integers
+    /// re-sort of the `f64` fields ([`Particles::permute`]), one of them the shares for the
+    /// build after it, and two are viewed as integers
     /// for the cell keys and sort order and for the re-sort of the ids, so the list keeps no
     /// per-particle buffers of its own beyond the flags'.
     pub fn rebuild(
         &mut self,
         particles: &mut Particles,
         periodicity: &Periodicity,
+        skin: &SkinRule,
         scratch: [&mut Vec<f64>; 4],
     ) {
         let [f64_a, f64_b, sort_buffer, id_buffer] = scratch;
         wrap_positions(&mut particles.x, periodicity.x);
         wrap_positions(&mut particles.y, periodicity.y);
+        // The cell holds the widest pair's cutoff, summed as each pair's is below.
+        let widest = {
+            let p = &*particles;
+            (0..p.len())
+                .into_par_iter()
+                .with_min_len(super::MIN_LEN)
+                .map(|i| skin.share(p, i))
+                .reduce(|| 0.0, f32::max)
+        };
+        self.cutoff = (self.support + f64::from(widest)) + f64::from(widest);
         let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
         let gy = AxisCells::new(periodicity.y, &particles.y, self.cutoff);
         self.tiling.update(gx.count, gy.count);
@@ -452,6 +476,18 @@ impl NeighbourList {
             self.cell_start[0] = 0;
         }
         particles.permute(order, [f64_a, f64_b], id_scratch, &mut self.fluid_scratch);
+        self.shares.clear();
+        let p = &*particles;
+        self.shares.par_extend(
+            (0..n)
+                .into_par_iter()
+                .with_min_len(super::MIN_LEN)
+                .map(|i| skin.share(p, i)),
+        );
+        // The build reads them widened, from a buffer the re-sort is done with (a conversion a
+        // candidate fewer).
+        f64_a.clear();
+        f64_a.par_extend(self.shares.par_iter().map(|&s| f64::from(s)));
         // The cell of each sorted particle, from the cell ranges (no second array).
         for (c, w) in self.cell_start.windows(2).enumerate() {
             cell_of[w[0] as usize..w[1] as usize].fill(c as u32);
@@ -465,8 +501,7 @@ impl NeighbourList {
         let cell_start = &self.cell_start;
         let max_narrow_span = self.max_narrow_span;
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
-        let cutoff_sq = self.cutoff * self.cutoff;
-        let cutoff_sq_lanes = Lanes::splat(cutoff_sq);
+        let (support, shares) = (self.support, &f64_a[..]);
         let build_chunk = |chunk_index: usize, buf: &mut BuiltChunk| {
             buf.offsets.clear();
             buf.offsets.push(0);
@@ -476,6 +511,8 @@ impl NeighbourList {
                 let c = cell_of[i] as usize;
                 let (cx, cy) = tiles.coords(c);
                 let (xi, yi, fluid_i) = (xs[i], ys[i], fluid[i]);
+                // The pair's cutoff is `(support + s_i) + s_j`.
+                let reach_i = support + shares[i];
                 for oy in -1..=1 {
                     let Some(ny) = gy.neighbour(cy, oy) else {
                         continue;
@@ -510,20 +547,24 @@ impl NeighbourList {
                         let out = &mut buf.indices[start..];
                         let mut w = 0;
                         let (xi_lanes, yi_lanes) = (Lanes::splat(xi), Lanes::splat(yi));
+                        let reach_i_lanes = Lanes::splat(reach_i);
                         // Exact chunks: the loads have no bounds checks and merge into
                         // vector loads.
                         let groups = xs[a..b]
                             .chunks_exact(LANES)
                             .zip(ys[a..b].chunks_exact(LANES))
-                            .zip(fluid[a..b].chunks_exact(LANES));
+                            .zip(fluid[a..b].chunks_exact(LANES))
+                            .zip(shares[a..b].chunks_exact(LANES));
                         let mut j = a;
-                        for ((xc, yc), fc) in groups {
+                        for (((xc, yc), fc), sc) in groups {
                             let xj = Lanes::new(std::array::from_fn(|k| xc[k]));
                             let yj = Lanes::new(std::array::from_fn(|k| yc[k]));
+                            let sj = Lanes::new(std::array::from_fn(|k| sc[k]));
                             let dx = mx.wrap_lanes(xi_lanes - xj);
                             let dy = my.wrap_lanes(yi_lanes - yj);
+                            let cutoff = reach_i_lanes + sj;
                             let mut accept =
-                                (dx * dx + dy * dy).simd_lt(cutoff_sq_lanes).to_bitmask();
+                                (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
                             if !fluid_i {
                                 for (k, &fluid_j) in fc.iter().enumerate() {
                                     accept &= !((!fluid_j as u32) << k);
@@ -543,8 +584,10 @@ impl NeighbourList {
                             let dy = my.wrap(yi - ys[j]);
                             // Wall-wall pairs are left out: walls never move, so such a
                             // pair adds exactly nothing to any sum.
-                            let accept =
-                                (dx * dx + dy * dy < cutoff_sq) & (j != i) & (fluid_i | fluid[j]);
+                            let cutoff = reach_i + shares[j];
+                            let accept = (dx * dx + dy * dy < cutoff * cutoff)
+                                & (j != i)
+                                & (fluid_i | fluid[j]);
                             out[w] = j as u32;
                             w += accept as usize;
                         }
@@ -647,21 +690,31 @@ mod tests {
             let y = 1.3 * uniform(&mut state);
             // A fifth of the particles are walls, whose mutual pairs are left out.
             p.push(x, y, 1000.0, uniform(&mut state) > 0.2);
+            let k = p.len() - 1;
+            (p.vx[k], p.vy[k]) = (uniform(&mut state) - 0.5, uniform(&mut state) - 0.5);
         }
-        let cutoff = 0.11;
-        let mut list = NeighbourList::new(cutoff);
+        // Shares from 0 (at rest) to 0.015 (the fastest a fifth of the particles), walls 0.005.
+        let (support, widest) = (0.08, 0.015);
+        let skin = SkinRule::by_speed(0.03, 0.0, widest, 0.005);
+        let mut list = NeighbourList::new(support);
         let mut scratch: [Vec<f64>; 4] = Default::default();
         let [a, b, c, d] = &mut scratch;
-        list.rebuild(&mut p, &periodicity, [a, b, c, d]);
+        list.rebuild(&mut p, &periodicity, &skin, [a, b, c, d]);
+        let w = f64::from(widest as f32);
+        assert_eq!(list.cutoff(), (support + w) + w);
+        let shares = list.shares();
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let mut pairs_found = 0;
         for i in 0..p.len() {
+            // The shares follow the sorted store.
+            assert_eq!(shares[i], skin.share(&p, i));
             let mut expected: Vec<u32> = (0..p.len() as u32)
                 .filter(|&j| {
                     let j = j as usize;
                     let dx = mx.wrap(p.x[i] - p.x[j]);
                     let dy = my.wrap(p.y[i] - p.y[j]);
                     let not_wall_pair = p.fluid[i] || p.fluid[j];
+                    let cutoff = support + f64::from(shares[i]) + f64::from(shares[j]);
                     j != i && not_wall_pair && dx * dx + dy * dy < cutoff * cutoff
                 })
                 .collect();
@@ -694,7 +747,8 @@ mod tests {
         let mut list = NeighbourList::new(cutoff);
         let mut scratch: [Vec<f64>; 4] = Default::default();
         let [a, b, c, d] = &mut scratch;
-        list.rebuild(&mut p, &Periodicity::default(), [a, b, c, d]);
+        let no_skin = SkinRule::uniform(0.0);
+        list.rebuild(&mut p, &Periodicity::default(), &no_skin, [a, b, c, d]);
         let (wide, all) = list.wide_chunks();
         assert!(
             wide > 0 && wide < all,

@@ -110,6 +110,7 @@ fn determinant(m: &[[f64; 3]; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sph::skin::SkinRule;
 
     /// A 20 x 20 lattice block (not periodic: it has edges and corners), dp = 0.01 m, h = sqrt(2)
     /// dp, jittered, with pressures `pressure(i, j, x, y)`: its noise (Pa) and the particles
@@ -134,7 +135,7 @@ mod tests {
         let mut list = NeighbourList::new(kernel.support());
         let mut scratch: [Vec<f64>; 4] = Default::default();
         let [a, b, c, d] = &mut scratch;
-        list.rebuild(&mut p, &periodicity, [a, b, c, d]);
+        list.rebuild(&mut p, &periodicity, &SkinRule::uniform(0.0), [a, b, c, d]);
         rms_of(&p, &list, &kernel, &periodicity).expect("particles are measured")
     }
 

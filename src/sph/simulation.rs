@@ -13,6 +13,7 @@ use super::forces::{interact, interact_density, Packed, PairContext};
 use super::kernel::WendlandC2;
 use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
+use super::skin::SkinRule;
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
@@ -94,11 +95,13 @@ pub struct SimParams {
     /// Fraction of the derivative term's and viscosity's stability bound that the time step's
     /// diffusive branch allows ([`time_step`]); 0 switches the branch off (the paper's eq. 12).
     pub diffusive_cfl: f64,
-    /// Smallest Verlet-list skin (m): the list holds pairs closer than `2h + skin`.
+    /// Smallest Verlet-list skin of a pair of fluid particles (m): each has half of it at least
+    /// ([`super::skin`]; the list holds pairs closer than `2h + s_i + s_j`).
     pub skin: f64,
-    /// Largest skin (m), lowered where a periodic axis is too short for it. At each rebuild the skin is chosen from the fastest particle so that
-    /// the list lasts about [`REBUILD_INTERVAL`] steps, within `[skin, max_skin]`: a still
-    /// column keeps the thinnest list, a dam break rebuilds less often.
+    /// Largest skin of a pair (m), lowered where a periodic axis is too short for it. At each
+    /// rebuild each fluid particle's share is chosen from its own speed so that it lasts about
+    /// [`super::skin::REBUILD_INTERVAL`] steps, within `[skin / 2, max_skin / 2]`: a still
+    /// column keeps the thinnest list, and a fast particle widens only its own pairs.
     pub max_skin: f64,
     pub integrator: Integrator,
     /// The pressure law of wall particles.
@@ -114,6 +117,13 @@ pub struct SimParams {
     pub periodicity: Periodicity,
     /// Box that fluid must not leave.
     pub bounds: Bounds,
+}
+
+impl SimParams {
+    /// The largest time step eq. 12 can ever give, `CFL h / c` (s).
+    pub fn dt_cap(&self) -> f64 {
+        self.cfl * self.h / self.sound_speed
+    }
 }
 
 /// Reductions over the particles after a step, computed in the step's last pass.
@@ -188,10 +198,11 @@ pub struct Simulation {
     /// Positions at the last neighbour-list build.
     build_x: Vec<f64>,
     build_y: Vec<f64>,
-    /// Largest fluid displacement since the last build (m), measured after each step.
-    max_displacement: f64,
-    /// Skin of the current neighbour list (m).
-    skin: f64,
+    /// The rule for each particle's share of the list's skin, and the list's expiry.
+    skin: SkinRule,
+    /// The largest overrun of a fluid particle's share of the skin (m, [`SkinRule::overrun`]),
+    /// measured after each step; 0 when none overran: the list is rebuilt when positive.
+    skin_overrun: f64,
     last_stats: StepStats,
     saved: SavedState,
     /// What the pair loops read of each neighbour, packed into one cache line per particle
@@ -266,10 +277,6 @@ impl SavedState {
     }
 }
 
-/// Steps a neighbour list should last at the current speed, when the skin allows (the cost
-/// balance of rebuilds against longer lists, measured on the dam break).
-pub const REBUILD_INTERVAL: f64 = 8.0;
-
 use super::MIN_LEN;
 
 impl Simulation {
@@ -292,8 +299,8 @@ impl Simulation {
             let widest = axis.length / 3.0 - kernel.support();
             params.max_skin = params.max_skin.min(widest).max(params.skin);
         }
-        let neighbours = NeighbourList::new(kernel.support() + params.skin);
-        let skin = params.skin;
+        let neighbours = NeighbourList::new(kernel.support());
+        let skin = SkinRule::of(&params);
         let dt_diffusive = diffusive_time_step(&params, &kernel, &*eos, &viscosity);
         let mut sim = Self {
             params,
@@ -313,8 +320,8 @@ impl Simulation {
             forces_current: false,
             build_x: Vec::new(),
             build_y: Vec::new(),
-            max_displacement: 0.0,
             skin,
+            skin_overrun: 0.0,
             last_stats: StepStats::default(),
             saved: SavedState::default(),
             packed: Vec::new(),
@@ -372,7 +379,7 @@ impl Simulation {
 
     /// The largest time step eq. 12 can ever give, `CFL h / c` (s).
     pub fn dt_cap(&self) -> f64 {
-        self.params.cfl * self.params.h / self.params.sound_speed
+        self.params.dt_cap()
     }
 
     /// The diffusive branch of the time step (s): infinite when it is off or nothing damps.
@@ -440,23 +447,9 @@ impl Simulation {
     }
 
     fn maybe_rebuild(&mut self) {
-        // The list stays valid while no pair can have closed in by more than the skin: each of
-        // two particles may move `skin / 2`. Cover the positions this step will evaluate at.
-        let dt_cap = self.dt_cap();
-        let this_step = match self.params.integrator {
-            Integrator::Symplectic => 0.5 * dt_cap * self.last_stats.max_speed,
-            Integrator::PaperVerlet => {
-                dt_cap * self.last_stats.max_speed
-                    + 0.5 * self.params.cfl * self.params.cfl * self.params.h
-            }
-        };
-        if 2.0 * (self.max_displacement + this_step) > self.skin {
-            // Each particle may move skin/2 before the next rebuild; at the fastest speed one
-            // step moves it at most `dt_cap * max_speed`.
-            let wanted = (2.0 * REBUILD_INTERVAL + 1.0) * dt_cap * self.last_stats.max_speed;
-            self.skin = wanted.clamp(self.params.skin, self.params.max_skin);
-            self.neighbours
-                .set_cutoff(self.kernel.support() + self.skin);
+        // The list covers the positions this step evaluates at while no fluid particle would
+        // move past its share of the skin (the last step's statistics measured the overrun).
+        if self.skin_overrun > 0.0 {
             self.rebuild_neighbours();
         }
     }
@@ -466,6 +459,7 @@ impl Simulation {
         self.neighbours.rebuild(
             &mut self.particles,
             &self.params.periodicity,
+            &self.skin,
             // The start-of-step buffers hold nothing between steps.
             [
                 &mut self.saved.x,
@@ -476,7 +470,8 @@ impl Simulation {
         );
         self.build_x.clone_from(&self.particles.x);
         self.build_y.clone_from(&self.particles.y);
-        self.max_displacement = 0.0;
+        // Until measured, as no particle has moved.
+        self.skin_overrun = 0.0;
         self.rebuilds += 1;
         // The store was re-sorted.
         self.packed_current = false;
@@ -507,42 +502,39 @@ impl Simulation {
         let (rho0, walls) = (self.params.rho0, self.params.walls);
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params);
-        let c = STEP_CHUNK;
         let start = self.saved.chunks();
-        let built = (self.build_x.par_chunks(c), self.build_y.par_chunks(c));
+        let built = built_chunks(&self.build_x, &self.build_y, self.neighbours.shares());
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
             .zip(built)
-            .map(
-                |((mut k, (r0, rho_start, x0, y0, vx0, vy0)), (build_x, build_y))| {
-                    // The integral from the half step's density, before the density moves on.
-                    eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
-                    for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
-                        let e = -drho * dt / *rho;
-                        *rho = rho_start * (2.0 - e) / (2.0 + e);
-                    }
-                    k.update_walls(walls, rho0);
-                    let n = k.x.len();
-                    let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
-                    let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
-                    for i in 0..n {
-                        // Walls keep the start state (the predictor left the store's positions
-                        // of walls unwritten too). Both values and a select, over slices of one
-                        // length: the loop vectorises.
-                        let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
-                        let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
-                        let f = fluid[i];
-                        k.vx[i] = if f { vx } else { vx0[i] };
-                        k.vy[i] = if f { vy } else { vy0[i] };
-                        k.x[i] = if f { x } else { x0[i] };
-                        k.y[i] = if f { y } else { y0[i] };
-                    }
-                    // The next step's first evaluation and this step's statistics, while the
-                    // chunk is in cache.
-                    k.pack(&packing);
-                    stats.chunk(&k, build_x, build_y)
-                },
-            )
+            .map(|((mut k, (r0, rho_start, x0, y0, vx0, vy0)), built)| {
+                // The integral from the half step's density, before the density moves on.
+                eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
+                for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
+                    let e = -drho * dt / *rho;
+                    *rho = rho_start * (2.0 - e) / (2.0 + e);
+                }
+                k.update_walls(walls, rho0);
+                let n = k.x.len();
+                let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
+                let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
+                for i in 0..n {
+                    // Walls keep the start state (the predictor left the store's positions
+                    // of walls unwritten too). Both values and a select, over slices of one
+                    // length: the loop vectorises.
+                    let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
+                    let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
+                    let f = fluid[i];
+                    k.vx[i] = if f { vx } else { vx0[i] };
+                    k.vy[i] = if f { vy } else { vy0[i] };
+                    k.x[i] = if f { x } else { x0[i] };
+                    k.y[i] = if f { y } else { y0[i] };
+                }
+                // The next step's first evaluation and this step's statistics, while the
+                // chunk is in cache.
+                k.pack(&packing);
+                stats.chunk(&k, built)
+            })
             .collect_into_vec(&mut self.partial_stats);
         self.packed_current = true;
         self.time = t + dt;
@@ -740,11 +732,10 @@ impl Simulation {
     /// Sums the statistics of each chunk of the store into `partial_stats`.
     fn collect_stats(&mut self) {
         let stats = StatsContext::of(&self.params);
-        let c = STEP_CHUNK;
-        let built = (self.build_x.par_chunks(c), self.build_y.par_chunks(c));
+        let built = built_chunks(&self.build_x, &self.build_y, self.neighbours.shares());
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(built)
-            .map(|(k, (build_x, build_y))| stats.chunk(&k, build_x, build_y))
+            .map(|(k, built)| stats.chunk(&k, built))
             .collect_into_vec(&mut self.partial_stats);
     }
 
@@ -755,7 +746,7 @@ impl Simulation {
             .partial_stats
             .iter()
             .fold(PartialStats::default(), |a, c| a.combine(c));
-        self.max_displacement = t.max_d2.sqrt();
+        self.skin_overrun = t.skin_overrun;
         let nf = t.n.max(1) as f64;
         StepStats {
             mean_density: t.sum_rho / nf,
@@ -768,9 +759,30 @@ impl Simulation {
             max_speed: t.max_v2.sqrt(),
             breached: t.breached,
             escaped: t.escaped,
-            non_finite: t.non_finite || !t.max_d2.is_finite(),
+            non_finite: t.non_finite || !t.skin_overrun.is_finite(),
         }
     }
+}
+
+/// One chunk of the positions at the last neighbour build and of the skin's shares.
+struct Built<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    shares: &'a [f32],
+}
+
+/// The positions at the last neighbour build and the skin's shares in chunks of [`STEP_CHUNK`],
+/// matching [`stage_chunks`].
+fn built_chunks<'a>(
+    x: &'a [f64],
+    y: &'a [f64],
+    shares: &'a [f32],
+) -> impl IndexedParallelIterator<Item = Built<'a>> {
+    let c = STEP_CHUNK;
+    x.par_chunks(c)
+        .zip(y.par_chunks(c))
+        .zip(shares.par_chunks(c))
+        .map(|((x, y), shares)| Built { x, y, shares })
 }
 
 /// Constants of the statistics (see [`StepStats`]), summed over fluid particles chunk by chunk.
@@ -781,6 +793,7 @@ struct StatsContext {
     mx: MinImage,
     my: MinImage,
     inv_rho0: f64,
+    skin: SkinRule,
 }
 
 impl StatsContext {
@@ -792,15 +805,16 @@ impl StatsContext {
             mx: MinImage::new(params.periodicity.x),
             my: MinImage::new(params.periodicity.y),
             inv_rho0: 1.0 / params.rho0,
+            skin: SkinRule::of(params),
         }
     }
 
-    /// The sums of one chunk; `build_x`, `build_y` are its positions at the last neighbour build.
     fn place(&self, x: f64, y: f64) -> Place {
         self.bounds.place(x, y, self.periodic_x, self.periodic_y)
     }
 
-    fn chunk(&self, k: &StageChunk, build_x: &[f64], build_y: &[f64]) -> PartialStats {
+    /// The sums of one chunk; `built` is its part of the last neighbour build.
+    fn chunk(&self, k: &StageChunk, built: Built) -> PartialStats {
         let mut s = PartialStats::default();
         for i in 0..k.x.len() {
             if !k.fluid[i] {
@@ -817,9 +831,12 @@ impl StatsContext {
             let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
             s.sum_v2 += v2;
             s.max_v2 = s.max_v2.max(v2);
-            let dx = self.mx.wrap(k.x[i] - build_x[i]);
-            let dy = self.my.wrap(k.y[i] - build_y[i]);
-            s.max_d2 = s.max_d2.max(dx * dx + dy * dy);
+            let dx = self.mx.wrap(k.x[i] - built.x[i]);
+            let dy = self.my.wrap(k.y[i] - built.y[i]);
+            let overrun = self
+                .skin
+                .overrun((dx * dx + dy * dy).sqrt(), v2.sqrt(), built.shares[i]);
+            s.skin_overrun = s.skin_overrun.max(overrun);
             match self.place(k.x[i], k.y[i]) {
                 Place::Inside => {}
                 Place::Escaped => s.escaped += 1,
@@ -845,7 +862,8 @@ struct PartialStats {
     sum_div2: f64,
     sum_v2: f64,
     max_v2: f64,
-    max_d2: f64,
+    /// The largest overrun of a share of the skin, 0 when none overran.
+    skin_overrun: f64,
     breached: usize,
     escaped: usize,
     non_finite: bool,
@@ -862,7 +880,7 @@ impl PartialStats {
             sum_div2: self.sum_div2 + o.sum_div2,
             sum_v2: self.sum_v2 + o.sum_v2,
             max_v2: self.max_v2.max(o.max_v2),
-            max_d2: self.max_d2.max(o.max_d2),
+            skin_overrun: self.skin_overrun.max(o.skin_overrun),
             breached: self.breached + o.breached,
             escaped: self.escaped + o.escaped,
             non_finite: self.non_finite || o.non_finite,

@@ -1,0 +1,99 @@
+//! The Verlet list's skin, a share for each particle: how wide it is, and when the list expires.
+//!
+//! A pair is listed when closer than `2h + s_i + s_j` ([`super::neighbours`]), where `s_i` is
+//! particle `i`'s share of the skin. While no particle has moved more than its own share since
+//! the build, no unlisted pair can have come inside the support `2h`: the distance of a pair
+//! shrinks by at most the sum of the two displacements. Each share is sized from the particle's
+//! own speed so that it lasts about [`REBUILD_INTERVAL`] steps; one skin for all, set by the
+//! fastest particle, listed half again as many pairs as the support holds in the moving dam
+//! break (at t = 0.8 s a jet at 11.9 m/s against a median speed of 2.6 m/s: 31.6 listed
+//! neighbours a particle, 20.4 inside the support, measured).
+
+use super::particles::Particles;
+use super::simulation::{Integrator, SimParams};
+
+/// Steps a neighbour list should last at a particle's current speed, when its share of the skin
+/// allows (the cost balance of rebuilds against longer lists, measured on the dam break).
+pub const REBUILD_INTERVAL: f64 = 8.0;
+
+/// The rule for the skin's shares and the list's expiry, fixed for a run.
+#[derive(Debug, Clone, Copy)]
+pub struct SkinRule {
+    /// A share per unit speed (s): the time of `REBUILD_INTERVAL + 1/2` of the largest steps.
+    per_speed: f64,
+    /// Smallest and largest share of a fluid particle (m).
+    min: f64,
+    max: f64,
+    /// The share of a wall particle (m): none in a run, where walls never move.
+    wall: f64,
+    /// How far a particle at speed `v` may move before the step's last evaluation, beyond the
+    /// positions measured: `reach_per_speed v + reach_extra` (m).
+    reach_per_speed: f64,
+    reach_extra: f64,
+}
+
+impl SkinRule {
+    /// The rule of a run: shares within `[skin / 2, max_skin / 2]` of the parameters (whose
+    /// skins are of a pair, both shares); walls never move and take none.
+    pub fn of(params: &SimParams) -> Self {
+        let dt_cap = params.dt_cap();
+        // Symplectic: the predictor evaluates at `x + dt/2 v`. The paper's scheme evaluates at
+        // `x + dt v + dt^2/2 a`, and eq. 12 bounds `dt^2 |a| <= CFL^2 h`.
+        let (reach_per_speed, reach_extra) = match params.integrator {
+            Integrator::Symplectic => (0.5 * dt_cap, 0.0),
+            Integrator::PaperVerlet => (dt_cap, 0.5 * params.cfl * params.cfl * params.h),
+        };
+        Self {
+            per_speed: (REBUILD_INTERVAL + 0.5) * dt_cap,
+            min: 0.5 * params.skin,
+            max: 0.5 * params.max_skin,
+            wall: 0.0,
+            reach_per_speed,
+            reach_extra,
+        }
+    }
+
+    /// A rule of one share for every particle, fluid or wall (for lists outside a run).
+    pub fn uniform(share: f64) -> Self {
+        Self {
+            per_speed: 0.0,
+            min: share,
+            max: share,
+            wall: share,
+            reach_per_speed: 0.0,
+            reach_extra: 0.0,
+        }
+    }
+
+    /// Shares of `per_speed` times the speed within `[min, max]` for fluid, `wall` for walls,
+    /// and no reach beyond the positions (for tests of the list on arbitrary shares).
+    #[cfg(test)]
+    pub(crate) fn by_speed(per_speed: f64, min: f64, max: f64, wall: f64) -> Self {
+        Self {
+            per_speed,
+            min,
+            max,
+            wall,
+            reach_per_speed: 0.0,
+            reach_extra: 0.0,
+        }
+    }
+
+    /// Particle `i`'s share of the skin (m), stored as `f32` (the list build and the expiry
+    /// read the same stored value, so its rounding is part of the rule, not an error).
+    #[inline]
+    pub fn share(&self, p: &Particles, i: usize) -> f32 {
+        if !p.fluid[i] {
+            return self.wall as f32;
+        }
+        let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
+        (self.per_speed * speed).clamp(self.min, self.max) as f32
+    }
+
+    /// How far a fluid particle has overrun its share: positive when the list no longer covers
+    /// the step ahead (`displacement` since the build and `speed` now, `share` its stored share).
+    #[inline]
+    pub fn overrun(&self, displacement: f64, speed: f64, share: f32) -> f64 {
+        displacement + self.reach_per_speed * speed + self.reach_extra - f64::from(share)
+    }
+}
