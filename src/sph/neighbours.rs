@@ -413,9 +413,9 @@ impl NeighbourList {
     /// `scratch`: four buffers of any contents that come back resized to the particle count
     /// (the caller's start-of-step state, which holds nothing between steps): two carry the
     /// re-sort of the `f64` fields ([`Particles::permute`]), one of them the shares for the
-    /// build after it, and two are viewed as integers
-    /// for the cell keys and sort order and for the re-sort of the ids, so the list keeps no
-    /// per-particle buffers of its own beyond the flags'.
+    /// build after it, and two are viewed as integers for the cell keys and sort order and for
+    /// the re-sort of the ids, so the list keeps no per-particle buffers of its own beyond the
+    /// flags' and the shares (`f32`).
     pub fn rebuild(
         &mut self,
         particles: &mut Particles,
