@@ -198,8 +198,6 @@ pub struct Simulation {
     /// Positions at the last neighbour-list build.
     build_x: Vec<f64>,
     build_y: Vec<f64>,
-    /// The rule for each particle's share of the list's skin, and the list's expiry.
-    skin: SkinRule,
     /// The largest overrun of a fluid particle's share of the skin (m, [`SkinRule::overrun`]),
     /// measured after each step; 0 when none overran: the list is rebuilt when positive.
     skin_overrun: f64,
@@ -300,7 +298,6 @@ impl Simulation {
             params.max_skin = params.max_skin.min(widest).max(params.skin);
         }
         let neighbours = NeighbourList::new(kernel.support());
-        let skin = SkinRule::of(&params);
         let dt_diffusive = diffusive_time_step(&params, &kernel, &*eos, &viscosity);
         let mut sim = Self {
             params,
@@ -320,7 +317,6 @@ impl Simulation {
             forces_current: false,
             build_x: Vec::new(),
             build_y: Vec::new(),
-            skin,
             skin_overrun: 0.0,
             last_stats: StepStats::default(),
             saved: SavedState::default(),
@@ -459,7 +455,7 @@ impl Simulation {
         self.neighbours.rebuild(
             &mut self.particles,
             &self.params.periodicity,
-            &self.skin,
+            &SkinRule::of(&self.params),
             // The start-of-step buffers hold nothing between steps.
             [
                 &mut self.saved.x,
