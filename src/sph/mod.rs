@@ -13,6 +13,7 @@ pub mod particles;
 pub mod pressure_noise;
 pub mod simulation;
 pub mod skin;
+mod step_stats;
 pub mod time_step;
 pub mod viscosity;
 

@@ -14,6 +14,8 @@ use super::kernel::WendlandC2;
 use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
+pub use super::step_stats::StepStats;
+use super::step_stats::{built_chunks, ChunkState, PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
@@ -50,7 +52,7 @@ pub struct Bounds {
 
 /// Where a fluid particle is with respect to the domain.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Place {
+pub(super) enum Place {
     Inside,
     /// Left over a wall's top or out of the top of the domain.
     Escaped,
@@ -59,7 +61,7 @@ enum Place {
 }
 
 impl Bounds {
-    fn place(&self, x: f64, y: f64, periodic_x: bool, periodic_y: bool) -> Place {
+    pub(super) fn place(&self, x: f64, y: f64, periodic_x: bool, periodic_y: bool) -> Place {
         let inside_x = periodic_x || (x >= self.xmin && x <= self.xmax);
         let inside_y = periodic_y || (y >= self.ymin && y <= self.ymax);
         if inside_x && inside_y {
@@ -124,34 +126,6 @@ impl SimParams {
     pub fn dt_cap(&self) -> f64 {
         self.cfl * self.h / self.sound_speed
     }
-}
-
-/// Reductions over the particles after a step, computed in the step's last pass.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct StepStats {
-    /// `mean_i rho_i / rho0` over fluid particles.
-    pub mean_density: f64,
-    /// `mean_i |rho_i / rho0 - 1|` over fluid particles.
-    pub density_error_mean: f64,
-    /// `max_i |rho_i / rho0 - 1|` over fluid particles.
-    pub density_error_max: f64,
-    /// `mean_i max(rho_i / rho0 - 1, 0)` over fluid particles: compression only (the density
-    /// error of SPlisHSPlasH's DFSPH and of implicit solvers, which ignore expansion).
-    pub density_compression_mean: f64,
-    /// RMS of the velocity divergence over fluid particles (1/s).
-    pub div_rms: f64,
-    /// Kinetic energy of the fluid per unit depth (J/m).
-    pub kinetic_energy: f64,
-    /// RMS of the fluid speed (m/s).
-    pub velocity_rms: f64,
-    /// Largest fluid speed (m/s).
-    pub max_speed: f64,
-    /// Fluid particles that went through a wall (outside `SimParams::bounds`, see [`Bounds`]).
-    pub breached: usize,
-    /// Fluid particles that left the tank over its walls in this step (removed after it).
-    pub escaped: usize,
-    /// Whether any fluid position, velocity or density is NaN or infinite.
-    pub non_finite: bool,
 }
 
 /// Wall-clock time spent in each phase of the step loop, for profiles and benchmarks.
@@ -499,7 +473,12 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params);
         let start = self.saved.chunks();
-        let built = built_chunks(&self.build_x, &self.build_y, self.neighbours.shares());
+        let built = built_chunks(
+            &self.build_x,
+            &self.build_y,
+            self.neighbours.shares(),
+            STEP_CHUNK,
+        );
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
             .zip(built)
@@ -529,7 +508,7 @@ impl Simulation {
                 // The next step's first evaluation and this step's statistics, while the
                 // chunk is in cache.
                 k.pack(&packing);
-                stats.chunk(&k, built)
+                stats.chunk(&k.state(), &built)
             })
             .collect_into_vec(&mut self.partial_stats);
         self.packed_current = true;
@@ -728,10 +707,15 @@ impl Simulation {
     /// Sums the statistics of each chunk of the store into `partial_stats`.
     fn collect_stats(&mut self) {
         let stats = StatsContext::of(&self.params);
-        let built = built_chunks(&self.build_x, &self.build_y, self.neighbours.shares());
+        let built = built_chunks(
+            &self.build_x,
+            &self.build_y,
+            self.neighbours.shares(),
+            STEP_CHUNK,
+        );
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(built)
-            .map(|(k, built)| stats.chunk(&k, built))
+            .map(|(k, built)| stats.chunk(&k.state(), &built))
             .collect_into_vec(&mut self.partial_stats);
     }
 
@@ -743,144 +727,7 @@ impl Simulation {
             .iter()
             .fold(PartialStats::default(), |a, c| a.combine(c));
         self.skin_overrun = t.skin_overrun;
-        let nf = t.n.max(1) as f64;
-        StepStats {
-            mean_density: t.sum_rho / nf,
-            density_error_mean: t.sum_err / nf,
-            density_error_max: t.max_err,
-            density_compression_mean: t.sum_compression / nf,
-            div_rms: (t.sum_div2 / nf).sqrt(),
-            kinetic_energy: 0.5 * self.params.mass * t.sum_v2,
-            velocity_rms: (t.sum_v2 / nf).sqrt(),
-            max_speed: t.max_v2.sqrt(),
-            breached: t.breached,
-            escaped: t.escaped,
-            non_finite: t.non_finite || !t.skin_overrun.is_finite(),
-        }
-    }
-}
-
-/// One chunk of the positions at the last neighbour build and of the skin's shares.
-struct Built<'a> {
-    x: &'a [f64],
-    y: &'a [f64],
-    shares: &'a [f32],
-}
-
-/// The positions at the last neighbour build and the skin's shares in chunks of [`STEP_CHUNK`],
-/// matching [`stage_chunks`].
-fn built_chunks<'a>(
-    x: &'a [f64],
-    y: &'a [f64],
-    shares: &'a [f32],
-) -> impl IndexedParallelIterator<Item = Built<'a>> {
-    let c = STEP_CHUNK;
-    x.par_chunks(c)
-        .zip(y.par_chunks(c))
-        .zip(shares.par_chunks(c))
-        .map(|((x, y), shares)| Built { x, y, shares })
-}
-
-/// Constants of the statistics (see [`StepStats`]), summed over fluid particles chunk by chunk.
-struct StatsContext {
-    bounds: Bounds,
-    periodic_x: bool,
-    periodic_y: bool,
-    mx: MinImage,
-    my: MinImage,
-    inv_rho0: f64,
-    skin: SkinRule,
-}
-
-impl StatsContext {
-    fn of(params: &SimParams) -> Self {
-        Self {
-            bounds: params.bounds,
-            periodic_x: params.periodicity.x.is_some(),
-            periodic_y: params.periodicity.y.is_some(),
-            mx: MinImage::new(params.periodicity.x),
-            my: MinImage::new(params.periodicity.y),
-            inv_rho0: 1.0 / params.rho0,
-            skin: SkinRule::of(params),
-        }
-    }
-
-    fn place(&self, x: f64, y: f64) -> Place {
-        self.bounds.place(x, y, self.periodic_x, self.periodic_y)
-    }
-
-    /// The sums of one chunk; `built` is its part of the last neighbour build.
-    fn chunk(&self, k: &StageChunk, built: Built) -> PartialStats {
-        let mut s = PartialStats::default();
-        for i in 0..k.x.len() {
-            if !k.fluid[i] {
-                continue;
-            }
-            s.n += 1;
-            let ratio = k.rho[i] * self.inv_rho0;
-            s.sum_rho += ratio;
-            let err = (ratio - 1.0).abs();
-            s.sum_err += err;
-            s.sum_compression += (ratio - 1.0).max(0.0);
-            s.max_err = s.max_err.max(err);
-            s.sum_div2 += k.div[i] * k.div[i];
-            let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
-            s.sum_v2 += v2;
-            s.max_v2 = s.max_v2.max(v2);
-            let dx = self.mx.wrap(k.x[i] - built.x[i]);
-            let dy = self.my.wrap(k.y[i] - built.y[i]);
-            let overrun = self
-                .skin
-                .overrun((dx * dx + dy * dy).sqrt(), v2.sqrt(), built.shares[i]);
-            s.skin_overrun = s.skin_overrun.max(overrun);
-            match self.place(k.x[i], k.y[i]) {
-                Place::Inside => {}
-                Place::Escaped => s.escaped += 1,
-                Place::Breached => s.breached += 1,
-            }
-            let finite = k.x[i].is_finite() && k.y[i].is_finite();
-            if !(finite && v2.is_finite() && ratio.is_finite()) {
-                s.non_finite = true;
-            }
-        }
-        s
-    }
-}
-
-/// Sums and extremes of the statistics over one chunk of particles.
-#[derive(Debug, Clone, Copy, Default)]
-struct PartialStats {
-    n: usize,
-    sum_rho: f64,
-    sum_err: f64,
-    sum_compression: f64,
-    max_err: f64,
-    sum_div2: f64,
-    sum_v2: f64,
-    max_v2: f64,
-    /// The largest overrun of a share of the skin, 0 when none overran.
-    skin_overrun: f64,
-    breached: usize,
-    escaped: usize,
-    non_finite: bool,
-}
-
-impl PartialStats {
-    fn combine(self, o: &PartialStats) -> PartialStats {
-        PartialStats {
-            n: self.n + o.n,
-            sum_rho: self.sum_rho + o.sum_rho,
-            sum_err: self.sum_err + o.sum_err,
-            sum_compression: self.sum_compression + o.sum_compression,
-            max_err: self.max_err.max(o.max_err),
-            sum_div2: self.sum_div2 + o.sum_div2,
-            sum_v2: self.sum_v2 + o.sum_v2,
-            max_v2: self.max_v2.max(o.max_v2),
-            skin_overrun: self.skin_overrun.max(o.skin_overrun),
-            breached: self.breached + o.breached,
-            escaped: self.escaped + o.escaped,
-            non_finite: self.non_finite || o.non_finite,
-        }
+        t.finish(self.params.mass)
     }
 }
 
@@ -997,6 +844,19 @@ struct StageChunk<'a> {
 }
 
 impl StageChunk<'_> {
+    /// What the statistics read of the chunk.
+    fn state(&self) -> ChunkState<'_> {
+        ChunkState {
+            x: self.x,
+            y: self.y,
+            vx: self.vx,
+            vy: self.vy,
+            rho: self.rho,
+            div: self.div,
+            fluid: self.fluid,
+        }
+    }
+
     /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
     /// `pressure`, one dynamic call for the chunk).
     fn pack(&mut self, packing: &Packing) {

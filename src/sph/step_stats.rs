@@ -1,0 +1,191 @@
+//! The statistics of a step ([`StepStats`]): sums and extremes over the fluid particles, taken
+//! chunk by chunk in the step's last pass while the chunk is in cache, and combined in chunk
+//! order so that they never depend on the thread count. The chunk's pass also measures how far
+//! each fluid particle has overrun its share of the list's skin ([`SkinRule::overrun`]).
+
+use rayon::prelude::*;
+
+use super::neighbours::MinImage;
+use super::simulation::{Bounds, Place, SimParams};
+use super::skin::SkinRule;
+
+/// Reductions over the particles after a step, computed in the step's last pass.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StepStats {
+    /// `mean_i rho_i / rho0` over fluid particles.
+    pub mean_density: f64,
+    /// `mean_i |rho_i / rho0 - 1|` over fluid particles.
+    pub density_error_mean: f64,
+    /// `max_i |rho_i / rho0 - 1|` over fluid particles.
+    pub density_error_max: f64,
+    /// `mean_i max(rho_i / rho0 - 1, 0)` over fluid particles: compression only (the density
+    /// error of SPlisHSPlasH's DFSPH and of implicit solvers, which ignore expansion).
+    pub density_compression_mean: f64,
+    /// RMS of the velocity divergence over fluid particles (1/s).
+    pub div_rms: f64,
+    /// Kinetic energy of the fluid per unit depth (J/m).
+    pub kinetic_energy: f64,
+    /// RMS of the fluid speed (m/s).
+    pub velocity_rms: f64,
+    /// Largest fluid speed (m/s).
+    pub max_speed: f64,
+    /// Fluid particles that went through a wall (outside `SimParams::bounds`, see [`Bounds`]).
+    pub breached: usize,
+    /// Fluid particles that left the tank over its walls in this step (removed after it).
+    pub escaped: usize,
+    /// Whether any fluid position, velocity or density is NaN or infinite.
+    pub non_finite: bool,
+}
+
+/// One chunk of the state the statistics read.
+pub(super) struct ChunkState<'a> {
+    pub(super) x: &'a [f64],
+    pub(super) y: &'a [f64],
+    pub(super) vx: &'a [f64],
+    pub(super) vy: &'a [f64],
+    pub(super) rho: &'a [f64],
+    pub(super) div: &'a [f64],
+    pub(super) fluid: &'a [bool],
+}
+
+/// One chunk of the positions at the last neighbour build and of the skin's shares.
+pub(super) struct Built<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    shares: &'a [f32],
+}
+
+/// The positions at the last neighbour build and the skin's shares in chunks of `chunk`,
+/// matching the chunks of the state.
+pub(super) fn built_chunks<'a>(
+    x: &'a [f64],
+    y: &'a [f64],
+    shares: &'a [f32],
+    chunk: usize,
+) -> impl IndexedParallelIterator<Item = Built<'a>> {
+    x.par_chunks(chunk)
+        .zip(y.par_chunks(chunk))
+        .zip(shares.par_chunks(chunk))
+        .map(|((x, y), shares)| Built { x, y, shares })
+}
+
+/// Constants of the statistics (see [`StepStats`]).
+pub(super) struct StatsContext {
+    bounds: Bounds,
+    periodic_x: bool,
+    periodic_y: bool,
+    mx: MinImage,
+    my: MinImage,
+    inv_rho0: f64,
+    skin: SkinRule,
+}
+
+impl StatsContext {
+    pub(super) fn of(params: &SimParams) -> Self {
+        Self {
+            bounds: params.bounds,
+            periodic_x: params.periodicity.x.is_some(),
+            periodic_y: params.periodicity.y.is_some(),
+            mx: MinImage::new(params.periodicity.x),
+            my: MinImage::new(params.periodicity.y),
+            inv_rho0: 1.0 / params.rho0,
+            skin: SkinRule::of(params),
+        }
+    }
+
+    pub(super) fn place(&self, x: f64, y: f64) -> Place {
+        self.bounds.place(x, y, self.periodic_x, self.periodic_y)
+    }
+
+    /// The sums and extremes of one chunk; `built` is its part of the last neighbour build.
+    pub(super) fn chunk(&self, k: &ChunkState, built: &Built) -> PartialStats {
+        let mut s = PartialStats::default();
+        for i in 0..k.x.len() {
+            if !k.fluid[i] {
+                continue;
+            }
+            s.n += 1;
+            let ratio = k.rho[i] * self.inv_rho0;
+            s.sum_rho += ratio;
+            let err = (ratio - 1.0).abs();
+            s.sum_err += err;
+            s.sum_compression += (ratio - 1.0).max(0.0);
+            s.max_err = s.max_err.max(err);
+            s.sum_div2 += k.div[i] * k.div[i];
+            let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
+            s.sum_v2 += v2;
+            s.max_v2 = s.max_v2.max(v2);
+            let dx = self.mx.wrap(k.x[i] - built.x[i]);
+            let dy = self.my.wrap(k.y[i] - built.y[i]);
+            let overrun = self
+                .skin
+                .overrun((dx * dx + dy * dy).sqrt(), v2.sqrt(), built.shares[i]);
+            s.skin_overrun = s.skin_overrun.max(overrun);
+            match self.place(k.x[i], k.y[i]) {
+                Place::Inside => {}
+                Place::Escaped => s.escaped += 1,
+                Place::Breached => s.breached += 1,
+            }
+            let finite = k.x[i].is_finite() && k.y[i].is_finite();
+            if !(finite && v2.is_finite() && ratio.is_finite()) {
+                s.non_finite = true;
+            }
+        }
+        s
+    }
+}
+
+/// Sums and extremes of the statistics over one chunk of particles.
+#[derive(Debug, Clone, Copy, Default)]
+pub(super) struct PartialStats {
+    n: usize,
+    sum_rho: f64,
+    sum_err: f64,
+    sum_compression: f64,
+    max_err: f64,
+    sum_div2: f64,
+    sum_v2: f64,
+    max_v2: f64,
+    /// The largest overrun of a share of the skin, 0 when none overran.
+    pub(super) skin_overrun: f64,
+    breached: usize,
+    escaped: usize,
+    non_finite: bool,
+}
+
+impl PartialStats {
+    pub(super) fn combine(self, o: &PartialStats) -> PartialStats {
+        PartialStats {
+            n: self.n + o.n,
+            sum_rho: self.sum_rho + o.sum_rho,
+            sum_err: self.sum_err + o.sum_err,
+            sum_compression: self.sum_compression + o.sum_compression,
+            max_err: self.max_err.max(o.max_err),
+            sum_div2: self.sum_div2 + o.sum_div2,
+            sum_v2: self.sum_v2 + o.sum_v2,
+            max_v2: self.max_v2.max(o.max_v2),
+            skin_overrun: self.skin_overrun.max(o.skin_overrun),
+            breached: self.breached + o.breached,
+            escaped: self.escaped + o.escaped,
+            non_finite: self.non_finite || o.non_finite,
+        }
+    }
+
+    /// The statistics of the whole store from its chunks' (`mass`: of each particle, kg).
+    pub(super) fn finish(&self, mass: f64) -> StepStats {
+        let nf = self.n.max(1) as f64;
+        StepStats {
+            mean_density: self.sum_rho / nf,
+            density_error_mean: self.sum_err / nf,
+            density_error_max: self.max_err,
+            density_compression_mean: self.sum_compression / nf,
+            div_rms: (self.sum_div2 / nf).sqrt(),
+            kinetic_energy: 0.5 * mass * self.sum_v2,
+            velocity_rms: (self.sum_v2 / nf).sqrt(),
+            max_speed: self.max_v2.sqrt(),
+            breached: self.breached,
+            escaped: self.escaped,
+            non_finite: self.non_finite || !self.skin_overrun.is_finite(),
+        }
+    }
+}
