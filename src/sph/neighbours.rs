@@ -501,6 +501,7 @@ impl NeighbourList {
         let cell_start = &self.cell_start;
         let max_narrow_span = self.max_narrow_span;
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
+        let periodic = mx.is_periodic() || my.is_periodic();
         let (support, shares) = (self.support, &f64_a[..]);
         let build_chunk = |chunk_index: usize, buf: &mut BuiltChunk| {
             buf.offsets.clear();
@@ -536,62 +537,30 @@ impl NeighbourList {
                         }
                     }
                     for &(a, b) in &ranges[..count] {
-                        // Branchless append: every candidate is written, and the end
-                        // advances only for accepted ones (acceptance is unpredictable,
-                        // so a branch here would mostly be mispredicted). The distances
-                        // of `LANES` candidates at a time in SIMD, then the rest one by
-                        // one; the same pairs in the same order either way.
                         let start = buf.indices.len();
                         buf.indices.resize(start + (b - a), 0);
+                        let candidates = Candidates {
+                            x: &xs[a..b],
+                            y: &ys[a..b],
+                            fluid: &fluid[a..b],
+                            shares: &shares[a..b],
+                            first: a,
+                        };
+                        let own = Own {
+                            index: i,
+                            x: xi,
+                            y: yi,
+                            fluid: fluid_i,
+                            reach: reach_i,
+                        };
                         // A slice of its own, so the loop keeps its pointer in a register.
                         let out = &mut buf.indices[start..];
-                        let mut w = 0;
-                        let (xi_lanes, yi_lanes) = (Lanes::splat(xi), Lanes::splat(yi));
-                        let reach_i_lanes = Lanes::splat(reach_i);
-                        // Exact chunks: the loads have no bounds checks and merge into
-                        // vector loads.
-                        let groups = xs[a..b]
-                            .chunks_exact(LANES)
-                            .zip(ys[a..b].chunks_exact(LANES))
-                            .zip(fluid[a..b].chunks_exact(LANES))
-                            .zip(shares[a..b].chunks_exact(LANES));
-                        let mut j = a;
-                        for (((xc, yc), fc), sc) in groups {
-                            let xj = Lanes::new(std::array::from_fn(|k| xc[k]));
-                            let yj = Lanes::new(std::array::from_fn(|k| yc[k]));
-                            let sj = Lanes::new(std::array::from_fn(|k| sc[k]));
-                            let dx = mx.wrap_lanes(xi_lanes - xj);
-                            let dy = my.wrap_lanes(yi_lanes - yj);
-                            let cutoff = reach_i_lanes + sj;
-                            let mut accept =
-                                (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
-                            if !fluid_i {
-                                for (k, &fluid_j) in fc.iter().enumerate() {
-                                    accept &= !((!fluid_j as u32) << k);
-                                }
-                            }
-                            if (j..j + LANES).contains(&i) {
-                                accept &= !(1 << (i - j));
-                            }
-                            for k in 0..LANES {
-                                out[w] = (j + k) as u32;
-                                w += ((accept >> k) & 1) as usize;
-                            }
-                            j += LANES;
-                        }
-                        for j in j..b {
-                            let dx = mx.wrap(xi - xs[j]);
-                            let dy = my.wrap(yi - ys[j]);
-                            // Wall-wall pairs are left out: walls never move, so such a
-                            // pair adds exactly nothing to any sum.
-                            let cutoff = reach_i + shares[j];
-                            let accept = (dx * dx + dy * dy < cutoff * cutoff)
-                                & (j != i)
-                                & (fluid_i | fluid[j]);
-                            out[w] = j as u32;
-                            w += accept as usize;
-                        }
-                        buf.indices.truncate(start + w);
+                        let kept = if periodic {
+                            candidates.accept::<true>(&own, mx, my, out)
+                        } else {
+                            candidates.accept::<false>(&own, mx, my, out)
+                        };
+                        buf.indices.truncate(start + kept);
                     }
                 }
                 buf.offsets.push(buf.indices.len() as u32);
@@ -609,6 +578,119 @@ impl NeighbourList {
                     chunk.store(buf, max_narrow_span);
                 });
             });
+    }
+}
+
+/// The particle a list is built for.
+struct Own {
+    index: usize,
+    x: f64,
+    y: f64,
+    fluid: bool,
+    /// `support + s_i`: a pair's cutoff is this plus the neighbour's share.
+    reach: f64,
+}
+
+/// A range of consecutive particles of the sorted store, candidates for [`Own`]'s list.
+struct Candidates<'a> {
+    x: &'a [f64],
+    y: &'a [f64],
+    fluid: &'a [bool],
+    /// Shares of the skin, widened.
+    shares: &'a [f64],
+    /// Store index of the first.
+    first: usize,
+}
+
+/// For each mask of `LANES` accepted candidates, the lanes that were accepted, in order (the
+/// rest of the row is never read): the accepted of a group are appended with one vector add and
+/// one store.
+const ACCEPTED_LANES: [[u32; LANES]; 1 << LANES] = {
+    let mut table = [[0; LANES]; 1 << LANES];
+    let mut mask = 0;
+    while mask < 1 << LANES {
+        let (mut lane, mut kept) = (0, 0);
+        while lane < LANES {
+            if mask & (1 << lane) != 0 {
+                table[mask][kept] = lane as u32;
+                kept += 1;
+            }
+            lane += 1;
+        }
+        mask += 1;
+    }
+    table
+};
+
+impl Candidates<'_> {
+    /// Writes the store indices of the candidates within their pair's cutoff of `own` to the
+    /// front of `out` (as long as the range), in the range's order, and returns how many. Leaves
+    /// out `own` itself and wall-wall pairs: walls never move, so such a pair adds exactly
+    /// nothing to any sum. The distances of `LANES` candidates at a time in SIMD, then the rest
+    /// one by one; the same pairs in the same order either way. With `PERIODIC`, the minimum
+    /// image (otherwise its test is left out of every group).
+    #[inline(always)]
+    fn accept<const PERIODIC: bool>(
+        &self,
+        own: &Own,
+        mx: MinImage,
+        my: MinImage,
+        out: &mut [u32],
+    ) -> usize {
+        let n = self.x.len();
+        assert!(out.len() >= n, "room for every candidate");
+        let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
+        let (xi, yi, reach_i) = (
+            Lanes::splat(own.x),
+            Lanes::splat(own.y),
+            Lanes::splat(own.reach),
+        );
+        let mut kept = 0;
+        // Exact chunks: the loads have no bounds checks and merge into vector loads.
+        let groups = self
+            .x
+            .chunks_exact(LANES)
+            .zip(self.y.chunks_exact(LANES))
+            .zip(self.fluid.chunks_exact(LANES))
+            .zip(self.shares.chunks_exact(LANES));
+        let mut j = self.first;
+        for (((xc, yc), fc), sc) in groups {
+            let xj = Lanes::new(std::array::from_fn(|k| xc[k]));
+            let yj = Lanes::new(std::array::from_fn(|k| yc[k]));
+            let sj = Lanes::new(std::array::from_fn(|k| sc[k]));
+            let (dx, dy) = (wrap(&mx, xi - xj), wrap(&my, yi - yj));
+            let cutoff = reach_i + sj;
+            let mut accept = (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
+            if !own.fluid {
+                for (k, &fluid_j) in fc.iter().enumerate() {
+                    accept &= !((!fluid_j as u32) << k);
+                }
+            }
+            if (j..j + LANES).contains(&own.index) {
+                accept &= !(1 << (own.index - j));
+            }
+            // Branchless append (acceptance is unpredictable, so a branch would mostly be
+            // mispredicted): the whole group is written, and the end advances by the accepted.
+            // `kept <= j - first`, so the group's `LANES` slots are inside `out`.
+            let lanes = &ACCEPTED_LANES[accept as usize & ((1 << LANES) - 1)];
+            let slots = &mut out[kept..kept + LANES];
+            for k in 0..LANES {
+                slots[k] = j as u32 + lanes[k];
+            }
+            kept += accept.count_ones() as usize;
+            j += LANES;
+        }
+        for k in (n - n % LANES)..n {
+            let j = self.first + k;
+            let (dx, dy) = (mx.wrap(own.x - self.x[k]), my.wrap(own.y - self.y[k]));
+            let cutoff = own.reach + self.shares[k];
+            let accept = (dx * dx + dy * dy < cutoff * cutoff)
+                & (j != own.index)
+                & (own.fluid | self.fluid[k]);
+            out[kept] = j as u32;
+            kept += accept as usize;
+        }
+        kept
     }
 }
 
@@ -680,6 +762,15 @@ mod tests {
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
         (z ^ (z >> 31)) as f64 / u64::MAX as f64
+    }
+
+    /// Each row of the append table lists the lanes of its mask's set bits, lowest first.
+    #[test]
+    fn accepted_lanes_list_each_masks_bits_in_order() {
+        for (mask, row) in ACCEPTED_LANES.iter().enumerate() {
+            let bits: Vec<u32> = (0..LANES as u32).filter(|l| mask & (1 << l) != 0).collect();
+            assert_eq!(&row[..bits.len()], &bits[..], "mask {mask:#06b}");
+        }
     }
 
     fn check_against_brute_force(periodicity: Periodicity, seed: u64) {
