@@ -508,60 +508,40 @@ impl NeighbourList {
             buf.offsets.push(0);
             buf.indices.clear();
             let start = chunk_index * CHUNK;
+            // The particles of a cell are consecutive in the store and share their candidates.
+            let mut cell = usize::MAX;
+            let mut candidate_ranges = CellRanges::default();
             for i in start..(start + CHUNK).min(n) {
-                let c = cell_of[i] as usize;
-                let (cx, cy) = tiles.coords(c);
-                let (xi, yi, fluid_i) = (xs[i], ys[i], fluid[i]);
-                // The pair's cutoff is `(support + s_i) + s_j`.
-                let reach_i = support + shares[i];
-                for oy in -1..=1 {
-                    let Some(ny) = gy.neighbour(cy, oy) else {
-                        continue;
+                if cell_of[i] as usize != cell {
+                    cell = cell_of[i] as usize;
+                    candidate_ranges = CellRanges::around(cell, tiles, &gx, &gy, cell_start);
+                }
+                let own = Own {
+                    index: i,
+                    x: xs[i],
+                    y: ys[i],
+                    fluid: fluid[i],
+                    // The pair's cutoff is `(support + s_i) + s_j`.
+                    reach: support + shares[i],
+                };
+                for &(a, b) in candidate_ranges.ranges() {
+                    let start = buf.indices.len();
+                    buf.indices.resize(start + (b - a), 0);
+                    let candidates = Candidates {
+                        x: &xs[a..b],
+                        y: &ys[a..b],
+                        fluid: &fluid[a..b],
+                        shares: &shares[a..b],
+                        first: a,
                     };
-                    // The row's (up to) three cells as particle ranges; ranges that touch
-                    // (consecutive keys, mostly: cells of one tile row) become one, so most
-                    // rows are one loop instead of three.
-                    let mut ranges = [(0usize, 0usize); 3];
-                    let mut count = 0;
-                    for ox in -1..=1 {
-                        let Some(nx) = gx.neighbour(cx, ox) else {
-                            continue;
-                        };
-                        let cell = tiles.key(nx, ny);
-                        let (a, b) = (cell_start[cell] as usize, cell_start[cell + 1] as usize);
-                        if count > 0 && ranges[count - 1].1 == a {
-                            ranges[count - 1].1 = b;
-                        } else {
-                            ranges[count] = (a, b);
-                            count += 1;
-                        }
-                    }
-                    for &(a, b) in &ranges[..count] {
-                        let start = buf.indices.len();
-                        buf.indices.resize(start + (b - a), 0);
-                        let candidates = Candidates {
-                            x: &xs[a..b],
-                            y: &ys[a..b],
-                            fluid: &fluid[a..b],
-                            shares: &shares[a..b],
-                            first: a,
-                        };
-                        let own = Own {
-                            index: i,
-                            x: xi,
-                            y: yi,
-                            fluid: fluid_i,
-                            reach: reach_i,
-                        };
-                        // A slice of its own, so the loop keeps its pointer in a register.
-                        let out = &mut buf.indices[start..];
-                        let kept = if periodic {
-                            candidates.accept::<true>(&own, mx, my, out)
-                        } else {
-                            candidates.accept::<false>(&own, mx, my, out)
-                        };
-                        buf.indices.truncate(start + kept);
-                    }
+                    // A slice of its own, so the loop keeps its pointer in a register.
+                    let out = &mut buf.indices[start..];
+                    let kept = if periodic {
+                        candidates.accept::<true>(&own, mx, my, out)
+                    } else {
+                        candidates.accept::<false>(&own, mx, my, out)
+                    };
+                    buf.indices.truncate(start + kept);
                 }
                 buf.offsets.push(buf.indices.len() as u32);
             }
@@ -578,6 +558,51 @@ impl NeighbourList {
                     chunk.store(buf, max_narrow_span);
                 });
             });
+    }
+}
+
+/// The candidates of a cell's particles: the particles of the (up to) three by three cells
+/// around it, as ranges of the sorted store, row by row; ranges that touch (consecutive keys,
+/// mostly: cells of one tile row) are one, so most rows are one loop instead of three.
+#[derive(Debug, Default, Clone, Copy)]
+struct CellRanges {
+    ranges: [(usize, usize); 9],
+    count: usize,
+}
+
+impl CellRanges {
+    fn around(
+        cell: usize,
+        tiles: &Tiling,
+        gx: &AxisCells,
+        gy: &AxisCells,
+        cell_start: &[u32],
+    ) -> Self {
+        let (cx, cy) = tiles.coords(cell);
+        let mut r = Self::default();
+        for oy in -1..=1 {
+            let Some(ny) = gy.neighbour(cy, oy) else {
+                continue;
+            };
+            for ox in -1..=1 {
+                let Some(nx) = gx.neighbour(cx, ox) else {
+                    continue;
+                };
+                let key = tiles.key(nx, ny);
+                let (a, b) = (cell_start[key] as usize, cell_start[key + 1] as usize);
+                if r.count > 0 && r.ranges[r.count - 1].1 == a {
+                    r.ranges[r.count - 1].1 = b;
+                } else {
+                    r.ranges[r.count] = (a, b);
+                    r.count += 1;
+                }
+            }
+        }
+        r
+    }
+
+    fn ranges(&self) -> &[(usize, usize)] {
+        &self.ranges[..self.count]
     }
 }
 
