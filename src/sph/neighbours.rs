@@ -524,25 +524,28 @@ impl NeighbourList {
                     // The pair's cutoff is `(support + s_i) + s_j`.
                     reach: support + shares[i],
                 };
+                // Room for every candidate and a group's overhang, written once a particle.
+                let start = buf.indices.len();
+                buf.indices
+                    .resize(start + candidate_ranges.total + LANES, 0);
+                let mut kept = 0;
                 for &(a, b) in candidate_ranges.ranges() {
-                    let start = buf.indices.len();
-                    buf.indices.resize(start + (b - a), 0);
                     let candidates = Candidates {
-                        x: &xs[a..b],
-                        y: &ys[a..b],
-                        fluid: &fluid[a..b],
-                        shares: &shares[a..b],
-                        first: a,
+                        x: xs,
+                        y: ys,
+                        fluid,
+                        shares,
+                        range: a..b,
                     };
                     // A slice of its own, so the loop keeps its pointer in a register.
-                    let out = &mut buf.indices[start..];
-                    let kept = if periodic {
+                    let out = &mut buf.indices[start + kept..];
+                    kept += if periodic {
                         candidates.accept::<true>(&own, mx, my, out)
                     } else {
                         candidates.accept::<false>(&own, mx, my, out)
                     };
-                    buf.indices.truncate(start + kept);
                 }
+                buf.indices.truncate(start + kept);
                 buf.offsets.push(buf.indices.len() as u32);
             }
         };
@@ -568,6 +571,8 @@ impl NeighbourList {
 struct CellRanges {
     ranges: [(usize, usize); 9],
     count: usize,
+    /// Candidates in all the ranges.
+    total: usize,
 }
 
 impl CellRanges {
@@ -590,6 +595,7 @@ impl CellRanges {
                 };
                 let key = tiles.key(nx, ny);
                 let (a, b) = (cell_start[key] as usize, cell_start[key + 1] as usize);
+                r.total += b - a;
                 if r.count > 0 && r.ranges[r.count - 1].1 == a {
                     r.ranges[r.count - 1].1 = b;
                 } else {
@@ -618,13 +624,12 @@ struct Own {
 
 /// A range of consecutive particles of the sorted store, candidates for [`Own`]'s list.
 struct Candidates<'a> {
+    /// The whole store's positions, fluid flags and (widened) shares of the skin.
     x: &'a [f64],
     y: &'a [f64],
     fluid: &'a [bool],
-    /// Shares of the skin, widened.
     shares: &'a [f64],
-    /// Store index of the first.
-    first: usize,
+    range: std::ops::Range<usize>,
 }
 
 /// For each mask of `LANES` accepted candidates, the lanes that were accepted, in order (the
@@ -649,11 +654,12 @@ const ACCEPTED_LANES: [[u32; LANES]; 1 << LANES] = {
 
 impl Candidates<'_> {
     /// Writes the store indices of the candidates within their pair's cutoff of `own` to the
-    /// front of `out` (as long as the range), in the range's order, and returns how many. Leaves
-    /// out `own` itself and wall-wall pairs: walls never move, so such a pair adds exactly
-    /// nothing to any sum. The distances of `LANES` candidates at a time in SIMD, then the rest
-    /// one by one; the same pairs in the same order either way. With `PERIODIC`, the minimum
-    /// image (otherwise its test is left out of every group).
+    /// front of `out` (the range's length and `LANES - 1` more long), in the range's order, and
+    /// returns how many. Leaves out `own` itself and wall-wall pairs: walls never move, so such
+    /// a pair adds exactly nothing to any sum. The distances of `LANES` candidates at a time in
+    /// SIMD, the range's last group reading past its end with those lanes masked off (one by one
+    /// where the store ends first); the same pairs in the same order either way. With
+    /// `PERIODIC`, the minimum image (otherwise its test is left out of every group).
     #[inline(always)]
     fn accept<const PERIODIC: bool>(
         &self,
@@ -662,30 +668,30 @@ impl Candidates<'_> {
         my: MinImage,
         out: &mut [u32],
     ) -> usize {
-        let n = self.x.len();
-        assert!(out.len() >= n, "room for every candidate");
-        let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
+        let (first, end) = (self.range.start, self.range.end);
+        assert!(
+            out.len() + 1 >= end - first + LANES,
+            "room for every candidate and a group's overhang"
+        );
         let (xi, yi, reach_i) = (
             Lanes::splat(own.x),
             Lanes::splat(own.y),
             Lanes::splat(own.reach),
         );
         let mut kept = 0;
-        // Exact chunks: the loads have no bounds checks and merge into vector loads.
-        let groups = self
-            .x
-            .chunks_exact(LANES)
-            .zip(self.y.chunks_exact(LANES))
-            .zip(self.fluid.chunks_exact(LANES))
-            .zip(self.shares.chunks_exact(LANES));
-        let mut j = self.first;
-        for (((xc, yc), fc), sc) in groups {
+        // The accepted of the `lanes` first candidates from `j`.
+        let mut group = |j: usize, lanes: usize, kept: &mut usize| {
+            // One bounds check a slice: the loads merge into vector loads.
+            let (xc, yc) = (&self.x[j..j + LANES], &self.y[j..j + LANES]);
+            let (sc, fc) = (&self.shares[j..j + LANES], &self.fluid[j..j + LANES]);
             let xj = Lanes::new(std::array::from_fn(|k| xc[k]));
             let yj = Lanes::new(std::array::from_fn(|k| yc[k]));
             let sj = Lanes::new(std::array::from_fn(|k| sc[k]));
+            let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
             let (dx, dy) = (wrap(&mx, xi - xj), wrap(&my, yi - yj));
             let cutoff = reach_i + sj;
             let mut accept = (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
+            accept &= (1 << lanes) - 1;
             if !own.fluid {
                 for (k, &fluid_j) in fc.iter().enumerate() {
                     accept &= !((!fluid_j as u32) << k);
@@ -698,22 +704,31 @@ impl Candidates<'_> {
             // mispredicted): the whole group is written, and the end advances by the accepted.
             // `kept <= j - first`, so the group's `LANES` slots are inside `out`.
             let lanes = &ACCEPTED_LANES[accept as usize & ((1 << LANES) - 1)];
-            let slots = &mut out[kept..kept + LANES];
+            let slots = &mut out[*kept..*kept + LANES];
             for k in 0..LANES {
                 slots[k] = j as u32 + lanes[k];
             }
-            kept += accept.count_ones() as usize;
-            j += LANES;
+            *kept += accept.count_ones() as usize;
+        };
+        let whole = (end - first) / LANES * LANES;
+        for j in (first..first + whole).step_by(LANES) {
+            group(j, LANES, &mut kept);
         }
-        for k in (n - n % LANES)..n {
-            let j = self.first + k;
-            let (dx, dy) = (mx.wrap(own.x - self.x[k]), my.wrap(own.y - self.y[k]));
-            let cutoff = own.reach + self.shares[k];
-            let accept = (dx * dx + dy * dy < cutoff * cutoff)
-                & (j != own.index)
-                & (own.fluid | self.fluid[k]);
-            out[kept] = j as u32;
-            kept += accept as usize;
+        let tail = first + whole;
+        if tail < end {
+            if tail + LANES <= self.x.len() {
+                group(tail, end - tail, &mut kept);
+            } else {
+                for j in tail..end {
+                    let (dx, dy) = (mx.wrap(own.x - self.x[j]), my.wrap(own.y - self.y[j]));
+                    let cutoff = own.reach + self.shares[j];
+                    let accept = (dx * dx + dy * dy < cutoff * cutoff)
+                        & (j != own.index)
+                        & (own.fluid | self.fluid[j]);
+                    out[kept] = j as u32;
+                    kept += accept as usize;
+                }
+            }
         }
         kept
     }
