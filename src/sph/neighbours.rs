@@ -679,8 +679,8 @@ impl Candidates<'_> {
             Lanes::splat(own.reach),
         );
         let mut kept = 0;
-        // The accepted of the `lanes` first candidates from `j`.
-        let mut group = |j: usize, lanes: usize, kept: &mut usize| {
+        // The accepted of the `count` first candidates from `j`.
+        let mut group = |j: usize, count: usize, kept: &mut usize| {
             // One bounds check a slice: the loads merge into vector loads.
             let (xc, yc) = (&self.x[j..j + LANES], &self.y[j..j + LANES]);
             let (sc, fc) = (&self.shares[j..j + LANES], &self.fluid[j..j + LANES]);
@@ -691,7 +691,7 @@ impl Candidates<'_> {
             let (dx, dy) = (wrap(&mx, xi - xj), wrap(&my, yi - yj));
             let cutoff = reach_i + sj;
             let mut accept = (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
-            accept &= (1 << lanes) - 1;
+            accept &= (1 << count) - 1;
             if !own.fluid {
                 for (k, &fluid_j) in fc.iter().enumerate() {
                     accept &= !((!fluid_j as u32) << k);
