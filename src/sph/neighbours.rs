@@ -503,6 +503,12 @@ impl NeighbourList {
         let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
         let periodic = mx.is_periodic() || my.is_periodic();
         let (support, shares) = (self.support, &f64_a[..]);
+        let candidates = Candidates {
+            x: xs,
+            y: ys,
+            fluid,
+            shares,
+        };
         let build_chunk = |chunk_index: usize, buf: &mut BuiltChunk| {
             buf.offsets.clear();
             buf.offsets.push(0);
@@ -530,19 +536,12 @@ impl NeighbourList {
                     .resize(start + candidate_ranges.total + LANES, 0);
                 let mut kept = 0;
                 for &(a, b) in candidate_ranges.ranges() {
-                    let candidates = Candidates {
-                        x: xs,
-                        y: ys,
-                        fluid,
-                        shares,
-                        range: a..b,
-                    };
                     // A slice of its own, so the loop keeps its pointer in a register.
                     let out = &mut buf.indices[start + kept..];
                     kept += if periodic {
-                        candidates.accept::<true>(&own, mx, my, out)
+                        candidates.accept::<true>(a..b, &own, mx, my, out)
                     } else {
-                        candidates.accept::<false>(&own, mx, my, out)
+                        candidates.accept::<false>(a..b, &own, mx, my, out)
                     };
                 }
                 buf.indices.truncate(start + kept);
@@ -622,14 +621,13 @@ struct Own {
     reach: f64,
 }
 
-/// A range of consecutive particles of the sorted store, candidates for [`Own`]'s list.
+/// What the list build reads of the sorted store's candidates: positions, fluid flags and
+/// (widened) shares of the skin.
 struct Candidates<'a> {
-    /// The whole store's positions, fluid flags and (widened) shares of the skin.
     x: &'a [f64],
     y: &'a [f64],
     fluid: &'a [bool],
     shares: &'a [f64],
-    range: std::ops::Range<usize>,
 }
 
 /// For each mask of `LANES` accepted candidates, the lanes that were accepted, in order (the
@@ -653,8 +651,8 @@ const ACCEPTED_LANES: [[u32; LANES]; 1 << LANES] = {
 };
 
 impl Candidates<'_> {
-    /// Writes the store indices of the candidates within their pair's cutoff of `own` to the
-    /// front of `out` (the range's length and `LANES - 1` more long), in the range's order, and
+    /// Writes the store indices of the candidates in `range` within their pair's cutoff of `own`
+    /// to the front of `out` (the range's length and `LANES - 1` more long), in its order, and
     /// returns how many. Leaves out `own` itself and wall-wall pairs: walls never move, so such
     /// a pair adds exactly nothing to any sum. The distances of `LANES` candidates at a time in
     /// SIMD, the range's last group reading past its end with those lanes masked off (one by one
@@ -663,12 +661,13 @@ impl Candidates<'_> {
     #[inline(always)]
     fn accept<const PERIODIC: bool>(
         &self,
+        range: std::ops::Range<usize>,
         own: &Own,
         mx: MinImage,
         my: MinImage,
         out: &mut [u32],
     ) -> usize {
-        let (first, end) = (self.range.start, self.range.end);
+        let (first, end) = (range.start, range.end);
         assert!(
             out.len() + 1 >= end - first + LANES,
             "room for every candidate and a group's overhang"
