@@ -124,6 +124,8 @@ fn momentum_and_mass_are_conserved() {
         (false, Integrator::Symplectic),
         (true, Integrator::Symplectic),
         (true, Integrator::PaperVerlet),
+        (false, Integrator::KickDriftKick),
+        (true, Integrator::KickDriftKick),
     ] {
         let tait = Tait::new(RHO0, c, 7.0);
         let eos: Box<dyn EquationOfState> = if use_pid {
@@ -233,8 +235,11 @@ fn wave_peaks_with(
 }
 
 /// An undamped acoustic mode must not grow under the default (symplectic) integrator over 100
-/// periods; under the paper's scheme (velocity Verlet with Euler density, eq. 10-11) it grows,
-/// as the amplification determinant `1 + (c k dt)^2 / 2` of NOTES.md predicts.
+/// periods; under the kick-drift-kick it grows no faster than its linear amplification
+/// `1 + tau^4 / 4` a step predicts (`tau = c k dt`; the symplectic's is `1 + tau^4 / 8`), about
+/// 1% of the amplitude in 100 periods of this wave, which any viscosity removes; under the paper's
+/// scheme (velocity Verlet with Euler density, eq. 10-11) it grows, as the amplification
+/// determinant `1 + (c k dt)^2 / 2` of NOTES.md predicts.
 #[test]
 fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
     let peaks = standing_wave_peaks(Integrator::Symplectic, 100);
@@ -250,6 +255,29 @@ fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
     assert!(
         last >= 0.95 * first,
         "symplectic: wave decayed {first:e} -> {last:e}"
+    );
+
+    // The wave of `standing_wave_peaks`: 40 dp long, dt = 0.2 h / c, 90 periods apart.
+    let kdk = standing_wave_peaks(Integrator::KickDriftKick, 100);
+    let first_kdk: f64 = kdk[..10].iter().sum::<f64>() / 10.0;
+    let last_kdk: f64 = kdk[90..].iter().sum::<f64>() / 10.0;
+    let (dp, c) = (0.01, 10.0);
+    let (length, dt) = (40.0 * dp, 0.2 * std::f64::consts::SQRT_2 * dp / c);
+    let tau = c * 2.0 * std::f64::consts::PI / length * dt;
+    let steps = 90.0 * (length / c) / dt;
+    // Kinetic energy goes with the amplitude squared.
+    let predicted = (1.0 + tau.powi(4) / 4.0).powf(2.0 * steps);
+    eprintln!(
+        "kick-drift-kick: periods 1-10 {first_kdk:e}, 91-100 {last_kdk:e} (x{:.4}; linear prediction x{predicted:.4})",
+        last_kdk / first_kdk
+    );
+    assert!(
+        last_kdk <= first_kdk * (1.0 + 1.25 * (predicted - 1.0)),
+        "kick-drift-kick: kinetic-energy peaks grew from {first_kdk:e} to {last_kdk:e}"
+    );
+    assert!(
+        last_kdk >= 0.95 * first_kdk,
+        "kick-drift-kick: wave decayed {first_kdk:e} -> {last_kdk:e}"
     );
 
     let paper = standing_wave_peaks(Integrator::PaperVerlet, 100);
@@ -268,15 +296,23 @@ fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
 
 /// The Verlet list is rebuilt in time: after every step, every pair inside the kernel support
 /// (brute force) is in the list, while fast particles make the skin grow and the list rebuild.
+/// The kick-drift-kick evaluates at the step's end, so this checks the very positions its
+/// evaluations read (with the reach bounded by the step's largest acceleration).
 #[test]
 fn neighbour_list_never_misses_a_pair_inside_the_support() {
+    for integrator in [Integrator::Symplectic, Integrator::KickDriftKick] {
+        list_covers_the_support(integrator);
+    }
+}
+
+fn list_covers_the_support(integrator: Integrator) {
     let (dp, c) = (0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
     let mut sim = periodic_box(
         (30, 30),
         dp,
         c,
-        Integrator::Symplectic,
+        integrator,
         Box::new(Tait::new(RHO0, c, 7.0)),
         Viscosity::Artificial(Artificial::new(0.1, c, h)),
         |_, _, k| [2.0 * noise(k, 3), 2.0 * noise(k, 4)],
@@ -295,14 +331,18 @@ fn neighbour_list_never_misses_a_pair_inside_the_support() {
                 if i != j && dx * dx + dy * dy < support_sq {
                     assert!(
                         listed.contains(&(j as u32)),
-                        "pair ({i}, {j}) missing at step {}",
+                        "{integrator:?}: pair ({i}, {j}) missing at step {}",
                         sim.steps
                     );
                 }
             }
         }
     }
-    assert!(sim.rebuilds > 10, "only {} rebuilds", sim.rebuilds);
+    assert!(
+        sim.rebuilds > 10,
+        "{integrator:?}: only {} rebuilds",
+        sim.rebuilds
+    );
 }
 
 /// Each particle's share of the skin follows its own speed: one fast particle in a box at rest
@@ -433,6 +473,8 @@ fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
         (Integrator::Symplectic, true),
         (Integrator::PaperVerlet, false),
         (Integrator::PaperVerlet, true),
+        (Integrator::KickDriftKick, false),
+        (Integrator::KickDriftKick, true),
     ] {
         let derived = damping_limit(integrator, lagged) / (spectrum.grad_div * 0.2);
         assert!(!noise_grows(integrator, lagged, 0.85 * derived));
@@ -764,14 +806,14 @@ fn mirror_floor_matches_explicitly_stored_ghosts() {
 /// Whether grid-scale density noise grows in a periodic box at rest under Tait with Molteni's
 /// density diffusion of `delta` alone (no viscosity, the time step's diffusive branch off, so
 /// `dt = CFL h / c`): the largest density error after 600 steps against after the first.
-fn density_noise_grows(delta: f64) -> bool {
+fn density_noise_grows(integrator: Integrator, delta: f64) -> bool {
     let (dp, c) = (0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
     let mut sim = periodic_box_with(
         (20, 20),
         dp,
         c,
-        Integrator::Symplectic,
+        integrator,
         Box::new(Tait::new(RHO0, c, 7.0)),
         Viscosity::None,
         |_, _, k| [0.0, 0.0, RHO0 * (1.0 + 1e-5 * noise(k, 7)), 0.0],
@@ -794,34 +836,41 @@ fn density_noise_grows(delta: f64) -> bool {
 
 /// Density diffusion's time-step limit: it damps a density mode with the laminar operator's
 /// spectrum (`LatticeSpectrum::laminar`) at `delta h c` times it, so at `dt = CFL h / c` an
-/// explicit step is stable below `delta = z / (laminar CFL)`, `z = 2`; the time step's
-/// diffusive branch counts it. Measured in simulation by bisection: within 5% of the derived
-/// delta (1.592 against 1.585), 0.85 of it stable and 1.15 of it unstable.
+/// explicit step is stable below `delta = z / (laminar CFL)`, `z = 2` under the symplectic
+/// scheme and `z = 1` under the kick-drift-kick (its density kick is the paper-verlet's velocity
+/// update, `[[1 - z/2, (1 - z)/2], [-z, -z]]`); the time step's diffusive branch counts it.
+/// Measured in simulation by bisection: within 5% of the derived delta (1.592 against 1.585
+/// under the symplectic), 0.85 of it stable and 1.15 of it unstable.
 #[test]
 fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
     use pidsph::sph::time_step::LatticeSpectrum;
     use pidsph::sph::WendlandC2;
     let dp = 0.01;
     let spectrum = LatticeSpectrum::of(&WendlandC2::new(std::f64::consts::SQRT_2 * dp), dp);
-    let derived = 2.0 / (spectrum.laminar * 0.2);
-    eprintln!("density diffusion: derived delta threshold {derived:.3} at CFL 0.2");
-    assert!(!density_noise_grows(0.85 * derived));
-    assert!(density_noise_grows(1.15 * derived));
-    let (mut stable, mut unstable) = (0.85 * derived, 1.15 * derived);
-    for _ in 0..5 {
-        let mid = 0.5 * (stable + unstable);
-        if density_noise_grows(mid) {
-            unstable = mid;
-        } else {
-            stable = mid;
+    for (integrator, z) in [
+        (Integrator::Symplectic, 2.0),
+        (Integrator::KickDriftKick, 1.0),
+    ] {
+        let derived = z / (spectrum.laminar * 0.2);
+        let grows = |delta: f64| density_noise_grows(integrator, delta);
+        assert!(!grows(0.85 * derived), "{integrator:?}");
+        assert!(grows(1.15 * derived), "{integrator:?}");
+        let (mut stable, mut unstable) = (0.85 * derived, 1.15 * derived);
+        for _ in 0..5 {
+            let mid = 0.5 * (stable + unstable);
+            if grows(mid) {
+                unstable = mid;
+            } else {
+                stable = mid;
+            }
         }
+        let measured = 0.5 * (stable + unstable);
+        eprintln!("{integrator:?}: density diffusion's delta threshold at CFL 0.2 derived {derived:.3}, measured {measured:.3}");
+        assert!(
+            (measured / derived - 1.0).abs() < 0.05,
+            "{integrator:?}: {measured} vs {derived}"
+        );
     }
-    let measured = 0.5 * (stable + unstable);
-    eprintln!("measured threshold {measured:.3}");
-    assert!(
-        (measured / derived - 1.0).abs() < 0.05,
-        "{measured} vs {derived}"
-    );
 }
 
 /// The pair pass (SIMD lanes over packed records, the kernel's constant applied to the sums,

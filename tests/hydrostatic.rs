@@ -101,37 +101,63 @@ fn scores_do_not_depend_on_the_thread_count() {
 }
 
 /// Gains past the derivative term's time-step limit (ki_factor 2.05, kd_factor 8.06: the
-/// optimum an objective blind to noise once found) saturate in grid-scale noise under the
-/// paper's eq. 12 and are flagged `noisy`; with the diffusive branch of the time step (the
-/// default) the same gains run clean, at a smaller step.
+/// optimum an objective blind to noise once found, under the symplectic scheme) saturate in
+/// grid-scale noise under the paper's eq. 12 and are flagged `noisy`; with the diffusive branch
+/// of the time step (the default) the same gains run clean, at a smaller step. Under the
+/// kick-drift-kick, whose damping limit is lower (`z = 2 (sqrt 2 - 1)` against 2), they are
+/// further past it: not `ok` without the branch, clean with it at its own smaller step.
 #[test]
 fn gains_past_the_time_step_limit_are_noisy_without_the_diffusive_branch_and_clean_with_it() {
-    let gains = [
-        Setting::new("eos.model", "pid"),
-        Setting::new("eos.ki_factor", 2.05),
-        Setting::new("eos.kd_factor", 8.06),
-    ];
-    let mut off = gains.to_vec();
-    off.push(Setting::new("numerics.diffusive_cfl", 0.0));
-    let without = hydrostatic(&off);
-    assert_eq!(without.status, Status::Noisy, "{}", without.status_reason);
-    assert!(without.status_reason.contains("grid-scale noise"));
-    assert!(without.grid_noise.unwrap() > 1.0);
-    assert_eq!(without.dt_diffusive_share, 0.0);
+    let mut acoustic_dt = None;
+    for (integrator, z) in [
+        ("symplectic", 2.0),
+        ("kick-drift-kick", 2.0 * (std::f64::consts::SQRT_2 - 1.0)),
+    ] {
+        let gains = [
+            Setting::new("eos.model", "pid"),
+            Setting::new("eos.ki_factor", 2.05),
+            Setting::new("eos.kd_factor", 8.06),
+            Setting::new("numerics.integrator", integrator),
+        ];
+        let mut off = gains.to_vec();
+        off.push(Setting::new("numerics.diffusive_cfl", 0.0));
+        let without = hydrostatic(&off);
+        if integrator == "symplectic" {
+            assert_eq!(without.status, Status::Noisy, "{}", without.status_reason);
+            assert!(without.status_reason.contains("grid-scale noise"));
+            assert!(without.grid_noise.unwrap() > 1.0);
+        } else {
+            assert_ne!(without.status, Status::Ok, "{integrator}");
+        }
+        assert_eq!(without.dt_diffusive_share, 0.0);
 
-    let with = hydrostatic(&gains);
-    assert_eq!(with.status, Status::Ok, "{}", with.status_reason);
-    assert!(with.grid_noise.unwrap() < 0.01, "{:?}", with.grid_noise);
-    assert!(with.div_rms.unwrap() < 1e-3 * without.div_rms.unwrap());
-    // Every step is bound by the diffusive branch, at 0.8 of the derived limit: dt = 0.8 * 2 /
-    // (8.06 * 1.25) h / c against the acoustic 0.2 h / c.
-    assert_eq!(with.dt_diffusive_share, 1.0);
-    let ratio = without.mean_dt / with.mean_dt;
-    let expected = 0.2 / (0.8 * 2.0 / (8.06 * 1.25));
-    assert!(
-        (ratio / expected - 1.0).abs() < 0.01,
-        "{ratio} against {expected}"
-    );
+        let with = hydrostatic(&gains);
+        assert_eq!(
+            with.status,
+            Status::Ok,
+            "{integrator}: {}",
+            with.status_reason
+        );
+        assert!(
+            with.grid_noise.unwrap() < 0.01,
+            "{integrator}: {:?}",
+            with.grid_noise
+        );
+        if let Some(div) = without.div_rms.filter(|d| d.is_finite()) {
+            assert!(with.div_rms.unwrap() < 1e-3 * div, "{integrator}");
+        }
+        // Every step is bound by the diffusive branch, at 0.8 of the derived limit: dt = 0.8 z /
+        // (8.06 * 1.25) h / c against the acoustic 0.2 h / c (the symplectic run without the
+        // branch took acoustic steps throughout; the kick-drift-kick's blew up).
+        assert_eq!(with.dt_diffusive_share, 1.0, "{integrator}");
+        let acoustic_dt = *acoustic_dt.get_or_insert(without.mean_dt);
+        let ratio = acoustic_dt / with.mean_dt;
+        let expected = 0.2 / (0.8 * z / (8.06 * 1.25));
+        assert!(
+            (ratio / expected - 1.0).abs() < 0.01,
+            "{integrator}: {ratio} against {expected}"
+        );
+    }
 }
 
 /// The probe's kernel interpolation against the hydrostatic pressure `rho0 g (H - y)` at known

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::{equation_of_state, integrator, viscosity, CaseObserver, Setup};
+use super::{named_integrator, simulation, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
 use crate::config::{Config, DambreakCase, DensityRateName, Probe};
@@ -123,7 +123,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: integrator(config),
+        integrator: named_integrator(config),
         walls: config.eos.walls.model(),
         diffusion: super::density_diffusion(config, c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
@@ -137,12 +137,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
             wall_top: n_height as f64 * dp,
         },
     };
-    let sim = Simulation::new(
-        params,
-        particles,
-        equation_of_state(config, c, h),
-        viscosity(config, c, h),
-    );
+    let sim = simulation(config, params, particles, c, h);
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
     Ok(Setup {

@@ -23,7 +23,7 @@
 
 use std::path::Path;
 
-use super::{equation_of_state, integrator, viscosity, CaseObserver, Setup};
+use super::{named_integrator, simulation, CaseObserver, Setup};
 use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
@@ -76,7 +76,7 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: integrator(config),
+        integrator: named_integrator(config),
         walls: config.eos.walls.model(),
         diffusion: super::density_diffusion(config, c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
@@ -96,12 +96,7 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
             wall_top: f64::INFINITY,
         },
     };
-    let sim = Simulation::new(
-        params,
-        particles,
-        equation_of_state(config, c, h),
-        viscosity(config, c, h),
-    );
+    let sim = simulation(config, params, particles, c, h);
     Ok(Setup {
         sim,
         observer: Box::new(HydrostaticObserver {

@@ -17,7 +17,9 @@ use crate::sph::eos::{
     Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
 };
 use crate::sph::viscosity::{Artificial, Laminar};
-use crate::sph::{DensityDiffusion, Integrator, Simulation, Viscosity};
+use crate::sph::{
+    cheapest_integrator, DensityDiffusion, Integrator, Particles, SimParams, Simulation, Viscosity,
+};
 
 /// What a case observes beyond the common time series and scores.
 pub trait CaseObserver: Send {
@@ -148,10 +150,85 @@ pub fn viscosity(config: &Config, c: f64, h: f64) -> Viscosity {
     }
 }
 
-/// The integrator a configuration names.
-pub fn integrator(config: &Config) -> Integrator {
+/// The integrator a configuration names; `auto` is the symplectic scheme until [`simulation`]
+/// resolves it with the run's EOS.
+pub fn named_integrator(config: &Config) -> Integrator {
     match config.numerics.integrator {
-        IntegratorName::Symplectic => Integrator::Symplectic,
+        IntegratorName::Auto | IntegratorName::Symplectic => Integrator::Symplectic,
+        IntegratorName::KickDriftKick => Integrator::KickDriftKick,
         IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+    }
+}
+
+/// The simulation of a case's particles and parameters with the configured EOS and viscosity;
+/// `numerics.integrator = auto` takes [`cheapest_integrator`]'s choice for them.
+pub fn simulation(
+    config: &Config,
+    mut params: SimParams,
+    particles: Particles,
+    c: f64,
+    h: f64,
+) -> Simulation {
+    let eos = equation_of_state(config, c, h);
+    let viscosity = viscosity(config, c, h);
+    if config.numerics.integrator == IntegratorName::Auto {
+        params.integrator = cheapest_integrator(&params, &*eos, &viscosity);
+    }
+    Simulation::new(params, particles, eos, viscosity)
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::config::{Config, Setting};
+    use crate::sph::Integrator;
+
+    /// `auto` takes one evaluation a step only where a derivative term damps (PID and its
+    /// variants with `K_d > 0`) and only while the derivative term's own step limit leaves it
+    /// the cheaper per simulated second (up to kd_factor 5.3 at the paper's scaling: its
+    /// damping limit is 0.83 against the symplectic's 2); Tait, and PID without its derivative
+    /// term, take the symplectic scheme; a named scheme is taken as named.
+    #[test]
+    fn auto_takes_the_kick_drift_kick_only_with_a_derivative_term_and_while_cheaper() {
+        let resolved = |settings: &[Setting]| {
+            let config = Config::resolve("dambreak", settings).unwrap();
+            super::build(&config).unwrap().sim.params.integrator
+        };
+        let set = Setting::new;
+        assert_eq!(
+            resolved(&[]),
+            Integrator::KickDriftKick,
+            "the default (pid)"
+        );
+        assert_eq!(
+            resolved(&[set("eos.model", "tait")]),
+            Integrator::Symplectic
+        );
+        assert_eq!(
+            resolved(&[set("eos.model", "pid-self-tuning")]),
+            Integrator::KickDriftKick
+        );
+        assert_eq!(
+            resolved(&[Setting::new("eos.kd_factor", 0.0)]),
+            Integrator::Symplectic
+        );
+        assert_eq!(
+            resolved(&[Setting::new("eos.kd_factor", 5.0)]),
+            Integrator::KickDriftKick
+        );
+        assert_eq!(
+            resolved(&[Setting::new("eos.kd_factor", 6.0)]),
+            Integrator::Symplectic
+        );
+        assert_eq!(
+            resolved(&[
+                set("eos.model", "tait"),
+                set("numerics.integrator", "kick-drift-kick")
+            ]),
+            Integrator::KickDriftKick
+        );
+        assert_eq!(
+            resolved(&[set("numerics.integrator", "symplectic")]),
+            Integrator::Symplectic
+        );
     }
 }

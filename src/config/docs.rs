@@ -107,12 +107,12 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "numerics.integrator",
         "-",
-        "symplectic (predictor-corrector; amplification 1.0003 per step without damping at CFL 0.2, stable with any viscosity or K_d) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",
+        "auto (kick-drift-kick when the EOS has a derivative term, K_d > 0, while its steps are at least half the symplectic's; symplectic otherwise), kick-drift-kick (velocity Verlet for velocity and density, one force evaluation a step; amplification 1.0007 per step without damping at CFL 0.2, stable with the cases' viscosity to CFL 0.35, with the paper's K_d to 0.4), symplectic (predictor-corrector, two evaluations a step; 1.0003, stable to CFL 0.5) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",
     ),
     doc(
         "numerics.density_rate",
         "-",
-        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old under symplectic, a whole step under paper-verlet; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
+        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old under symplectic, a whole step under kick-drift-kick and paper-verlet; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
     ),
     doc("numerics.cfl", "-", "CFL number of the adaptive time step (eq. 12), in (0, 1]"),
     doc(

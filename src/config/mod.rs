@@ -414,14 +414,18 @@ pub struct NumericsConfig {
     pub max_particles: u64,
 }
 
+/// `numerics.integrator`: a scheme by name, or `auto` (the default), which picks for the run's
+/// EOS the cheapest scheme measured stable for it ([`crate::sph::cheapest_integrator`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorName {
+    Auto,
+    KickDriftKick,
     Symplectic,
     PaperVerlet,
 }
 
-pub const INTEGRATOR_NAMES: &[&str] = &["symplectic", "paper-verlet"];
+pub const INTEGRATOR_NAMES: &[&str] = &["auto", "kick-drift-kick", "symplectic", "paper-verlet"];
 
 /// The density rate in the PID derivative term: of the previous force evaluation (`previous`,
 /// the default: half a step old in the symplectic scheme, a whole step in the paper's, one fused pass, so PID costs what
@@ -519,7 +523,7 @@ impl Config {
     /// The defaults of a case, by name.
     pub fn defaults(case: &str) -> Result<Config> {
         let numerics = NumericsConfig {
-            integrator: IntegratorName::Symplectic,
+            integrator: IntegratorName::Auto,
             density_rate: DensityRateName::Previous,
             cfl: 0.2,
             diffusive_cfl: 0.8,

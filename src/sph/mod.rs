@@ -23,7 +23,9 @@ pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};
 pub use particles::Particles;
-pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
+pub use simulation::{
+    cheapest_integrator, Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats,
+};
 pub use time_step::{DtBranch, DtBranchCounts};
 pub use viscosity::Viscosity;
 

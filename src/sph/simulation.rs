@@ -1,12 +1,14 @@
-//! One run's owned state and the time loop: force evaluation (eq. 7-8), the integrators
-//! (`Integrator`) and the adaptive time step (eq. 12). No globals: a `Simulation` is `Send`, so
+//! One run's owned state and the time loop: force evaluation (eq. 7-8), the neighbour list's
+//! upkeep, the adaptive time step (eq. 12) and the step's statistics; the integrators
+//! (`Integrator`, `simulation/integrators.rs`) and the per-particle stages they are made of
+//! (`simulation/stages.rs`) have files of their own. No globals: a `Simulation` is `Send`, so
 //! a study can run many of them on a thread pool.
 
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
 
-use super::boundary::{self, WallPressure};
+use super::boundary::WallPressure;
 use super::diffusion::{self, DensityDiffusion};
 use super::eos::EquationOfState;
 use super::forces::{interact, interact_density, Packed, PairContext};
@@ -15,26 +17,16 @@ use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
 pub use super::step_stats::StepStats;
-use super::step_stats::{built_chunks, ChunkState, PartialStats, StatsContext};
+use super::step_stats::{built_chunks, PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
-/// Time integration scheme (`numerics.integrator`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Symplectic position-Verlet predictor-corrector (as DualSPHysics' "Symplectic"): a half
-    /// step, forces at the half step, a full step; density closed with
-    /// `rho^{n+1} = rho^n (2 - e) / (2 + e)`, `e = -(drho/dt)^{n+1/2} dt / rho^{n+1/2}`.
-    /// Two force evaluations per step. Without damping its grid-scale acoustic amplification is
-    /// 1.0003 per step at CFL 0.2 (docs/stability.md); any viscosity or `K_d` makes it stable,
-    /// within the time step's diffusive branch.
-    Symplectic,
-    /// The paper's scheme, eq. 10-11: velocity Verlet for position and velocity, forward Euler for
-    /// density and for the integral (eq. 20). One force evaluation per step; the density rate and
-    /// viscosity at the new positions use the predicted velocity `v^n + dt a^n`. Kept for
-    /// reproduction: undamped acoustic modes grow under it (NOTES.md).
-    PaperVerlet,
-}
+mod integrators;
+mod stages;
+
+pub use integrators::Integrator;
+use integrators::SavedState;
+use stages::{pack, pack_pressures, packing, stage_chunks, STEP_CHUNK};
 
 /// The domain of the fluid (non-periodic axes only). Where the walls have a finite top, a fluid
 /// particle outside the box above `wall_top`, or above `ymax`, has left the tank over its walls
@@ -167,8 +159,11 @@ pub struct Simulation {
     pub first_escape_time: Option<f64>,
     /// The diffusive branch of the time step (s), constant for a run; infinite when off.
     dt_diffusive: f64,
-    /// Whether `particles.ax/ay/drho` hold the forces of the current state (paper scheme).
+    /// Whether `particles.ax/ay/drho` hold the rates a step starts from (the schemes of one
+    /// evaluation a step: of the current state, or of the state the last step predicted).
     forces_current: bool,
+    /// The largest fluid acceleration of those rates (m/s^2), while `forces_current`.
+    max_accel: f64,
     /// Positions at the last neighbour-list build.
     build_x: Vec<f64>,
     build_y: Vec<f64>,
@@ -187,69 +182,6 @@ pub struct Simulation {
     pub times: PhaseTimes,
     partial_stats: Vec<PartialStats>,
 }
-
-/// The state at the start of a step, kept by the integrators.
-#[derive(Debug, Clone, Default)]
-struct SavedState {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    vx: Vec<f64>,
-    vy: Vec<f64>,
-    ax: Vec<f64>,
-    ay: Vec<f64>,
-    rho: Vec<f64>,
-    integral: Vec<f64>,
-}
-
-impl SavedState {
-    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`]:
-    /// `(integral, rho, x, y, vx, vy)`.
-    #[allow(clippy::type_complexity)]
-    fn chunks(
-        &self,
-    ) -> (
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-    ) {
-        let c = STEP_CHUNK;
-        (
-            self.integral.par_chunks(c),
-            self.rho.par_chunks(c),
-            self.x.par_chunks(c),
-            self.y.par_chunks(c),
-            self.vx.par_chunks(c),
-            self.vy.par_chunks(c),
-        )
-    }
-
-    /// Makes the store's state the start state without copying it: the store's buffers and
-    /// these trade places, and the stage that follows writes every particle of the store's.
-    /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
-    fn take_from(&mut self, p: &mut Particles, with_accel: bool) {
-        let n = p.len();
-        for (mine, store) in [
-            (&mut self.x, &mut p.x),
-            (&mut self.y, &mut p.y),
-            (&mut self.vx, &mut p.vx),
-            (&mut self.vy, &mut p.vy),
-            (&mut self.rho, &mut p.rho),
-            (&mut self.integral, &mut p.integral),
-        ] {
-            mine.resize(n, 0.0);
-            std::mem::swap(mine, store);
-        }
-        if with_accel {
-            self.ax.clone_from(&p.ax);
-            self.ay.clone_from(&p.ay);
-        }
-    }
-}
-
-use super::MIN_LEN;
 
 impl Simulation {
     /// A simulation of `particles` (at rest or not) with the given models.
@@ -289,6 +221,7 @@ impl Simulation {
             first_escape_time: None,
             dt_diffusive,
             forces_current: false,
+            max_accel: 0.0,
             build_x: Vec::new(),
             build_y: Vec::new(),
             skin_overrun: 0.0,
@@ -376,6 +309,7 @@ impl Simulation {
         match self.params.integrator {
             Integrator::Symplectic => self.step_symplectic(),
             Integrator::PaperVerlet => self.step_paper_verlet(),
+            Integrator::KickDriftKick => self.step_kick_drift_kick(),
         }
         self.steps += 1;
         // The last stage summed the statistics of each chunk (`partial_stats`).
@@ -394,14 +328,14 @@ impl Simulation {
     /// Recomputes pressures and forces of the current state without advancing (for output).
     pub fn refresh_forces(&mut self) {
         let t = self.time;
-        self.evaluate(t);
+        self.max_accel = self.evaluate(t);
         self.forces_current = true;
     }
 
     /// Removes the fluid particles that left the tank over its walls, rebuilds the list and
     /// measures the rest; the step's statistics keep the count that left.
     fn remove_escaped(&mut self) {
-        let stats = StatsContext::of(&self.params);
+        let stats = StatsContext::of(&self.params, None);
         let p = &self.particles;
         let escaped = |i: usize| p.fluid[i] && stats.place(p.x[i], p.y[i]) == Place::Escaped;
         let gone: Vec<bool> = (0..p.len()).map(escaped).collect();
@@ -455,182 +389,6 @@ impl Simulation {
             time_step::time_step(p.cfl, p.h, p.sound_speed, max_accel, self.dt_diffusive);
         self.dt_branches.add(branch);
         dt
-    }
-
-    fn step_symplectic(&mut self) {
-        let t = self.time;
-        let max_accel = self.evaluate(t);
-        let dt = self.time_step(max_accel);
-        let half = 0.5 * dt;
-        self.saved.take_from(&mut self.particles, false);
-        // Predictor: half step with the forces at n. The corrector recomputes every position
-        // and velocity from the start state, so the half step's live only in the packed records.
-        self.explicit_stage(half, [half, 0.0, half], StageTarget::PackedOnly);
-        self.evaluate(t + half);
-        // Corrector: full step with the forces at n + 1/2.
-        let eos = &*self.eos;
-        let (rho0, walls) = (self.params.rho0, self.params.walls);
-        let packing = packing(&*self.eos, &self.params);
-        let stats = StatsContext::of(&self.params);
-        let start = self.saved.chunks();
-        let built = built_chunks(
-            &self.build_x,
-            &self.build_y,
-            self.neighbours.shares(),
-            STEP_CHUNK,
-        );
-        stage_chunks(&mut self.particles, &mut self.packed)
-            .zip(start)
-            .zip(built)
-            .map(|((mut k, (r0, rho_start, x0, y0, vx0, vy0)), built)| {
-                // The integral from the half step's density, before the density moves on.
-                eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
-                for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
-                    let e = -drho * dt / *rho;
-                    *rho = rho_start * (2.0 - e) / (2.0 + e);
-                }
-                k.update_walls(walls, rho0);
-                let n = k.x.len();
-                let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
-                let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
-                for i in 0..n {
-                    // Walls keep the start state (the predictor left the store's positions
-                    // of walls unwritten too). Both values and a select, over slices of one
-                    // length: the loop vectorises.
-                    let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
-                    let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
-                    let f = fluid[i];
-                    k.vx[i] = if f { vx } else { vx0[i] };
-                    k.vy[i] = if f { vy } else { vy0[i] };
-                    k.x[i] = if f { x } else { x0[i] };
-                    k.y[i] = if f { y } else { y0[i] };
-                }
-                // The next step's first evaluation and this step's statistics, while the
-                // chunk is in cache.
-                k.pack(&packing);
-                stats.chunk(&k.state(), &built)
-            })
-            .collect_into_vec(&mut self.partial_stats);
-        self.packed_current = true;
-        self.time = t + dt;
-        self.dt = dt;
-        self.forces_current = false;
-    }
-
-    fn step_paper_verlet(&mut self) {
-        let t = self.time;
-        if !self.forces_current {
-            self.evaluate(t);
-        }
-        let max_accel = self.fluid_max_accel();
-        let dt = self.time_step(max_accel);
-        self.saved.take_from(&mut self.particles, true);
-        // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
-        self.explicit_stage(dt, [dt, 0.5 * dt * dt, dt], StageTarget::Store);
-        self.evaluate(t + dt);
-        // Eq. 10 (velocity): the average of the old and new accelerations.
-        let p = &mut self.particles;
-        let s = &self.saved;
-        (
-            &mut p.vx[..],
-            &mut p.vy[..],
-            &p.ax[..],
-            &p.ay[..],
-            &s.vx[..],
-            &s.vy[..],
-            &s.ax[..],
-            &s.ay[..],
-            &p.fluid[..],
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(vx, vy, ax, ay, vx0, vy0, ax0, ay0, &fluid)| {
-                if fluid {
-                    *vx = vx0 + 0.5 * dt * (ax0 + ax);
-                    *vy = vy0 + 0.5 * dt * (ay0 + ay);
-                }
-            });
-        // The velocities changed after the last packing.
-        self.packed_current = false;
-        self.collect_stats();
-        self.time = t + dt;
-        self.dt = dt;
-        self.forces_current = true;
-    }
-
-    /// One explicit stage from the start state (`saved`): the integral (eq. 20,
-    /// `R = R0 + dt_rho dR/dt`), then forward Euler on the density (eq. 11,
-    /// `rho = rho0 + dt_rho drho/dt`, wall densities kept at or above the reference density, the
-    /// dynamic boundary's floor as in DualSPHysics), then for fluid particles
-    /// `x = x0 + dt_x v0 + dt2_x a` and `v = v0 + dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay
-    /// put. The rates are those of the last evaluation, at the start state. Packs the result
-    /// for the next evaluation; the integral and density always go to the store, positions,
-    /// velocities and pressures only for [`StageTarget::Store`].
-    fn explicit_stage(&mut self, dt_rho: f64, [dt_x, dt2_x, dt_v]: [f64; 3], target: StageTarget) {
-        let eos = &*self.eos;
-        let (rho0, walls) = (self.params.rho0, self.params.walls);
-        let packing = packing(&*self.eos, &self.params);
-        let start = self.saved.chunks();
-        stage_chunks(&mut self.particles, &mut self.packed)
-            .zip(start)
-            .for_each(|(mut k, (r0, rho_start, x0, y0, vx0, vy0))| {
-                // The rate reads the integral itself: start from R0 in place.
-                k.integral.copy_from_slice(r0);
-                eos.advance_integrals(k.integral, None, rho_start, k.drho, k.completeness, dt_rho);
-                for ((rho, &rho_start), &drho) in k.rho.iter_mut().zip(rho_start).zip(k.drho) {
-                    *rho = rho_start + dt_rho * drho;
-                }
-                k.update_walls(walls, rho0);
-                // The two targets' loops are written out: one closure giving `[x, y, vx, vy]`
-                // for both made these stages measurably slower (their share of the column's time
-                // 1-2.5 points higher at every bench size).
-                match target {
-                    StageTarget::Store => {
-                        for i in 0..k.x.len() {
-                            if k.fluid[i] {
-                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
-                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
-                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
-                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
-                            } else {
-                                k.x[i] = x0[i];
-                                k.y[i] = y0[i];
-                                k.vx[i] = vx0[i];
-                                k.vy[i] = vy0[i];
-                            }
-                        }
-                        k.pack(&packing);
-                    }
-                    StageTarget::PackedOnly => {
-                        for i in 0..k.x.len() {
-                            k.packed[i].kin = if k.fluid[i] {
-                                [
-                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
-                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
-                                    vx0[i] + dt_v * k.ax[i],
-                                    vy0[i] + dt_v * k.ay[i],
-                                ]
-                            } else {
-                                [x0[i], y0[i], vx0[i], vy0[i]]
-                            };
-                        }
-                        let mut pressure = [0.0; STEP_CHUNK];
-                        k.pack_aux(&packing, Some(&mut pressure[..k.x.len()]));
-                    }
-                }
-            });
-        self.packed_current = true;
-    }
-
-    fn fluid_max_accel(&self) -> f64 {
-        let p = &self.particles;
-        let mut a2: f64 = 0.0;
-        for i in 0..p.len() {
-            if p.fluid[i] {
-                a2 = a2.max(p.ax[i] * p.ax[i] + p.ay[i] * p.ay[i]);
-            }
-        }
-        a2.sqrt()
     }
 
     /// Density rates, pressures and accelerations of the current state at time `t`
@@ -706,7 +464,8 @@ impl Simulation {
 
     /// Sums the statistics of each chunk of the store into `partial_stats`.
     fn collect_stats(&mut self) {
-        let stats = StatsContext::of(&self.params);
+        let accel = self.forces_current.then_some(self.max_accel);
+        let stats = StatsContext::of(&self.params, accel);
         let built = built_chunks(
             &self.build_x,
             &self.build_y,
@@ -753,243 +512,51 @@ fn diffusive_time_step(
         0.0
     };
     // Density diffusion damps a density mode with the laminar operator's spectrum, at
-    // `delta h c` times it (src/sph/diffusion.rs); its limit under both integrators is z = 2,
-    // not below the velocity modes' limits, so one sum of the rates is conservative.
+    // `delta h c` times it (src/sph/diffusion.rs); its limit is z = 2 (symplectic, paper-verlet)
+    // or 1 (kick-drift-kick), not below the velocity modes' limits of each scheme, so one sum
+    // of the rates is conservative.
     let diffusion = params.diffusion.delta_h_c() * spectrum.laminar;
     let mu_max = (kd * spectrum.grad_div + viscosity.grid_damping(&spectrum) + diffusion) / h2;
     let limit = time_step::damping_limit(params.integrator, params.lagged_density_rate);
     time_step::diffusive_dt(params.diffusive_cfl, limit, mu_max)
 }
 
+/// The cheaper per simulated second of the two schemes that are stable for a run with this EOS:
+/// the kick-drift-kick (one evaluation a step) where a derivative term damps what it amplifies
+/// more than the symplectic scheme, unless the derivative term's own step limit, lower under it
+/// (damping limit 0.83 against 2), makes its steps more than twice as short; the symplectic
+/// scheme (two evaluations a step) otherwise. Compares the largest steps each can take (eq. 12's
+/// acoustic cap and the diffusive branch; the force branch is the same for both).
+pub fn cheapest_integrator(
+    params: &SimParams,
+    eos: &dyn EquationOfState,
+    viscosity: &Viscosity,
+) -> Integrator {
+    if !(eos.uses_density_rate() && eos.derivative_gain() > 0.0) {
+        return Integrator::Symplectic;
+    }
+    let kernel = WendlandC2::new(params.h);
+    let cost = |integrator: Integrator| {
+        let p = SimParams {
+            integrator,
+            ..params.clone()
+        };
+        let dt = p
+            .dt_cap()
+            .min(diffusive_time_step(&p, &kernel, eos, viscosity));
+        integrator.evaluations_per_step() as f64 / dt
+    };
+    if cost(Integrator::KickDriftKick) <= cost(Integrator::Symplectic) {
+        Integrator::KickDriftKick
+    } else {
+        Integrator::Symplectic
+    }
+}
+
 /// Whether an evaluation runs a density pass before the force pass: the pressure needs this
 /// evaluation's `drho/dt`.
 fn separate_density_pass(eos: &dyn EquationOfState, params: &SimParams) -> bool {
     eos.uses_density_rate() && !params.lagged_density_rate
-}
-
-/// How a stage computes the pressures it packs.
-struct Packing<'a> {
-    /// The EOS to compute pressures with while packing: none when a density pass must come
-    /// first.
-    eos: Option<&'a dyn EquationOfState>,
-    /// The walls' pressure law.
-    walls: WallPressure,
-}
-
-fn packing<'a>(eos: &'a dyn EquationOfState, params: &SimParams) -> Packing<'a> {
-    Packing {
-        eos: (!separate_density_pass(eos, params)).then_some(eos),
-        walls: params.walls,
-    }
-}
-
-/// Where an explicit integrator stage puts the positions, velocities and pressures it
-/// produces.
-#[derive(Debug, Clone, Copy)]
-enum StageTarget {
-    /// Into the store and the packed records: the stage produces the step's new state.
-    Store,
-    /// Only into the packed records, for the evaluation that follows (the symplectic predictor:
-    /// the corrector recomputes the store's from the start state). Saves writing four arrays
-    /// and the pressures a step (and reading them in first).
-    PackedOnly,
-}
-
-/// Particles per work item of the per-particle passes around the pair loops. Each stage of the
-/// step is one parallel region over such chunks, with plain (vectorisable) loops inside and one
-/// dynamic EOS call per chunk: many small parallel regions cost two threads more in wake-ups than
-/// they save.
-const STEP_CHUNK: usize = MIN_LEN;
-
-/// Packs positions, velocities and densities; with `eos`, also computes the pressures (into
-/// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows). The
-/// integrator stages pack as they go ([`StageChunk::pack`]); this is for a state they did not
-/// produce (the first, and one just re-sorted).
-fn pack(packed: &mut Vec<Packed>, p: &mut Particles, packing: &Packing) {
-    stage_chunks(p, packed).for_each(|mut k| k.pack(packing));
-}
-
-/// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
-fn pack_pressures(
-    packed: &mut Vec<Packed>,
-    p: &mut Particles,
-    eos: &dyn EquationOfState,
-    walls: WallPressure,
-) {
-    let packing = Packing {
-        eos: Some(eos),
-        walls,
-    };
-    stage_chunks(p, packed).for_each(|mut k| k.pack_aux(&packing, None));
-}
-
-/// One chunk of what an integrator stage updates (integral, density, position, velocity, and
-/// the packed copy with the pressure) and reads (density rate, completeness, acceleration,
-/// fluid flag, divergence).
-struct StageChunk<'a> {
-    integral: &'a mut [f64],
-    rho: &'a mut [f64],
-    x: &'a mut [f64],
-    y: &'a mut [f64],
-    vx: &'a mut [f64],
-    vy: &'a mut [f64],
-    pressure: &'a mut [f64],
-    packed: &'a mut [Packed],
-    drho: &'a [f64],
-    completeness: &'a [f64],
-    ax: &'a [f64],
-    ay: &'a [f64],
-    fluid: &'a [bool],
-    div: &'a [f64],
-}
-
-impl StageChunk<'_> {
-    /// What the statistics read of the chunk.
-    fn state(&self) -> ChunkState<'_> {
-        ChunkState {
-            x: self.x,
-            y: self.y,
-            vx: self.vx,
-            vy: self.vy,
-            rho: self.rho,
-            div: self.div,
-            fluid: self.fluid,
-        }
-    }
-
-    /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
-    /// `pressure`, one dynamic call for the chunk).
-    fn pack(&mut self, packing: &Packing) {
-        for k in 0..self.packed.len() {
-            self.packed[k].kin = [self.x[k], self.y[k], self.vx[k], self.vy[k]];
-        }
-        self.pack_aux(packing, None);
-    }
-
-    /// The wall model after a density and integral update ([`WallPressure`]): dry walls reset
-    /// to `rho0` with no integral, wet ones floored (unless unfloored), the integral kept only
-    /// where the model keeps it. The pair pass left each wall's completeness at 1 (wet) or 0.
-    fn update_walls(&mut self, walls: WallPressure, rho0: f64) {
-        for i in 0..self.rho.len() {
-            if !self.fluid[i] {
-                let wet = self.completeness[i] > boundary::WET;
-                self.rho[i] = walls.density(self.rho[i], rho0, wet);
-                if !walls.keeps_integral(wet) {
-                    self.integral[i] = 0.0;
-                }
-            }
-        }
-    }
-
-    /// Packs the density terms of the chunk's records; with `eos`, computes the pressures (one
-    /// dynamic call for the chunk) into `scratch`, or the store's `pressure` without, and packs
-    /// their terms (otherwise zero, for [`pack_pressures`] to fill in after the density pass).
-    fn pack_aux(&mut self, packing: &Packing, scratch: Option<&mut [f64]>) {
-        let pressure = match scratch {
-            Some(s) => s,
-            None => &mut *self.pressure,
-        };
-        let eos = packing.eos;
-        if let Some(eos) = eos {
-            eos.pressures(
-                pressure,
-                self.rho,
-                self.drho,
-                self.integral,
-                self.completeness,
-            );
-            if packing.walls == WallPressure::Tait {
-                for ((p, &rho), &fluid) in pressure.iter_mut().zip(&*self.rho).zip(self.fluid) {
-                    if !fluid {
-                        *p = eos.proportional_pressure(rho);
-                    }
-                }
-            }
-        }
-        for (((record, &rho), &p), &fluid) in self
-            .packed
-            .iter_mut()
-            .zip(&*self.rho)
-            .zip(&*pressure)
-            .zip(self.fluid)
-        {
-            let inv_rho = 1.0 / rho;
-            let p_term = if eos.is_some() {
-                p * inv_rho * inv_rho
-            } else {
-                0.0
-            };
-            record.aux = [inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }];
-        }
-    }
-}
-
-/// The particle store and its packed copy (resized to the store) in chunks of [`STEP_CHUNK`],
-/// in parallel, for an integrator stage.
-fn stage_chunks<'a>(
-    p: &'a mut Particles,
-    packed: &'a mut Vec<Packed>,
-) -> impl IndexedParallelIterator<Item = StageChunk<'a>> {
-    packed.resize(p.len(), Packed::default());
-    let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        ax,
-        ay,
-        rho,
-        drho,
-        integral,
-        completeness,
-        fluid,
-        div,
-        p: pressure,
-        ..
-    } = p;
-    let c = STEP_CHUNK;
-    (
-        (
-            integral.par_chunks_mut(c),
-            rho.par_chunks_mut(c),
-            x.par_chunks_mut(c),
-            y.par_chunks_mut(c),
-            vx.par_chunks_mut(c),
-            vy.par_chunks_mut(c),
-            pressure.par_chunks_mut(c),
-            packed.par_chunks_mut(c),
-        ),
-        (
-            drho.par_chunks(c),
-            completeness.par_chunks(c),
-            ax.par_chunks(c),
-            ay.par_chunks(c),
-            fluid.par_chunks(c),
-            div.par_chunks(c),
-        ),
-    )
-        .into_par_iter()
-        .map(
-            |(
-                (integral, rho, x, y, vx, vy, pressure, packed),
-                (drho, completeness, ax, ay, fluid, div),
-            )| StageChunk {
-                integral,
-                rho,
-                x,
-                y,
-                vx,
-                vy,
-                pressure,
-                packed,
-                drho,
-                completeness,
-                ax,
-                ay,
-                fluid,
-                div,
-            },
-        )
 }
 
 /// Compile-time check that a simulation can move to a worker thread.

@@ -30,6 +30,9 @@ pub struct SkinRule {
     /// positions measured: `reach_per_speed v + reach_extra` (m).
     reach_per_speed: f64,
     reach_extra: f64,
+    /// The schemes that evaluate at the step's end move a particle `dt^2/2 |a|` beyond
+    /// `dt v`: `reach_extra` is at most this times the largest acceleration (s^2).
+    reach_per_accel: f64,
 }
 
 impl SkinRule {
@@ -37,11 +40,16 @@ impl SkinRule {
     /// skins are of a pair, both shares); walls never move and take none.
     pub fn of(params: &SimParams) -> Self {
         let dt_cap = params.dt_cap();
-        // Symplectic: the predictor evaluates at `x + dt/2 v`. The paper's scheme evaluates at
-        // `x + dt v + dt^2/2 a`, and eq. 12 bounds `dt^2 |a| <= CFL^2 h`.
-        let (reach_per_speed, reach_extra) = match params.integrator {
-            Integrator::Symplectic => (0.5 * dt_cap, 0.0),
-            Integrator::PaperVerlet => (dt_cap, 0.5 * params.cfl * params.cfl * params.h),
+        // Symplectic: the predictor evaluates at `x + dt/2 v`. The paper's scheme and the
+        // kick-drift-kick evaluate at `x + dt v + dt^2/2 a`, and eq. 12 bounds
+        // `dt^2 |a| <= CFL^2 h`.
+        let (reach_per_speed, reach_extra, reach_per_accel) = match params.integrator {
+            Integrator::Symplectic => (0.5 * dt_cap, 0.0, 0.0),
+            Integrator::PaperVerlet | Integrator::KickDriftKick => (
+                dt_cap,
+                0.5 * params.cfl * params.cfl * params.h,
+                0.5 * dt_cap * dt_cap,
+            ),
         };
         Self {
             per_speed: (REBUILD_INTERVAL + 0.5) * dt_cap,
@@ -50,6 +58,21 @@ impl SkinRule {
             wall: 0.0,
             reach_per_speed,
             reach_extra,
+            reach_per_accel,
+        }
+    }
+
+    /// The rule for a step whose starting rates have `max_accel` as their largest fluid
+    /// acceleration (m/s^2): `dt^2 |a| / 2 <= dt_cap^2 max_accel / 2`, far below eq. 12's bound
+    /// `CFL^2 h / 2` while the acoustic branch sets the step. Unknown rates keep that bound.
+    pub fn at_acceleration(self, max_accel: Option<f64>) -> Self {
+        let reach_extra = match max_accel {
+            Some(a) => self.reach_extra.min(self.reach_per_accel * a),
+            None => self.reach_extra,
+        };
+        Self {
+            reach_extra,
+            ..self
         }
     }
 
@@ -62,6 +85,7 @@ impl SkinRule {
             wall: share,
             reach_per_speed: 0.0,
             reach_extra: 0.0,
+            reach_per_accel: 0.0,
         }
     }
 
@@ -76,6 +100,7 @@ impl SkinRule {
             wall,
             reach_per_speed: 0.0,
             reach_extra: 0.0,
+            reach_per_accel: 0.0,
         }
     }
 

@@ -81,7 +81,10 @@ pub(super) struct StatsContext {
 }
 
 impl StatsContext {
-    pub(super) fn of(params: &SimParams) -> Self {
+    /// The statistics of a run's step; `max_accel`, the largest fluid acceleration of the rates
+    /// the next step starts from when they are known, bounds that step's motion more tightly
+    /// ([`SkinRule::at_acceleration`]).
+    pub(super) fn of(params: &SimParams, max_accel: Option<f64>) -> Self {
         Self {
             bounds: params.bounds,
             periodic_x: params.periodicity.x.is_some(),
@@ -89,7 +92,7 @@ impl StatsContext {
             mx: MinImage::new(params.periodicity.x),
             my: MinImage::new(params.periodicity.y),
             inv_rho0: 1.0 / params.rho0,
-            skin: SkinRule::of(params),
+            skin: SkinRule::of(params).at_acceleration(max_accel),
         }
     }
 

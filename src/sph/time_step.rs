@@ -118,12 +118,16 @@ impl LatticeSpectrum {
 /// the derivative term (docs/stability.md derives each):
 /// - `symplectic`, either density rate: 2 (`current`: `v' = (1 - z + z^2/2) v`; `previous`:
 ///   the corrector's force reads the rate of the step's start, `v' = (1 - z) v`);
-/// - `paper-verlet`, `current`: 1; `previous` (the rate a whole step old): `2 (sqrt 2 - 1)`.
+/// - `paper-verlet`, `current`: 1; `previous` (the rate a whole step old): `2 (sqrt 2 - 1)`;
+/// - `kick-drift-kick`: the same as `paper-verlet` (its velocity update is the same; only the
+///   density, which carries no damping, is updated differently).
 pub fn damping_limit(integrator: Integrator, lagged_density_rate: bool) -> f64 {
     match (integrator, lagged_density_rate) {
         (Integrator::Symplectic, _) => 2.0,
-        (Integrator::PaperVerlet, false) => 1.0,
-        (Integrator::PaperVerlet, true) => 2.0 * (std::f64::consts::SQRT_2 - 1.0),
+        (Integrator::PaperVerlet | Integrator::KickDriftKick, false) => 1.0,
+        (Integrator::PaperVerlet | Integrator::KickDriftKick, true) => {
+            2.0 * (std::f64::consts::SQRT_2 - 1.0)
+        }
     }
 }
 
@@ -282,6 +286,13 @@ mod tests {
                     let a1 = accel(r1, u_pred, if lagged { rate_prev } else { rate1 });
                     [r1, u + 0.5 * dt * (a_prev + a1), rate1, a1]
                 }
+                Integrator::KickDriftKick => {
+                    let (rh, uh) = (r + 0.5 * dt * rate_prev, u + 0.5 * dt * a_prev);
+                    let (r1, u1) = (rh + 0.5 * dt * rate_prev, uh + 0.5 * dt * a_prev);
+                    let rate1 = g * u1;
+                    let a1 = accel(r1, u1, if lagged { rate_prev } else { rate1 });
+                    [rh + 0.5 * dt * rate1, uh + 0.5 * dt * a1, rate1, a1]
+                }
             }
         };
         let columns: Vec<[f64; 4]> = (0..4)
@@ -319,11 +330,13 @@ mod tests {
             .fold(0.0, f64::max)
     }
 
-    const SCHEMES: [(Integrator, bool); 4] = [
+    const SCHEMES: [(Integrator, bool); 6] = [
         (Integrator::Symplectic, false),
         (Integrator::Symplectic, true),
         (Integrator::PaperVerlet, false),
         (Integrator::PaperVerlet, true),
+        (Integrator::KickDriftKick, false),
+        (Integrator::KickDriftKick, true),
     ];
 
     /// The damping limits: without sound, a mode with `z = mu dt` just below the limit keeps
@@ -398,5 +411,44 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// The kick-drift-kick's acoustic limit on the same lattice, one evaluation a step: with the
+    /// cases' viscosity stable to CFL 0.35 and unstable from 0.4 without a derivative term, and
+    /// stable to CFL 0.4 with the paper's gain (`K_d = c h`), lagged or not. Without any damping,
+    /// at the default CFL 0.2, the grid-scale mode grows by less than 1.001 a step (symplectic:
+    /// 1.0003; the paper's scheme, which kicks the density by forward Euler: above 1.01).
+    #[test]
+    fn the_kick_drift_kick_is_stable_at_the_default_cfl() {
+        let (h, c) = (1.0, 1.0);
+        let spectrum = LatticeSpectrum::of(&WendlandC2::new(h), h / std::f64::consts::SQRT_2);
+        let mu_v = 0.02 * c * h * spectrum.artificial / (h * h);
+        let worst = |integrator: Integrator, lagged: bool, kd: f64, cfl: f64, mu: f64| {
+            worst_mode(&spectrum, h, (integrator, lagged), cfl * h / c, kd, mu, 80)
+        };
+        let kdk = Integrator::KickDriftKick;
+        for lagged in [false, true] {
+            for cfl in [0.1, 0.2, 0.3, 0.35] {
+                let radius = worst(kdk, lagged, 0.0, cfl, mu_v);
+                assert!(radius <= 1.0 + 1e-9, "Tait, CFL {cfl}: {radius}");
+            }
+            assert!(worst(kdk, lagged, 0.0, 0.4, mu_v) > 1.001, "Tait, CFL 0.4");
+            for cfl in [0.2, 0.3, 0.4] {
+                let radius = worst(kdk, lagged, c * h, cfl, mu_v);
+                assert!(
+                    radius <= 1.0 + 1e-9,
+                    "K_d = c h, lagged {lagged}, CFL {cfl}: {radius}"
+                );
+            }
+        }
+        let undamped = |integrator| worst(integrator, false, 0.0, 0.2, 0.0);
+        let (kdk, symplectic, paper) = (
+            undamped(kdk),
+            undamped(Integrator::Symplectic),
+            undamped(Integrator::PaperVerlet),
+        );
+        assert!(kdk > 1.0 && kdk < 1.001, "kick-drift-kick undamped: {kdk}");
+        assert!(symplectic < kdk, "symplectic undamped: {symplectic}");
+        assert!(paper > 1.01, "paper's scheme undamped: {paper}");
     }
 }

@@ -1,0 +1,389 @@
+//! The time integrators (`numerics.integrator`): each advances the run one step around its
+//! force evaluations ([`Simulation::evaluate`]) with the stages of [`super::stages`]; the state
+//! at a step's start that they keep.
+
+use rayon::prelude::*;
+
+use super::super::particles::Particles;
+use super::super::step_stats::{built_chunks, StatsContext};
+use super::super::MIN_LEN;
+use super::stages::{packing, stage_chunks, STEP_CHUNK};
+use super::Simulation;
+
+/// Time integration scheme (`numerics.integrator`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Integrator {
+    /// Symplectic position-Verlet predictor-corrector (as DualSPHysics' "Symplectic"): a half
+    /// step, forces at the half step, a full step; density closed with
+    /// `rho^{n+1} = rho^n (2 - e) / (2 + e)`, `e = -(drho/dt)^{n+1/2} dt / rho^{n+1/2}`.
+    /// Two force evaluations per step. Without damping its grid-scale acoustic amplification is
+    /// 1.0003 per step at CFL 0.2 (docs/stability.md); any viscosity or `K_d` makes it stable,
+    /// within the time step's diffusive branch.
+    Symplectic,
+    /// The paper's scheme, eq. 10-11: velocity Verlet for position and velocity, forward Euler for
+    /// density and for the integral (eq. 20). One force evaluation per step; the density rate and
+    /// viscosity at the new positions use the predicted velocity `v^n + dt a^n`. Kept for
+    /// reproduction: undamped acoustic modes grow under it (NOTES.md).
+    PaperVerlet,
+    /// Kick-drift-kick leapfrog (velocity Verlet) for velocity, density and position, one force
+    /// evaluation per step: half a kick `v + dt/2 a^n`, `rho + dt/2 drho^n`, a drift
+    /// `x^{n+1} = x^n + dt v^{n+1/2}`, the evaluation at the end of the step with velocity and
+    /// density predicted by the rest of the old kick (`v^n + dt a^n`, `rho^n + dt drho^n`), and
+    /// the second half kick with its rates; the integral (eq. 20) by the midpoint rule. Unlike
+    /// the paper's scheme (eq. 10-11) the density is kicked like the velocity, so an undamped
+    /// acoustic mode is amplified by only 1.0005 per step at CFL 0.2, removed by any viscosity
+    /// or `K_d` (docs/stability.md).
+    KickDriftKick,
+}
+
+impl Integrator {
+    /// Force evaluations a step takes.
+    pub fn evaluations_per_step(self) -> u32 {
+        match self {
+            Integrator::Symplectic => 2,
+            Integrator::PaperVerlet | Integrator::KickDriftKick => 1,
+        }
+    }
+}
+
+/// Where an explicit integrator stage puts the positions, velocities and pressures it
+/// produces.
+#[derive(Debug, Clone, Copy)]
+pub(super) enum StageTarget {
+    /// Into the store and the packed records: the stage produces the step's new state.
+    Store,
+    /// Only into the packed records, for the evaluation that follows (the symplectic predictor:
+    /// the corrector recomputes the store's from the start state). Saves writing four arrays
+    /// and the pressures a step (and reading them in first).
+    PackedOnly,
+}
+
+/// The state at the start of a step, kept by the integrators.
+#[derive(Debug, Clone, Default)]
+pub(super) struct SavedState {
+    pub(super) x: Vec<f64>,
+    pub(super) y: Vec<f64>,
+    pub(super) vx: Vec<f64>,
+    pub(super) vy: Vec<f64>,
+    pub(super) ax: Vec<f64>,
+    pub(super) ay: Vec<f64>,
+    pub(super) rho: Vec<f64>,
+    pub(super) integral: Vec<f64>,
+}
+
+impl SavedState {
+    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`]:
+    /// `(integral, rho, x, y, vx, vy)`.
+    #[allow(clippy::type_complexity)]
+    pub(super) fn chunks(
+        &self,
+    ) -> (
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+        rayon::slice::Chunks<'_, f64>,
+    ) {
+        let c = STEP_CHUNK;
+        (
+            self.integral.par_chunks(c),
+            self.rho.par_chunks(c),
+            self.x.par_chunks(c),
+            self.y.par_chunks(c),
+            self.vx.par_chunks(c),
+            self.vy.par_chunks(c),
+        )
+    }
+
+    /// Makes the store's state the start state without copying it: the store's buffers and
+    /// these trade places, and the stage that follows writes every particle of the store's.
+    /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
+    pub(super) fn take_from(&mut self, p: &mut Particles, with_accel: bool) {
+        let n = p.len();
+        for (mine, store) in [
+            (&mut self.x, &mut p.x),
+            (&mut self.y, &mut p.y),
+            (&mut self.vx, &mut p.vx),
+            (&mut self.vy, &mut p.vy),
+            (&mut self.rho, &mut p.rho),
+            (&mut self.integral, &mut p.integral),
+        ] {
+            mine.resize(n, 0.0);
+            std::mem::swap(mine, store);
+        }
+        if with_accel {
+            self.ax.clone_from(&p.ax);
+            self.ay.clone_from(&p.ay);
+        }
+    }
+}
+
+impl Simulation {
+    pub(super) fn step_symplectic(&mut self) {
+        let t = self.time;
+        let max_accel = self.evaluate(t);
+        let dt = self.time_step(max_accel);
+        let half = 0.5 * dt;
+        self.saved.take_from(&mut self.particles, false);
+        // Predictor: half step with the forces at n. The corrector recomputes every position
+        // and velocity from the start state, so the half step's live only in the packed records.
+        self.explicit_stage(half, [half, 0.0, half], StageTarget::PackedOnly);
+        self.evaluate(t + half);
+        // Corrector: full step with the forces at n + 1/2.
+        let eos = &*self.eos;
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
+        let stats = StatsContext::of(&self.params, None);
+        let start = self.saved.chunks();
+        let built = built_chunks(
+            &self.build_x,
+            &self.build_y,
+            self.neighbours.shares(),
+            STEP_CHUNK,
+        );
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(start)
+            .zip(built)
+            .map(|((mut k, (r0, rho_start, x0, y0, vx0, vy0)), built)| {
+                // The integral from the half step's density, before the density moves on.
+                eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
+                for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
+                    let e = -drho * dt / *rho;
+                    *rho = rho_start * (2.0 - e) / (2.0 + e);
+                }
+                k.update_walls(walls, rho0);
+                let n = k.x.len();
+                let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
+                let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
+                for i in 0..n {
+                    // Walls keep the start state (the predictor left the store's positions
+                    // of walls unwritten too). Both values and a select, over slices of one
+                    // length: the loop vectorises.
+                    let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
+                    let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
+                    let f = fluid[i];
+                    k.vx[i] = if f { vx } else { vx0[i] };
+                    k.vy[i] = if f { vy } else { vy0[i] };
+                    k.x[i] = if f { x } else { x0[i] };
+                    k.y[i] = if f { y } else { y0[i] };
+                }
+                // The next step's first evaluation and this step's statistics, while the
+                // chunk is in cache.
+                k.pack(&packing);
+                stats.chunk(&k.state(), &built)
+            })
+            .collect_into_vec(&mut self.partial_stats);
+        self.packed_current = true;
+        self.time = t + dt;
+        self.dt = dt;
+        self.forces_current = false;
+    }
+
+    pub(super) fn step_paper_verlet(&mut self) {
+        let t = self.time;
+        let max_accel = self.rates_at_start(t);
+        let dt = self.time_step(max_accel);
+        self.saved.take_from(&mut self.particles, true);
+        // Eq. 10 (positions), eq. 11 (density), eq. 20 (integral); predicted velocity.
+        self.explicit_stage(dt, [dt, 0.5 * dt * dt, dt], StageTarget::Store);
+        self.max_accel = self.evaluate(t + dt);
+        // Eq. 10 (velocity): the average of the old and new accelerations.
+        let p = &mut self.particles;
+        let s = &self.saved;
+        (
+            &mut p.vx[..],
+            &mut p.vy[..],
+            &p.ax[..],
+            &p.ay[..],
+            &s.vx[..],
+            &s.vy[..],
+            &s.ax[..],
+            &s.ay[..],
+            &p.fluid[..],
+        )
+            .into_par_iter()
+            .with_min_len(MIN_LEN)
+            .for_each(|(vx, vy, ax, ay, vx0, vy0, ax0, ay0, &fluid)| {
+                if fluid {
+                    *vx = vx0 + 0.5 * dt * (ax0 + ax);
+                    *vy = vy0 + 0.5 * dt * (ay0 + ay);
+                }
+            });
+        // The velocities changed after the last packing.
+        self.packed_current = false;
+        self.collect_stats();
+        self.time = t + dt;
+        self.dt = dt;
+        self.forces_current = true;
+    }
+
+    pub(super) fn step_kick_drift_kick(&mut self) {
+        let t = self.time;
+        let max_accel = self.rates_at_start(t);
+        let dt = self.time_step(max_accel);
+        let half = 0.5 * dt;
+        let eos = &*self.eos;
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
+        let n = self.particles.len();
+        let s = &mut self.saved;
+        for half_kicked in [&mut s.rho, &mut s.vx, &mut s.vy] {
+            half_kicked.resize(n, 0.0);
+        }
+        // The first half kick (kept in `saved` for the second), the drift, and the state the
+        // evaluation reads: the half kick continued to the step's end.
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(s.rho.par_chunks_mut(STEP_CHUNK))
+            .zip(s.vx.par_chunks_mut(STEP_CHUNK))
+            .zip(s.vy.par_chunks_mut(STEP_CHUNK))
+            .for_each(|(((mut k, rho_h), vx_h), vy_h)| {
+                let len = k.x.len();
+                for ((rho_h, &rho), &drho) in rho_h.iter_mut().zip(&*k.rho).zip(k.drho) {
+                    *rho_h = rho + half * drho;
+                }
+                // Eq. 20 by the midpoint rule, then the predicted density.
+                eos.advance_integrals(k.integral, None, rho_h, k.drho, k.completeness, dt);
+                kick_density(k.rho, rho_h, k.drho, half);
+                k.update_walls(walls, rho0);
+                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
+                for i in 0..len {
+                    // Walls never move (the pair pass leaves their acceleration zero).
+                    let f = fluid[i];
+                    let (vx, vy) = (k.vx[i] + half * ax[i], k.vy[i] + half * ay[i]);
+                    vx_h[i] = if f { vx } else { k.vx[i] };
+                    vy_h[i] = if f { vy } else { k.vy[i] };
+                    k.x[i] = if f { k.x[i] + dt * vx } else { k.x[i] };
+                    k.y[i] = if f { k.y[i] + dt * vy } else { k.y[i] };
+                    k.vx[i] = if f { vx + half * ax[i] } else { k.vx[i] };
+                    k.vy[i] = if f { vy + half * ay[i] } else { k.vy[i] };
+                }
+                k.pack(&packing);
+            });
+        self.packed_current = true;
+        self.max_accel = self.evaluate(t + dt);
+        // The second half kick with the new rates, the pressures of the new state, and the
+        // step's statistics, while the chunk is in cache.
+        let packing = self::packing(&*self.eos, &self.params);
+        let stats = StatsContext::of(&self.params, Some(self.max_accel));
+        let s = &self.saved;
+        let built = built_chunks(
+            &self.build_x,
+            &self.build_y,
+            self.neighbours.shares(),
+            STEP_CHUNK,
+        );
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(s.rho.par_chunks(STEP_CHUNK))
+            .zip(s.vx.par_chunks(STEP_CHUNK))
+            .zip(s.vy.par_chunks(STEP_CHUNK))
+            .zip(built)
+            .map(|((((mut k, rho_h), vx_h), vy_h), built)| {
+                let len = k.x.len();
+                kick_density(k.rho, rho_h, k.drho, half);
+                k.update_walls(walls, rho0);
+                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
+                for i in 0..len {
+                    let f = fluid[i];
+                    k.vx[i] = if f { vx_h[i] + half * ax[i] } else { k.vx[i] };
+                    k.vy[i] = if f { vy_h[i] + half * ay[i] } else { k.vy[i] };
+                }
+                if let Some(eos) = packing.eos {
+                    k.store_pressures(eos, walls);
+                }
+                stats.chunk(&k.state(), &built)
+            })
+            .collect_into_vec(&mut self.partial_stats);
+        // The records hold the predicted state; the next step's first stage packs anew.
+        self.packed_current = false;
+        self.time = t + dt;
+        self.dt = dt;
+        self.forces_current = true;
+    }
+
+    /// One explicit stage from the start state (`saved`): the integral (eq. 20,
+    /// `R = R0 + dt_rho dR/dt`), then forward Euler on the density (eq. 11,
+    /// `rho = rho0 + dt_rho drho/dt`, wall densities kept at or above the reference density, the
+    /// dynamic boundary's floor as in DualSPHysics), then for fluid particles
+    /// `x = x0 + dt_x v0 + dt2_x a` and `v = v0 + dt_v a` (`[dt_x, dt2_x, dt_v]`); walls stay
+    /// put. The rates are those of the last evaluation, at the start state. Packs the result
+    /// for the next evaluation; the integral and density always go to the store, positions,
+    /// velocities and pressures only for [`StageTarget::Store`].
+    pub(super) fn explicit_stage(
+        &mut self,
+        dt_rho: f64,
+        [dt_x, dt2_x, dt_v]: [f64; 3],
+        target: StageTarget,
+    ) {
+        let eos = &*self.eos;
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
+        let start = self.saved.chunks();
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(start)
+            .for_each(|(mut k, (r0, rho_start, x0, y0, vx0, vy0))| {
+                // The rate reads the integral itself: start from R0 in place.
+                k.integral.copy_from_slice(r0);
+                eos.advance_integrals(k.integral, None, rho_start, k.drho, k.completeness, dt_rho);
+                for ((rho, &rho_start), &drho) in k.rho.iter_mut().zip(rho_start).zip(k.drho) {
+                    *rho = rho_start + dt_rho * drho;
+                }
+                k.update_walls(walls, rho0);
+                // The two targets' loops are written out: one closure giving `[x, y, vx, vy]`
+                // for both made these stages measurably slower (their share of the column's time
+                // 1-2.5 points higher at every bench size).
+                match target {
+                    StageTarget::Store => {
+                        for i in 0..k.x.len() {
+                            if k.fluid[i] {
+                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
+                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
+                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
+                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
+                            } else {
+                                k.x[i] = x0[i];
+                                k.y[i] = y0[i];
+                                k.vx[i] = vx0[i];
+                                k.vy[i] = vy0[i];
+                            }
+                        }
+                        k.pack(&packing);
+                    }
+                    StageTarget::PackedOnly => {
+                        for i in 0..k.x.len() {
+                            k.packed[i].kin = if k.fluid[i] {
+                                [
+                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
+                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
+                                    vx0[i] + dt_v * k.ax[i],
+                                    vy0[i] + dt_v * k.ay[i],
+                                ]
+                            } else {
+                                [x0[i], y0[i], vx0[i], vy0[i]]
+                            };
+                        }
+                        let mut pressure = [0.0; STEP_CHUNK];
+                        k.pack_aux(&packing, Some(&mut pressure[..k.x.len()]));
+                    }
+                }
+            });
+        self.packed_current = true;
+    }
+
+    /// The rates a step of one evaluation starts from (evaluated now unless the last step left
+    /// them) and their largest fluid acceleration.
+    pub(super) fn rates_at_start(&mut self, t: f64) -> f64 {
+        if !self.forces_current {
+            self.max_accel = self.evaluate(t);
+            self.forces_current = true;
+        }
+        self.max_accel
+    }
+}
+
+/// `rho = rho_h + half drho`: a half kick of the density from the half-kicked `rho_h`.
+fn kick_density(rho: &mut [f64], rho_h: &[f64], drho: &[f64], half: f64) {
+    for ((rho, &rho_h), &drho) in rho.iter_mut().zip(rho_h).zip(drho) {
+        *rho = rho_h + half * drho;
+    }
+}

@@ -1,0 +1,242 @@
+//! The per-particle stages around the pair passes: the particle store and its packed records
+//! in chunks of [`STEP_CHUNK`] (one parallel region a stage, plain loops inside), packing the
+//! state an evaluation reads (with the pressures, one dynamic EOS call a chunk), and the walls'
+//! density and integral after an update.
+
+use rayon::prelude::*;
+
+use super::super::boundary::{self, WallPressure};
+use super::super::eos::EquationOfState;
+use super::super::forces::Packed;
+use super::super::particles::Particles;
+use super::super::step_stats::ChunkState;
+use super::super::MIN_LEN;
+use super::{separate_density_pass, SimParams};
+
+/// How a stage computes the pressures it packs.
+pub(super) struct Packing<'a> {
+    /// The EOS to compute pressures with while packing: none when a density pass must come
+    /// first.
+    pub(super) eos: Option<&'a dyn EquationOfState>,
+    /// The walls' pressure law.
+    pub(super) walls: WallPressure,
+}
+
+pub(super) fn packing<'a>(eos: &'a dyn EquationOfState, params: &SimParams) -> Packing<'a> {
+    Packing {
+        eos: (!separate_density_pass(eos, params)).then_some(eos),
+        walls: params.walls,
+    }
+}
+
+/// Particles per work item of the per-particle passes around the pair loops. Each stage of the
+/// step is one parallel region over such chunks, with plain (vectorisable) loops inside and one
+/// dynamic EOS call per chunk: many small parallel regions cost two threads more in wake-ups than
+/// they save.
+pub(super) const STEP_CHUNK: usize = MIN_LEN;
+
+/// Packs positions, velocities and densities; with `eos`, also computes the pressures (into
+/// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows). The
+/// integrator stages pack as they go ([`StageChunk::pack`]); this is for a state they did not
+/// produce (the first, and one just re-sorted).
+pub(super) fn pack(packed: &mut Vec<Packed>, p: &mut Particles, packing: &Packing) {
+    stage_chunks(p, packed).for_each(|mut k| k.pack(packing));
+}
+
+/// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
+pub(super) fn pack_pressures(
+    packed: &mut Vec<Packed>,
+    p: &mut Particles,
+    eos: &dyn EquationOfState,
+    walls: WallPressure,
+) {
+    let packing = Packing {
+        eos: Some(eos),
+        walls,
+    };
+    stage_chunks(p, packed).for_each(|mut k| k.pack_aux(&packing, None));
+}
+
+/// One chunk of what an integrator stage updates (integral, density, position, velocity, and
+/// the packed copy with the pressure) and reads (density rate, completeness, acceleration,
+/// fluid flag, divergence).
+pub(super) struct StageChunk<'a> {
+    pub(super) integral: &'a mut [f64],
+    pub(super) rho: &'a mut [f64],
+    pub(super) x: &'a mut [f64],
+    pub(super) y: &'a mut [f64],
+    pub(super) vx: &'a mut [f64],
+    pub(super) vy: &'a mut [f64],
+    pub(super) pressure: &'a mut [f64],
+    pub(super) packed: &'a mut [Packed],
+    pub(super) drho: &'a [f64],
+    pub(super) completeness: &'a [f64],
+    pub(super) ax: &'a [f64],
+    pub(super) ay: &'a [f64],
+    pub(super) fluid: &'a [bool],
+    pub(super) div: &'a [f64],
+}
+
+impl StageChunk<'_> {
+    /// What the statistics read of the chunk.
+    pub(super) fn state(&self) -> ChunkState<'_> {
+        ChunkState {
+            x: self.x,
+            y: self.y,
+            vx: self.vx,
+            vy: self.vy,
+            rho: self.rho,
+            div: self.div,
+            fluid: self.fluid,
+        }
+    }
+
+    /// Packs the chunk's state for the next evaluation; with `eos`, the pressures too (into
+    /// `pressure`, one dynamic call for the chunk).
+    pub(super) fn pack(&mut self, packing: &Packing) {
+        for k in 0..self.packed.len() {
+            self.packed[k].kin = [self.x[k], self.y[k], self.vx[k], self.vy[k]];
+        }
+        self.pack_aux(packing, None);
+    }
+
+    /// The wall model after a density and integral update ([`WallPressure`]): dry walls reset
+    /// to `rho0` with no integral, wet ones floored (unless unfloored), the integral kept only
+    /// where the model keeps it. The pair pass left each wall's completeness at 1 (wet) or 0.
+    pub(super) fn update_walls(&mut self, walls: WallPressure, rho0: f64) {
+        for i in 0..self.rho.len() {
+            if !self.fluid[i] {
+                let wet = self.completeness[i] > boundary::WET;
+                self.rho[i] = walls.density(self.rho[i], rho0, wet);
+                if !walls.keeps_integral(wet) {
+                    self.integral[i] = 0.0;
+                }
+            }
+        }
+    }
+
+    /// The chunk's pressures into the store (one dynamic call for the chunk).
+    pub(super) fn store_pressures(&mut self, eos: &dyn EquationOfState, walls: WallPressure) {
+        let pressure = std::mem::take(&mut self.pressure);
+        self.pressures_into(&mut *pressure, eos, walls);
+        self.pressure = pressure;
+    }
+
+    /// The chunk's pressures into `pressure`: the EOS for fluid and for walls that follow it,
+    /// Tait's law for Tait-law walls ([`WallPressure`]).
+    fn pressures_into(&self, pressure: &mut [f64], eos: &dyn EquationOfState, walls: WallPressure) {
+        eos.pressures(
+            pressure,
+            self.rho,
+            self.drho,
+            self.integral,
+            self.completeness,
+        );
+        if walls == WallPressure::Tait {
+            for ((p, &rho), &fluid) in pressure.iter_mut().zip(&*self.rho).zip(self.fluid) {
+                if !fluid {
+                    *p = eos.proportional_pressure(rho);
+                }
+            }
+        }
+    }
+
+    /// Packs the density terms of the chunk's records; with `eos`, computes the pressures (one
+    /// dynamic call for the chunk) into `scratch`, or the store's `pressure` without, and packs
+    /// their terms (otherwise zero, for [`pack_pressures`] to fill in after the density pass).
+    pub(super) fn pack_aux(&mut self, packing: &Packing, scratch: Option<&mut [f64]>) {
+        let own = std::mem::take(&mut self.pressure);
+        let pressure = match scratch {
+            Some(s) => s,
+            None => &mut *own,
+        };
+        let eos = packing.eos;
+        if let Some(eos) = eos {
+            self.pressures_into(pressure, eos, packing.walls);
+        }
+        for (((record, &rho), &p), &fluid) in self
+            .packed
+            .iter_mut()
+            .zip(&*self.rho)
+            .zip(&*pressure)
+            .zip(self.fluid)
+        {
+            let inv_rho = 1.0 / rho;
+            let p_term = if eos.is_some() {
+                p * inv_rho * inv_rho
+            } else {
+                0.0
+            };
+            record.aux = [inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }];
+        }
+        self.pressure = own;
+    }
+}
+
+/// The particle store and its packed copy (resized to the store) in chunks of [`STEP_CHUNK`],
+/// in parallel, for an integrator stage.
+pub(super) fn stage_chunks<'a>(
+    p: &'a mut Particles,
+    packed: &'a mut Vec<Packed>,
+) -> impl IndexedParallelIterator<Item = StageChunk<'a>> {
+    packed.resize(p.len(), Packed::default());
+    let Particles {
+        x,
+        y,
+        vx,
+        vy,
+        ax,
+        ay,
+        rho,
+        drho,
+        integral,
+        completeness,
+        fluid,
+        div,
+        p: pressure,
+        ..
+    } = p;
+    let c = STEP_CHUNK;
+    (
+        (
+            integral.par_chunks_mut(c),
+            rho.par_chunks_mut(c),
+            x.par_chunks_mut(c),
+            y.par_chunks_mut(c),
+            vx.par_chunks_mut(c),
+            vy.par_chunks_mut(c),
+            pressure.par_chunks_mut(c),
+            packed.par_chunks_mut(c),
+        ),
+        (
+            drho.par_chunks(c),
+            completeness.par_chunks(c),
+            ax.par_chunks(c),
+            ay.par_chunks(c),
+            fluid.par_chunks(c),
+            div.par_chunks(c),
+        ),
+    )
+        .into_par_iter()
+        .map(
+            |(
+                (integral, rho, x, y, vx, vy, pressure, packed),
+                (drho, completeness, ax, ay, fluid, div),
+            )| StageChunk {
+                integral,
+                rho,
+                x,
+                y,
+                vx,
+                vy,
+                pressure,
+                packed,
+                drho,
+                completeness,
+                ax,
+                ay,
+                fluid,
+                div,
+            },
+        )
+}
