@@ -31,8 +31,10 @@ pub enum Integrator {
     /// density predicted by the rest of the old kick (`v^n + dt a^n`, `rho^n + dt drho^n`), and
     /// the second half kick with its rates; the integral (eq. 20) by the midpoint rule. Unlike
     /// the paper's scheme (eq. 10-11) the density is kicked like the velocity, so an undamped
-    /// acoustic mode is amplified by only 1.0005 per step at CFL 0.2, removed by any viscosity
-    /// or `K_d` (docs/stability.md).
+    /// grid-scale acoustic mode is amplified by 1.0007 per step at CFL 0.2 (the paper's scheme
+    /// 1.013, the symplectic 1.0003); on the lattice the cases' viscosity keeps it stable to
+    /// CFL 0.35, but Tait's dam break grows its divergence in a wall jet at CFL 0.2, so `auto`
+    /// takes it only with a derivative term (docs/stability.md).
     KickDriftKick,
 }
 
@@ -218,53 +220,20 @@ impl Simulation {
         self.forces_current = true;
     }
 
+    /// [`Integrator::KickDriftKick`]: the first half kick, the drift and the prediction in one
+    /// pass, the evaluation at the step's end, and the second half kick with the step's
+    /// statistics in another; the rates it leaves start the next step.
     pub(super) fn step_kick_drift_kick(&mut self) {
         let t = self.time;
         let max_accel = self.rates_at_start(t);
         let dt = self.time_step(max_accel);
-        let half = 0.5 * dt;
-        let eos = &*self.eos;
-        let (rho0, walls) = (self.params.rho0, self.params.walls);
-        let packing = packing(&*self.eos, &self.params);
-        let n = self.particles.len();
-        let s = &mut self.saved;
-        for half_kicked in [&mut s.rho, &mut s.vx, &mut s.vy] {
-            half_kicked.resize(n, 0.0);
-        }
-        // The first half kick (kept in `saved` for the second), the drift, and the state the
-        // evaluation reads: the half kick continued to the step's end.
-        stage_chunks(&mut self.particles, &mut self.packed)
-            .zip(s.rho.par_chunks_mut(STEP_CHUNK))
-            .zip(s.vx.par_chunks_mut(STEP_CHUNK))
-            .zip(s.vy.par_chunks_mut(STEP_CHUNK))
-            .for_each(|(((mut k, rho_h), vx_h), vy_h)| {
-                let len = k.x.len();
-                for ((rho_h, &rho), &drho) in rho_h.iter_mut().zip(&*k.rho).zip(k.drho) {
-                    *rho_h = rho + half * drho;
-                }
-                // Eq. 20 by the midpoint rule, then the predicted density.
-                eos.advance_integrals(k.integral, None, rho_h, k.drho, k.completeness, dt);
-                kick_density(k.rho, rho_h, k.drho, half);
-                k.update_walls(walls, rho0);
-                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
-                for i in 0..len {
-                    // Walls never move (the pair pass leaves their acceleration zero).
-                    let f = fluid[i];
-                    let (vx, vy) = (k.vx[i] + half * ax[i], k.vy[i] + half * ay[i]);
-                    vx_h[i] = if f { vx } else { k.vx[i] };
-                    vy_h[i] = if f { vy } else { k.vy[i] };
-                    k.x[i] = if f { k.x[i] + dt * vx } else { k.x[i] };
-                    k.y[i] = if f { k.y[i] + dt * vy } else { k.y[i] };
-                    k.vx[i] = if f { vx + half * ax[i] } else { k.vx[i] };
-                    k.vy[i] = if f { vy + half * ay[i] } else { k.vy[i] };
-                }
-                k.pack(&packing);
-            });
-        self.packed_current = true;
+        self.kick_drift_predict(dt);
         self.max_accel = self.evaluate(t + dt);
+        let half = 0.5 * dt;
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
         // The second half kick with the new rates, the pressures of the new state, and the
         // step's statistics, while the chunk is in cache.
-        let packing = self::packing(&*self.eos, &self.params);
+        let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params, Some(self.max_accel));
         let s = &self.saved;
         let built = built_chunks(
@@ -299,6 +268,49 @@ impl Simulation {
         self.time = t + dt;
         self.dt = dt;
         self.forces_current = true;
+    }
+
+    /// The kick-drift-kick's first stage over a step `dt`: the half kick with the last
+    /// evaluation's rates (kept in `saved` for the second), the drift, and the state the
+    /// evaluation reads, the half kick continued to the step's end, packed.
+    fn kick_drift_predict(&mut self, dt: f64) {
+        let half = 0.5 * dt;
+        let eos = &*self.eos;
+        let (rho0, walls) = (self.params.rho0, self.params.walls);
+        let packing = packing(&*self.eos, &self.params);
+        let n = self.particles.len();
+        let s = &mut self.saved;
+        for half_kicked in [&mut s.rho, &mut s.vx, &mut s.vy] {
+            half_kicked.resize(n, 0.0);
+        }
+        stage_chunks(&mut self.particles, &mut self.packed)
+            .zip(s.rho.par_chunks_mut(STEP_CHUNK))
+            .zip(s.vx.par_chunks_mut(STEP_CHUNK))
+            .zip(s.vy.par_chunks_mut(STEP_CHUNK))
+            .for_each(|(((mut k, rho_h), vx_h), vy_h)| {
+                let len = k.x.len();
+                for ((rho_h, &rho), &drho) in rho_h.iter_mut().zip(&*k.rho).zip(k.drho) {
+                    *rho_h = rho + half * drho;
+                }
+                // Eq. 20 by the midpoint rule, then the predicted density.
+                eos.advance_integrals(k.integral, None, rho_h, k.drho, k.completeness, dt);
+                kick_density(k.rho, rho_h, k.drho, half);
+                k.update_walls(walls, rho0);
+                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
+                for i in 0..len {
+                    // Walls never move (the pair pass leaves their acceleration zero).
+                    let f = fluid[i];
+                    let (vx, vy) = (k.vx[i] + half * ax[i], k.vy[i] + half * ay[i]);
+                    vx_h[i] = if f { vx } else { k.vx[i] };
+                    vy_h[i] = if f { vy } else { k.vy[i] };
+                    k.x[i] = if f { k.x[i] + dt * vx } else { k.x[i] };
+                    k.y[i] = if f { k.y[i] + dt * vy } else { k.y[i] };
+                    k.vx[i] = if f { vx + half * ax[i] } else { k.vx[i] };
+                    k.vy[i] = if f { vy + half * ay[i] } else { k.vy[i] };
+                }
+                k.pack(&packing);
+            });
+        self.packed_current = true;
     }
 
     /// One explicit stage from the start state (`saved`): the integral (eq. 20,
