@@ -17,7 +17,7 @@ use super::neighbours::{MinImage, NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
 pub use super::step_stats::StepStats;
-use super::step_stats::{built_chunks, PartialStats, StatsContext};
+use super::step_stats::{built_chunks, Built, PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
@@ -466,12 +466,7 @@ impl Simulation {
     fn collect_stats(&mut self) {
         let accel = self.forces_current.then_some(self.max_accel);
         let stats = StatsContext::of(&self.params, accel);
-        let built = built_chunks(
-            &self.build_x,
-            &self.build_y,
-            self.neighbours.shares(),
-            STEP_CHUNK,
-        );
+        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(built)
             .map(|(k, built)| stats.chunk(&k.state(), &built))
@@ -551,6 +546,16 @@ pub fn cheapest_integrator(
     } else {
         Integrator::Symplectic
     }
+}
+
+/// The last neighbour build's positions and skin shares in the chunks of [`stage_chunks`], for
+/// the statistics' displacement and overrun.
+fn built_of<'a>(
+    build_x: &'a [f64],
+    build_y: &'a [f64],
+    list: &'a NeighbourList,
+) -> impl IndexedParallelIterator<Item = Built<'a>> {
+    built_chunks(build_x, build_y, list.shares(), STEP_CHUNK)
 }
 
 /// Whether an evaluation runs a density pass before the force pass: the pressure needs this

@@ -5,10 +5,10 @@
 use rayon::prelude::*;
 
 use super::super::particles::Particles;
-use super::super::step_stats::{built_chunks, StatsContext};
+use super::super::step_stats::StatsContext;
 use super::super::MIN_LEN;
 use super::stages::{packing, stage_chunks, STEP_CHUNK};
-use super::Simulation;
+use super::{built_of, Simulation};
 
 /// Time integration scheme (`numerics.integrator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -138,12 +138,7 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params, None);
         let start = self.saved.chunks();
-        let built = built_chunks(
-            &self.build_x,
-            &self.build_y,
-            self.neighbours.shares(),
-            STEP_CHUNK,
-        );
+        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
             .zip(built)
@@ -177,9 +172,7 @@ impl Simulation {
             })
             .collect_into_vec(&mut self.partial_stats);
         self.packed_current = true;
-        self.time = t + dt;
-        self.dt = dt;
-        self.forces_current = false;
+        self.end_step(dt, false);
     }
 
     pub(super) fn step_paper_verlet(&mut self) {
@@ -215,9 +208,7 @@ impl Simulation {
         // The velocities changed after the last packing.
         self.packed_current = false;
         self.collect_stats();
-        self.time = t + dt;
-        self.dt = dt;
-        self.forces_current = true;
+        self.end_step(dt, true);
     }
 
     /// [`Integrator::KickDriftKick`]: the first half kick, the drift and the prediction in one
@@ -236,12 +227,7 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params, Some(self.max_accel));
         let s = &self.saved;
-        let built = built_chunks(
-            &self.build_x,
-            &self.build_y,
-            self.neighbours.shares(),
-            STEP_CHUNK,
-        );
+        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(s.rho.par_chunks(STEP_CHUNK))
             .zip(s.vx.par_chunks(STEP_CHUNK))
@@ -265,9 +251,7 @@ impl Simulation {
             .collect_into_vec(&mut self.partial_stats);
         // The records hold the predicted state; the next step's first stage packs anew.
         self.packed_current = false;
-        self.time = t + dt;
-        self.dt = dt;
-        self.forces_current = true;
+        self.end_step(dt, true);
     }
 
     /// The kick-drift-kick's first stage over a step `dt`: the half kick with the last
@@ -311,6 +295,14 @@ impl Simulation {
                 k.pack(&packing);
             });
         self.packed_current = true;
+    }
+
+    /// Moves the clock on by the step `dt` just taken; `rates_current`: whether the rates in
+    /// the store start the next step (the schemes of one evaluation a step).
+    fn end_step(&mut self, dt: f64, rates_current: bool) {
+        self.time += dt;
+        self.dt = dt;
+        self.forces_current = rates_current;
     }
 
     /// One explicit stage from the start state (`saved`): the integral (eq. 20,
