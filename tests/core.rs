@@ -296,11 +296,16 @@ fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
 
 /// The Verlet list is rebuilt in time: after every step, every pair inside the kernel support
 /// (brute force) is in the list, while fast particles make the skin grow and the list rebuild.
-/// The kick-drift-kick evaluates at the step's end, so this checks the very positions its
-/// evaluations read (with the reach bounded by the step's largest acceleration).
+/// The kick-drift-kick and the paper's scheme evaluate at the step's end, so this checks the
+/// very positions their evaluations read (with the reach bounded by the step's largest
+/// acceleration).
 #[test]
 fn neighbour_list_never_misses_a_pair_inside_the_support() {
-    for integrator in [Integrator::Symplectic, Integrator::KickDriftKick] {
+    for integrator in [
+        Integrator::Symplectic,
+        Integrator::KickDriftKick,
+        Integrator::PaperVerlet,
+    ] {
         list_covers_the_support(integrator);
     }
 }
