@@ -10,7 +10,8 @@ use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::output::vtk::VtkSeries;
 use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
-use crate::scores::{instability, noise_verdict, Scores, Status, WindowStats, SCORE_COLUMNS};
+use crate::scores::columns::{self, Group};
+use crate::scores::{instability, noise_verdict, Scores, Status, WindowStats};
 use crate::sph::{PhaseTimes, Simulation, StepStats};
 
 /// The columns of `timeseries.csv` common to every case.
@@ -65,7 +66,8 @@ pub fn run_with_report(
         mut observer,
     } = cases::build(config)?;
     let mut scores = Scores::empty();
-    scores.particles = sim.particles().len();
+    scores.particles = sim.particles().len() as u64;
+    scores.integrator = sim.params.integrator.name().to_string();
 
     let mut series = match out {
         Some(dir) => {
@@ -184,7 +186,8 @@ pub fn run_with_report(
     if matches!(scores.status, Status::Ok | Status::Noisy) {
         observer.finish(&mut sim, &mut scores, out)?;
     }
-    scores.particles_left = sim.escaped;
+    scores.particles_left = sim.escaped as u64;
+    scores.evaluations = sim.evaluations;
     scores.first_left_time = sim.first_escape_time;
     [
         scores.dt_acoustic_share,
@@ -216,11 +219,12 @@ pub fn run_with_report(
     })
 }
 
-/// Header of a summary or runs table: `run_id`, the varied parameters, the scores.
+/// Header of a summary or runs table: `run_id`, the varied parameters, the run's score columns
+/// ([`Group::Run`]).
 pub fn summary_header(varied: &[String]) -> Vec<String> {
     std::iter::once("run_id".to_string())
         .chain(varied.iter().cloned())
-        .chain(SCORE_COLUMNS.iter().map(|s| s.to_string()))
+        .chain(columns::names(Group::Run).into_iter().map(String::from))
         .collect()
 }
 
@@ -228,6 +232,6 @@ pub fn summary_header(varied: &[String]) -> Vec<String> {
 pub fn summary_row(run_id: &str, varied_values: &[String], scores: &Scores) -> Vec<String> {
     std::iter::once(run_id.to_string())
         .chain(varied_values.iter().cloned())
-        .chain(scores.cells())
+        .chain(columns::cells(scores, Group::Run))
         .collect()
 }

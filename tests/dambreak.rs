@@ -71,7 +71,11 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
             .sim
             .particles()
             .fluid_count();
-        assert_eq!(fluid_now + scores.particles_left, fluid_start, "{eos}");
+        assert_eq!(
+            fluid_now + scores.particles_left as usize,
+            fluid_start,
+            "{eos}"
+        );
         // Walls: no wall without fluid inside its kernel support carries pressure (brute force).
         let h = 0.02 * std::f64::consts::SQRT_2;
         for w in (0..fluid.len()).filter(|&k| fluid[k] == 0.0) {

@@ -75,7 +75,7 @@ fn committed_hydrostatic_results_are_reproduced() {
     assert_committed_runs_are_clean(&old);
     for (model, (header, row)) in &new {
         let (old_header, old_row) = &old[model];
-        assert_eq!(header, old_header);
+        assert_eq!(header, old_header, "{model}: the committed table's columns");
         for ((column, a), b) in header.iter().zip(row).zip(old_row) {
             if column != "wall_s" {
                 assert_close(a, b, &format!("{model} {column}"));
@@ -157,12 +157,13 @@ fn committed_baselines_are_clean_and_their_hydrostatic_rows_reproduce() {
         .unwrap();
         assert_eq!(config.run_id(), row[0], "{what}: run id");
         let scores = pidsph::run::run(&config, None, None).unwrap();
-        let cells = scores.cells();
-        let first_score = column("status");
-        for (k, cell) in cells.iter().enumerate() {
-            let name = &table.header[first_score + k];
-            if name != "wall_s" {
-                assert_close(cell, &row[first_score + k], &format!("{what} {name}"));
+        let cells = pidsph::scores::columns::cells(&scores, pidsph::scores::columns::Group::Run);
+        let names = pidsph::scores::columns::names(pidsph::scores::columns::Group::Run);
+        for (name, cell) in names.iter().zip(&cells) {
+            // Columns added after the committed tables were written are not compared.
+            let Some(k) = table.index(name) else { continue };
+            if *name != "wall_s" {
+                assert_close(cell, &row[k], &format!("{what} {name}"));
             }
         }
         rerun += 1;

@@ -151,6 +151,8 @@ pub struct Simulation {
     pub dt: f64,
     /// Neighbour-list rebuilds so far.
     pub rebuilds: u64,
+    /// Force evaluations (pair passes of eq. 7-8, with the EOS) so far.
+    pub evaluations: u64,
     /// Steps whose `dt` each branch of the time step set.
     pub dt_branches: DtBranchCounts,
     /// Fluid particles removed so far because they left the tank over its walls.
@@ -216,6 +218,7 @@ impl Simulation {
             steps: 0,
             dt: 0.0,
             rebuilds: 0,
+            evaluations: 0,
             dt_branches: DtBranchCounts::default(),
             escaped: 0,
             first_escape_time: None,
@@ -394,6 +397,7 @@ impl Simulation {
     /// Density rates, pressures and accelerations of the current state at time `t`
     /// (eq. 7-8 and the EOS). Returns the largest fluid acceleration.
     fn evaluate(&mut self, t: f64) -> f64 {
+        self.evaluations += 1;
         let gravity = self.gravity_at(t);
         match self.viscosity {
             Viscosity::None => self.evaluate_with(Inviscid, gravity),

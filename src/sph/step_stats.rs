@@ -21,6 +21,8 @@ pub struct StepStats {
     /// `mean_i max(rho_i / rho0 - 1, 0)` over fluid particles: compression only (the density
     /// error of SPlisHSPlasH's DFSPH and of implicit solvers, which ignore expansion).
     pub density_compression_mean: f64,
+    /// `mean_i max(1 - rho_i / rho0, 0)` over fluid particles: expansion only.
+    pub density_expansion_mean: f64,
     /// RMS of the velocity divergence over fluid particles (1/s).
     pub div_rms: f64,
     /// Kinetic energy of the fluid per unit depth (J/m).
@@ -113,6 +115,7 @@ impl StatsContext {
             let err = (ratio - 1.0).abs();
             s.sum_err += err;
             s.sum_compression += (ratio - 1.0).max(0.0);
+            s.sum_expansion += (1.0 - ratio).max(0.0);
             s.max_err = s.max_err.max(err);
             s.sum_div2 += k.div[i] * k.div[i];
             let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
@@ -145,6 +148,7 @@ pub(super) struct PartialStats {
     sum_rho: f64,
     sum_err: f64,
     sum_compression: f64,
+    sum_expansion: f64,
     max_err: f64,
     sum_div2: f64,
     sum_v2: f64,
@@ -163,6 +167,7 @@ impl PartialStats {
             sum_rho: self.sum_rho + o.sum_rho,
             sum_err: self.sum_err + o.sum_err,
             sum_compression: self.sum_compression + o.sum_compression,
+            sum_expansion: self.sum_expansion + o.sum_expansion,
             max_err: self.max_err.max(o.max_err),
             sum_div2: self.sum_div2 + o.sum_div2,
             sum_v2: self.sum_v2 + o.sum_v2,
@@ -182,6 +187,7 @@ impl PartialStats {
             density_error_mean: self.sum_err / nf,
             density_error_max: self.max_err,
             density_compression_mean: self.sum_compression / nf,
+            density_expansion_mean: self.sum_expansion / nf,
             div_rms: (self.sum_div2 / nf).sqrt(),
             kinetic_energy: 0.5 * mass * self.sum_v2,
             velocity_rms: (self.sum_v2 / nf).sqrt(),

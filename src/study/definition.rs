@@ -220,29 +220,6 @@ pub enum UnstableRank {
     Penalty(f64),
 }
 
-/// The score columns a ranking may weight.
-pub const RANKABLE: &[&str] = &[
-    "density_error_mean",
-    "density_error_max",
-    "density_error_compression",
-    "mean_density_offset",
-    "abs_mean_density_offset",
-    "div_rms",
-    "density_oscillation",
-    "grid_noise",
-    "pressure_noise",
-    "pressure_error",
-    "front_error",
-    "front_error_mm",
-    "front_deviation",
-    "probe_deviation",
-    "particles_left",
-    "mean_dt",
-    "dt_diffusive_share",
-    "cost_per_sim_second",
-    "wall_s",
-];
-
 /// A study, checked.
 #[derive(Debug, Clone)]
 pub struct Study {
@@ -397,7 +374,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             if spec.weights.is_empty() {
                 return Err(input_error!(
                     "{here}: scoring `weights` is empty; weight one or more of: {}",
-                    RANKABLE.join(", ")
+                    crate::scores::columns::rankable_names().join(", ")
                 ));
             }
             if let UnstableRank::Penalty(p) = spec.unstable {
@@ -415,10 +392,10 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                 }
             }
             for (column, limit) in &spec.constraints {
-                if !RANKABLE.contains(&column.as_str()) {
+                if !crate::scores::columns::rankable(column) {
                     return Err(input_error!(
                         "{here}: cannot constrain `{column}`; valid: {}",
-                        RANKABLE.join(", ")
+                        crate::scores::columns::rankable_names().join(", ")
                     ));
                 }
                 if !limit.is_finite() {
@@ -426,10 +403,10 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                 }
             }
             for (column, w) in &spec.weights {
-                if !RANKABLE.contains(&column.as_str()) {
+                if !crate::scores::columns::rankable(column) {
                     return Err(input_error!(
                         "{here}: cannot rank by `{column}`; valid: {}",
-                        RANKABLE.join(", ")
+                        crate::scores::columns::rankable_names().join(", ")
                     ));
                 }
                 if !w.is_finite() {
@@ -444,7 +421,10 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
                     .keys()
                     .chain(spec.constraints.keys())
                     .map(String::as_str)
-                    .filter(|c| crate::scores::REFERENCE_COLUMNS.contains(c))
+                    .filter(|c| {
+                        crate::scores::columns::column(c)
+                            .is_some_and(|c| c.group == crate::scores::columns::Group::Reference)
+                    })
                     .collect();
                 if let Some(column) = needs.first() {
                     return Err(input_error!(
@@ -600,7 +580,7 @@ impl ScoringSpec {
         }
         let mut excess = 0.0;
         for (column, limit) in &self.constraints {
-            let v = column_value(scores, column)?;
+            let v = crate::scores::columns::value(scores, column)?;
             if v > *limit {
                 excess += (v - limit) / limit.abs().max(f64::MIN_POSITIVE);
             }
@@ -610,37 +590,8 @@ impl ScoringSpec {
         }
         let mut total = 0.0;
         for (column, w) in &self.weights {
-            total += w * column_value(scores, column)?;
+            total += w * crate::scores::columns::value(scores, column)?;
         }
         total.is_finite().then_some(total)
-    }
-}
-
-/// The value of a rankable column of a run's scores (`None`: not applicable or not reached).
-pub fn column_value(scores: &crate::scores::Scores, column: &str) -> Option<f64> {
-    match column {
-        "density_error_mean" => scores.density_error_mean,
-        "density_error_max" => scores.density_error_max,
-        "density_error_compression" => scores.density_error_compression,
-        "mean_density_offset" => scores.mean_density_offset,
-        "abs_mean_density_offset" => scores.mean_density_offset.map(f64::abs),
-        "div_rms" => scores.div_rms,
-        "density_oscillation" => scores.density_oscillation,
-        "grid_noise" => scores.grid_noise,
-        "pressure_noise" => scores.pressure_noise,
-        "particles_left" => Some(scores.particles_left as f64),
-        "dt_diffusive_share" => Some(scores.dt_diffusive_share),
-        "pressure_error" => scores.pressure_error,
-        "front_error" => scores.front_error,
-        "front_error_mm" => scores.front_error_mm,
-        "front_deviation" => scores.front_deviation,
-        "probe_deviation" => scores.probe_deviation,
-        "mean_dt" => Some(scores.mean_dt),
-        // Particle-steps per simulated second: the cost, free of timing noise.
-        "cost_per_sim_second" => {
-            (scores.mean_dt > 0.0).then(|| scores.particles as f64 / scores.mean_dt)
-        }
-        "wall_s" => Some(scores.wall_s),
-        _ => None,
     }
 }

@@ -35,7 +35,7 @@ use crate::config::{fnv_hex, Config, Setting};
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::write_text_atomic;
-use crate::scores::REFERENCE_COLUMNS;
+use crate::scores::columns::{self, Group};
 
 /// The objective of a run that did not finish `ok` when the scoring sets no penalty: above
 /// every run that finished, even one that breaks a constraint.
@@ -492,7 +492,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let _ = std::fs::remove_file(&history_path);
     let mut history_scores = HISTORY_SCORES.to_vec();
     if reference_config.is_some() {
-        history_scores.extend(REFERENCE_COLUMNS);
+        history_scores.extend(columns::names(Group::Reference));
     }
     let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
     history_header.extend(parameters.iter().cloned());

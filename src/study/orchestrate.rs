@@ -24,7 +24,8 @@ use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::{write_csv_atomic, write_text_atomic};
 use crate::run::{run, summary_header, summary_row};
-use crate::scores::{Scores, Status, REFERENCE_COLUMNS};
+use crate::scores::columns::{self, Group};
+use crate::scores::{Scores, Status};
 
 /// How to run a study.
 #[derive(Debug, Clone, Default)]
@@ -429,7 +430,11 @@ pub(crate) fn run_scored(
 pub(crate) fn table_header(columns: &[String], reference: bool) -> Vec<String> {
     let mut header = summary_header(columns);
     if reference {
-        header.extend(REFERENCE_COLUMNS.iter().map(|c| c.to_string()));
+        header.extend(
+            columns::names(Group::Reference)
+                .into_iter()
+                .map(String::from),
+        );
     }
     header
 }
@@ -447,7 +452,7 @@ pub(crate) fn panic_message(payload: &(dyn std::any::Any + Send)) -> String {
 pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores, reference: bool) -> Vec<String> {
     let mut cells = summary_row(&spec.run_id, &varied_values(spec), scores);
     if reference {
-        cells.extend(scores.reference_cells());
+        cells.extend(columns::cells(scores, Group::Reference));
     }
     cells
 }
@@ -465,48 +470,7 @@ pub(crate) fn varied_values(spec: &RunSpec) -> Vec<String> {
 
 /// Scores read back from a row (for ranking resumed runs).
 pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
-    let get = |name: &str| {
-        header
-            .iter()
-            .position(|h| h == name)
-            .and_then(|k| cells.get(k))
-            .and_then(|v| v.parse::<f64>().ok())
-    };
-    let mut s = Scores::empty();
-    s.status = match header
-        .iter()
-        .position(|h| h == "status")
-        .and_then(|k| cells.get(k))
-        .map(String::as_str)
-    {
-        Some("ok") => Status::Ok,
-        Some("unstable") => Status::Unstable,
-        Some("noisy") => Status::Noisy,
-        Some("timeout") => Status::Timeout,
-        _ => Status::Failed,
-    };
-    s.density_error_mean = get("density_error_mean");
-    s.density_error_max = get("density_error_max");
-    s.density_error_compression = get("density_error_compression");
-    s.mean_density_offset = get("mean_density_offset");
-    s.div_rms = get("div_rms");
-    s.density_oscillation = get("density_oscillation");
-    s.grid_noise = get("grid_noise");
-    s.pressure_noise = get("pressure_noise");
-    s.pressure_error = get("pressure_error");
-    s.front_error = get("front_error");
-    s.front_error_mm = get("front_error_mm");
-    s.front_deviation = get("front_deviation");
-    s.probe_deviation = get("probe_deviation");
-    s.mean_dt = get("mean_dt").unwrap_or(0.0);
-    s.particles = get("particles").unwrap_or(0.0) as usize;
-    s.particles_left = get("particles_left").unwrap_or(0.0) as usize;
-    s.first_left_time = get("first_left_time");
-    s.dt_acoustic_share = get("dt_acoustic_share").unwrap_or(0.0);
-    s.dt_force_share = get("dt_force_share").unwrap_or(0.0);
-    s.dt_diffusive_share = get("dt_diffusive_share").unwrap_or(0.0);
-    s.wall_s = get("wall_s").unwrap_or(0.0);
-    s
+    columns::from_row(header, cells)
 }
 
 /// Estimated particle-steps of a run: particles times `end_time` over the time step's upper

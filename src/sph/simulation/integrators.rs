@@ -39,6 +39,15 @@ pub enum Integrator {
 }
 
 impl Integrator {
+    /// The name `numerics.integrator` gives it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Integrator::Symplectic => "symplectic",
+            Integrator::PaperVerlet => "paper-verlet",
+            Integrator::KickDriftKick => "kick-drift-kick",
+        }
+    }
+
     /// Force evaluations a step takes.
     pub fn evaluations_per_step(self) -> u32 {
         match self {

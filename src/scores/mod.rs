@@ -1,13 +1,18 @@
 //! Scores of a run (the column names are a contract, DESIGN.md) and the verdicts: the stability
 //! watch after every step ([`instability`]) and the grid-noise verdict over the scoring window
-//! ([`noise_verdict`]).
+//! ([`noise_verdict`]). The columns themselves are one table, [`columns`].
+
+pub mod columns;
+
+pub use columns::Scores;
 
 use crate::config::Config;
 use crate::sph::{Simulation, StepStats};
 
 /// Outcome class of a run.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub enum Status {
+    #[default]
     Ok,
     /// Stopped early by the stability watch; a result, not an error.
     Unstable,
@@ -30,168 +35,31 @@ impl Status {
             Status::Failed => "failed",
         }
     }
-}
 
-/// The scores of one run. `None` is "not applicable" or "not reached" (an empty CSV cell).
-#[derive(Debug, Clone, PartialEq)]
-pub struct Scores {
-    pub status: Status,
-    pub status_reason: String,
-    /// Simulated time at which the status was decided (s).
-    pub status_time: Option<f64>,
-    pub density_error_mean: Option<f64>,
-    pub density_error_max: Option<f64>,
-    /// The whole run's time average of `mean_i max(rho_i / rho0 - 1, 0)`: the density error of
-    /// implicit solvers (SPlisHSPlasH's DFSPH), which count compression only.
-    pub density_error_compression: Option<f64>,
-    pub mean_density_offset: Option<f64>,
-    pub div_rms: Option<f64>,
-    pub density_oscillation: Option<f64>,
-    /// Over the window, `div_rms h / v_rms`: the velocity field's wave number in units of
-    /// `1/h`, about 0.01 for a flow resolved by the particles and about 1 for grid-scale noise.
-    pub grid_noise: Option<f64>,
-    /// Over the window, the mean of the RMS spread of fluid pressures about their neighbours'
-    /// linear fit ([`crate::sph::pressure_noise`]), in units of `rho0 g H` (H the column's
-    /// height): what density diffusion is for. Sampled at every time-series row.
-    pub pressure_noise: Option<f64>,
-    pub pressure_error: Option<f64>,
-    pub front_error: Option<f64>,
-    pub front_error_mm: Option<f64>,
-    /// Against a study's reference run ([`REFERENCE_COLUMNS`]): the RMS of the surge front's
-    /// difference, in units of the column's width, until either front reaches the far wall.
-    pub front_deviation: Option<f64>,
-    /// Against a study's reference run: the RMS difference of the first probe's pressure
-    /// (its moving mean, [`crate::cases::dambreak::probe_deviation`]) in units of `rho0 g H`.
-    pub probe_deviation: Option<f64>,
-    pub particles: usize,
-    /// Fluid particles that left the tank over its walls (removed, not scored).
-    pub particles_left: usize,
-    /// When the first of them left (s).
-    pub first_left_time: Option<f64>,
-    pub steps: u64,
-    pub mean_dt: f64,
-    /// The share of steps whose `dt` each branch of the time step set: `CFL h / c`,
-    /// `CFL sqrt(h / |a|)` and the diffusive branch of the derivative term and viscosity.
-    pub dt_acoustic_share: f64,
-    pub dt_force_share: f64,
-    pub dt_diffusive_share: f64,
-    pub sim_time: f64,
-    pub wall_s: f64,
-}
-
-/// The columns a study with a reference run (`[reference]`, [`crate::study::reference`]) adds
-/// after [`SCORE_COLUMNS`]; a run's own `summary.csv` has no reference and not these.
-pub const REFERENCE_COLUMNS: &[&str] = &["front_deviation", "probe_deviation"];
-
-/// Column names of the scores, in table order (after `run_id` and the varied parameters).
-pub const SCORE_COLUMNS: &[&str] = &[
-    "status",
-    "status_reason",
-    "status_time",
-    "density_error_mean",
-    "density_error_max",
-    "density_error_compression",
-    "mean_density_offset",
-    "div_rms",
-    "density_oscillation",
-    "grid_noise",
-    "pressure_noise",
-    "pressure_error",
-    "front_error",
-    "front_error_mm",
-    "particles",
-    "particles_left",
-    "first_left_time",
-    "steps",
-    "mean_dt",
-    "dt_acoustic_share",
-    "dt_force_share",
-    "dt_diffusive_share",
-    "sim_time",
-    "wall_s",
-];
-
-fn cell(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:e}")).unwrap_or_default()
-}
-
-impl Scores {
-    /// Scores of a run that has not started: status ok, nothing measured.
-    pub fn empty() -> Self {
-        Scores {
-            status: Status::Ok,
-            status_reason: String::new(),
-            status_time: None,
-            density_error_mean: None,
-            density_error_max: None,
-            density_error_compression: None,
-            mean_density_offset: None,
-            div_rms: None,
-            density_oscillation: None,
-            grid_noise: None,
-            pressure_noise: None,
-            pressure_error: None,
-            front_error: None,
-            front_error_mm: None,
-            front_deviation: None,
-            probe_deviation: None,
-            particles: 0,
-            particles_left: 0,
-            first_left_time: None,
-            steps: 0,
-            mean_dt: 0.0,
-            dt_acoustic_share: 0.0,
-            dt_force_share: 0.0,
-            dt_diffusive_share: 0.0,
-            sim_time: 0.0,
-            wall_s: 0.0,
-        }
-    }
-
-    /// The values of [`SCORE_COLUMNS`], as CSV cells.
-    pub fn cells(&self) -> Vec<String> {
-        vec![
-            self.status.as_str().to_string(),
-            self.status_reason.clone(),
-            cell(self.status_time),
-            cell(self.density_error_mean),
-            cell(self.density_error_max),
-            cell(self.density_error_compression),
-            cell(self.mean_density_offset),
-            cell(self.div_rms),
-            cell(self.density_oscillation),
-            cell(self.grid_noise),
-            cell(self.pressure_noise),
-            cell(self.pressure_error),
-            cell(self.front_error),
-            cell(self.front_error_mm),
-            self.particles.to_string(),
-            self.particles_left.to_string(),
-            cell(self.first_left_time),
-            self.steps.to_string(),
-            format!("{:e}", self.mean_dt),
-            format!("{:.4}", self.dt_acoustic_share),
-            format!("{:.4}", self.dt_force_share),
-            format!("{:.4}", self.dt_diffusive_share),
-            format!("{:e}", self.sim_time),
-            format!("{:.3}", self.wall_s),
+    /// The status a word names, as [`Status::as_str`] writes it.
+    pub fn parse(word: &str) -> Option<Status> {
+        [
+            Status::Ok,
+            Status::Unstable,
+            Status::Noisy,
+            Status::Timeout,
+            Status::Failed,
         ]
-    }
-
-    /// The values of [`REFERENCE_COLUMNS`], as CSV cells.
-    pub fn reference_cells(&self) -> Vec<String> {
-        vec![cell(self.front_deviation), cell(self.probe_deviation)]
+        .into_iter()
+        .find(|s| s.as_str() == word)
     }
 }
 
 /// Time-weighted statistics of the step statistics over the scoring window (and, for
-/// `density_error_compression`, over the whole run).
+/// `density_error_compression`, `_expansion` and `_run`, over the whole run).
 #[derive(Debug, Clone, Default)]
 pub struct WindowStats {
     /// Start of the window (s).
     pub start: f64,
     run_weight: f64,
     compression_mean: f64,
+    expansion_mean: f64,
+    run_error_mean: f64,
     pressure_noise_sum: f64,
     pressure_noise_samples: usize,
     weight: f64,
@@ -218,8 +86,10 @@ impl WindowStats {
             return;
         }
         self.run_weight += dt;
-        self.compression_mean +=
-            dt / self.run_weight * (s.density_compression_mean - self.compression_mean);
+        let run_w = dt / self.run_weight;
+        self.compression_mean += run_w * (s.density_compression_mean - self.compression_mean);
+        self.expansion_mean += run_w * (s.density_expansion_mean - self.expansion_mean);
+        self.run_error_mean += run_w * (s.density_error_mean - self.run_error_mean);
         if t < self.start {
             return;
         }
@@ -252,6 +122,8 @@ impl WindowStats {
     pub fn fill(&self, scores: &mut Scores, h: f64) {
         if self.run_weight > 0.0 {
             scores.density_error_compression = Some(self.compression_mean);
+            scores.density_error_expansion = Some(self.expansion_mean);
+            scores.density_error_run = Some(self.run_error_mean);
         }
         if self.pressure_noise_samples > 0 {
             scores.pressure_noise =
@@ -334,6 +206,7 @@ mod tests {
             density_error_mean: (mean_density - 1.0).abs(),
             density_error_max: 2.0 * (mean_density - 1.0).abs(),
             density_compression_mean: (mean_density - 1.0).max(0.0),
+            density_expansion_mean: (1.0 - mean_density).max(0.0),
             ..Default::default()
         }
     }
@@ -378,6 +251,15 @@ mod tests {
             / run_total;
         let got = scores.density_error_compression.unwrap();
         assert!((got - compression).abs() < 1e-15, "{got} vs {compression}");
+        let run_mean =
+            |f: &dyn Fn(f64) -> f64| samples.iter().map(|s| s.1 * f(s.2)).sum::<f64>() / run_total;
+        let expansion = run_mean(&|m| (1.0 - m).max(0.0));
+        let both = run_mean(&|m| (m - 1.0).abs());
+        assert!(expansion > 0.0, "the samples expand too");
+        let got = scores.density_error_expansion.unwrap();
+        assert!((got - expansion).abs() < 1e-15, "{got} vs {expansion}");
+        let got = scores.density_error_run.unwrap();
+        assert!((got - both).abs() < 1e-15, "{got} vs {both}");
         assert!(scores.pressure_noise.is_none(), "no sample was taken");
     }
 }
