@@ -374,6 +374,11 @@ fn simulate(
     });
     let pool = thread_pool(threads)?;
     pidsph::output::claim_folder(&out, force)?;
+    if let Some(note) = config.integrator_note() {
+        if !quiet || note.starts_with("warning") {
+            eprintln!("{note}");
+        }
+    }
     let end = config.numerics.end_time;
     let show_progress = !quiet && std::io::stderr().is_terminal();
     let report = move |t: f64| {

@@ -90,7 +90,7 @@ pub fn run_with_report(
     let interval = config.output.interval;
     let max_steps = config.numerics.max_steps;
     let mut window = WindowStats::new(end * (1.0 - config.scoring.window_fraction));
-    let pressure_scale = cases::pressure_scale(config);
+    let pressure_scale = config.pressure_scale();
     let mut next_row = 0u64;
     let mut row = Vec::new();
     let mut write_row = |sim: &Simulation,

@@ -14,10 +14,8 @@
 //! under a free surface, `k^2 = (pi / 2W)^2 + (pi / 2H)^2` for the dam break's initial column
 //! (free surface on top and on the right).
 
-use crate::cases::case_sound_speed;
-use crate::config::{CaseConfig, Config, EosModel, GainScaling, ViscosityModel};
+use crate::config::{Config, EosModel, ViscosityModel};
 use crate::output::num;
-use crate::sph::eos::pid;
 
 /// The linear prediction for one configuration.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -63,48 +61,11 @@ impl Prediction {
 /// Speed of sound (m/s), smoothing length (m) and the lowest mode's wave number (1/m) of a
 /// configuration.
 pub fn scales(config: &Config) -> (f64, f64, f64) {
-    use std::f64::consts::FRAC_PI_2;
-    let k = match &config.case {
-        CaseConfig::Hydrostatic(c) => FRAC_PI_2 / c.height,
-        CaseConfig::Dambreak(c) => {
-            FRAC_PI_2 * (c.column_width.powi(-2) + c.column_height.powi(-2)).sqrt()
-        }
-    };
-    (case_sound_speed(config), config.h(), k)
-}
-
-/// `H/h` at which the `body` gain scaling equals the paper's: its reference smoothing length is
-/// the body's length `pi / (2k)` over this.
-pub const BODY_REFERENCE_RATIO: f64 = 50.0;
-
-/// The gains `(K_i, K_d)` (m^2/s^3, m^2/s) of a configuration's factors under its
-/// `eos.gain_scaling`:
-/// - `paper`: `K_i = f_i 1e-3 c^3 / h`, `K_d = f_d c h` (eq. 18);
-/// - `critical`: `K_d = f_d c h`, `K_i = f_i K_d c^2 k^2`, a fraction of the largest stable integral
-///   gain of the lowest mode (stable for `f_i < 1` at every resolution, without viscosity);
-/// - `body`: eq. 18 with `h` replaced by the body's `L / 50`, `L = pi / (2k)` (H for the column):
-///   gains, stability margin and settling rate independent of the resolution, equal to `paper` at
-///   `H/h = 50`, stable for `f_i < 0.987 f_d`.
-pub fn gains(config: &Config) -> (f64, f64) {
-    let (c, h, k) = scales(config);
-    let e = &config.eos;
-    match e.gain_scaling {
-        GainScaling::Paper => (
-            e.ki_factor * pid::default_ki(c, h),
-            e.kd_factor * pid::default_kd(c, h),
-        ),
-        GainScaling::Critical => {
-            let kd = e.kd_factor * pid::default_kd(c, h);
-            (e.ki_factor * kd * c * c * k * k, kd)
-        }
-        GainScaling::Body => {
-            let reference = std::f64::consts::FRAC_PI_2 / k / BODY_REFERENCE_RATIO;
-            (
-                e.ki_factor * pid::default_ki(c, reference),
-                e.kd_factor * pid::default_kd(c, reference),
-            )
-        }
-    }
+    (
+        config.case.sound_speed(),
+        config.h(),
+        config.case.lowest_wave_number(),
+    )
 }
 
 /// The prediction for `config` with its gains replaced by `ki_factor`, `kd_factor`.
@@ -124,7 +85,7 @@ pub fn predict(config: &Config) -> Prediction {
     let e = &config.eos;
     let (mut ki, kd) = match e.model {
         EosModel::Tait => (0.0, 0.0),
-        _ => gains(config),
+        _ => config.gains(),
     };
     if e.model == EosModel::PidSelfTuning && e.tuning.rate > 0.0 {
         ki *= e.tuning.max;
@@ -150,7 +111,7 @@ pub fn predict(config: &Config) -> Prediction {
     let ki_unit = {
         let mut unit = config.clone();
         unit.eos.ki_factor = 1.0;
-        gains(&unit).0
+        unit.gains().0
     };
     Prediction {
         k,
@@ -279,6 +240,7 @@ pub fn map(config: &Config, ki: (f64, f64), kd: (f64, f64), points: usize) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::CaseConfig;
 
     /// The real root found satisfies the cubic, and the sign of the growth rate agrees with
     /// Routh-Hurwitz on both sides of the boundary.

@@ -27,6 +27,21 @@ fn periodic_box(
 
 /// [`periodic_box`] with every particle's `[vx, vy, rho, integral]` from `state`.
 fn periodic_box_with(
+    size: (usize, usize),
+    dp: f64,
+    c: f64,
+    integrator: Integrator,
+    eos: Box<dyn EquationOfState>,
+    viscosity: Viscosity,
+    state: impl Fn(f64, f64, usize) -> [f64; 4],
+) -> Simulation {
+    periodic_box_tuned(size, dp, c, integrator, eos, viscosity, state, |_, _| {})
+}
+
+/// [`periodic_box_with`] with the parameters and particles changed by `tune` before the
+/// simulation starts.
+#[allow(clippy::too_many_arguments)]
+fn periodic_box_tuned(
     (nx, ny): (usize, usize),
     dp: f64,
     c: f64,
@@ -34,6 +49,7 @@ fn periodic_box_with(
     eos: Box<dyn EquationOfState>,
     viscosity: Viscosity,
     state: impl Fn(f64, f64, usize) -> [f64; 4],
+    tune: impl FnOnce(&mut SimParams, &mut Particles),
 ) -> Simulation {
     let mut particles = Particles::default();
     for j in 0..ny {
@@ -53,7 +69,7 @@ fn periodic_box_with(
             length: n as f64 * dp,
         })
     };
-    let params = box_params(
+    let mut params = box_params(
         dp,
         c,
         integrator,
@@ -62,6 +78,7 @@ fn periodic_box_with(
             y: axis(ny),
         },
     );
+    tune(&mut params, &mut particles);
     Simulation::new(params, particles, eos, viscosity)
 }
 
@@ -322,32 +339,137 @@ fn list_covers_the_support(integrator: Integrator) {
         Viscosity::Artificial(Artificial::new(0.1, c, h)),
         |_, _, k| [2.0 * noise(k, 3), 2.0 * noise(k, 4)],
     );
-    let length = 30.0 * dp;
-    let wrap = |d: f64| d - length * (d / length).round();
-    let support_sq = 4.0 * h * h;
     for _ in 0..150 {
         sim.step();
-        let p = &sim.particles();
-        let list = sim.neighbour_list();
-        for i in 0..p.len() {
-            let listed = list.of(i).to_vec();
-            for j in 0..p.len() {
-                let (dx, dy) = (wrap(p.x[i] - p.x[j]), wrap(p.y[i] - p.y[j]));
-                if i != j && dx * dx + dy * dy < support_sq {
-                    assert!(
-                        listed.contains(&(j as u32)),
-                        "{integrator:?}: pair ({i}, {j}) missing at step {}",
-                        sim.steps
-                    );
-                }
-            }
-        }
+        assert_list_covers_the_support(&sim, 30.0 * dp, &format!("{integrator:?}"));
     }
     assert!(
         sim.rebuilds > 10,
         "{integrator:?}: only {} rebuilds",
         sim.rebuilds
     );
+}
+
+/// Every pair of the periodic box of side `length` closer than the kernel support (brute
+/// force) is in the list.
+fn assert_list_covers_the_support(sim: &Simulation, length: f64, what: &str) {
+    let wrap = |d: f64| d - length * (d / length).round();
+    let support_sq = 4.0 * sim.params.h * sim.params.h;
+    let p = &sim.particles();
+    let list = sim.neighbour_list();
+    for i in 0..p.len() {
+        let listed = list.of(i).to_vec();
+        for j in 0..p.len() {
+            let (dx, dy) = (wrap(p.x[i] - p.x[j]), wrap(p.y[i] - p.y[j]));
+            if i != j && dx * dx + dy * dy < support_sq {
+                assert!(
+                    listed.contains(&(j as u32)),
+                    "{what}: pair ({i}, {j}) missing at step {}",
+                    sim.steps
+                );
+            }
+        }
+    }
+}
+
+/// The list where a step moves particles past the shares the skin's parameters allow, for the
+/// three schemes, with every pair inside the support checked against brute force after every
+/// step:
+/// - fast particles: a shear flow (the box's halves at `+-0.2 c`, `dt |v| = 0.04 h` a step at
+///   CFL 0.2, 0.08 h relative) with the largest share 0.02 h (`max_neighbour_skin = 0.04`);
+/// - large accelerations: a jittered lattice at rest with densities 10% off rest at CFL 0.3,
+///   where a step moves a particle `dt^2 |a| / 2`, up to 0.005 h, beyond `dt v`, against
+///   shares of 0.001 h (`neighbour_skin = max_neighbour_skin = 0.002`).
+///
+/// With shares of the parameters alone pairs are missed in both; the shares widened to twice
+/// each particle's reach miss none, and no build is short of a reach (the box is wide enough).
+#[test]
+fn neighbour_list_covers_the_step_past_the_skin_parameters() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let schemes = [
+        Integrator::KickDriftKick,
+        Integrator::PaperVerlet,
+        Integrator::Symplectic,
+    ];
+    for integrator in schemes {
+        let mut shear = periodic_box_tuned(
+            (30, 30),
+            dp,
+            c,
+            integrator,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::Artificial(Artificial::new(0.02, c, h)),
+            |_, y, _| {
+                let side = if y < 0.15 { 1.0 } else { -1.0 };
+                [side * 0.2 * c, 0.0, RHO0, 0.0]
+            },
+            |params, _| {
+                params.skin = 0.04 * h;
+                params.max_skin = 0.04 * h;
+            },
+        );
+        let mut pushed = periodic_box_tuned(
+            (30, 30),
+            dp,
+            c,
+            integrator,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::Artificial(Artificial::new(0.02, c, h)),
+            |_, _, k| [0.0, 0.0, RHO0 * (1.0 + 0.2 * noise(k, 6)), 0.0],
+            |params, particles| {
+                params.cfl = 0.3;
+                params.skin = 0.002 * h;
+                params.max_skin = 0.002 * h;
+                for k in 0..particles.len() {
+                    particles.x[k] += 0.6 * dp * noise(k, 7);
+                    particles.y[k] += 0.6 * dp * noise(k, 8);
+                }
+            },
+        );
+        // The symplectic scheme evaluates at a step's end only after the next step's check of
+        // the list, so the state after a step is the one to check only for the other two.
+        let mut runs = vec![(&mut shear, "shear flow")];
+        if integrator != Integrator::Symplectic {
+            runs.push((&mut pushed, "accelerations"));
+        }
+        for (sim, what) in runs {
+            for _ in 0..40 {
+                sim.step();
+                assert_list_covers_the_support(sim, 30.0 * dp, &format!("{integrator:?}, {what}"));
+            }
+            assert_eq!(sim.list_uncovered(), None, "{integrator:?}, {what}");
+            assert!(
+                sim.rebuilds > 3,
+                "{integrator:?}, {what}: {} rebuilds",
+                sim.rebuilds
+            );
+        }
+    }
+}
+
+/// A periodic axis too short for the step's reach caps the shares below it: the run says so
+/// ([`Simulation::list_uncovered`]) instead of silently missing pairs.
+#[test]
+fn a_share_capped_below_the_reach_is_reported() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    // 9 dp across: three cells of the support 2h = 2.83 dp leave a share of at most 0.09 dp,
+    // and one particle moves 0.6 c dt = 0.85 dp a step.
+    let sim = periodic_box_tuned(
+        (9, 9),
+        dp,
+        c,
+        Integrator::KickDriftKick,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::Artificial(Artificial::new(0.1, c, h)),
+        |_, _, k| [if k == 0 { 0.6 * c } else { 0.0 }, 0.0, RHO0, 0.0],
+        |params, _| params.cfl = 1.0,
+    );
+    let short = sim
+        .list_uncovered()
+        .expect("the short axis must be reported");
+    assert!(short > 0.5 * dp, "{short}");
 }
 
 /// Each particle's share of the skin follows its own speed: one fast particle in a box at rest

@@ -211,3 +211,59 @@ fn vtk_series_is_written() {
         );
     }
 }
+
+/// `eos.walls = eos` (docs/eos.md): a wet wall's density is floored at `rho0`, so the integrand
+/// of its integral, `rho - rho0`, is never negative and its integral only grows (a wall that
+/// dries is reset to none). Checked after every step of a PID dam break whose walls the surge
+/// wets and leaves, under each scheme, the kick-drift-kick's half-kicked integrand included.
+#[test]
+fn a_wet_walls_integral_never_decreases_under_every_scheme() {
+    for integrator in ["kick-drift-kick", "symplectic", "paper-verlet"] {
+        let config = Config::resolve(
+            "dambreak",
+            &[
+                Setting::new("eos.model", "pid"),
+                Setting::new("eos.walls", "eos"),
+                Setting::new("case.dp", 0.04),
+                Setting::new("numerics.integrator", integrator),
+            ],
+        )
+        .unwrap();
+        let mut sim = pidsph::cases::build(&config).unwrap().sim;
+        let walls_by_id = |sim: &pidsph::sph::Simulation| {
+            let p = sim.particles();
+            let mut integral = vec![f64::NAN; p.len()];
+            for i in (0..p.len()).filter(|&i| !p.fluid[i]) {
+                integral[p.id[i] as usize] = p.integral[i];
+            }
+            integral
+        };
+        let mut before = walls_by_id(&sim);
+        let mut grown = 0;
+        for _ in 0..1500 {
+            sim.step();
+            let now = walls_by_id(&sim);
+            for (id, (&a, &b)) in before.iter().zip(&now).enumerate() {
+                if a.is_nan() {
+                    continue;
+                }
+                assert!(
+                    b >= 0.0,
+                    "{integrator}: wall {id} integral {b} at t = {}",
+                    sim.time
+                );
+                assert!(
+                    b >= a || b == 0.0,
+                    "{integrator}: wall {id} integral fell from {a} to {b} at t = {}",
+                    sim.time
+                );
+                grown += (b > a) as usize;
+            }
+            before = now;
+        }
+        assert!(
+            grown > 1000,
+            "{integrator}: the walls' integrals must grow ({grown})"
+        );
+    }
+}

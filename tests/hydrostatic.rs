@@ -16,7 +16,7 @@ fn analytic_tait_offset() -> f64 {
     let pidsph::config::CaseConfig::Hydrostatic(case) = &config.case else {
         unreachable!("the hydrostatic case")
     };
-    let c = pidsph::cases::hydrostatic::sound_speed(case);
+    let c = config.case.sound_speed();
     case.gravity * case.height / (2.0 * c * c)
 }
 

@@ -3,7 +3,6 @@
 //! something when it is on, and the predicted stability boundary separates columns that settle
 //! from columns that do not.
 
-use pidsph::cases::equation_of_state;
 use pidsph::config::{Config, Setting, EOS_NAMES};
 use pidsph::run::run;
 use pidsph::scores::{Scores, Status};
@@ -169,7 +168,7 @@ fn adapting_never_changes_a_pressure() {
             ],
         )
         .expect("valid configuration");
-        let mut eos = equation_of_state(&config, 30.0, 0.014);
+        let mut eos = config.equation_of_state(30.0, 0.014);
         let before: Vec<(f64, f64)> = locals
             .iter()
             .map(|&l| (eos.pressure(l), eos.integral_rate(l)))

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::{named_integrator, simulation, CaseObserver, Setup};
+use super::{simulation, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
 use crate::config::{Config, DambreakCase, DensityRateName, Probe};
@@ -50,16 +50,6 @@ pub fn martin_moyce_front(a: f64, g: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Speed of sound of the case (m/s): `c_factor sqrt(g column_height)` unless given.
-pub fn sound_speed(case: &DambreakCase) -> f64 {
-    super::sound_speed(
-        case.sound_speed,
-        case.c_factor,
-        case.gravity,
-        case.column_height,
-    )
-}
-
 /// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
 pub fn inner_length(case: &DambreakCase) -> f64 {
     (case.tank_length / case.dp).round() * case.dp
@@ -70,7 +60,7 @@ pub fn inner_length(case: &DambreakCase) -> f64 {
 pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
     let dp = case.dp;
     let h = config.h();
-    let c = sound_speed(case);
+    let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
     let tait = Tait::new(rho0, c, config.eos.gamma);
     let (g, column_h) = (case.gravity, case.column_height);
@@ -123,9 +113,9 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: named_integrator(config),
+        integrator: config.integrator(),
         walls: config.eos.walls.model(),
-        diffusion: super::density_diffusion(config, c, h),
+        diffusion: config.density_diffusion(c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: None,
         periodicity: Periodicity::default(),
@@ -445,9 +435,9 @@ mod tests {
         let dp = case.dp;
         assert!((x.1 + 0.5 * dp - 0.6).abs() < 1e-9 && (y.1 + 0.5 * dp - 0.3).abs() < 1e-9);
         assert!(
-            (sound_speed(case) - 25.0).abs() < 0.01,
+            (config.case.sound_speed() - 25.0).abs() < 0.01,
             "c = {}",
-            sound_speed(case)
+            config.case.sound_speed()
         );
         // The downstream wall's inner face: the side walls' lowest x beyond the column.
         let face = (0..p.len())

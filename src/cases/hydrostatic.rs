@@ -23,17 +23,12 @@
 
 use std::path::Path;
 
-use super::{named_integrator, simulation, CaseObserver, Setup};
+use super::{simulation, CaseObserver, Setup};
 use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
 use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
-
-/// Speed of sound of the case (m/s): `c_factor sqrt(g H)` unless given.
-pub fn sound_speed(case: &HydrostaticCase) -> f64 {
-    super::sound_speed(case.sound_speed, case.c_factor, case.gravity, case.height)
-}
 
 /// Builds the column: `round(W/dp)` by `round(H/dp)` fluid particles on a lattice offset by
 /// dp/2 from the bottom (y = 0) and the periodic sides, and `wall_layers` rows of wall
@@ -41,7 +36,7 @@ pub fn sound_speed(case: &HydrostaticCase) -> f64 {
 pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
     let dp = case.dp;
     let h = config.h();
-    let c = sound_speed(case);
+    let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
     let nx = (case.width / dp).round().max(1.0) as usize;
     let ny = (case.height / dp).round().max(1.0) as usize;
@@ -76,9 +71,9 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         diffusive_cfl: config.numerics.diffusive_cfl,
         skin: config.numerics.neighbour_skin * h,
         max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: named_integrator(config),
+        integrator: config.integrator(),
         walls: config.eos.walls.model(),
-        diffusion: super::density_diffusion(config, c, h),
+        diffusion: config.density_diffusion(c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: mirror.then_some(0.0),
         periodicity: Periodicity {

@@ -7,19 +7,10 @@ pub mod hydrostatic;
 
 use std::path::Path;
 
-use crate::config::{
-    CaseConfig, Config, DensityDiffusionModel, EosModel, IntegratorName, ViscosityModel,
-};
+use crate::config::{CaseConfig, Config};
 use crate::error::Result;
 use crate::scores::Scores;
-use crate::sph::eos::self_tuning::TuningLaw;
-use crate::sph::eos::{
-    Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
-};
-use crate::sph::viscosity::{Artificial, Laminar};
-use crate::sph::{
-    cheapest_integrator, DensityDiffusion, Integrator, Particles, SimParams, Simulation, Viscosity,
-};
+use crate::sph::{Particles, SimParams, Simulation};
 
 /// What a case observes beyond the common time series and scores.
 pub trait CaseObserver: Send {
@@ -59,109 +50,8 @@ pub fn build(config: &Config) -> Result<Setup> {
     }
 }
 
-/// The speed of sound (m/s): `absolute` when positive, else `c_factor sqrt(g height)`.
-pub fn sound_speed(absolute: f64, c_factor: f64, gravity: f64, height: f64) -> f64 {
-    if absolute > 0.0 {
-        absolute
-    } else {
-        c_factor * (gravity * height).sqrt()
-    }
-}
-
-/// The speed of sound of a configuration's case (m/s).
-pub fn case_sound_speed(config: &Config) -> f64 {
-    match &config.case {
-        CaseConfig::Hydrostatic(c) => hydrostatic::sound_speed(c),
-        CaseConfig::Dambreak(c) => dambreak::sound_speed(c),
-    }
-}
-
-/// The velocity scale of a configuration's case, `sqrt(g H)` with H the column's height (m/s).
-pub fn velocity_scale(config: &Config) -> f64 {
-    match &config.case {
-        CaseConfig::Hydrostatic(c) => (c.gravity * c.height).sqrt(),
-        CaseConfig::Dambreak(c) => (c.gravity * c.column_height).sqrt(),
-    }
-}
-
-/// The pressure scale of a configuration's case, `rho0 g H` with H the column's height (Pa).
-pub fn pressure_scale(config: &Config) -> f64 {
-    let v = velocity_scale(config);
-    config.eos.rho0 * v * v
-}
-
-/// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h` (m);
-/// the gains follow `eos.gain_scaling` ([`crate::stability::gains`]).
-pub fn equation_of_state(config: &Config, c: f64, h: f64) -> Box<dyn EquationOfState> {
-    let e = &config.eos;
-    let tait = Tait::new(e.rho0, c, e.gamma);
-    let (ki, kd) = crate::stability::gains(config);
-    let pid = Pid::new(tait, ki, kd);
-    match e.model {
-        EosModel::Tait => Box::new(tait),
-        EosModel::Pid => Box::new(pid),
-        EosModel::PidClamped => Box::new(Clamped::new(pid, e.clamp.limit, c)),
-        EosModel::PidConditional => Box::new(Conditional::new(
-            pid,
-            e.conditional.threshold,
-            e.conditional.release_rate,
-            c,
-            h,
-        )),
-        EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
-        EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
-        EosModel::PidSelfTuning => {
-            let t = &e.tuning;
-            Box::new(SelfTuning::new(
-                pid,
-                TuningLaw {
-                    rate: t.rate,
-                    filter_time: t.filter_time,
-                    error_scale: t.error_scale,
-                    min: t.min,
-                    max: t.max,
-                },
-            ))
-        }
-    }
-}
-
-/// The density diffusion of a run, with speed of sound `c` (m/s) and smoothing length `h` (m).
-pub fn density_diffusion(config: &Config, c: f64, h: f64) -> DensityDiffusion {
-    let d = &config.density_diffusion;
-    let delta_h_c = d.delta * h * c;
-    match d.model {
-        DensityDiffusionModel::None => DensityDiffusion::None,
-        DensityDiffusionModel::Molteni => DensityDiffusion::Molteni { delta_h_c },
-        DensityDiffusionModel::Fourtakas => DensityDiffusion::Fourtakas {
-            delta_h_c,
-            rho0_over_c2: config.eos.rho0 / (c * c),
-        },
-    }
-}
-
-/// The viscosity model of a run.
-pub fn viscosity(config: &Config, c: f64, h: f64) -> Viscosity {
-    let v = &config.viscosity;
-    match v.model {
-        ViscosityModel::None => Viscosity::None,
-        ViscosityModel::Artificial => Viscosity::Artificial(Artificial::new(v.alpha, c, h)),
-        ViscosityModel::Laminar => Viscosity::Laminar(Laminar::new(v.nu)),
-    }
-}
-
-/// The integrator a configuration names; `auto` is the symplectic scheme until [`simulation`]
-/// resolves it with the run's EOS.
-pub fn named_integrator(config: &Config) -> Integrator {
-    match config.numerics.integrator {
-        IntegratorName::Auto | IntegratorName::Symplectic => Integrator::Symplectic,
-        IntegratorName::KickDriftKick => Integrator::KickDriftKick,
-        IntegratorName::PaperVerlet => Integrator::PaperVerlet,
-    }
-}
-
-/// The simulation of a case's particles and parameters with the configured EOS and viscosity;
-/// `numerics.integrator = auto` takes [`cheapest_integrator`]'s choice for them.
+/// The simulation of a case's particles and parameters with the configured EOS, viscosity and
+/// integrator (`auto` as [`Config::resolve`] resolved it).
 pub fn simulation(
     config: &Config,
     mut params: SimParams,
@@ -169,11 +59,9 @@ pub fn simulation(
     c: f64,
     h: f64,
 ) -> Simulation {
-    let eos = equation_of_state(config, c, h);
-    let viscosity = viscosity(config, c, h);
-    if config.numerics.integrator == IntegratorName::Auto {
-        params.integrator = cheapest_integrator(&params, &*eos, &viscosity);
-    }
+    let eos = config.equation_of_state(c, h);
+    let viscosity = config.viscosity(c, h);
+    params.integrator = config.integrator();
     Simulation::new(params, particles, eos, viscosity)
 }
 
@@ -230,5 +118,48 @@ mod tests {
             resolved(&[set("numerics.integrator", "symplectic")]),
             Integrator::Symplectic
         );
+        // The case: at CFL 0.5 the kick-drift-kick is past its acoustic limit.
+        assert_eq!(
+            resolved(&[
+                Setting::new("case.dp", 0.04),
+                Setting::new("numerics.cfl", 0.5)
+            ]),
+            Integrator::Symplectic
+        );
+    }
+
+    /// The resolved configuration names the scheme `auto` took: in `config.toml`'s text and so
+    /// in the run id, which equals that of naming the scheme; the reason is kept for messages.
+    #[test]
+    fn the_resolved_configuration_names_the_scheme_taken() {
+        let auto = Config::resolve("dambreak", &[]).unwrap();
+        assert!(
+            auto.to_toml().contains("integrator = \"kick-drift-kick\""),
+            "{}",
+            auto.to_toml()
+        );
+        let named = Config::resolve(
+            "dambreak",
+            &[Setting::new("numerics.integrator", "kick-drift-kick")],
+        )
+        .unwrap();
+        assert_eq!(auto.run_id(), named.run_id());
+        let note = auto.integrator_note().unwrap();
+        assert!(note.starts_with("auto: kick-drift-kick"), "{note}");
+        assert_eq!(
+            named.integrator_note(),
+            None,
+            "a named scheme inside its limits"
+        );
+        let fast = Config::resolve(
+            "dambreak",
+            &[
+                Setting::new("numerics.integrator", "kick-drift-kick"),
+                Setting::new("numerics.cfl", 0.5),
+            ],
+        )
+        .unwrap();
+        let warning = fast.integrator_note().unwrap();
+        assert!(warning.starts_with("warning:"), "{warning}");
     }
 }

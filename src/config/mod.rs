@@ -8,6 +8,7 @@
 
 mod docs;
 mod paths;
+mod physics;
 mod validate;
 
 use serde::{Deserialize, Serialize};
@@ -216,7 +217,7 @@ pub struct EosConfig {
     pub ki_factor: f64,
     /// `K_d` as a multiple of the paper's `c h` (eq. 18).
     pub kd_factor: f64,
-    /// What the two factors multiply ([`crate::stability::gains`]).
+    /// What the two factors multiply ([`Config::gains`]).
     pub gain_scaling: GainScaling,
     /// The pressure law of the wall particles ([`crate::sph::WallPressure`]).
     pub walls: WallsName,
@@ -412,10 +413,15 @@ pub struct NumericsConfig {
     pub max_wall_s: f64,
     /// The most particles a case may build (refused before anything is allocated).
     pub max_particles: u64,
+    /// What `auto` took and why, kept from [`Config::resolve`] for the run's messages (not
+    /// part of the configuration: `integrator` names the scheme taken).
+    #[serde(skip)]
+    pub integrator_note: Option<String>,
 }
 
-/// `numerics.integrator`: a scheme by name, or `auto` (the default), which picks for the run's
-/// EOS the cheapest scheme measured stable for it ([`crate::sph::cheapest_integrator`]).
+/// `numerics.integrator`: a scheme by name, or `auto` (the default), which [`Config::resolve`]
+/// replaces with the cheapest scheme inside its stability limits at the run's settings
+/// ([`crate::sph::integrator_choice`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum IntegratorName {
@@ -536,6 +542,7 @@ impl Config {
             min_dt_fraction: 1e-3,
             max_wall_s: 0.0,
             max_particles: 4_000_000,
+            integrator_note: None,
         };
         let eos = EosConfig {
             model: EosModel::Pid,
@@ -666,8 +673,9 @@ impl Config {
         for s in settings.iter().filter(|s| s.path != "case.name") {
             paths::set(&mut table, s)?;
         }
-        let config = Config::from_table(&table)?;
+        let mut config = Config::from_table(&table)?;
         config.validate()?;
+        config.resolve_integrator();
         Ok(config)
     }
 

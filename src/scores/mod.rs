@@ -156,6 +156,12 @@ pub fn instability(config: &Config, sim: &Simulation, s: &StepStats) -> Option<S
             s.breached
         ));
     }
+    if let Some(short) = sim.list_uncovered() {
+        return Some(format!(
+            "the neighbour list cannot cover the step: a share of the skin is {:.3e} m short of its particle's reach (a periodic axis too short for the step; lower numerics.cfl)",
+            short
+        ));
+    }
     let c = sim.params.sound_speed;
     if s.max_speed > c {
         return Some(format!(
@@ -187,7 +193,7 @@ pub fn noise_verdict(config: &Config, scores: &Scores) -> Option<String> {
     let s = &config.scoring;
     let (noise, div) = (scores.grid_noise?, scores.div_rms?);
     let h = config.h();
-    let floor = s.noise_floor * crate::cases::velocity_scale(config) / h;
+    let floor = s.noise_floor * config.case.velocity_scale() / h;
     (noise > s.max_grid_noise && div > floor).then(|| {
         format!(
             "grid-scale noise: div_rms h / v_rms = {noise:.3} over the window (above scoring.max_grid_noise = {}) at div_rms = {div:.3e} 1/s (above scoring.noise_floor U/h = {floor:.3e})",

@@ -5,8 +5,10 @@ pub mod boundary;
 pub mod diffusion;
 pub mod eos;
 pub mod forces;
+pub mod integrator_choice;
 pub mod kernel;
 pub mod lanes;
+pub mod linear_step;
 pub mod mirror;
 pub mod neighbours;
 pub mod particles;
@@ -23,9 +25,7 @@ pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};
 pub use particles::Particles;
-pub use simulation::{
-    cheapest_integrator, Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats,
-};
+pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
 pub use time_step::{DtBranch, DtBranchCounts};
 pub use viscosity::Viscosity;
 

@@ -172,6 +172,9 @@ pub struct Simulation {
     /// The largest overrun of a fluid particle's share of the skin (m, [`SkinRule::overrun`]),
     /// measured after each step; 0 when none overran: the list is rebuilt when positive.
     skin_overrun: f64,
+    /// The largest shortfall of a share below its particle's reach right after a build (m,
+    /// [`SkinRule::uncovered`]); positive means a pair may have been missed.
+    uncovered_reach: f64,
     last_stats: StepStats,
     saved: SavedState,
     /// What the pair loops read of each neighbour, packed into one cache line per particle
@@ -228,6 +231,7 @@ impl Simulation {
             build_x: Vec::new(),
             build_y: Vec::new(),
             skin_overrun: 0.0,
+            uncovered_reach: f64::NEG_INFINITY,
             last_stats: StepStats::default(),
             saved: SavedState::default(),
             packed: Vec::new(),
@@ -286,6 +290,13 @@ impl Simulation {
     /// The largest time step eq. 12 can ever give, `CFL h / c` (s).
     pub fn dt_cap(&self) -> f64 {
         self.params.dt_cap()
+    }
+
+    /// Whether a neighbour build could not cover a particle's next step (its share capped by
+    /// a periodic axis below its reach, [`SkinRule::uncovered`]): pairs may have been missed
+    /// since, and the run is not to be trusted.
+    pub fn list_uncovered(&self) -> Option<f64> {
+        (self.uncovered_reach > 0.0).then_some(self.uncovered_reach)
     }
 
     /// The diffusive branch of the time step (s): infinite when it is off or nothing damps.
@@ -361,12 +372,16 @@ impl Simulation {
         }
     }
 
+    /// Rebuilds the Verlet list with shares that cover the next step's reach (from the largest
+    /// acceleration of the last evaluation when current), and checks that they do.
     fn rebuild_neighbours(&mut self) {
         let start = Instant::now();
+        let accel = self.forces_current.then_some(self.max_accel);
+        let rule = SkinRule::of(&self.params).at_acceleration(accel);
         self.neighbours.rebuild(
             &mut self.particles,
             &self.params.periodicity,
-            &SkinRule::of(&self.params),
+            &rule,
             // The start-of-step buffers hold nothing between steps.
             [
                 &mut self.saved.x,
@@ -377,8 +392,10 @@ impl Simulation {
         );
         self.build_x.clone_from(&self.particles.x);
         self.build_y.clone_from(&self.particles.y);
-        // Until measured, as no particle has moved.
-        self.skin_overrun = 0.0;
+        // No particle has moved: only a share the grid capped below a reach can overrun.
+        let uncovered = rule.uncovered(&self.particles, self.neighbours.shares());
+        self.skin_overrun = uncovered.max(0.0);
+        self.uncovered_reach = self.uncovered_reach.max(uncovered);
         self.rebuilds += 1;
         // The store was re-sorted.
         self.packed_current = false;
@@ -504,52 +521,15 @@ fn diffusive_time_step(
     }
     let dp = (params.mass / params.rho0).sqrt();
     let spectrum = LatticeSpectrum::of(kernel, dp);
-    let h2 = params.h * params.h;
     let kd = if eos.uses_density_rate() {
         eos.derivative_gain()
     } else {
         0.0
     };
-    // Density diffusion damps a density mode with the laminar operator's spectrum, at
-    // `delta h c` times it (src/sph/diffusion.rs); its limit is z = 2 (symplectic, paper-verlet)
-    // or 1 (kick-drift-kick), not below the velocity modes' limits of each scheme, so one sum
-    // of the rates is conservative.
-    let diffusion = params.diffusion.delta_h_c() * spectrum.laminar;
-    let mu_max = (kd * spectrum.grad_div + viscosity.grid_damping(&spectrum) + diffusion) / h2;
+    let delta_h_c = params.diffusion.delta_h_c();
+    let mu_max = time_step::grid_damping_rate(&spectrum, params.h, kd, viscosity, delta_h_c);
     let limit = time_step::damping_limit(params.integrator, params.lagged_density_rate);
     time_step::diffusive_dt(params.diffusive_cfl, limit, mu_max)
-}
-
-/// The cheaper per simulated second of the two schemes that are stable for a run with this EOS:
-/// the kick-drift-kick (one evaluation a step) where a derivative term damps what it amplifies
-/// more than the symplectic scheme, unless the derivative term's own step limit, lower under it
-/// (damping limit 0.83 against 2), makes its steps more than twice as short; the symplectic
-/// scheme (two evaluations a step) otherwise. Compares the largest steps each can take (eq. 12's
-/// acoustic cap and the diffusive branch; the force branch is the same for both).
-pub fn cheapest_integrator(
-    params: &SimParams,
-    eos: &dyn EquationOfState,
-    viscosity: &Viscosity,
-) -> Integrator {
-    if !(eos.uses_density_rate() && eos.derivative_gain() > 0.0) {
-        return Integrator::Symplectic;
-    }
-    let kernel = WendlandC2::new(params.h);
-    let cost = |integrator: Integrator| {
-        let p = SimParams {
-            integrator,
-            ..params.clone()
-        };
-        let dt = p
-            .dt_cap()
-            .min(diffusive_time_step(&p, &kernel, eos, viscosity));
-        integrator.evaluations_per_step() as f64 / dt
-    };
-    if cost(Integrator::KickDriftKick) <= cost(Integrator::Symplectic) {
-        Integrator::KickDriftKick
-    } else {
-        Integrator::Symplectic
-    }
 }
 
 /// The last neighbour build's positions and skin shares in the chunks of [`stage_chunks`], for

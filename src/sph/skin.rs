@@ -26,6 +26,9 @@ pub struct SkinRule {
     max: f64,
     /// The share of a wall particle (m): none in a run, where walls never move.
     wall: f64,
+    /// The widest share the cell grid allows (m): a periodic axis needs three cells of the
+    /// widest pair cutoff across its length; unbounded otherwise.
+    hard_max: f64,
     /// How far a particle at speed `v` may move before the step's last evaluation, beyond the
     /// positions measured: `reach_per_speed v + reach_extra` (m).
     reach_per_speed: f64,
@@ -37,9 +40,18 @@ pub struct SkinRule {
 
 impl SkinRule {
     /// The rule of a run: shares within `[skin / 2, max_skin / 2]` of the parameters (whose
-    /// skins are of a pair, both shares); walls never move and take none.
+    /// skins are of a pair, both shares), widened to twice the particle's reach where that is
+    /// more (large CFL numbers, fast particles), up to what a periodic axis allows; walls never
+    /// move and take none.
     pub fn of(params: &SimParams) -> Self {
         let dt_cap = params.dt_cap();
+        let support = 2.0 * params.h;
+        let hard_max = [params.periodicity.x, params.periodicity.y]
+            .into_iter()
+            .flatten()
+            // Just below the limit, for the shares' rounding to `f32`.
+            .map(|axis| 0.4995 * (axis.length / 3.0 - support))
+            .fold(f64::INFINITY, f64::min);
         // Symplectic: the predictor evaluates at `x + dt/2 v`. The paper's scheme and the
         // kick-drift-kick evaluate at `x + dt v + dt^2/2 a`, and eq. 12 bounds
         // `dt^2 |a| <= CFL^2 h`.
@@ -56,6 +68,7 @@ impl SkinRule {
             min: 0.5 * params.skin,
             max: 0.5 * params.max_skin,
             wall: 0.0,
+            hard_max,
             reach_per_speed,
             reach_extra,
             reach_per_accel,
@@ -83,6 +96,7 @@ impl SkinRule {
             min: share,
             max: share,
             wall: share,
+            hard_max: f64::INFINITY,
             reach_per_speed: 0.0,
             reach_extra: 0.0,
             reach_per_accel: 0.0,
@@ -98,6 +112,7 @@ impl SkinRule {
             min,
             max,
             wall,
+            hard_max: f64::INFINITY,
             reach_per_speed: 0.0,
             reach_extra: 0.0,
             reach_per_accel: 0.0,
@@ -105,20 +120,44 @@ impl SkinRule {
     }
 
     /// Particle `i`'s share of the skin (m), stored as `f32` (the list build and the expiry
-    /// read the same stored value, so its rounding is part of the rule, not an error).
+    /// read the same stored value, so its rounding is part of the rule, not an error): the
+    /// speed's share within `[min, max]`, or twice the particle's reach of the next step when
+    /// that is wider, so that a list just built covers at least that step
+    /// ([`SkinRule::uncovered`] says where even the widest share the grid allows does not).
     #[inline]
     pub fn share(&self, p: &Particles, i: usize) -> f32 {
         if !p.fluid[i] {
             return self.wall as f32;
         }
         let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
-        (self.per_speed * speed).clamp(self.min, self.max) as f32
+        let by_speed = (self.per_speed * speed).clamp(self.min, self.max);
+        by_speed.max(2.0 * self.reach(speed)).min(self.hard_max) as f32
+    }
+
+    /// How far a fluid particle at `speed` may move before the step's last evaluation, beyond
+    /// the positions measured (m).
+    #[inline]
+    fn reach(&self, speed: f64) -> f64 {
+        self.reach_per_speed * speed + self.reach_extra
     }
 
     /// How far a fluid particle has overrun its share: positive when the list no longer covers
     /// the step ahead (`displacement` since the build and `speed` now, `share` its stored share).
     #[inline]
     pub fn overrun(&self, displacement: f64, speed: f64, share: f32) -> f64 {
-        displacement + self.reach_per_speed * speed + self.reach_extra - f64::from(share)
+        displacement + self.reach(speed) - f64::from(share)
+    }
+
+    /// How far the widest share falls short of a particle's reach right after a build (m), the
+    /// largest over the fluid; positive only where the grid caps the share (a periodic axis
+    /// shorter than the step's reach needs), and then the list cannot cover the step.
+    pub fn uncovered(&self, p: &Particles, shares: &[f32]) -> f64 {
+        (0..p.len())
+            .filter(|&i| p.fluid[i])
+            .map(|i| {
+                let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
+                self.overrun(0.0, speed, shares[i])
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
     }
 }

@@ -12,6 +12,7 @@
 
 use super::kernel::WendlandC2;
 use super::simulation::Integrator;
+use super::viscosity::Viscosity;
 
 /// Which branch of the time step set a step's `dt`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -142,6 +143,23 @@ pub fn diffusive_dt(diffusive_cfl: f64, limit: f64, mu_max: f64) -> f64 {
     }
 }
 
+/// The largest grid-scale damping rate `mu_max` (1/s) on a lattice of this spectrum and
+/// smoothing length `h` (m): the derivative term's `K_d (G_max h)^2 / h^2` (`kd` in m^2/s, 0
+/// without one), the viscosity's, and density diffusion's `delta h c` (m^2/s) times the laminar
+/// operator's eigenvalue (src/sph/diffusion.rs). Density diffusion's limit is z = 2
+/// (symplectic, paper-verlet) or 1 (kick-drift-kick), not below the velocity modes' limits of
+/// each scheme, so one sum of the rates is conservative.
+pub fn grid_damping_rate(
+    spectrum: &LatticeSpectrum,
+    h: f64,
+    kd: f64,
+    viscosity: &Viscosity,
+    diffusion_delta_h_c: f64,
+) -> f64 {
+    let diffusion = diffusion_delta_h_c * spectrum.laminar;
+    (kd * spectrum.grad_div + viscosity.grid_damping(spectrum) + diffusion) / (h * h)
+}
+
 /// Eq. 12 with the diffusive branch: the step and the branch that set it.
 pub fn time_step(cfl: f64, h: f64, c: f64, max_accel: f64, diffusive: f64) -> (f64, DtBranch) {
     let acoustic = cfl * (h / c);
@@ -226,37 +244,11 @@ mod tests {
         assert_eq!(counts.shares(), [0.25, 0.5, 0.25]);
     }
 
-    /// Spectral radius of a small matrix, as `||M^n||^(1/n)` by repeated squaring.
-    fn spectral_radius(mut m: Vec<Vec<f64>>) -> f64 {
-        let n = m.len();
-        let mut log_scale = 0.0;
-        let squarings = 40;
-        for _ in 0..squarings {
-            let norm = m.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
-            if norm == 0.0 {
-                return 0.0;
-            }
-            log_scale *= 2.0;
-            log_scale += 2.0 * norm.ln();
-            let s: Vec<Vec<f64>> = m
-                .iter()
-                .map(|row| row.iter().map(|v| v / norm).collect())
-                .collect();
-            m = (0..n)
-                .map(|i| {
-                    (0..n)
-                        .map(|j| (0..n).map(|k| s[i][k] * s[k][j]).sum())
-                        .collect()
-                })
-                .collect();
-        }
-        let norm = m.iter().flatten().map(|v| v.abs()).fold(0.0, f64::max);
-        ((log_scale + norm.ln()) / 2f64.powi(squarings)).exp()
-    }
+    use super::super::linear_step::{
+        spectral_radius, worst_amplification, LatticeRates, ModeRates, Scheme,
+    };
 
-    /// One step of each integrator, linearised, for a longitudinal mode: density `r`, velocity
-    /// `u`, `dr/dt = g u`, `du/dt = -g (c^2 r + K_d rate) - mu_v u` (`rate = g u` at the
-    /// evaluation whose state the scheme reads). Returns the step's matrix.
+    /// One step's matrix of a scheme at `c = 1`, no density diffusion.
     fn step_matrix(
         integrator: Integrator,
         lagged: bool,
@@ -264,70 +256,44 @@ mod tests {
         g: f64,
         kd: f64,
         mu_v: f64,
-    ) -> Vec<Vec<f64>> {
-        let c2 = 1.0;
-        let accel = |r: f64, u: f64, rate_used: f64| -g * (c2 * r + kd * rate_used) - mu_v * u;
-        // State: [r, u, stored rate, stored acceleration].
-        let step = |s: [f64; 4]| -> [f64; 4] {
-            let [r, u, rate_prev, a_prev] = s;
-            match integrator {
-                Integrator::Symplectic => {
-                    let rate = g * u;
-                    let a = accel(r, u, if lagged { rate_prev } else { rate });
-                    let (rh, uh) = (r + 0.5 * dt * rate, u + 0.5 * dt * a);
-                    let rate_h = g * uh;
-                    let ah = accel(rh, uh, if lagged { rate } else { rate_h });
-                    [r + dt * rate_h, u + dt * ah, rate_h, 0.0]
-                }
-                Integrator::PaperVerlet => {
-                    let r1 = r + dt * rate_prev;
-                    let u_pred = u + dt * a_prev;
-                    let rate1 = g * u_pred;
-                    let a1 = accel(r1, u_pred, if lagged { rate_prev } else { rate1 });
-                    [r1, u + 0.5 * dt * (a_prev + a1), rate1, a1]
-                }
-                Integrator::KickDriftKick => {
-                    let (rh, uh) = (r + 0.5 * dt * rate_prev, u + 0.5 * dt * a_prev);
-                    let (r1, u1) = (rh + 0.5 * dt * rate_prev, uh + 0.5 * dt * a_prev);
-                    let rate1 = g * u1;
-                    let a1 = accel(r1, u1, if lagged { rate_prev } else { rate1 });
-                    [rh + 0.5 * dt * rate1, uh + 0.5 * dt * a1, rate1, a1]
-                }
-            }
+    ) -> [[f64; 4]; 4] {
+        let scheme = Scheme {
+            integrator,
+            lagged_density_rate: lagged,
         };
-        let columns: Vec<[f64; 4]> = (0..4)
-            .map(|j| {
-                let mut e = [0.0; 4];
-                e[j] = 1.0;
-                step(e)
-            })
-            .collect();
-        (0..4)
-            .map(|i| (0..4).map(|j| columns[j][i]).collect())
-            .collect()
+        let rates = ModeRates {
+            g,
+            c2: 1.0,
+            kd,
+            viscosity: mu_v,
+            diffusion: 0.0,
+        };
+        super::super::linear_step::step_matrix(scheme, dt, rates)
     }
 
-    /// The largest amplification per step of `modes` longitudinal lattice modes, wave numbers
-    /// evenly up to the lattice's largest, under `scheme` (integrator, lagged rate) at step
-    /// `dt` with derivative gain `kd` and the viscosity's rate `mu_v` on the shortest mode.
+    /// The largest amplification of `modes` lattice modes at `c = 1`, no density diffusion.
     fn worst_mode(
         spectrum: &LatticeSpectrum,
         h: f64,
-        (integrator, lagged): (Integrator, bool),
+        (integrator, lagged_density_rate): (Integrator, bool),
         dt: f64,
         kd: f64,
         mu_v: f64,
         modes: usize,
     ) -> f64 {
-        (1..=modes)
-            .map(|s| {
-                let fraction = s as f64 / modes as f64;
-                let g = spectrum.grad_div.sqrt() / h * fraction;
-                // The viscosity's rate on this mode, at most its lattice maximum.
-                let mu = mu_v * fraction.powi(2);
-                spectral_radius(step_matrix(integrator, lagged, dt, g, kd, mu))
-            })
-            .fold(0.0, f64::max)
+        let lattice = LatticeRates {
+            spectrum: *spectrum,
+            h,
+            c: 1.0,
+            kd,
+            viscosity: mu_v,
+            diffusion: 0.0,
+        };
+        let scheme = Scheme {
+            integrator,
+            lagged_density_rate,
+        };
+        worst_amplification(&lattice, scheme, dt, modes)
     }
 
     const SCHEMES: [(Integrator, bool); 6] = [

@@ -524,19 +524,29 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         );
         let mut total = 0.0;
         let mut diffusive = 0;
+        let mut warnings = Vec::new();
         for r in &runs {
             let (particles, steps, bound) = estimate(r)?;
             diffusive += bound as usize;
             total += particles as f64 * steps;
             println!(
-                "  {:>4} {} {:>7} particles ~{:>9.0} steps{}  {}",
+                "  {:>4} {} {:>7} particles ~{:>9.0} steps {:<15}{}  {}",
                 r.index + 1,
                 r.run_id,
                 particles,
                 steps,
+                r.config.integrator().name(),
                 if bound { " (K_d-limited dt)" } else { "" },
                 describe(&r.varied)
             );
+            if let Some(note) = r.config.integrator_note() {
+                if note.contains("warning") {
+                    warnings.push(format!("  run {}: {note}", r.index + 1));
+                }
+            }
+        }
+        for warning in &warnings {
+            println!("{warning}");
         }
         if let Some(config) = &reference_config {
             println!(

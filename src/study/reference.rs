@@ -12,7 +12,6 @@ use std::path::{Path, PathBuf};
 
 use super::definition::{location, Study};
 use crate::cases::dambreak::{front_error, probe_deviation};
-use crate::cases::pressure_scale;
 use crate::config::{CaseConfig, Config, DambreakCase, Setting};
 use crate::error::Result;
 use crate::input_error;
@@ -179,7 +178,7 @@ impl Reference {
                         &run,
                         reference,
                         PROBE_WINDOW * time_scale,
-                        pressure_scale(config),
+                        config.pressure_scale(),
                     );
                 }
             }

@@ -285,8 +285,13 @@ impl Simulation {
                 for ((rho_h, &rho), &drho) in rho_h.iter_mut().zip(&*k.rho).zip(k.drho) {
                     *rho_h = rho + half * drho;
                 }
-                // Eq. 20 by the midpoint rule, then the predicted density.
-                eos.advance_integrals(k.integral, None, rho_h, k.drho, k.completeness, dt);
+                // Eq. 20 by the midpoint rule, then the predicted density. The walls'
+                // integrand is their half-kicked density as the wall model keeps it (floored
+                // where it floors), while `rho_h` stays as kicked for the second half kick.
+                let mut integrand = [0.0; STEP_CHUNK];
+                let integrand = &mut integrand[..len];
+                k.wall_model_densities(rho_h, walls, rho0, integrand);
+                eos.advance_integrals(k.integral, None, integrand, k.drho, k.completeness, dt);
                 kick_density(k.rho, rho_h, k.drho, half);
                 k.update_walls(walls, rho0);
                 let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);

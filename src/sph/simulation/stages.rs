@@ -115,6 +115,26 @@ impl StageChunk<'_> {
         }
     }
 
+    /// `rho` (the chunk's densities in the middle of an update) into `out` as the wall model
+    /// would keep them ([`WallPressure::density`]): unchanged for fluid, `rho0` for dry walls,
+    /// floored at `rho0` for wet ones unless unfloored.
+    pub(super) fn wall_model_densities(
+        &self,
+        rho: &[f64],
+        walls: WallPressure,
+        rho0: f64,
+        out: &mut [f64],
+    ) {
+        for (i, (out, &rho)) in out.iter_mut().zip(rho).enumerate() {
+            let wet = self.completeness[i] > boundary::WET;
+            *out = if self.fluid[i] {
+                rho
+            } else {
+                walls.density(rho, rho0, wet)
+            };
+        }
+    }
+
     /// The chunk's pressures into the store (one dynamic call for the chunk).
     pub(super) fn store_pressures(&mut self, eos: &dyn EquationOfState, walls: WallPressure) {
         let pressure = std::mem::take(&mut self.pressure);

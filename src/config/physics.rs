@@ -1,0 +1,253 @@
+//! What a configuration means physically: its scales (speed of sound, velocity, pressure, the
+//! lowest mode's wave number), its gains (eq. 18 and the other scalings) and the core's models it
+//! names (EOS, viscosity, density diffusion, the integrator with `auto` resolved). Cases, theory
+//! and scores all read these here, so none of them needs another.
+
+use super::{
+    CaseConfig, Config, DensityDiffusionModel, DensityRateName, EosModel, GainScaling,
+    IntegratorName, ViscosityModel,
+};
+use crate::sph::eos::self_tuning::TuningLaw;
+use crate::sph::eos::{
+    pid, Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
+};
+use crate::sph::integrator_choice::{Choice, RunNumerics};
+use crate::sph::viscosity::{Artificial, Laminar};
+use crate::sph::{DensityDiffusion, Integrator, Viscosity};
+
+/// `H/h` at which the `body` gain scaling equals the paper's: its reference smoothing length is
+/// the body's length `pi / (2k)` over this.
+const BODY_REFERENCE_RATIO: f64 = 50.0;
+
+impl CaseConfig {
+    /// The height of the water column (m): the case's `H`.
+    pub fn water_height(&self) -> f64 {
+        match self {
+            CaseConfig::Hydrostatic(c) => c.height,
+            CaseConfig::Dambreak(c) => c.column_height,
+        }
+    }
+
+    /// Gravity's magnitude (m/s^2).
+    pub fn gravity(&self) -> f64 {
+        match self {
+            CaseConfig::Hydrostatic(c) => c.gravity,
+            CaseConfig::Dambreak(c) => c.gravity,
+        }
+    }
+
+    /// The speed of sound (m/s): `case.sound_speed` when positive, else `c_factor sqrt(g H)`.
+    pub fn sound_speed(&self) -> f64 {
+        let (absolute, factor) = match self {
+            CaseConfig::Hydrostatic(c) => (c.sound_speed, c.c_factor),
+            CaseConfig::Dambreak(c) => (c.sound_speed, c.c_factor),
+        };
+        if absolute > 0.0 {
+            absolute
+        } else {
+            factor * self.velocity_scale()
+        }
+    }
+
+    /// The velocity scale `sqrt(g H)` (m/s).
+    pub fn velocity_scale(&self) -> f64 {
+        (self.gravity() * self.water_height()).sqrt()
+    }
+
+    /// The wave number of the fluid body's lowest mode (1/m), where the linear stability of the
+    /// integral term is hardest (src/stability.rs): `pi / (2H)` for the column under its free
+    /// surface, `(pi/2) sqrt(W^-2 + H^-2)` for the dam break's initial column (free surface on
+    /// top and on the right).
+    pub fn lowest_wave_number(&self) -> f64 {
+        use std::f64::consts::FRAC_PI_2;
+        match self {
+            CaseConfig::Hydrostatic(c) => FRAC_PI_2 / c.height,
+            CaseConfig::Dambreak(c) => {
+                FRAC_PI_2 * (c.column_width.powi(-2) + c.column_height.powi(-2)).sqrt()
+            }
+        }
+    }
+}
+
+impl Config {
+    /// The pressure scale `rho0 g H` (Pa).
+    pub fn pressure_scale(&self) -> f64 {
+        self.eos.rho0 * self.case.gravity() * self.case.water_height()
+    }
+
+    /// The gains `(K_i, K_d)` (m^2/s^3, m^2/s) of the configuration's factors under its
+    /// `eos.gain_scaling`:
+    /// - `paper`: `K_i = f_i 1e-3 c^3 / h`, `K_d = f_d c h` (eq. 18);
+    /// - `critical`: `K_d = f_d c h`, `K_i = f_i K_d c^2 k^2`, a fraction of the largest stable
+    ///   integral gain of the lowest mode (stable for `f_i < 1` at every resolution, without
+    ///   viscosity);
+    /// - `body`: eq. 18 with `h` replaced by the body's `L / 50`, `L = pi / (2k)` (H for the
+    ///   column): gains, stability margin and settling rate independent of the resolution,
+    ///   equal to `paper` at `H/h = 50`, stable for `f_i < 0.987 f_d`.
+    pub fn gains(&self) -> (f64, f64) {
+        let (c, h, k) = (
+            self.case.sound_speed(),
+            self.h(),
+            self.case.lowest_wave_number(),
+        );
+        let e = &self.eos;
+        match e.gain_scaling {
+            GainScaling::Paper => (
+                e.ki_factor * pid::default_ki(c, h),
+                e.kd_factor * pid::default_kd(c, h),
+            ),
+            GainScaling::Critical => {
+                let kd = e.kd_factor * pid::default_kd(c, h);
+                (e.ki_factor * kd * c * c * k * k, kd)
+            }
+            GainScaling::Body => {
+                let reference = std::f64::consts::FRAC_PI_2 / k / BODY_REFERENCE_RATIO;
+                (
+                    e.ki_factor * pid::default_ki(c, reference),
+                    e.kd_factor * pid::default_kd(c, reference),
+                )
+            }
+        }
+    }
+
+    /// The derivative gain the run's EOS applies (m^2/s): 0 for Tait.
+    pub fn derivative_gain(&self) -> f64 {
+        match self.eos.model {
+            EosModel::Tait => 0.0,
+            _ => self.gains().1,
+        }
+    }
+
+    /// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h`
+    /// (m); the gains follow `eos.gain_scaling` ([`Config::gains`]).
+    pub fn equation_of_state(&self, c: f64, h: f64) -> Box<dyn EquationOfState> {
+        let e = &self.eos;
+        let tait = Tait::new(e.rho0, c, e.gamma);
+        let (ki, kd) = self.gains();
+        let pid = Pid::new(tait, ki, kd);
+        match e.model {
+            EosModel::Tait => Box::new(tait),
+            EosModel::Pid => Box::new(pid),
+            EosModel::PidClamped => Box::new(Clamped::new(pid, e.clamp.limit, c)),
+            EosModel::PidConditional => Box::new(Conditional::new(
+                pid,
+                e.conditional.threshold,
+                e.conditional.release_rate,
+                c,
+                h,
+            )),
+            EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
+            EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
+            EosModel::PidSelfTuning => {
+                let t = &e.tuning;
+                Box::new(SelfTuning::new(
+                    pid,
+                    TuningLaw {
+                        rate: t.rate,
+                        filter_time: t.filter_time,
+                        error_scale: t.error_scale,
+                        min: t.min,
+                        max: t.max,
+                    },
+                ))
+            }
+        }
+    }
+
+    /// The density diffusion of a run, with speed of sound `c` (m/s) and smoothing length `h`.
+    pub fn density_diffusion(&self, c: f64, h: f64) -> DensityDiffusion {
+        let d = &self.density_diffusion;
+        let delta_h_c = d.delta * h * c;
+        match d.model {
+            DensityDiffusionModel::None => DensityDiffusion::None,
+            DensityDiffusionModel::Molteni => DensityDiffusion::Molteni { delta_h_c },
+            DensityDiffusionModel::Fourtakas => DensityDiffusion::Fourtakas {
+                delta_h_c,
+                rho0_over_c2: self.eos.rho0 / (c * c),
+            },
+        }
+    }
+
+    /// The viscosity model of a run, with speed of sound `c` (m/s) and smoothing length `h`.
+    pub fn viscosity(&self, c: f64, h: f64) -> Viscosity {
+        let v = &self.viscosity;
+        match v.model {
+            ViscosityModel::None => Viscosity::None,
+            ViscosityModel::Artificial => Viscosity::Artificial(Artificial::new(v.alpha, c, h)),
+            ViscosityModel::Laminar => Viscosity::Laminar(Laminar::new(v.nu)),
+        }
+    }
+
+    /// What the integrator's choice and limits read of the run.
+    pub fn run_numerics(&self) -> RunNumerics {
+        let (c, h) = (self.case.sound_speed(), self.h());
+        RunNumerics {
+            h,
+            dp: self.case.dp(),
+            c,
+            cfl: self.numerics.cfl,
+            diffusive_cfl: self.numerics.diffusive_cfl,
+            lagged_density_rate: self.numerics.density_rate == DensityRateName::Previous,
+            derivative_gain: self.derivative_gain(),
+            viscosity: self.viscosity(c, h),
+            diffusion_delta_h_c: self.density_diffusion(c, h).delta_h_c(),
+        }
+    }
+
+    /// The integrator of the run: the named one, or `auto`'s choice
+    /// ([`RunNumerics::choose`]).
+    pub fn integrator(&self) -> Integrator {
+        match self.numerics.integrator {
+            IntegratorName::Auto => self.run_numerics().choose().integrator,
+            IntegratorName::Symplectic => Integrator::Symplectic,
+            IntegratorName::KickDriftKick => Integrator::KickDriftKick,
+            IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+        }
+    }
+
+    /// Replaces `numerics.integrator = auto` with the scheme it takes, so that `config.toml`,
+    /// the run id and the summary name what ran; keeps the reason for the run's messages.
+    pub(super) fn resolve_integrator(&mut self) {
+        if self.numerics.integrator == IntegratorName::Auto {
+            let Choice {
+                integrator,
+                stable,
+                reason,
+            } = self.run_numerics().choose();
+            self.numerics.integrator = IntegratorName::of(integrator);
+            let warning = if stable { "" } else { "warning: " };
+            self.numerics.integrator_note = Some(format!("{warning}{reason}"));
+        }
+    }
+
+    /// What to tell the user about the run's integrator: `auto`'s choice and its reason, or a
+    /// warning when a named scheme is outside its limits at these settings; `None` for a named
+    /// scheme inside them.
+    pub fn integrator_note(&self) -> Option<String> {
+        if let Some(note) = &self.numerics.integrator_note {
+            return Some(note.clone());
+        }
+        let assessment = self.run_numerics().assess(self.integrator());
+        (!assessment.stable()).then(|| {
+            format!(
+                "warning: numerics.integrator = {} is outside its stability limits at these \
+                 settings (largest amplification {:.6} a step at dt = {:.3e} s); `auto` takes a \
+                 stable scheme where one exists",
+                self.integrator().name(),
+                assessment.amplification,
+                assessment.dt,
+            )
+        })
+    }
+}
+
+impl IntegratorName {
+    /// The name of a core scheme.
+    pub fn of(integrator: Integrator) -> Self {
+        match integrator {
+            Integrator::Symplectic => IntegratorName::Symplectic,
+            Integrator::KickDriftKick => IntegratorName::KickDriftKick,
+            Integrator::PaperVerlet => IntegratorName::PaperVerlet,
+        }
+    }
+}
