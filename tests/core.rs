@@ -186,6 +186,15 @@ fn momentum_and_mass_are_conserved() {
     }
 }
 
+/// The schemes and density rates every damping-rate test runs: the symplectic scheme and the
+/// kick-drift-kick that PID runs take by default, with the current and the previous rate.
+const DAMPING_SCHEMES: [(Integrator, bool); 4] = [
+    (Integrator::Symplectic, false),
+    (Integrator::Symplectic, true),
+    (Integrator::KickDriftKick, false),
+    (Integrator::KickDriftKick, true),
+];
+
 /// Kinetic-energy peaks of an acoustic standing wave, one per period, over `periods` periods.
 fn standing_wave_peaks(integrator: Integrator, periods: usize) -> Vec<f64> {
     let c = 10.0;
@@ -524,7 +533,8 @@ fn a_fast_particle_widens_only_its_own_pairs() {
 /// A damped acoustic mode: the PID derivative term alone (K_i = 0) is a bulk viscosity whose
 /// linearised damping rate is `sigma = K_d k^2 / 2` (NOTES.md), so the kinetic-energy peaks fall
 /// as `exp(-2 sigma t)`. Both density-rate variants (the current evaluation's and the lagged
-/// one of the fused pass) must damp at that rate, never grow.
+/// one of the fused pass) must damp at that rate, never grow, under the symplectic scheme and
+/// the kick-drift-kick (PID's default).
 #[test]
 fn pid_derivative_term_damps_an_acoustic_mode_at_the_linear_rate() {
     let (dp, c) = (0.01, 10.0);
@@ -535,19 +545,20 @@ fn pid_derivative_term_damps_an_acoustic_mode_at_the_linear_rate() {
     let periods = 20;
     let period = 40.0 * dp / c;
     let expected = (-2.0 * sigma * (periods - 1) as f64 * period).exp();
-    for lagged in [false, true] {
+    for (integrator, lagged) in DAMPING_SCHEMES {
         let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), 0.0, kd));
-        let peaks = wave_peaks(Integrator::Symplectic, eos, lagged, periods);
-        assert_eq!(peaks.len(), periods, "lagged={lagged}: blew up");
+        let peaks = wave_peaks(integrator, eos, lagged, periods);
+        let what = format!("{integrator:?} lagged={lagged}");
+        assert_eq!(peaks.len(), periods, "{what}: blew up");
         assert!(
             peaks.windows(2).all(|w| w[1] <= w[0] * 1.001),
-            "lagged={lagged}: peaks grew: {peaks:?}"
+            "{what}: peaks grew: {peaks:?}"
         );
         let ratio = peaks[periods - 1] / peaks[0];
-        eprintln!("lagged={lagged}: decay {ratio:.4}, linear theory {expected:.4}");
+        eprintln!("{what}: decay {ratio:.4}, linear theory {expected:.4}");
         assert!(
             (ratio / expected - 1.0).abs() < 0.1,
-            "lagged={lagged}: kinetic energy fell to {ratio:.4} of its first peak, theory {expected:.4}"
+            "{what}: kinetic energy fell to {ratio:.4} of its first peak, theory {expected:.4}"
         );
     }
 }
@@ -587,8 +598,9 @@ fn noise_grows(integrator: Integrator, lagged: bool, kd_factor: f64) -> bool {
 /// The derivative term's time-step limit (docs/stability.md): at `dt = CFL h / c` a periodic
 /// box goes unstable at `kd_factor = z / ((G_max h)^2 CFL)`, `z` the integrator's damping limit
 /// and `G_max` the lattice's grad-div spectral radius. Measured by bisection in simulation for
-/// every integrator and density rate, the threshold lies within 15% of the derived one, with
-/// 0.85 of it stable and 1.15 of it unstable.
+/// every integrator and density rate from a bracket twice as wide as the figure on each side
+/// (half of it stable, twice it unstable), to 0.6%: the threshold lies within 8% of the derived
+/// one (docs/stability.md: 1.6% to 5.5%, the rest the sound the derivation leaves out).
 #[test]
 fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
     use pidsph::sph::time_step::{damping_limit, LatticeSpectrum};
@@ -604,10 +616,10 @@ fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
         (Integrator::KickDriftKick, true),
     ] {
         let derived = damping_limit(integrator, lagged) / (spectrum.grad_div * 0.2);
-        assert!(!noise_grows(integrator, lagged, 0.85 * derived));
-        assert!(noise_grows(integrator, lagged, 1.15 * derived));
-        let (mut stable, mut unstable) = (0.85 * derived, 1.15 * derived);
-        for _ in 0..6 {
+        let (mut stable, mut unstable) = (0.5 * derived, 2.0 * derived);
+        assert!(!noise_grows(integrator, lagged, stable));
+        assert!(noise_grows(integrator, lagged, unstable));
+        for _ in 0..8 {
             let mid = 0.5 * (stable + unstable);
             if noise_grows(integrator, lagged, mid) {
                 unstable = mid;
@@ -617,7 +629,10 @@ fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
         }
         let measured = 0.5 * (stable + unstable);
         eprintln!("{integrator:?} lagged={lagged}: kd_factor threshold derived {derived:.3}, measured {measured:.3}");
-        assert!((measured / derived - 1.0).abs() < 0.15);
+        assert!(
+            (measured / derived - 1.0).abs() < 0.08,
+            "{integrator:?} lagged={lagged}: derived {derived}, measured {measured}"
+        );
     }
 }
 
@@ -727,24 +742,31 @@ fn laminar_viscosity_decays_a_shear_wave_at_the_analytical_rate() {
     let (n, dp, c) = (40, 0.01, 10.0);
     let nu = 5e-3;
     let k = 2.0 * std::f64::consts::PI / (n as f64 * dp);
-    let mut sim = periodic_box(
-        (n, n),
-        dp,
-        c,
-        Integrator::Symplectic,
-        Box::new(Tait::new(RHO0, c, 7.0)),
-        Viscosity::Laminar(pidsph::sph::viscosity::Laminar::new(nu)),
-        |_, y, _| [1e-3 * c * (k * y).sin(), 0.0],
-    );
-    let e0 = sim.step().kinetic_energy;
-    let t0 = sim.time;
-    let mut e1 = e0;
-    while sim.time < 0.4 {
-        e1 = sim.step().kinetic_energy;
+    for integrator in [Integrator::Symplectic, Integrator::KickDriftKick] {
+        let mut sim = periodic_box(
+            (n, n),
+            dp,
+            c,
+            integrator,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::Laminar(pidsph::sph::viscosity::Laminar::new(nu)),
+            |_, y, _| [1e-3 * c * (k * y).sin(), 0.0],
+        );
+        let e0 = sim.step().kinetic_energy;
+        let t0 = sim.time;
+        let mut e1 = e0;
+        while sim.time < 0.4 {
+            e1 = sim.step().kinetic_energy;
+        }
+        let measured = -(e1 / e0).ln() / (2.0 * (sim.time - t0));
+        let theory = nu * k * k;
+        assert_rate(
+            &format!("shear wave, {integrator:?}"),
+            measured,
+            theory,
+            0.05,
+        );
     }
-    let measured = -(e1 / e0).ln() / (2.0 * (sim.time - t0));
-    let theory = nu * k * k;
-    assert_rate("shear wave", measured, theory, 0.05);
 }
 
 /// PID at the paper's gains (eq. 18: `K_i = 1e-3 c^3 / h`, `K_d = c h`), both density rates: an
@@ -761,17 +783,13 @@ fn pid_at_the_papers_gains_damps_an_acoustic_mode_at_the_cubics_rate() {
     // The acoustic pair's real part: the three roots sum to -K_d k^2.
     let theory = 0.5 * (-kd * k2 - slow);
     let period = 40.0 * dp / c;
-    for lagged in [false, true] {
+    for (integrator, lagged) in DAMPING_SCHEMES {
         let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), ki, kd));
-        let peaks = wave_peaks(Integrator::Symplectic, eos, lagged, 6);
-        assert_eq!(peaks.len(), 6, "lagged={lagged}: blew up");
+        let peaks = wave_peaks(integrator, eos, lagged, 6);
+        let what = format!("paper gains, {integrator:?} lagged={lagged}");
+        assert_eq!(peaks.len(), 6, "{what}: blew up");
         let measured = (peaks[5] / peaks[1]).ln() / (2.0 * 4.0 * period);
-        assert_rate(
-            &format!("paper gains, lagged={lagged}"),
-            measured,
-            theory,
-            0.1,
-        );
+        assert_rate(&what, measured, theory, 0.1);
     }
 }
 
@@ -787,24 +805,33 @@ fn artificial_viscosity_damps_an_acoustic_mode_at_its_continuum_rate() {
     let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
     let theory = 3.0 * alpha * c * h * k * k / 32.0;
     let periods = 10;
-    let peaks = wave_peaks_with(
-        Integrator::Symplectic,
-        Box::new(Tait::new(RHO0, c, 7.0)),
-        Viscosity::Artificial(Artificial::new(alpha, c, h)),
-        DensityDiffusion::None,
-        false,
-        periods,
-    );
-    let period = 40.0 * dp / c;
-    let measured = -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
-    assert_rate("artificial viscosity", measured, theory, 0.1);
+    for integrator in [Integrator::Symplectic, Integrator::KickDriftKick] {
+        let peaks = wave_peaks_with(
+            integrator,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::Artificial(Artificial::new(alpha, c, h)),
+            DensityDiffusion::None,
+            false,
+            periods,
+        );
+        let period = 40.0 * dp / c;
+        let measured =
+            -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
+        assert_rate(
+            &format!("artificial viscosity, {integrator:?}"),
+            measured,
+            theory,
+            0.1,
+        );
+    }
 }
 
 /// Density diffusion (Molteni & Colagrossi 2009) against its analytic damping: in the continuum
 /// limit the term is `delta h c lap rho`, so with the continuity and momentum equations an
 /// acoustic mode obeys `s^2 + delta h c k^2 s + c^2 k^2 = 0` and decays at `delta h c k^2 / 2`
-/// (kinetic-energy peaks at twice it), within 10%; Fourtakas' form (no gravity here, so no
-/// hydrostatic part) damps it alike.
+/// (kinetic-energy peaks at twice it), within 10%, under the symplectic scheme and the
+/// kick-drift-kick. (Without gravity Fourtakas' form is Molteni's; its hydrostatic part is
+/// tested by `fourtakas_diffusion_leaves_the_hydrostatic_column_alone` and the mirror test.)
 #[test]
 fn density_diffusion_damps_an_acoustic_mode_at_its_analytic_rate() {
     let (dp, c, delta) = (0.01, 10.0, 0.1);
@@ -813,35 +840,98 @@ fn density_diffusion_damps_an_acoustic_mode_at_its_analytic_rate() {
     let theory = delta * h * c * k * k / 2.0;
     let periods = 12;
     let period = 40.0 * dp / c;
-    for diffusion in [
-        DensityDiffusion::Molteni {
-            delta_h_c: delta * h * c,
-        },
-        DensityDiffusion::Fourtakas {
-            delta_h_c: delta * h * c,
-            rho0_over_c2: RHO0 / (c * c),
-        },
-    ] {
+    for integrator in [Integrator::Symplectic, Integrator::KickDriftKick] {
         let peaks = wave_peaks_with(
-            Integrator::Symplectic,
+            integrator,
             Box::new(Tait::new(RHO0, c, 7.0)),
             Viscosity::None,
-            diffusion,
+            DensityDiffusion::Molteni {
+                delta_h_c: delta * h * c,
+            },
             false,
             periods,
         );
         assert_eq!(peaks.len(), periods);
         let measured =
             -(peaks[periods - 1] / peaks[1]).ln() / (2.0 * (periods - 2) as f64 * period);
-        assert_rate(&format!("{diffusion:?}"), measured, theory, 0.1);
+        assert_rate(&format!("Molteni, {integrator:?}"), measured, theory, 0.1);
     }
+}
+
+/// Fourtakas et al. (2019) subtract the hydrostatic density difference from each pair's, so on
+/// a column at rest in its (linearised) hydrostatic profile `rho0 (1 + g (H - y) / c^2)` the
+/// term vanishes everywhere, next to the free surfaces too, where Molteni's, which diffuses
+/// the hydrostatic gradient itself, does not: the density rates of the two (the only rate of
+/// a fluid at rest) under gravity, a block periodic in x, free below or on the mirror floor
+/// (whose ghosts carry their sources' densities, so the term reads their sources' heights).
+#[test]
+fn fourtakas_diffusion_leaves_the_hydrostatic_column_alone() {
+    for mirror in [false, true] {
+        fourtakas_leaves_the_column_alone(mirror);
+    }
+}
+
+fn fourtakas_leaves_the_column_alone(mirror: bool) {
+    let (nx, ny, dp, c, g) = (20, 20, 0.01, 10.0, 9.81);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let height = ny as f64 * dp;
+    let largest_rate = |diffusion: DensityDiffusion| {
+        let mut particles = Particles::default();
+        for j in 0..ny {
+            for i in 0..nx {
+                let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
+                particles.push(x, y, RHO0 * (1.0 + g * (height - y) / (c * c)), true);
+            }
+        }
+        let mut params = box_params(
+            dp,
+            c,
+            Integrator::Symplectic,
+            Periodicity {
+                x: Some(PeriodicAxis {
+                    origin: 0.0,
+                    length: nx as f64 * dp,
+                }),
+                y: None,
+            },
+        );
+        params.gravity = [0.0, -g];
+        params.diffusion = diffusion;
+        params.mirror_floor = mirror.then_some(0.0);
+        let eos = Box::new(Tait::new(RHO0, c, 7.0));
+        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+        sim.refresh_forces();
+        sim.particles()
+            .drho
+            .iter()
+            .fold(0.0, |m: f64, d| m.max(d.abs()))
+    };
+    let delta_h_c = 0.1 * h * c;
+    let molteni = largest_rate(DensityDiffusion::Molteni { delta_h_c });
+    let fourtakas = largest_rate(DensityDiffusion::Fourtakas {
+        delta_h_c,
+        rho0_over_c2: RHO0 / (c * c),
+    });
+    eprintln!("mirror {mirror}: largest density rate: Molteni {molteni:e}, Fourtakas {fourtakas:e} kg/m^3/s");
+    assert!(
+        molteni > 1e-3,
+        "mirror {mirror}: Molteni's term must see the gradient: {molteni:e}"
+    );
+    assert!(
+        fourtakas < 1e-9 * molteni,
+        "mirror {mirror}: Fourtakas {fourtakas:e} against Molteni {molteni:e}"
+    );
 }
 
 /// The forces and density rates of `nx` by `ny` jittered fluid particles with random
 /// velocities and densities above the floor y = 0 (periodic in x), by particle id: with the
 /// floor a mirror (`mirror`), or with every particle's ghost stored as a fluid particle
 /// (`explicit_ghosts`: at `(x, -y)`, velocity `(vx, -vy)`, the same density), or neither.
-fn forces_above_the_floor(mirror: bool, explicit_ghosts: bool) -> Vec<[f64; 3]> {
+fn forces_above_the_floor(
+    mirror: bool,
+    explicit_ghosts: bool,
+    diffusion: DensityDiffusion,
+) -> Vec<[f64; 3]> {
     let (nx, ny, dp, c) = (20, 8, 0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
     let mut particles = Particles::default();
@@ -877,9 +967,8 @@ fn forces_above_the_floor(mirror: bool, explicit_ghosts: bool) -> Vec<[f64; 3]> 
             y: None,
         },
     );
-    params.diffusion = DensityDiffusion::Molteni {
-        delta_h_c: 0.1 * h * c,
-    };
+    params.diffusion = diffusion;
+    params.gravity = [0.0, -9.81];
     params.mirror_floor = mirror.then_some(0.0);
     let mut sim = Simulation::new(
         params,
@@ -900,14 +989,21 @@ fn forces_above_the_floor(mirror: bool, explicit_ghosts: bool) -> Vec<[f64; 3]> 
 }
 
 /// The mirror floor (`case.bottom = "mirror"`, src/sph/mirror.rs) against brute force: the
-/// accelerations and density rates (pressure, artificial viscosity, Molteni diffusion) of the
-/// particles above it equal those with every ghost stored as a particle, to round-off; and the
-/// ghosts matter (without them the bottom rows' forces differ by far more).
+/// accelerations and density rates (pressure, artificial viscosity, gravity, Molteni's
+/// diffusion) of the particles above it equal those with every ghost stored as a particle, to
+/// round-off; and the ghosts matter (without them the bottom rows' forces differ by far more).
+/// (Fourtakas' hydrostatic term reads a ghost's source's height, not its own, as its density is
+/// the source's: no stored particle does that; `fourtakas_diffusion_leaves_the_hydrostatic_
+/// column_alone` tests it.)
 #[test]
 fn mirror_floor_matches_explicitly_stored_ghosts() {
-    let mirrored = forces_above_the_floor(true, false);
-    let explicit = forces_above_the_floor(false, true);
-    let bare = forces_above_the_floor(false, false);
+    let (h, c) = (std::f64::consts::SQRT_2 * 0.01, 10.0);
+    let diffusion = DensityDiffusion::Molteni {
+        delta_h_c: 0.1 * h * c,
+    };
+    let mirrored = forces_above_the_floor(true, false, diffusion);
+    let explicit = forces_above_the_floor(false, true, diffusion);
+    let bare = forces_above_the_floor(false, false, diffusion);
     for q in 0..3 {
         let scale = explicit.iter().map(|f| f[q].abs()).fold(0.0, f64::max);
         let worst = |other: &[[f64; 3]]| {
@@ -919,12 +1015,12 @@ fn mirror_floor_matches_explicitly_stored_ghosts() {
         };
         assert!(
             worst(&mirrored) <= 1e-10 * scale,
-            "quantity {q}: mirror differs by {:e} (scale {scale:e})",
+            "{diffusion:?} quantity {q}: mirror differs by {:e} (scale {scale:e})",
             worst(&mirrored)
         );
         assert!(
             worst(&bare) > 0.1 * scale,
-            "quantity {q}: the ghosts should matter ({:e}, scale {scale:e})",
+            "{diffusion:?} quantity {q}: the ghosts should matter ({:e}, scale {scale:e})",
             worst(&bare)
         );
     }
@@ -966,8 +1062,9 @@ fn density_noise_grows(integrator: Integrator, delta: f64) -> bool {
 /// explicit step is stable below `delta = z / (laminar CFL)`, `z = 2` under the symplectic
 /// scheme and `z = 1` under the kick-drift-kick (its density kick is the paper-verlet's velocity
 /// update, `[[1 - z/2, (1 - z)/2], [-z, -z]]`); the time step's diffusive branch counts it.
-/// Measured in simulation by bisection: within 5% of the derived delta (1.592 against 1.585
-/// under the symplectic), 0.85 of it stable and 1.15 of it unstable.
+/// Measured in simulation by bisection from a bracket twice as wide as the figure on each side
+/// (half of it stable, twice it unstable), to 0.6%: within 5% of the derived delta (1.592
+/// against 1.585 under the symplectic).
 #[test]
 fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
     use pidsph::sph::time_step::LatticeSpectrum;
@@ -980,10 +1077,10 @@ fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
     ] {
         let derived = z / (spectrum.laminar * 0.2);
         let grows = |delta: f64| density_noise_grows(integrator, delta);
-        assert!(!grows(0.85 * derived), "{integrator:?}");
-        assert!(grows(1.15 * derived), "{integrator:?}");
-        let (mut stable, mut unstable) = (0.85 * derived, 1.15 * derived);
-        for _ in 0..5 {
+        let (mut stable, mut unstable) = (0.5 * derived, 2.0 * derived);
+        assert!(!grows(stable), "{integrator:?}");
+        assert!(grows(unstable), "{integrator:?}");
+        for _ in 0..8 {
             let mid = 0.5 * (stable + unstable);
             if grows(mid) {
                 unstable = mid;

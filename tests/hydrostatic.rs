@@ -127,7 +127,12 @@ fn gains_past_the_time_step_limit_are_noisy_without_the_diffusive_branch_and_cle
             assert!(without.status_reason.contains("grid-scale noise"));
             assert!(without.grid_noise.unwrap() > 1.0);
         } else {
-            assert_ne!(without.status, Status::Ok, "{integrator}");
+            assert_eq!(without.status, Status::Unstable, "{integrator}");
+            assert!(
+                without.status_reason.contains("density error"),
+                "{}",
+                without.status_reason
+            );
         }
         assert_eq!(without.dt_diffusive_share, 0.0);
 
@@ -143,8 +148,9 @@ fn gains_past_the_time_step_limit_are_noisy_without_the_diffusive_branch_and_cle
             "{integrator}: {:?}",
             with.grid_noise
         );
-        if let Some(div) = without.div_rms.filter(|d| d.is_finite()) {
-            assert!(with.div_rms.unwrap() < 1e-3 * div, "{integrator}");
+        if integrator == "symplectic" {
+            let div = without.div_rms.unwrap();
+            assert!(div.is_finite() && with.div_rms.unwrap() < 1e-3 * div);
         }
         // Every step is bound by the diffusive branch, at 0.8 of the derived limit: dt = 0.8 z /
         // (8.06 * 1.25) h / c against the acoustic 0.2 h / c (the symplectic run without the

@@ -126,6 +126,58 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
     }
 }
 
+/// The committed Lobovsky verification (results/cheapest-dambreak-verification) starts as a
+/// rerun of its study does: every run's first 300 steps give its committed time series' rows
+/// to 1e-9, so a change of the code that moves these results fails here.
+#[test]
+fn committed_lobovsky_verification_starts_as_a_rerun_does() {
+    let committed = Path::new("results/cheapest-dambreak-verification");
+    let out = fresh("cheapest-dambreak-verification");
+    let (code, _, err) = pidsph(&[
+        "run",
+        "studies/cheapest-dambreak-verification.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--no-plots",
+        "--max-steps",
+        "300",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    // The runs by their varied values (the step limit changes the run ids).
+    let runs = |dir: &Path| {
+        let table = Csv::read(&dir.join("runs.csv")).unwrap();
+        let varied = [
+            table.index("case.dp").unwrap(),
+            table.index("case.c_factor").unwrap(),
+        ];
+        table
+            .rows
+            .iter()
+            .map(|r| (format!("{} {}", r[varied[0]], r[varied[1]]), r[0].clone()))
+            .collect::<BTreeMap<_, _>>()
+    };
+    let (new, old) = (runs(&out), runs(committed));
+    assert_eq!(
+        new.keys().collect::<Vec<_>>(),
+        old.keys().collect::<Vec<_>>()
+    );
+    for (id, (varied, short_id)) in old.values().zip(&new) {
+        let series = |dir: &Path, id: &str| {
+            Csv::read(&dir.join("runs").join(id).join("timeseries.csv")).unwrap()
+        };
+        let (short, full) = (series(&out, short_id), series(committed, id));
+        let id = format!("{varied} ({id})");
+        assert_eq!(short.header, full.header, "{id}");
+        assert!(short.rows.len() >= 10, "{id}: {} rows", short.rows.len());
+        for (k, r) in short.rows[..short.rows.len() - 1].iter().enumerate() {
+            for ((column, a), b) in short.header.iter().zip(r).zip(&full.rows[k]) {
+                assert_close(a, b, &format!("{id} row {k} {column}"));
+            }
+        }
+    }
+}
+
 /// The committed baselines (results/baselines, `pidsph run studies/baselines.toml`): every run
 /// finished `ok`, and each hydrostatic row is what its configuration gives now (same run id,
 /// the same scores to 1e-9; the dam-break rows take 40 minutes and are not rerun here).

@@ -78,8 +78,7 @@ fn the_runs_table_has_the_contract_layout() {
         "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,integrator,\
 density_error_mean,density_error_max,density_error_compression,density_error_expansion,\
 density_error_run,mean_density_offset,div_rms,density_oscillation,grid_noise,pressure_noise,\
-pressure_error,front_error,front_error_mm,exp_arrival_error,exp_pressure_rms,exp_band_share,\
-exp_front_error,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
+pressure_error,front_error,front_error_mm,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
 dt_acoustic_share,dt_force_share,dt_diffusive_share,sim_time,wall_s"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -317,6 +316,38 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     }
     // The PID run's front stays within a few particle spacings of Tait's (0.04 m, a = 1 m).
     assert!(value(row("pid"), n - 2) < 0.1);
+    // And its front_deviation is the RMS difference of the two time series' fronts, over the
+    // column width (1 m), at their common output times until the run's front reaches the far
+    // wall (4 m), computed here from the files.
+    let fronts = |dir: &std::path::Path| {
+        let series = pidsph::plot::Csv::read(&dir.join("timeseries.csv")).unwrap();
+        let (t, x) = (series.index("t").unwrap(), series.index("front_x").unwrap());
+        series
+            .rows
+            .iter()
+            .map(|r| (r[t].parse::<f64>().unwrap(), r[x].parse::<f64>().unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let run = fronts(&out.join("runs").join(&row("pid")[0]));
+    let reference = fronts(&out.join("reference"));
+    let (mut sum_sq, mut samples) = (0.0, 0);
+    for (&(t, x), &(t_ref, x_ref)) in run.iter().zip(&reference) {
+        assert!((t - t_ref).abs() < 1e-9, "the same output times");
+        if x_ref < 4.0 {
+            sum_sq += (x - x_ref).powi(2);
+            samples += 1;
+        }
+        if x >= 4.0 {
+            break;
+        }
+    }
+    let by_hand = (sum_sq / samples as f64).sqrt();
+    let scored = value(row("pid"), n - 2);
+    assert!(samples > 20, "{samples}");
+    assert!(
+        (scored / by_hand - 1.0).abs() < 1e-6,
+        "front_deviation {scored} against {by_hand} from the time series"
+    );
     let (code, _, stderr) = pidsph(&args);
     assert_eq!(code, 0, "{stderr}");
     assert!(!stderr.contains("reference run"), "{stderr}");

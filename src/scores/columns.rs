@@ -228,18 +228,6 @@ score_columns! {
     front_error: Option<f64> => (Run, "a", Exp),
     /// The same against Martin & Moyce (1952).
     front_error_mm: Option<f64> => (Run, "a", Exp),
-    /// Against a measured experiment (`case.experiment`): the simulated arrival at the sensor
-    /// minus the measured one (negative: early).
-    exp_arrival_error: Option<f64> => (Run, "s", Exp),
-    /// Against the experiment: the RMS of the sensor's short-window means
-    /// (`EXPERIMENT_WINDOW`) minus the median curve's, from the measured arrival to the end.
-    exp_pressure_rms: Option<f64> => (Run, "rho0 g H", Exp),
-    /// Against the experiment: the share of that time in which the sensor's short-window mean
-    /// lies within the measured 2.5-97.5% band.
-    exp_band_share: Option<f64> => (Run, "-", Exp),
-    /// Against the experiment: the RMS of the surge front minus the measured front, until
-    /// either reaches the far wall, over the column height H.
-    exp_front_error: Option<f64> => (Run, "H", Exp),
     /// Particles of the run (fluid and wall) at the start.
     particles: u64 => (Run, "-", Plain),
     /// Fluid particles that left the tank over its walls (removed, not scored).
@@ -287,12 +275,6 @@ pub const DERIVED: &[Derived] = &[
         unit: "-",
         meaning: "|mean_density_offset|",
         value: |s| s.mean_density_offset.map(f64::abs),
-    },
-    Derived {
-        name: "abs_exp_arrival_error",
-        unit: "s",
-        meaning: "|exp_arrival_error|",
-        value: |s| s.exp_arrival_error.map(f64::abs),
     },
     Derived {
         name: "cost_per_sim_second",
@@ -408,7 +390,7 @@ mod tests {
         s.status_reason = "grid-scale noise".into();
         s.integrator = "kick-drift-kick".into();
         s.density_error_mean = Some(1.25e-4);
-        s.exp_band_share = Some(0.5);
+        s.front_error_mm = Some(0.5);
         s.particles = 20_301;
         s.evaluations = 1234;
         s.mean_dt = 3.5e-5;

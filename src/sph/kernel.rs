@@ -181,22 +181,41 @@ mod tests {
         );
     }
 
-    /// `grad_i W_ij = -grad_j W_ji`, and the gradient points towards the neighbour (attractive
-    /// kernel slope): `grad_i W_ij . (r_i - r_j) < 0`.
+    /// The SPH gradient of a linear field is exact on the interior lattice to 1%: the first
+    /// moment `sum_j V (r_j - r_i) (grad_i W_ij)^T` is the identity (the continuum's
+    /// `int (r' - r) grad W dr' = I`, which fixes the gradient's size), at the default h and at
+    /// `coefh` 1.3; and the gradient points towards the neighbour (`F(r) < 0` inside the support).
     #[test]
-    fn gradient_is_antisymmetric() {
-        let k = WendlandC2::new(0.02);
-        let pairs: [([f64; 2], [f64; 2]); 2] =
-            [([0.0, 0.0], [0.013, -0.021]), ([1.0, 2.0], [1.001, 2.03])];
-        for (ri, rj) in pairs {
-            let dij = [ri[0] - rj[0], ri[1] - rj[1]];
-            let dji = [-dij[0], -dij[1]];
-            let r = (dij[0] * dij[0] + dij[1] * dij[1]).sqrt();
-            let gij = [k.grad_factor(r) * dij[0], k.grad_factor(r) * dij[1]];
-            let gji = [k.grad_factor(r) * dji[0], k.grad_factor(r) * dji[1]];
-            assert_eq!(gij[0], -gji[0]);
-            assert_eq!(gij[1], -gji[1]);
-            assert!(gij[0] * dij[0] + gij[1] * dij[1] < 0.0);
+    fn gradient_of_a_linear_field_is_exact_on_the_lattice() {
+        let dp = 0.01;
+        for coefh in [1.0, 1.3] {
+            let k = WendlandC2::new(coefh * std::f64::consts::SQRT_2 * dp);
+            let v = dp * dp;
+            let mut m = [[0.0; 2]; 2];
+            for a in -6i32..=6 {
+                for b in -6i32..=6 {
+                    let d = [a as f64 * dp, b as f64 * dp];
+                    let r = (d[0] * d[0] + d[1] * d[1]).sqrt();
+                    if r == 0.0 || r >= k.support() {
+                        continue;
+                    }
+                    let f = k.grad_factor(r);
+                    assert!(f < 0.0, "F({r}) = {f}");
+                    // r_i - r_j = -d for the neighbour at d.
+                    let grad = [-f * d[0], -f * d[1]];
+                    for (row, &da) in m.iter_mut().zip(&d) {
+                        for (cell, &g) in row.iter_mut().zip(&grad) {
+                            *cell += v * da * g;
+                        }
+                    }
+                }
+            }
+            for (a, row) in m.iter().enumerate() {
+                for (b, &cell) in row.iter().enumerate() {
+                    let identity = if a == b { 1.0 } else { 0.0 };
+                    assert!((cell - identity).abs() < 1e-2, "coefh {coefh}: M = {m:?}");
+                }
+            }
         }
     }
 }
