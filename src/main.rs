@@ -185,6 +185,9 @@ enum Command {
     List {
         /// Only this case's parameters.
         case: Option<String>,
+        /// Print the score columns of `summary.csv` and `runs.csv` (Markdown) instead.
+        #[arg(long)]
+        scores: bool,
     },
 }
 
@@ -235,7 +238,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             quiet,
             force,
         } => simulate(&case, eos, &settings, out, threads, quiet, force),
-        Command::List { case } => list(case.as_deref()),
+        Command::List { scores: true, .. } => {
+            print!("{}", pidsph::scores::columns::markdown_table());
+            Ok(())
+        }
+        Command::List { case, .. } => list(case.as_deref()),
         Command::Stability {
             target,
             eos,

@@ -9,7 +9,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use common::{fresh, pidsph};
-use pidsph::plot::Csv;
+use pidsph::output::Csv;
 
 /// Rows of a study's runs.csv by the values of its parameter columns (`eos.model`,
 /// `case.bottom`, ...: the columns whose name is a parameter path), joined with `/`.

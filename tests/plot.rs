@@ -216,6 +216,67 @@ fn plotting_a_folder_without_results_is_bad_input() {
     assert_eq!(code, 2, "{err}");
 }
 
+/// Damaged tables are bad input (exit 2, the file and the line named), not a crash or exit 1:
+/// a `timeseries.csv` with invalid UTF-8 and a `runs.csv` with a ragged row given to `plot`, a
+/// shard table with a ragged row given to `merge`; and `--out` under an existing file.
+#[test]
+fn damaged_tables_and_an_out_folder_under_a_file_are_bad_input() {
+    let dir = fresh("plot-damaged");
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(
+        run.join("timeseries.csv"),
+        b"t,div_rms\n0.0,1.0\n0.1,\xff\xfe\n",
+    )
+    .unwrap();
+    let (code, _, err) = pidsph(&["plot", run.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("timeseries.csv") && err.contains("line 3"),
+        "{err}"
+    );
+
+    let study = dir.join("study");
+    std::fs::create_dir_all(&study).unwrap();
+    std::fs::write(
+        study.join("runs.csv"),
+        "run_id,status,div_rms\nab,ok,1.0\ncd,ok\n",
+    )
+    .unwrap();
+    let (code, _, err) = pidsph(&["plot", study.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("runs.csv") && err.contains("line 3"), "{err}");
+
+    std::fs::create_dir_all(study.join("shards")).unwrap();
+    std::fs::write(study.join(".study-runs"), "ab\ncd\n").unwrap();
+    std::fs::write(study.join("runs.csv"), "run_id,status\nab,ok\n").unwrap();
+    // Damage before the last line (a torn last line is a kill mid-write, dropped on resume).
+    let shard = study.join("shards").join("runs-1-of-2.csv");
+    for damaged in [
+        &b"run_id,status\ncd,ok,extra\nef,ok\n"[..],
+        &b"run_id,status\ncd,\xff\nef,ok\n"[..],
+    ] {
+        std::fs::write(&shard, damaged).unwrap();
+        let (code, _, err) = pidsph(&["merge", study.to_str().unwrap(), "--no-plots"]);
+        assert_eq!(code, 2, "{err}");
+        assert!(err.contains("runs-1-of-2.csv"), "{err}");
+    }
+
+    let file = dir.join("a-file");
+    std::fs::write(&file, "not a folder").unwrap();
+    let under = file.join("out");
+    let (code, _, err) = pidsph(&[
+        "simulate",
+        "hydrostatic",
+        "--set",
+        "numerics.max_steps=1",
+        "--out",
+        under.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is a file"), "{err}");
+}
+
 /// Names read from a folder never steer where figures go or what is read: a time-series column
 /// named `x/../../../../escaped` gives a figure inside `figures/`, nothing above it, and a
 /// `runs.csv` whose run id climbs out of the folder is refused (exit 2, the row named).

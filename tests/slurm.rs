@@ -13,7 +13,7 @@ use std::process::Command;
 use std::time::{Duration, Instant, SystemTime};
 
 use common::{fresh, outcome};
-use pidsph::plot::Csv;
+use pidsph::output::Csv;
 
 struct Cluster {
     dir: PathBuf,

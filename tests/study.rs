@@ -297,7 +297,7 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     assert!(stderr.contains("reference run"), "{stderr}");
     let summary = out.join("reference").join("summary.csv");
     let written = std::fs::metadata(&summary).unwrap().modified().unwrap();
-    let table = pidsph::plot::Csv::read(&out.join("runs.csv")).unwrap();
+    let table = pidsph::output::Csv::read(&out.join("runs.csv")).unwrap();
     let n = table.header.len();
     assert_eq!(
         table.header[n - 2..],
@@ -320,7 +320,7 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     // column width (1 m), at their common output times until the run's front reaches the far
     // wall (4 m), computed here from the files.
     let fronts = |dir: &std::path::Path| {
-        let series = pidsph::plot::Csv::read(&dir.join("timeseries.csv")).unwrap();
+        let series = pidsph::output::Csv::read(&dir.join("timeseries.csv")).unwrap();
         let (t, x) = (series.index("t").unwrap(), series.index("front_x").unwrap());
         series
             .rows

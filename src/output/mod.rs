@@ -1,8 +1,11 @@
 //! Files a run writes: CSV tables, written so that a killed run never leaves a table that looks
 //! complete (`summary.csv` appears last, by an atomic rename).
 
+mod csv_table;
 pub mod fields;
 pub mod vtk;
+
+pub use csv_table::{read_error, Csv};
 
 use std::fs;
 use std::io::Write;
@@ -23,6 +26,13 @@ pub fn claim_folder(dir: &Path, force: bool) -> Result<()> {
         return Err(input_error!(
             "--out {}: is a file, not a folder",
             dir.display()
+        ));
+    }
+    if let Some(file) = dir.ancestors().skip(1).find(|a| a.is_file()) {
+        return Err(input_error!(
+            "--out {}: {} is a file, so no folder can be made under it",
+            dir.display(),
+            file.display()
         ));
     }
     if let Ok(entries) = fs::read_dir(dir) {

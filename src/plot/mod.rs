@@ -23,6 +23,7 @@ use plotters::prelude::*;
 
 use crate::error::{Error, Result};
 use crate::input_error;
+use crate::output::Csv;
 
 pub use charts::{Cell, FieldChart, Heatmap, LineChart, Series};
 
@@ -100,50 +101,6 @@ pub fn file_name(name: &str) -> String {
         "_".to_string()
     } else {
         safe.to_string()
-    }
-}
-
-/// A CSV table read whole: header and text cells.
-pub struct Csv {
-    pub header: Vec<String>,
-    pub rows: Vec<Vec<String>>,
-}
-
-impl Csv {
-    pub fn read(path: &Path) -> Result<Csv> {
-        let mut reader = csv::Reader::from_path(path).map_err(|e| Error::csv(path, e))?;
-        let header = reader
-            .headers()
-            .map_err(|e| Error::csv(path, e))?
-            .iter()
-            .map(String::from)
-            .collect();
-        let mut rows = Vec::new();
-        for record in reader.records() {
-            let record = record.map_err(|e| Error::csv(path, e))?;
-            rows.push(record.iter().map(String::from).collect());
-        }
-        Ok(Csv { header, rows })
-    }
-
-    pub fn index(&self, column: &str) -> Option<usize> {
-        self.header.iter().position(|h| h == column)
-    }
-
-    /// A numeric column (unparsable cells as NaN), if present.
-    pub fn column(&self, column: &str) -> Option<Vec<f64>> {
-        let k = self.index(column)?;
-        Some(
-            self.rows
-                .iter()
-                .map(|r| r.get(k).and_then(|v| v.parse().ok()).unwrap_or(f64::NAN))
-                .collect(),
-        )
-    }
-
-    /// `(x, y)` pairs of two numeric columns.
-    pub fn pairs(&self, x: &str, y: &str) -> Option<Vec<(f64, f64)>> {
-        Some(self.column(x)?.into_iter().zip(self.column(y)?).collect())
     }
 }
 

@@ -381,6 +381,18 @@ pub fn markdown_table() -> String {
 mod tests {
     use super::*;
 
+    /// The README's list of score columns is this table (`pidsph list --scores` prints it).
+    #[test]
+    fn the_readme_lists_the_score_columns_of_this_table() {
+        let readme = include_str!("../../README.md");
+        let start = "<!-- score columns: pidsph list --scores -->\n";
+        let block = readme
+            .split_once(start)
+            .and_then(|(_, rest)| rest.split_once("<!-- end score columns -->"))
+            .map(|(block, _)| block);
+        assert_eq!(block, Some(markdown_table().as_str()));
+    }
+
     /// Every column reads back what it wrote, through the cells of a row, so a resumed study
     /// ranks its old rows by the values it wrote.
     #[test]

@@ -303,6 +303,17 @@ pub fn describe(settings: &[Setting]) -> String {
         .join(", ")
 }
 
+/// The cells of a run's varied parameters, in the study's column order.
+pub fn varied_values(spec: &RunSpec) -> Vec<String> {
+    spec.varied
+        .iter()
+        .map(|s| match &s.value {
+            toml::Value::String(v) => v.clone(),
+            v => v.to_string(),
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

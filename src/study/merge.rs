@@ -8,7 +8,7 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use super::orchestrate::read_existing;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::input_error;
 use crate::output::write_csv_atomic;
 
@@ -60,8 +60,11 @@ fn header_of(paths: &[PathBuf]) -> Result<Option<Vec<String>>> {
         if !path.is_file() {
             continue;
         }
-        let mut reader = csv::Reader::from_path(path).map_err(|e| Error::csv(path, e))?;
-        let header = reader.headers().map_err(|e| Error::csv(path, e))?;
+        let mut reader =
+            csv::Reader::from_path(path).map_err(|e| crate::output::read_error(path, e))?;
+        let header = reader
+            .headers()
+            .map_err(|e| crate::output::read_error(path, e))?;
         return Ok(Some(header.iter().map(String::from).collect()));
     }
     Ok(None)

@@ -15,7 +15,7 @@ use std::sync::Mutex;
 use rayon::prelude::*;
 
 use super::definition::{parse, Study};
-use super::expand::{describe, expand, varied_paths, RunSpec};
+use super::expand::{describe, expand, varied_paths, varied_values, RunSpec};
 use super::predict::write_predictions;
 use super::progress::Reporter;
 use super::reference::{self, Reference};
@@ -457,17 +457,6 @@ pub(crate) fn cells_of(spec: &RunSpec, scores: &Scores, reference: bool) -> Vec<
     cells
 }
 
-/// The cells of a run's varied parameters, in the study's column order.
-pub(crate) fn varied_values(spec: &RunSpec) -> Vec<String> {
-    spec.varied
-        .iter()
-        .map(|s| match &s.value {
-            toml::Value::String(v) => v.clone(),
-            v => v.to_string(),
-        })
-        .collect()
-}
-
 /// Scores read back from a row (for ranking resumed runs).
 pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
     columns::from_row(header, cells)
@@ -497,35 +486,85 @@ pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
     run_parsed(&study, &text, options)
 }
 
-/// [`run_study`] for a study already read (`text`) and parsed.
+/// [`run_study`] for a study already read (`text`) and parsed: expands it into runs, claims its
+/// folder, runs the reference, schedules the runs not yet done (of this shard), runs them and
+/// records the table in study order.
 pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcome> {
-    let path = study.path.as_path();
-    let mut runs = expand(study, text)?;
-    if let Some(steps) = options.max_steps {
-        for r in &mut runs {
-            r.config.numerics.max_steps = steps;
-            r.run_id = r.config.run_id();
-        }
-    }
-    let out = options
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
-    let columns = varied_paths(study);
-    let reference_config = reference::config(study, text, options.max_steps)?;
-    let header = table_header(&columns, reference_config.is_some());
-
+    let plan = Plan::of(study, text, options)?;
     if options.dry_run {
+        return plan.list();
+    }
+    let _lock = plan.claim_folder(text, options)?;
+    write_predictions(&plan.out, &plan.columns, &plan.runs)?;
+    let schedule = plan.schedule(options)?;
+    let pool = thread_pool(options.threads)?;
+    let reference = plan.reference_run(&pool, options)?;
+    let finished = plan.run_pending(&schedule, reference.as_ref(), &pool, options)?;
+    plan.record(schedule, finished)
+}
+
+/// A study expanded: its runs, where they go and the table's columns.
+struct Plan<'a> {
+    study: &'a Study,
+    runs: Vec<RunSpec>,
+    out: PathBuf,
+    /// The varied parameters' paths, the table's first columns after the run id.
+    columns: Vec<String>,
+    reference: Option<Config>,
+    header: Vec<String>,
+}
+
+/// The runs of this invocation: the table they go to, the rows it (and for a shard the
+/// merged `runs.csv`) already has, and those still to run.
+struct Schedule<'p> {
+    table_path: PathBuf,
+    table: Mutex<fs::File>,
+    /// This invocation's runs (a shard's part), in study order.
+    runs_here: Vec<&'p RunSpec>,
+    pending: Vec<&'p RunSpec>,
+    existing: BTreeMap<String, Vec<String>>,
+    merged: BTreeMap<String, Vec<String>>,
+}
+
+impl<'a> Plan<'a> {
+    /// Expands the study (with the smoke mode's step limit in every run id) and its reference.
+    fn of(study: &'a Study, text: &str, options: &Options) -> Result<Self> {
+        let mut runs = expand(study, text)?;
+        if let Some(steps) = options.max_steps {
+            for r in &mut runs {
+                r.config.numerics.max_steps = steps;
+                r.run_id = r.config.run_id();
+            }
+        }
+        let out = options
+            .out
+            .clone()
+            .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
+        let columns = varied_paths(study);
+        let reference = reference::config(study, text, options.max_steps)?;
+        let header = table_header(&columns, reference.is_some());
+        Ok(Plan {
+            study,
+            runs,
+            out,
+            columns,
+            reference,
+            header,
+        })
+    }
+
+    /// `--dry-run`: the runs, their scheme, estimated cost and warnings; nothing is run.
+    fn list(self) -> Result<Outcome> {
         println!(
             "{} runs of study `{}` ({}):",
-            runs.len(),
-            study.file.name.get_ref(),
-            path.display()
+            self.runs.len(),
+            self.study.file.name.get_ref(),
+            self.study.path.display()
         );
         let mut total = 0.0;
         let mut diffusive = 0;
         let mut warnings = Vec::new();
-        for r in &runs {
+        for r in &self.runs {
             let (particles, steps, bound) = estimate(r)?;
             diffusive += bound as usize;
             total += particles as f64 * steps;
@@ -548,7 +587,7 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         for warning in &warnings {
             println!("{warning}");
         }
-        if let Some(config) = &reference_config {
+        if let Some(config) = &self.reference {
             println!(
                 "  and first the reference run {} ([reference]), compared with every run",
                 config.run_id()
@@ -564,180 +603,215 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
             total,
             total / 3e6
         );
-        return Ok(Outcome {
-            table: out.join("runs.csv"),
-            out,
-            total: runs.len(),
+        Ok(Outcome {
+            table: self.out.join("runs.csv"),
+            total: self.runs.len(),
+            out: self.out,
             resumed: 0,
             rows: Vec::new(),
-            header,
-        });
+            header: self.header,
+        })
     }
 
-    let run_ids: Vec<&str> = runs.iter().map(|r| r.run_id.as_str()).collect();
-    let lock_name = match options.shard {
-        Some(s) => format!(".lock-{}", s.tag()),
-        None => ".lock".to_string(),
-    };
-    let _lock = prepare_folder(
-        &out,
-        study.file.name.get_ref(),
-        &fingerprint(
-            study,
-            &runs,
-            reference_config.as_ref().map(Config::run_id).as_deref(),
-        ),
-        &format!(
-            "# The study as run by pidsph {} ({} runs).\n{text}",
-            env!("CARGO_PKG_VERSION"),
-            runs.len()
-        ),
-        &lock_name,
-        &run_ids,
-        options.force,
-    )?;
+    /// Makes the output folder this study's (fingerprint, the study as run, its run ids) and
+    /// takes its lock (a shard's own).
+    fn claim_folder(&self, text: &str, options: &Options) -> Result<Lock> {
+        let run_ids: Vec<&str> = self.runs.iter().map(|r| r.run_id.as_str()).collect();
+        let lock_name = match options.shard {
+            Some(s) => format!(".lock-{}", s.tag()),
+            None => ".lock".to_string(),
+        };
+        let reference_id = self.reference.as_ref().map(Config::run_id);
+        prepare_folder(
+            &self.out,
+            self.study.file.name.get_ref(),
+            &fingerprint(self.study, &self.runs, reference_id.as_deref()),
+            &format!(
+                "# The study as run by pidsph {} ({} runs).\n{text}",
+                env!("CARGO_PKG_VERSION"),
+                self.runs.len()
+            ),
+            &lock_name,
+            &run_ids,
+            options.force,
+        )
+    }
 
-    write_predictions(&out, &columns, &runs)?;
-    // A shard runs its part into its own table; runs already merged into runs.csv count as done.
-    let (table_path, mine, merged) = match options.shard {
-        Some(shard) => {
-            let mut costs = Vec::with_capacity(runs.len());
-            for r in &runs {
-                let (particles, steps, _) = estimate(r)?;
-                costs.push(particles as f64 * steps);
-            }
-            let mine: HashSet<usize> = assign_shards(&costs, shard.count)
-                .swap_remove(shard.index)
-                .into_iter()
-                .collect();
-            let path = shard.table(&out);
-            if let Some(dir) = path.parent() {
-                fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-            }
-            let merged = read_existing(&out.join("runs.csv"), &header)?;
-            (
-                path,
-                Some(mine),
-                retrying(merged, &header, options.retry_failed),
-            )
-        }
-        None => (out.join("runs.csv"), None, BTreeMap::new()),
-    };
-    let runs_here: Vec<&RunSpec> = runs
-        .iter()
-        .filter(|r| mine.as_ref().is_none_or(|m| m.contains(&r.index)))
-        .collect();
-    let existing = retrying(
-        read_existing(&table_path, &header)?,
-        &header,
-        options.retry_failed,
-    );
-    let done: HashSet<&str> = existing
-        .keys()
-        .chain(merged.keys())
-        .map(String::as_str)
-        .collect();
-    let pending: Vec<&RunSpec> = runs_here
-        .iter()
-        .copied()
-        .filter(|r| !done.contains(r.run_id.as_str()))
-        .collect();
-    let resumed = runs_here.len() - pending.len();
-    let table = open_table(&table_path, &header)?;
-    let total = runs_here.len();
-    if !options.quiet {
-        let part = options
-            .shard
-            .map(|s| {
-                format!(
-                    " (shard {} of {} of the study's {})",
-                    s.index + 1,
-                    s.count,
-                    runs.len()
+    /// The runs of this invocation and which of them are done. A shard runs its part (balanced
+    /// by estimated cost) into its own table; runs already merged into `runs.csv` count as done.
+    fn schedule(&self, options: &Options) -> Result<Schedule<'_>> {
+        let header = &self.header;
+        let (table_path, mine, merged) = match options.shard {
+            Some(shard) => {
+                let mut costs = Vec::with_capacity(self.runs.len());
+                for r in &self.runs {
+                    let (particles, steps, _) = estimate(r)?;
+                    costs.push(particles as f64 * steps);
+                }
+                let mine: HashSet<usize> = assign_shards(&costs, shard.count)
+                    .swap_remove(shard.index)
+                    .into_iter()
+                    .collect();
+                let path = shard.table(&self.out);
+                if let Some(dir) = path.parent() {
+                    fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+                }
+                let merged = read_existing(&self.out.join("runs.csv"), header)?;
+                (
+                    path,
+                    Some(mine),
+                    retrying(merged, header, options.retry_failed),
                 )
-            })
-            .unwrap_or_default();
-        eprintln!(
-            "study `{}`: {total} runs{part}, {resumed} already done, into {}",
-            study.file.name.get_ref(),
-            table_path.display()
+            }
+            None => (self.out.join("runs.csv"), None, BTreeMap::new()),
+        };
+        let runs_here: Vec<&RunSpec> = self
+            .runs
+            .iter()
+            .filter(|r| mine.as_ref().is_none_or(|m| m.contains(&r.index)))
+            .collect();
+        let existing = retrying(
+            read_existing(&table_path, header)?,
+            header,
+            options.retry_failed,
         );
+        let done: HashSet<&str> = existing
+            .keys()
+            .chain(merged.keys())
+            .map(String::as_str)
+            .collect();
+        let pending: Vec<&RunSpec> = runs_here
+            .iter()
+            .copied()
+            .filter(|r| !done.contains(r.run_id.as_str()))
+            .collect();
+        let table = open_table(&table_path, header)?;
+        if !options.quiet {
+            let part = options
+                .shard
+                .map(|s| {
+                    format!(
+                        " (shard {} of {} of the study's {})",
+                        s.index + 1,
+                        s.count,
+                        self.runs.len()
+                    )
+                })
+                .unwrap_or_default();
+            eprintln!(
+                "study `{}`: {} runs{part}, {} already done, into {}",
+                self.study.file.name.get_ref(),
+                runs_here.len(),
+                runs_here.len() - pending.len(),
+                table_path.display()
+            );
+        }
+        Ok(Schedule {
+            table_path,
+            table,
+            runs_here,
+            pending,
+            existing,
+            merged,
+        })
     }
-    let reporter = Reporter::new(total, resumed, "runs", options.quiet);
 
-    let pool = thread_pool(options.threads)?;
-    // The reference first, on the study's threads.
-    let reference = match reference_config {
-        Some(config) => {
-            let tag = options.shard.map(|s| s.tag());
-            let dir = Reference::folder(&out, tag.as_deref());
-            Some(pool.install(|| Reference::prepare(config, &dir, options.quiet))?)
+    /// The reference run (`[reference]`), first, on the study's threads; reused when done.
+    fn reference_run(
+        &self,
+        pool: &rayon::ThreadPool,
+        options: &Options,
+    ) -> Result<Option<Reference>> {
+        let Some(config) = self.reference.clone() else {
+            return Ok(None);
+        };
+        let tag = options.shard.map(|s| s.tag());
+        let dir = Reference::folder(&self.out, tag.as_deref());
+        Ok(Some(pool.install(|| {
+            Reference::prepare(config, &dir, options.quiet)
+        })?))
+    }
+
+    /// Runs the pending runs across the pool, appending each row as it completes. An I/O
+    /// failure (of the table or of a run's folder) stops the study: no run starts after it.
+    fn run_pending(
+        &self,
+        schedule: &Schedule,
+        reference: Option<&Reference>,
+        pool: &rayon::ThreadPool,
+        options: &Options,
+    ) -> Result<Vec<(usize, Vec<String>)>> {
+        let resumed = schedule.runs_here.len() - schedule.pending.len();
+        let reporter = Reporter::new(schedule.runs_here.len(), resumed, "runs", options.quiet);
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        let results: Vec<Result<(usize, Vec<String>)>> = pool.install(|| {
+            schedule
+                .pending
+                .par_iter()
+                .with_max_len(1)
+                .filter(|_| !stop.load(std::sync::atomic::Ordering::SeqCst))
+                .map(|spec| {
+                    let stopping = |e: Error| {
+                        stop.store(true, std::sync::atomic::Ordering::SeqCst);
+                        e
+                    };
+                    let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
+                    let report = |t: f64| line.update(t);
+                    let scores =
+                        run_scored(&self.out, spec, reference, Some(&report)).map_err(stopping)?;
+                    let cells = cells_of(spec, &scores, reference.is_some());
+                    append_row(&schedule.table, &schedule.table_path, &cells).map_err(stopping)?;
+                    line.finish(&format!(
+                        "{} {} ({:.1} s) {}",
+                        spec.run_id,
+                        scores.status.as_str(),
+                        scores.wall_s,
+                        describe(&spec.varied)
+                    ));
+                    Ok((spec.index, cells))
+                })
+                .collect()
+        });
+        results.into_iter().collect()
+    }
+
+    /// The finished table in study order (rows were appended in completion order), written
+    /// whole in one atomic step, and the rows ranked by the study's objective.
+    fn record(&self, schedule: Schedule, finished: Vec<(usize, Vec<String>)>) -> Result<Outcome> {
+        let resumed = schedule.runs_here.len() - schedule.pending.len();
+        let mut by_id = schedule.existing;
+        for (id, cells) in schedule.merged {
+            by_id.entry(id).or_insert(cells);
         }
-        None => None,
-    };
-    // An I/O failure (of the table or of a run's folder) stops the study: no run starts after it.
-    let stop = std::sync::atomic::AtomicBool::new(false);
-    let results: Vec<Result<(usize, Vec<String>)>> = pool.install(|| {
-        pending
-            .par_iter()
-            .with_max_len(1)
-            .filter(|_| !stop.load(std::sync::atomic::Ordering::SeqCst))
-            .map(|spec| {
-                let stopping = |e: Error| {
-                    stop.store(true, std::sync::atomic::Ordering::SeqCst);
-                    e
-                };
-                let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
-                let report = |t: f64| line.update(t);
-                let scores =
-                    run_scored(&out, spec, reference.as_ref(), Some(&report)).map_err(stopping)?;
-                let cells = cells_of(spec, &scores, reference.is_some());
-                append_row(&table, &table_path, &cells).map_err(stopping)?;
-                line.finish(&format!(
-                    "{} {} ({:.1} s) {}",
-                    spec.run_id,
-                    scores.status.as_str(),
-                    scores.wall_s,
-                    describe(&spec.varied)
-                ));
-                Ok((spec.index, cells))
-            })
-            .collect()
-    });
-    let mut by_id: BTreeMap<String, Vec<String>> = existing;
-    for (id, cells) in merged {
-        by_id.entry(id).or_insert(cells);
-    }
-    for r in results {
-        let (index, cells) = r?;
-        by_id.insert(runs[index].run_id.clone(), cells);
-    }
-    // The finished table in study order (rows were appended in completion order).
-    let mut rows = Vec::with_capacity(runs_here.len());
-    for spec in &runs_here {
-        if let Some(cells) = by_id.get(&spec.run_id) {
-            let scores = scores_from_cells(&header, cells);
-            rows.push(Row {
-                index: spec.index,
-                run_id: spec.run_id.clone(),
-                cells: cells.clone(),
-                objective: study.scoring.objective(&scores),
-            });
+        for (index, cells) in finished {
+            by_id.insert(self.runs[index].run_id.clone(), cells);
         }
+        let mut rows = Vec::with_capacity(schedule.runs_here.len());
+        for spec in &schedule.runs_here {
+            if let Some(cells) = by_id.get(&spec.run_id) {
+                let scores = scores_from_cells(&self.header, cells);
+                rows.push(Row {
+                    index: spec.index,
+                    run_id: spec.run_id.clone(),
+                    cells: cells.clone(),
+                    objective: self.study.scoring.objective(&scores),
+                });
+            }
+        }
+        let ordered: Vec<Vec<String>> = rows.iter().map(|r| r.cells.clone()).collect();
+        {
+            let _guard = schedule.table.lock().unwrap_or_else(|p| p.into_inner());
+            write_csv_atomic(&schedule.table_path, &self.header, &ordered)?;
+        }
+        Ok(Outcome {
+            out: self.out.clone(),
+            table: schedule.table_path,
+            total: schedule.runs_here.len(),
+            resumed,
+            rows,
+            header: self.header.clone(),
+        })
     }
-    let ordered: Vec<Vec<String>> = rows.iter().map(|r| r.cells.clone()).collect();
-    {
-        let _guard = table.lock().unwrap_or_else(|p| p.into_inner());
-        write_csv_atomic(&table_path, &header, &ordered)?;
-    }
-    Ok(Outcome {
-        out,
-        table: table_path,
-        total,
-        resumed,
-        rows,
-        header,
-    })
 }
 
 pub(crate) fn failed(message: &str) -> Scores {

@@ -8,8 +8,7 @@ use crate::error::Result;
 use crate::output::{num, write_csv_atomic};
 use crate::stability::{predict, prediction_cells, PREDICTION_COLUMNS};
 
-use super::orchestrate::varied_values;
-use super::RunSpec;
+use super::expand::{varied_values, RunSpec};
 
 /// Columns after `run_id` and the varied parameters, before the prediction's own
 /// (`stability::PREDICTION_COLUMNS`): the lowest mode's wave number k (1/m), c (m/s), h (m) and

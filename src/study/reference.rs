@@ -15,7 +15,7 @@ use crate::cases::dambreak::{front_error, probe_deviation};
 use crate::config::{CaseConfig, Config, DambreakCase, Setting};
 use crate::error::Result;
 use crate::input_error;
-use crate::plot::Csv;
+use crate::output::Csv;
 use crate::scores::{Scores, Status};
 
 /// The moving mean's width of `probe_deviation` in units of the column's time scale
