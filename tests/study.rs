@@ -253,6 +253,7 @@ fn malformed_studies_exit_2_naming_the_problem() {
         (format!("{head}{axis}{axis}"), vec!["two axes", "eos.ki_factor"]),
         ("name = \"has space\"\ndescription = \"d\"\n[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0]\n".into(), vec!["name", "letters"]),
         (format!("{head}[[axes]]\npath = \"eos.ki_factor\"\nvalues = [1.0, 1]\n"), vec!["same configuration"]),
+        (format!("{head}[base]\n\"eos.model\" = \"pid\"\n[[axes]]\npath = \"numerics.integrator\"\nvalues = [\"auto\", \"kick-drift-kick\"]\n"), vec!["same configuration", "#1", "#2", "auto"]),
         (format!("{head}{axis}[scoring]\nweights = {{ density_error_mean = 1.0 }}\nconstraints = {{ front_deviation = 0.1 }}\n"), vec!["front_deviation", "[reference]"]),
         (format!("{head}{axis}[reference]\n\"eos.model\" = \"tait\"\n"), vec!["[reference]", "dam break", "bad.toml:"]),
         (format!("name = \"bad\"\ndescription = \"d\"\ncase = \"dambreak\"\n{axis}[reference]\n\"eos.modl\" = \"tait\"\n"), vec!["[reference]", "eos.modl", "bad.toml:"]),

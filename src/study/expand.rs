@@ -285,9 +285,15 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
     let mut ids: Vec<&str> = runs.iter().map(|r| r.run_id.as_str()).collect();
     ids.sort_unstable();
     if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+        let twins: Vec<String> = runs
+            .iter()
+            .filter(|r| r.run_id == w[0])
+            .map(|r| format!("#{} ({})", r.index + 1, describe(&r.varied)))
+            .collect();
         return Err(input_error!(
-            "{}: two runs resolve to the same configuration (run id {}); remove the duplicate axis values",
+            "{}: runs {} resolve to the same configuration (run id {}; `numerics.integrator = auto` resolves to the scheme it takes, so `auto` and that scheme's name are one run); remove the duplicate axis values",
             study.path.display(),
+            twins.join(" and "),
             w[0]
         ));
     }
