@@ -402,13 +402,8 @@ fn neighbour_list_covers_the_step_past_the_skin_parameters() {
         Integrator::Symplectic,
     ];
     for integrator in schemes {
-        let mut shear = periodic_box_tuned(
-            (30, 30),
-            dp,
-            c,
+        let mut shear = tait_box_tuned(
             integrator,
-            Box::new(Tait::new(RHO0, c, 7.0)),
-            Viscosity::Artificial(Artificial::new(0.02, c, h)),
             |_, y, _| {
                 let side = if y < 0.15 { 1.0 } else { -1.0 };
                 [side * 0.2 * c, 0.0, RHO0, 0.0]
@@ -418,13 +413,8 @@ fn neighbour_list_covers_the_step_past_the_skin_parameters() {
                 params.max_skin = 0.04 * h;
             },
         );
-        let mut pushed = periodic_box_tuned(
-            (30, 30),
-            dp,
-            c,
+        let mut pushed = tait_box_tuned(
             integrator,
-            Box::new(Tait::new(RHO0, c, 7.0)),
-            Viscosity::Artificial(Artificial::new(0.02, c, h)),
             |_, _, k| [0.0, 0.0, RHO0 * (1.0 + 0.2 * noise(k, 6)), 0.0],
             |params, particles| {
                 params.cfl = 0.3;
@@ -455,6 +445,20 @@ fn neighbour_list_covers_the_step_past_the_skin_parameters() {
             );
         }
     }
+}
+
+/// A 30 by 30 periodic box at `dp = 0.01`, `c = 10` under Tait with the cases' viscosity
+/// (alpha 0.02), its state from `state` and its parameters and particles changed by `tune`.
+fn tait_box_tuned(
+    integrator: Integrator,
+    state: impl Fn(f64, f64, usize) -> [f64; 4],
+    tune: impl FnOnce(&mut SimParams, &mut Particles),
+) -> Simulation {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let eos = Box::new(Tait::new(RHO0, c, 7.0));
+    let viscosity = Viscosity::Artificial(Artificial::new(0.02, c, h));
+    periodic_box_tuned((30, 30), dp, c, integrator, eos, viscosity, state, tune)
 }
 
 /// A periodic axis too short for the step's reach caps the shares below it: the run says so

@@ -90,21 +90,43 @@ fn committed_hydrostatic_results_are_reproduced() {
     }
 }
 
-#[test]
-fn committed_dambreak_results_start_as_a_rerun_does() {
-    let committed = Path::new("results/paper-dambreak");
-    let out = fresh("paper-dambreak");
+/// Runs a shipped study for its first `steps` steps of every run, quietly, into a fresh folder.
+fn rerun_short(study: &str, steps: u64) -> std::path::PathBuf {
+    let out = fresh(study);
     let (code, _, err) = pidsph(&[
         "run",
-        "studies/paper-dambreak.toml",
+        &format!("studies/{study}.toml"),
         "--out",
         out.to_str().unwrap(),
         "-q",
         "--no-plots",
         "--max-steps",
-        "1500",
+        &steps.to_string(),
     ]);
     assert_eq!(code, 0, "{err}");
+    out
+}
+
+/// A short run's time series (at least `rows` rows) is the start of the committed one, every
+/// cell to 1e-9 but the last row's (where the short run stopped, not an output time).
+fn assert_series_start(short: &Csv, full: &Csv, rows: usize, what: &str) {
+    assert_eq!(short.header, full.header, "{what}");
+    assert!(
+        short.rows.len() >= rows,
+        "{what}: {} rows",
+        short.rows.len()
+    );
+    for (k, r) in short.rows[..short.rows.len() - 1].iter().enumerate() {
+        for ((column, a), b) in short.header.iter().zip(r).zip(&full.rows[k]) {
+            assert_close(a, b, &format!("{what} row {k} {column}"));
+        }
+    }
+}
+
+#[test]
+fn committed_dambreak_results_start_as_a_rerun_does() {
+    let committed = Path::new("results/paper-dambreak");
+    let out = rerun_short("paper-dambreak", 1500);
     let (new, old) = (runs_by_model(&out), runs_by_model(committed));
     assert_eq!(
         new.keys().collect::<Vec<_>>(),
@@ -115,14 +137,7 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
         let (_, old_row) = &old[model];
         let short = Csv::read(&run_dir(&out, row).join("timeseries.csv")).unwrap();
         let full = Csv::read(&run_dir(committed, old_row).join("timeseries.csv")).unwrap();
-        assert_eq!(short.header, full.header);
-        assert!(short.rows.len() >= 5, "{model}: {} rows", short.rows.len());
-        // The last row of the short run is where it stopped, not an output time.
-        for (k, r) in short.rows[..short.rows.len() - 1].iter().enumerate() {
-            for ((column, a), b) in short.header.iter().zip(r).zip(&full.rows[k]) {
-                assert_close(a, b, &format!("{model} row {k} {column}"));
-            }
-        }
+        assert_series_start(&short, &full, 5, model);
     }
 }
 
@@ -132,18 +147,7 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
 #[test]
 fn committed_lobovsky_verification_starts_as_a_rerun_does() {
     let committed = Path::new("results/cheapest-dambreak-verification");
-    let out = fresh("cheapest-dambreak-verification");
-    let (code, _, err) = pidsph(&[
-        "run",
-        "studies/cheapest-dambreak-verification.toml",
-        "--out",
-        out.to_str().unwrap(),
-        "-q",
-        "--no-plots",
-        "--max-steps",
-        "300",
-    ]);
-    assert_eq!(code, 0, "{err}");
+    let out = rerun_short("cheapest-dambreak-verification", 300);
     // The runs by their varied values (the step limit changes the run ids).
     let runs = |dir: &Path| {
         let table = Csv::read(&dir.join("runs.csv")).unwrap();
@@ -167,14 +171,7 @@ fn committed_lobovsky_verification_starts_as_a_rerun_does() {
             Csv::read(&dir.join("runs").join(id).join("timeseries.csv")).unwrap()
         };
         let (short, full) = (series(&out, short_id), series(committed, id));
-        let id = format!("{varied} ({id})");
-        assert_eq!(short.header, full.header, "{id}");
-        assert!(short.rows.len() >= 10, "{id}: {} rows", short.rows.len());
-        for (k, r) in short.rows[..short.rows.len() - 1].iter().enumerate() {
-            for ((column, a), b) in short.header.iter().zip(r).zip(&full.rows[k]) {
-                assert_close(a, b, &format!("{id} row {k} {column}"));
-            }
-        }
+        assert_series_start(&short, &full, 10, &format!("{varied} ({id})"));
     }
 }
 
