@@ -113,6 +113,16 @@ fn box_params(dp: f64, c: f64, integrator: Integrator, periodicity: Periodicity)
     }
 }
 
+/// [`box_params`] for a block `nx` particles wide, periodic in x only, under the symplectic
+/// scheme.
+fn periodic_in_x_params(nx: usize, dp: f64, c: f64) -> SimParams {
+    let x = Some(PeriodicAxis {
+        origin: 0.0,
+        length: nx as f64 * dp,
+    });
+    box_params(dp, c, Integrator::Symplectic, Periodicity { x, y: None })
+}
+
 fn momentum(sim: &Simulation) -> [f64; 2] {
     let p = &sim.particles();
     let m = sim.params.mass;
@@ -459,6 +469,71 @@ fn tait_box_tuned(
     let eos = Box::new(Tait::new(RHO0, c, 7.0));
     let viscosity = Viscosity::Artificial(Artificial::new(0.02, c, h));
     periodic_box_tuned((30, 30), dp, c, integrator, eos, viscosity, state, tune)
+}
+
+/// The list lasts about `skin::REBUILD_INTERVAL` (8) steps at a particle's speed: in a box that
+/// translates uniformly at 0.1 c (no relative motion, no acceleration) each share is 8.5 steps
+/// of motion (0.17 h at CFL 0.2, within [0.05 h, 0.25 h]), and the list is rebuilt once the
+/// displacement plus the next step's reach (a whole step under the kick-drift-kick and the
+/// paper's scheme, half under the symplectic) passes it: every 8 steps under the first two,
+/// every 9 under the symplectic.
+#[test]
+fn the_list_lasts_its_rebuild_interval_in_a_uniform_flow() {
+    let c = 10.0;
+    for (integrator, interval) in [
+        (Integrator::KickDriftKick, 8),
+        (Integrator::Symplectic, 9),
+        (Integrator::PaperVerlet, 8),
+    ] {
+        let mut sim = tait_box_tuned(integrator, |_, _, _| [0.1 * c, 0.0, RHO0, 0.0], |_, _| {});
+        let start = sim.rebuilds;
+        for _ in 0..800 {
+            sim.step();
+        }
+        let rebuilds = sim.rebuilds - start;
+        let expected = 800 / interval;
+        assert!(
+            rebuilds.abs_diff(expected) <= 1,
+            "{integrator:?}: {rebuilds} rebuilds in 800 steps, expected {expected}"
+        );
+    }
+}
+
+/// The acceleration's part of a share is the step's largest acceleration, not eq. 12's bound:
+/// a box with small velocities (0.005 c) and densities 0.1% off rest at CFL 0.33 (inside the
+/// kick-drift-kick's acoustic limit) keeps its shares near the skin's smallest (0.05 h), where
+/// eq. 12's bound `CFL^2 h / 2` would make every share at least 0.11 h.
+#[test]
+fn small_accelerations_keep_the_shares_small() {
+    let (dp, c) = (0.01, 10.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let mut sim = tait_box_tuned(
+        Integrator::KickDriftKick,
+        |_, _, k| {
+            let rho = RHO0 * (1.0 + 2e-3 * noise(k, 9));
+            [0.01 * c * noise(k, 3), 0.01 * c * noise(k, 4), rho, 0.0]
+        },
+        |params, _| params.cfl = 0.33,
+    );
+    let start = sim.rebuilds;
+    for _ in 0..300 {
+        sim.step();
+    }
+    assert!(
+        sim.rebuilds > start + 2,
+        "{} rebuilds",
+        sim.rebuilds - start
+    );
+    let widest = sim
+        .neighbour_list()
+        .shares()
+        .iter()
+        .fold(0.0f32, |m, &s| m.max(s));
+    assert!(
+        f64::from(widest) < 0.08 * h,
+        "widest share {} h",
+        f64::from(widest) / h
+    );
 }
 
 /// A periodic axis too short for the step's reach caps the shares below it: the run says so
@@ -887,18 +962,7 @@ fn fourtakas_leaves_the_column_alone(mirror: bool) {
                 particles.push(x, y, RHO0 * (1.0 + g * (height - y) / (c * c)), true);
             }
         }
-        let mut params = box_params(
-            dp,
-            c,
-            Integrator::Symplectic,
-            Periodicity {
-                x: Some(PeriodicAxis {
-                    origin: 0.0,
-                    length: nx as f64 * dp,
-                }),
-                y: None,
-            },
-        );
+        let mut params = periodic_in_x_params(nx, dp, c);
         params.gravity = [0.0, -g];
         params.diffusion = diffusion;
         params.mirror_floor = mirror.then_some(0.0);
@@ -959,18 +1023,7 @@ fn forces_above_the_floor(
             particles.vy[k] = sign * vy;
         }
     }
-    let mut params = box_params(
-        dp,
-        c,
-        Integrator::Symplectic,
-        Periodicity {
-            x: Some(PeriodicAxis {
-                origin: 0.0,
-                length: nx as f64 * dp,
-            }),
-            y: None,
-        },
-    );
+    let mut params = periodic_in_x_params(nx, dp, c);
     params.diffusion = diffusion;
     params.gravity = [0.0, -9.81];
     params.mirror_floor = mirror.then_some(0.0);
