@@ -551,13 +551,31 @@ fn a_share_capped_below_the_reach_is_reported() {
         Integrator::KickDriftKick,
         Box::new(Tait::new(RHO0, c, 7.0)),
         Viscosity::Artificial(Artificial::new(0.1, c, h)),
-        |_, _, k| [if k == 0 { 0.6 * c } else { 0.0 }, 0.0, RHO0, 0.0],
+        |_, _, k| {
+            // 0.6 c at 45 degrees.
+            let v = if k == 0 {
+                0.6 * c / std::f64::consts::SQRT_2
+            } else {
+                0.0
+            };
+            [v, v, RHO0, 0.0]
+        },
         |params, _| params.cfl = 1.0,
     );
     let short = sim
         .list_uncovered()
         .expect("the short axis must be reported");
+    // The fast particle's reach at the first build, `dt_cap |v|` and eq. 12's bound
+    // `CFL^2 h / 2` (no acceleration known yet), beyond its capped share.
+    let p = sim.particles();
+    let fast = (0..p.len()).find(|&i| p.id[i] == 0).unwrap();
+    let share = f64::from(sim.neighbour_list().shares()[fast]);
+    let expected = (h / c) * 0.6 * c + 0.5 * h - share;
     assert!(short > 0.5 * dp, "{short}");
+    assert!(
+        (short / expected - 1.0).abs() < 1e-6,
+        "{short} against {expected}"
+    );
 }
 
 /// Each particle's share of the skin follows its own speed: one fast particle in a box at rest
