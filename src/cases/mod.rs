@@ -50,18 +50,17 @@ pub fn build(config: &Config) -> Result<Setup> {
     }
 }
 
-/// The simulation of a case's particles and parameters with the configured EOS, viscosity and
-/// integrator (`auto` as [`Config::resolve`] resolved it).
+/// The simulation of a case's particles and parameters (their integrator from
+/// [`Config::integrator`]) with the configured EOS and viscosity.
 pub fn simulation(
     config: &Config,
-    mut params: SimParams,
+    params: SimParams,
     particles: Particles,
     c: f64,
     h: f64,
 ) -> Simulation {
     let eos = config.equation_of_state(c, h);
     let viscosity = config.viscosity(c, h);
-    params.integrator = config.integrator();
     Simulation::new(params, particles, eos, viscosity)
 }
 
