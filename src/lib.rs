@@ -26,7 +26,8 @@ pub mod output;
 pub mod plot;
 pub mod run;
 pub mod scores;
-pub mod sph;
+/// The SPH core, its own crate (core/): `pidsph::sph` is `pidsph_core`.
+pub use pidsph_core as sph;
 pub mod stability;
 pub mod study;
 

@@ -31,7 +31,7 @@ pub struct Config {
     pub output: OutputConfig,
 }
 
-/// Density diffusion in the continuity equation (`density_diffusion.model`), src/sph/diffusion.rs.
+/// Density diffusion in the continuity equation (`density_diffusion.model`), core/src/diffusion.rs.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct DensityDiffusionConfig {
@@ -198,9 +198,9 @@ pub struct HydrostaticCase {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum BottomName {
-    /// `case.wall_layers` rows of dynamic boundary particles (src/sph/boundary.rs).
+    /// `case.wall_layers` rows of dynamic boundary particles (core/src/boundary.rs).
     Walls,
-    /// The paper's symmetric boundary: mirrored ghosts of the fluid (src/sph/mirror.rs).
+    /// The paper's symmetric boundary: mirrored ghosts of the fluid (core/src/mirror.rs).
     Mirror,
 }
 
@@ -247,7 +247,7 @@ pub enum GainScaling {
 
 pub const GAIN_SCALING_NAMES: &[&str] = &["paper", "critical", "body"];
 
-/// `eos.walls`: the pressure law of the wall particles (src/sph/boundary.rs).
+/// `eos.walls`: the pressure law of the wall particles (core/src/boundary.rs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum WallsName {
@@ -266,7 +266,7 @@ impl WallsName {
     }
 }
 
-/// `eos.clamp.*` (src/sph/eos/clamped.rs).
+/// `eos.clamp.*` (core/src/eos/clamped.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ClampConfig {
@@ -274,7 +274,7 @@ pub struct ClampConfig {
     pub limit: f64,
 }
 
-/// `eos.conditional.*` (src/sph/eos/conditional.rs).
+/// `eos.conditional.*` (core/src/eos/conditional.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ConditionalConfig {
@@ -284,7 +284,7 @@ pub struct ConditionalConfig {
     pub release_rate: f64,
 }
 
-/// `eos.leak.*` (src/sph/eos/leaky.rs).
+/// `eos.leak.*` (core/src/eos/leaky.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LeakConfig {
@@ -292,7 +292,7 @@ pub struct LeakConfig {
     pub time: f64,
 }
 
-/// `eos.schedule.*` (src/sph/eos/scheduled.rs).
+/// `eos.schedule.*` (core/src/eos/scheduled.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScheduleConfig {
@@ -300,7 +300,7 @@ pub struct ScheduleConfig {
     pub exponent: f64,
 }
 
-/// `eos.tuning.*` (src/sph/eos/self_tuning.rs).
+/// `eos.tuning.*` (core/src/eos/self_tuning.rs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TuningConfig {

@@ -218,7 +218,7 @@ score_columns! {
     /// (about 0.01 for a resolved flow, about 1 for grid-scale noise).
     grid_noise: Option<f64> => (Run, "-", Exp),
     /// Over the window, the RMS spread of fluid pressures about their neighbours' linear fit
-    /// (src/sph/pressure_noise.rs), in units of `rho0 g H`.
+    /// (core/src/pressure_noise.rs), in units of `rho0 g H`.
     pressure_noise: Option<f64> => (Run, "rho0 g H", Exp),
     /// Hydrostatic: the RMS of `p - rho0 g (H - y)` over fluid particles at the end, over
     /// `rho0 g H`.

@@ -1,8 +1,8 @@
 //! Conservation and stability of the SPH core on periodic boxes (no walls, no gravity).
 
-use pidsph::sph::eos::{pid, Pid, Tait};
-use pidsph::sph::viscosity::Artificial;
-use pidsph::sph::{
+use pidsph_core::eos::{pid, Pid, Tait};
+use pidsph_core::viscosity::Artificial;
+use pidsph_core::{
     Bounds, DensityDiffusion, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity,
     SimParams, Simulation, Viscosity,
 };
@@ -98,7 +98,7 @@ fn box_params(dp: f64, c: f64, integrator: Integrator, periodicity: Periodicity)
         skin: 0.1 * h,
         max_skin: 0.5 * h,
         integrator,
-        walls: pidsph::sph::WallPressure::Tait,
+        walls: pidsph_core::WallPressure::Tait,
         diffusion: DensityDiffusion::None,
         lagged_density_rate: false,
         mirror_floor: None,
@@ -700,8 +700,8 @@ fn noise_grows(integrator: Integrator, lagged: bool, kd_factor: f64) -> bool {
 /// one (docs/stability.md: 1.6% to 5.5%, the rest the sound the derivation leaves out).
 #[test]
 fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
-    use pidsph::sph::time_step::{damping_limit, LatticeSpectrum};
-    use pidsph::sph::WendlandC2;
+    use pidsph_core::time_step::{damping_limit, LatticeSpectrum};
+    use pidsph_core::WendlandC2;
     let dp = 0.01;
     let spectrum = LatticeSpectrum::of(&WendlandC2::new(std::f64::consts::SQRT_2 * dp), dp);
     for (integrator, lagged) in [
@@ -756,6 +756,24 @@ fn negative_real_root(a2: f64, a1: f64, a0: f64, scale: f64) -> f64 {
         }
     }
     0.5 * (lo + hi)
+}
+
+/// Largest real part of the roots of `s^3 + a2 s^2 + a1 s + a0` (`a0 > 0`): the negative real
+/// root by bisection, then the quadratic left after dividing it out.
+fn largest_real_part(a2: f64, a1: f64, a0: f64) -> f64 {
+    let mut scale = 1.0;
+    while ((-scale + a2) * -scale + a1) * -scale + a0 > 0.0 {
+        scale *= 2.0;
+    }
+    let r = negative_real_root(a2, a1, a0, scale);
+    let (b1, b0) = (a2 + r, a1 + r * (a2 + r));
+    let disc = b1 * b1 - 4.0 * b0;
+    let quadratic = if disc < 0.0 {
+        -0.5 * b1
+    } else {
+        0.5 * (-b1 + disc.sqrt())
+    };
+    quadratic.max(r)
 }
 
 /// The integral's slow mode (docs/stability.md): a density-error integral held in pressure
@@ -819,7 +837,7 @@ fn acoustic_mode_grows_past_the_routh_hurwitz_limit_at_the_predicted_rate() {
     let k = 2.0 * std::f64::consts::PI / (40.0 * dp);
     let kd = 0.05 * pid::default_kd(c, h);
     let ki = 4.0 * kd * c * c * k * k;
-    let growth = pidsph::stability::largest_real_part(kd * k * k, c * c * k * k, ki * k * k);
+    let growth = largest_real_part(kd * k * k, c * c * k * k, ki * k * k);
     assert!(growth > 0.0);
     let periods = 20;
     let eos = Box::new(Pid::new(Tait::new(RHO0, c, 7.0), ki, kd));
@@ -846,7 +864,7 @@ fn laminar_viscosity_decays_a_shear_wave_at_the_analytical_rate() {
             c,
             integrator,
             Box::new(Tait::new(RHO0, c, 7.0)),
-            Viscosity::Laminar(pidsph::sph::viscosity::Laminar::new(nu)),
+            Viscosity::Laminar(pidsph_core::viscosity::Laminar::new(nu)),
             |_, y, _| [1e-3 * c * (k * y).sin(), 0.0],
         );
         let e0 = sim.step().kinetic_energy;
@@ -1063,7 +1081,7 @@ fn forces_above_the_floor(
     by_id
 }
 
-/// The mirror floor (`case.bottom = "mirror"`, src/sph/mirror.rs) against brute force: the
+/// The mirror floor (`case.bottom = "mirror"`, core/src/mirror.rs) against brute force: the
 /// accelerations and density rates (pressure, artificial viscosity, gravity, Molteni's
 /// diffusion) of the particles above it equal those with every ghost stored as a particle, to
 /// round-off; and the ghosts matter (without them the bottom rows' forces differ by far more).
@@ -1142,8 +1160,8 @@ fn density_noise_grows(integrator: Integrator, delta: f64) -> bool {
 /// against 1.585 under the symplectic).
 #[test]
 fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
-    use pidsph::sph::time_step::LatticeSpectrum;
-    use pidsph::sph::WendlandC2;
+    use pidsph_core::time_step::LatticeSpectrum;
+    use pidsph_core::WendlandC2;
     let dp = 0.01;
     let spectrum = LatticeSpectrum::of(&WendlandC2::new(std::f64::consts::SQRT_2 * dp), dp);
     for (integrator, z) in [
@@ -1228,7 +1246,7 @@ fn pair_pass_equals_the_brute_force_sums() {
         let tait = Tait::new(RHO0, c, 7.0);
         let eos: Box<dyn EquationOfState> = if completeness_eos {
             let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
-            Box::new(pidsph::sph::eos::Scheduled::new(pid, 1.0))
+            Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
         } else {
             Box::new(tait)
         };
@@ -1242,7 +1260,7 @@ fn pair_pass_equals_the_brute_force_sums() {
         );
         sim.refresh_forces();
         let p = sim.particles();
-        let kernel = pidsph::sph::WendlandC2::new(h);
+        let kernel = pidsph_core::WendlandC2::new(h);
         let m = params.mass;
         let eta2 = 0.01 * h * h;
         let n = p.len();

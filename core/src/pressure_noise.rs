@@ -110,7 +110,7 @@ fn determinant(m: &[[f64; 3]; 3]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::skin::SkinRule;
+    use crate::skin::SkinRule;
 
     /// A 20 x 20 lattice block (not periodic: it has edges and corners), dp = 0.01 m, h = sqrt(2)
     /// dp, jittered, with pressures `pressure(i, j, x, y)`: its noise (Pa) and the particles

@@ -556,18 +556,78 @@ const _: () = {
 
 #[cfg(test)]
 mod tests {
-    use super::{Bounds, Place};
-    use crate::cases;
-    use crate::config::{Config, Setting};
+    use super::{Bounds, Integrator, Place, SimParams, Simulation};
+    use crate::eos::Tait;
+    use crate::viscosity::Artificial;
+    use crate::{DensityDiffusion, Particles, Periodicity, Viscosity, WallPressure};
+
+    /// The paper's dam break at spacing `dp`, built here so the core's tests need no case files:
+    /// a 1 m by 2 m column in hydrostatic balance in a 4 m tank with 3 m walls of three layers,
+    /// `c = 10 sqrt(2 g H)`, Tait with Monaghan's viscosity (alpha 0.01), symplectic.
+    fn dam_break(dp: f64) -> Simulation {
+        let (rho0, g, column_h, tank_l, wall_h, layers) = (1000.0, 9.81_f64, 2.0, 4.0, 3.0, 3);
+        let (h, c) = (
+            std::f64::consts::SQRT_2 * dp,
+            10.0 * (2.0 * g * column_h).sqrt(),
+        );
+        let tait = Tait::new(rho0, c, 7.0);
+        let density_at = |y: f64| tait.density_of(rho0 * g * (column_h - y).max(0.0));
+        let mut particles = Particles::default();
+        let cells = |length: f64| (length / dp).round() as usize;
+        for j in 0..cells(column_h) {
+            for i in 0..cells(1.0) {
+                let y = (j as f64 + 0.5) * dp;
+                particles.push((i as f64 + 0.5) * dp, y, density_at(y), true);
+            }
+        }
+        for k in 0..layers {
+            let offset = (k as f64 + 0.5) * dp;
+            for i in 0..cells(tank_l) + 2 * layers {
+                let x = (i as f64 - layers as f64 + 0.5) * dp;
+                particles.push(x, -offset, rho0, false);
+            }
+            for j in 0..cells(wall_h) {
+                let y = (j as f64 + 0.5) * dp;
+                particles.push(-offset, y, density_at(y), false);
+                particles.push(tank_l + offset, y, rho0, false);
+            }
+        }
+        let reach = layers as f64 * dp;
+        let params = SimParams {
+            h,
+            mass: rho0 * dp * dp,
+            rho0,
+            sound_speed: c,
+            gravity: [0.0, -g],
+            gravity_ramp: 0.0,
+            cfl: 0.2,
+            diffusive_cfl: 0.5,
+            skin: 0.1 * h,
+            max_skin: 0.5 * h,
+            integrator: Integrator::Symplectic,
+            walls: WallPressure::Tait,
+            diffusion: DensityDiffusion::None,
+            lagged_density_rate: false,
+            mirror_floor: None,
+            periodicity: Periodicity::default(),
+            bounds: Bounds {
+                xmin: -reach,
+                xmax: tank_l + reach,
+                ymin: -reach,
+                ymax: 10.0 * wall_h,
+                wall_top: cells(wall_h) as f64 * dp,
+            },
+        };
+        let viscosity = Viscosity::Artificial(Artificial::new(0.01, c, h));
+        Simulation::new(params, particles, Box::new(tait), viscosity)
+    }
 
     /// The pair loops read 16-bit and 32-bit neighbour storage alike: a moving dam break gives
     /// bit-identical states with every list chunk stored either way.
     #[test]
     fn wide_and_narrow_neighbour_storage_give_identical_runs() {
-        let config =
-            Config::resolve("dambreak", &[Setting::new("case.dp", 0.04)]).expect("valid settings");
-        let mut narrow = cases::build(&config).expect("case builds").sim;
-        let mut wide = cases::build(&config).expect("case builds").sim;
+        let mut narrow = dam_break(0.04);
+        let mut wide = dam_break(0.04);
         wide.neighbours.store_wide_indices();
         wide.rebuild_neighbours();
         for _ in 0..300 {
@@ -593,9 +653,7 @@ mod tests {
     /// nothing breaches.
     #[test]
     fn fluid_thrown_over_a_wall_is_removed_and_counted() {
-        let config =
-            Config::resolve("dambreak", &[Setting::new("case.dp", 0.04)]).expect("valid settings");
-        let mut sim = cases::build(&config).expect("case builds").sim;
+        let mut sim = dam_break(0.04);
         let p = &mut sim.particles;
         let mut thrown = 0;
         for i in 0..p.len() {

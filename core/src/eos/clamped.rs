@@ -50,7 +50,7 @@ impl EquationOfState for Clamped {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::eos::Tait;
+    use crate::eos::Tait;
 
     #[test]
     fn contribution_is_bounded_by_the_limit() {

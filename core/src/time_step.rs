@@ -146,7 +146,7 @@ pub fn diffusive_dt(diffusive_cfl: f64, limit: f64, mu_max: f64) -> f64 {
 /// The largest grid-scale damping rate `mu_max` (1/s) on a lattice of this spectrum and
 /// smoothing length `h` (m): the derivative term's `K_d (G_max h)^2 / h^2` (`kd` in m^2/s, 0
 /// without one), the viscosity's, and density diffusion's `delta h c` (m^2/s) times the laminar
-/// operator's eigenvalue (src/sph/diffusion.rs). Density diffusion's limit is z = 2
+/// operator's eigenvalue (core/src/diffusion.rs). Density diffusion's limit is z = 2
 /// (symplectic, paper-verlet) or 1 (kick-drift-kick), not below the velocity modes' limits of
 /// each scheme, so one sum of the rates is conservative.
 pub fn grid_damping_rate(

@@ -73,7 +73,7 @@ impl EquationOfState for Scheduled {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::eos::Tait;
+    use crate::eos::Tait;
 
     #[test]
     fn weight_fades_towards_the_surface() {

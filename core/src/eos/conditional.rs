@@ -57,7 +57,7 @@ impl EquationOfState for Conditional {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::eos::Tait;
+    use crate::eos::Tait;
 
     #[test]
     fn integrates_only_with_a_complete_support() {

@@ -188,7 +188,7 @@ impl RunNumerics {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::viscosity::Artificial;
+    use crate::viscosity::Artificial;
 
     /// The run: a PID dam break at CFL 0.5 with the paper's `K_d = c h`.
     fn pid_at(cfl: f64, kd_factor: f64, diffusive_cfl: f64) -> RunNumerics {

@@ -19,7 +19,7 @@
 //! oscillation term finds by measurement.
 
 use super::{EquationOfState, Local, Pid};
-use crate::sph::simulation::StepStats;
+use crate::simulation::StepStats;
 
 /// Parameters of the adaptation law.
 #[derive(Debug, Clone, Copy)]
@@ -92,7 +92,7 @@ impl EquationOfState for SelfTuning {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sph::eos::Tait;
+    use crate::eos::Tait;
 
     fn tuning(rate: f64) -> SelfTuning {
         let pid = Pid::new(Tait::new(1000.0, 30.0, 7.0), 10.0, 0.5);
