@@ -353,3 +353,47 @@ fn mirror_bottom_keeps_the_analytic_offsets_and_profile() {
         .fold(0.0, f64::max);
     assert!(largest < 0.3, "Fourtakas on a mirror: {largest} kg/m^3");
 }
+
+/// PID started in its own equilibrium (`eos.start = equilibrium`): every fluid particle at
+/// rho0 with the integral holding `rho0 g (H - y)` (eq. 19 gives the hydrostatic pressure
+/// back), under full gravity from t = 0. The column then has nothing to remove: at the end of
+/// the paper's 6 s its mean density offset and largest density error are under a third of
+/// those of the paper's start (gravity ramped in over 0.5 s, the integral building the
+/// pressure), and its pressure profile is closer to `rho0 g (H - y)`.
+#[test]
+fn pid_started_in_its_equilibrium_keeps_the_column_at_rho0() {
+    let settings = [
+        Setting::new("eos.model", "pid"),
+        Setting::new("eos.start", "equilibrium"),
+        Setting::new("case.gravity_ramp", 0.0),
+    ];
+    let config = Config::resolve("hydrostatic", &settings).expect("valid");
+    let setup = pidsph::cases::build(&config).expect("builds");
+    let p = setup.sim.particles();
+    let (ki, _) = config.gains();
+    let pidsph::config::CaseConfig::Hydrostatic(case) = &config.case else {
+        unreachable!("the hydrostatic case")
+    };
+    let top = (case.height / case.dp).round() * case.dp;
+    for i in (0..p.len()).filter(|&i| p.fluid[i]) {
+        assert_eq!(p.rho[i], config.eos.rho0);
+        let hydrostatic = config.eos.rho0 * case.gravity * (top - p.y[i]);
+        assert!((ki * p.integral[i] - hydrostatic).abs() <= 1e-9 * hydrostatic.max(1.0));
+    }
+    let equilibrium = hydrostatic(&settings);
+    let paper = hydrostatic(&[Setting::new("eos.model", "pid")]);
+    assert_eq!(
+        equilibrium.status,
+        Status::Ok,
+        "{}",
+        equilibrium.status_reason
+    );
+    let offset = |s: &Scores| s.mean_density_offset.expect("scored").abs();
+    assert!(
+        offset(&equilibrium) < offset(&paper) / 3.0,
+        "{equilibrium:?}"
+    );
+    let max = |s: &Scores| s.density_error_max.expect("scored");
+    assert!(max(&equilibrium) < max(&paper) / 3.0);
+    assert!(equilibrium.pressure_error.unwrap() < paper.pressure_error.unwrap());
+}

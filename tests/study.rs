@@ -78,7 +78,8 @@ fn the_runs_table_has_the_contract_layout() {
         "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,integrator,\
 density_error_mean,density_error_max,density_error_compression,density_error_expansion,\
 density_error_run,mean_density_offset,div_rms,density_oscillation,grid_noise,pressure_noise,\
-pressure_error,front_error,front_error_mm,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
+pressure_error,front_error,front_error_mm,exp_arrival_error,exp_probe_rms,exp_band_share,exp_front_rms,\
+particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
 dt_acoustic_share,dt_force_share,dt_diffusive_share,sim_time,wall_s"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
@@ -300,10 +301,17 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     let written = std::fs::metadata(&summary).unwrap().modified().unwrap();
     let table = pidsph::output::Csv::read(&out.join("runs.csv")).unwrap();
     let n = table.header.len();
+    // The band-share deficit is for the Lobovsky tank only: empty here.
     assert_eq!(
-        table.header[n - 2..],
-        ["front_deviation", "probe_deviation"]
+        table.header[n - 3..],
+        [
+            "front_deviation",
+            "probe_deviation",
+            "exp_band_share_deficit"
+        ]
     );
+    assert!(table.rows.iter().all(|r| r[n - 1].is_empty()));
+    let n = n - 1;
     let value = |row: &[String], k: usize| -> f64 {
         row[k]
             .parse()
@@ -319,7 +327,7 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     assert!(value(row("pid"), n - 2) < 0.1);
     // And its front_deviation is the RMS difference of the two time series' fronts, over the
     // column width (1 m), at their common output times until the run's front reaches the far
-    // wall (4 m), computed here from the files.
+    // wall (4 m, less a spacing, where a front parks), computed here from the files.
     let fronts = |dir: &std::path::Path| {
         let series = pidsph::output::Csv::read(&dir.join("timeseries.csv")).unwrap();
         let (t, x) = (series.index("t").unwrap(), series.index("front_x").unwrap());
@@ -334,11 +342,12 @@ fn a_reference_run_scores_every_runs_front_and_probe() {
     let (mut sum_sq, mut samples) = (0.0, 0);
     for (&(t, x), &(t_ref, x_ref)) in run.iter().zip(&reference) {
         assert!((t - t_ref).abs() < 1e-9, "the same output times");
-        if x_ref < 4.0 {
+        let wall = 4.0 - 0.04;
+        if x_ref < wall {
             sum_sq += (x - x_ref).powi(2);
             samples += 1;
         }
-        if x >= 4.0 {
+        if x >= wall {
             break;
         }
     }

@@ -1334,3 +1334,34 @@ fn pair_pass_equals_the_brute_force_sums() {
         assert!(dry >= 6 && wet > 20, "{dry} dry and {wet} wet walls");
     }
 }
+
+/// What an EOS reports of its gains: none without a derivative term, so with no viscosity
+/// nothing damps and the time step's diffusive branch stays off (infinite) for Tait and for
+/// PID with `K_d = 0`, and is finite with one; fixed gains report the scale 1 (the `ki_scale`
+/// output).
+#[test]
+fn equations_of_state_report_their_derivative_gain_and_scale() {
+    let c = 10.0;
+    let tait = Tait::new(RHO0, c, 7.0);
+    let cases: [(Box<dyn EquationOfState>, f64); 3] = [
+        (Box::new(tait), 0.0),
+        (Box::new(Pid::new(tait, 1.0, 0.0)), 0.0),
+        (Box::new(Pid::new(tait, 1.0, 0.05)), 0.05),
+    ];
+    for (eos, kd) in cases {
+        assert_eq!(eos.derivative_gain(), kd, "{}", eos.name());
+        assert_eq!(eos.gain_scale(), 1.0, "{}", eos.name());
+        let mut sim = periodic_box_tuned(
+            (10, 10),
+            0.01,
+            c,
+            Integrator::Symplectic,
+            eos,
+            Viscosity::None,
+            |_, _, _| [0.0, 0.0, RHO0, 0.0],
+            |params, _| params.diffusive_cfl = 0.5,
+        );
+        sim.step();
+        assert_eq!(sim.dt_diffusive().is_finite(), kd > 0.0, "K_d = {kd}");
+    }
+}

@@ -9,14 +9,14 @@
 
 use std::path::Path;
 
-use super::{simulation, CaseObserver, Setup};
+use super::{push_with_state, simulation, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, Probe};
+use crate::config::{Config, DambreakCase, DensityRateName, Probe, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
+use crate::scores::series::{against_band, front_error, Band};
 use crate::scores::Scores;
-use crate::sph::eos::Tait;
 use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation, WendlandC2};
 
 /// Koshizuka & Oka (1996) surge front, Froude-scaled to a 1 m column: (t in s, x in m).
@@ -50,6 +50,91 @@ pub fn martin_moyce_front(a: f64, g: f64) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// Lobovsky et al. (2014), H = 0.3 m: sensor 1's percentile curves over the repeated runs,
+/// `t_star, p_star` at 2.5 %, median and 97.5 % (data/reference/lobovsky2014/).
+const LOBOVSKY_SENSOR1: &str = include_str!("../../data/reference/lobovsky2014/sensor1.csv");
+/// Lobovsky et al. (2014): the surge front, `t_star, x / H` from the gate, on its own clock.
+const LOBOVSKY_FRONT: &str = include_str!("../../data/reference/lobovsky2014/front.csv");
+
+/// The pressure (in `rho g H`) at which the flow counts as arrived at a sensor, in the
+/// measurement and in a run alike: above the measured curves' scatter before the impact
+/// (|p_star| < 0.01) and far below the impact's rise (the median reaches 2.66).
+pub const ARRIVAL_THRESHOLD: f64 = 0.05;
+
+/// The moving mean's width (in `sqrt(H / g)`) of the scores against the Lobovsky experiment:
+/// 4 ms in its tank. The widest of 1, 2, 4, 8, 16 and 40 ms that blurs the measured median less
+/// than a third of the experiment's own scatter over the 50 ms after the impact (the median
+/// against its own moving mean: 0.12 `rho g H` RMS at 4 ms, 0.20 at 8 ms, 0.50 at 40 ms,
+/// against a mean half-band of 0.38; docs/validation.md), and four samples of a run's 1 ms
+/// history, enough to average its grid-scale spikes.
+pub const EXPERIMENT_WINDOW: f64 = 0.0229;
+
+/// The dam break of Lobovsky et al. (2014) as measured, Froude-scaled: time in `sqrt(H / g)`,
+/// lengths in H, pressure in `rho g H`.
+#[derive(Debug, Clone)]
+pub struct Lobovsky {
+    /// Sensor 1's pressure band.
+    pub sensor1: Band,
+    /// The surge front `(t, x)` from the gate, on the pressure's clock ([`Lobovsky::front_clock_lead`]).
+    pub front: Vec<(f64, f64)>,
+}
+
+impl Lobovsky {
+    /// The tank's length from the upstream wall to the downstream one, 1.61 m, over H = 0.3 m.
+    pub const TANK_LENGTH: f64 = 1.61 / 0.3;
+    /// The column's width, 0.6 m, over H.
+    pub const COLUMN_WIDTH: f64 = 2.0;
+    /// Sensor 1's centre above the floor on the downstream wall, 3 mm, over H.
+    pub const SENSOR1_HEIGHT: f64 = 0.01;
+
+    /// The measured series, the front moved onto the pressure's clock.
+    pub fn load() -> Self {
+        let rows = reference_rows(LOBOVSKY_SENSOR1);
+        let curve = |k: usize| rows.iter().map(|r| (r[0], r[k])).collect::<Vec<_>>();
+        let sensor1 = Band {
+            low: curve(1),
+            median: curve(2),
+            high: curve(3),
+        };
+        let lead = Self::front_clock_lead(&sensor1);
+        let front = reference_rows(LOBOVSKY_FRONT)
+            .into_iter()
+            .map(|r| (r[0] - lead, r[1]))
+            .filter(|(t, _)| *t >= 0.0)
+            .collect();
+        Self { sensor1, front }
+    }
+
+    /// How far the front's clock runs ahead of the pressure's (in `sqrt(H / g)`): the measured
+    /// front reaches the downstream wall (within 0.01 H) 0.127 after the median pressure at
+    /// sensor 1, 3 mm up that wall, reaches [`ARRIVAL_THRESHOLD`]. The two files come from
+    /// different records; the flow wets the sensor as its front reaches the wall, so the two
+    /// events are one (docs/validation.md).
+    pub fn front_clock_lead(sensor1: &Band) -> f64 {
+        let wall = Self::TANK_LENGTH - Self::COLUMN_WIDTH - 0.01;
+        let front = reference_rows(LOBOVSKY_FRONT);
+        let at_wall = front.iter().find(|r| r[1] >= wall).map_or(0.0, |r| r[0]);
+        let arrival = crate::scores::series::arrival(&sensor1.median, ARRIVAL_THRESHOLD);
+        at_wall - arrival.unwrap_or(at_wall)
+    }
+
+    /// Whether a dam break is this experiment's tank (lengths over the column height within
+    /// 1%), and if so which of its probes is sensor 1 (within `dp` of the sensor's centre).
+    pub fn sensor1_probe(case: &DambreakCase) -> Option<usize> {
+        let h = case.column_height;
+        let near = |a: f64, b: f64| (a - b).abs() <= 0.01 * b;
+        if !(near(case.tank_length / h, Self::TANK_LENGTH)
+            && near(case.column_width / h, Self::COLUMN_WIDTH))
+        {
+            return None;
+        }
+        case.probes.iter().position(|p| {
+            (p.x - case.tank_length).abs() <= case.dp
+                && (p.y - Self::SENSOR1_HEIGHT * h).abs() <= case.dp
+        })
+    }
+}
+
 /// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
 pub fn inner_length(case: &DambreakCase) -> f64 {
     (case.tank_length / case.dp).round() * case.dp
@@ -62,10 +147,12 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
     let h = config.h();
     let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
-    let tait = Tait::new(rho0, c, config.eos.gamma);
     let (g, column_h) = (case.gravity, case.column_height);
-    // Hydrostatic density, zero pressure above the column.
-    let density_at = |y: f64| tait.density_of(rho0 * g * (column_h - y).max(0.0));
+    // Hydrostatic pressure, zero above the column; the state holding it as `eos.start` says.
+    let pressure_at = |y: f64| rho0 * g * (column_h - y).max(0.0);
+    let walls_tait = config.eos.walls == WallsName::Tait;
+    let fluid_state = |y: f64| config.initial_state(pressure_at(y), false);
+    let wall_state = |y: f64| config.initial_state(pressure_at(y), walls_tait);
 
     let mut particles = Particles::default();
     let nx = (case.column_width / dp).round().max(1.0) as usize;
@@ -73,7 +160,13 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
     for j in 0..ny {
         for i in 0..nx {
             let y = (j as f64 + 0.5) * dp;
-            particles.push((i as f64 + 0.5) * dp, y, density_at(y), true);
+            push_with_state(
+                &mut particles,
+                (i as f64 + 0.5) * dp,
+                y,
+                fluid_state(y),
+                true,
+            );
         }
     }
     let layers = case.wall_layers as usize;
@@ -82,22 +175,22 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
     let tank_length = inner_length(case);
     let column_edge = nx as f64 * dp;
     // Walls next to the column start in equilibrium with it; the rest at rho0.
-    let wall_density = |x: f64, y: f64| {
+    let wall = |x: f64, y: f64| {
         if x <= column_edge {
-            density_at(y)
+            wall_state(y)
         } else {
-            rho0
+            (rho0, 0.0)
         }
     };
     for k in 0..layers {
         let offset = (k as f64 + 0.5) * dp;
         for i in 0..n_len + 2 * layers {
             let x = (i as f64 - layers as f64 + 0.5) * dp;
-            particles.push(x, -offset, wall_density(x, -offset), false);
+            push_with_state(&mut particles, x, -offset, wall(x, -offset), false);
         }
         for j in 0..n_height {
             let y = (j as f64 + 0.5) * dp;
-            particles.push(-offset, y, wall_density(-offset, y), false);
+            push_with_state(&mut particles, -offset, y, wall(-offset, y), false);
             particles.push(tank_length + offset, y, rho0, false);
         }
     }
@@ -136,6 +229,12 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
             case: case.clone(),
             tank_length,
             kernel: WendlandC2::new(h),
+            pressure_scale: config.pressure_scale(),
+            experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
+                lobovsky: Lobovsky::load(),
+                probe,
+                history: Vec::new(),
+            }),
             front: Vec::new(),
             field_times,
             next_field: 0,
@@ -197,93 +296,62 @@ pub fn probe_pressure(sim: &Simulation, kernel: &WendlandC2, x: f64, y: f64) -> 
     }
 }
 
-/// RMS of `(x_sim - x_exp) / a` over experimental points `(t, x)` up to the time the front
-/// reaches the far wall, with the simulated front interpolated linearly in time.
-pub fn front_error(
-    simulated: &[(f64, f64)],
-    experiment: &[(f64, f64)],
-    a: f64,
-    tank_length: f64,
-) -> Option<f64> {
-    let end = simulated.last()?.0;
-    let wall_time = simulated
-        .iter()
-        .find(|(_, x)| *x >= tank_length)
-        .map_or(end, |(t, _)| *t);
-    let (mut sum_sq, mut n) = (0.0, 0usize);
-    for &(t, x_exp) in experiment {
-        if t > wall_time || x_exp >= tank_length {
-            continue;
-        }
-        let k = simulated.partition_point(|(ts, _)| *ts < t);
-        let x_sim = match k {
-            0 => simulated[0].1,
-            k if k >= simulated.len() => simulated[simulated.len() - 1].1,
-            k => {
-                let (t0, x0) = simulated[k - 1];
-                let (t1, x1) = simulated[k];
-                x0 + (x1 - x0) * (t - t0) / (t1 - t0)
-            }
-        };
-        sum_sq += ((x_sim - x_exp) / a).powi(2);
-        n += 1;
-    }
-    (n > 0).then(|| (sum_sq / n as f64).sqrt())
-}
-
-/// The mean of the samples `(t, v)` (sorted by time) with `|t - at| <= half`, `None` when
-/// there are none.
-fn window_mean(series: &[(f64, f64)], at: f64, half: f64) -> Option<f64> {
-    let lo = series.partition_point(|(t, _)| *t < at - half);
-    let hi = series.partition_point(|(t, _)| *t <= at + half);
-    (hi > lo).then(|| series[lo..hi].iter().map(|(_, v)| v).sum::<f64>() / (hi - lo) as f64)
-}
-
-/// The moving mean of a history over `window` (s), at each of its samples.
-pub fn moving_mean(series: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
-    series
-        .iter()
-        .filter_map(|&(t, _)| Some((t, window_mean(series, t, 0.5 * window)?)))
-        .collect()
-}
-
-/// How far a pressure history departs from a reference one: the RMS, over the reference's
-/// samples from its first non-zero pressure (the flow's arrival at the probe) to the end of the
-/// shorter history, of the difference of the two histories' moving means over `window` (s),
-/// divided by `scale` (Pa). The moving mean is what makes two impact histories comparable: a
-/// weakly compressible fluid's wall pressure rings at the acoustic period, so single samples
-/// of two good runs differ by their peak height (measured in results/README.md). `None` when
-/// the reference never sees the flow or the run ends before it arrives.
-pub fn probe_deviation(
-    run: &[(f64, f64)],
-    reference: &[(f64, f64)],
-    window: f64,
-    scale: f64,
-) -> Option<f64> {
-    let arrival = reference.iter().find(|(_, p)| *p != 0.0)?.0;
-    let end = run.last()?.0.min(reference.last()?.0);
-    let half = 0.5 * window;
-    let (mut sum_sq, mut n) = (0.0, 0usize);
-    for &(t, _) in reference.iter().filter(|(t, _)| *t >= arrival && *t <= end) {
-        let (Some(a), Some(b)) = (window_mean(run, t, half), window_mean(reference, t, half))
-        else {
-            continue;
-        };
-        sum_sq += ((a - b) / scale).powi(2);
-        n += 1;
-    }
-    (n > 0).then(|| (sum_sq / n as f64).sqrt())
+/// The experiment a probe is compared with, the probe's index and its history (t, p).
+struct SensorRecord {
+    lobovsky: Lobovsky,
+    probe: usize,
+    history: Vec<(f64, f64)>,
 }
 
 struct DambreakObserver {
     case: DambreakCase,
     tank_length: f64,
+    /// `rho0 g H` (Pa).
+    pressure_scale: f64,
+    /// The Lobovsky experiment and its sensor 1's probe, when the case is its tank.
+    experiment: Option<SensorRecord>,
     kernel: WendlandC2,
     /// Sampled front history (t, x).
     front: Vec<(f64, f64)>,
     field_times: Vec<f64>,
     next_field: usize,
     band: Vec<f64>,
+}
+
+impl DambreakObserver {
+    /// The scores against the Lobovsky experiment (`exp_*`), Froude-scaled: sensor 1 against
+    /// its band over [`EXPERIMENT_WINDOW`], the front against the measured one until the run's
+    /// front reaches the downstream wall (within `dp`, where a front parks).
+    fn score_against_lobovsky(
+        &self,
+        lobovsky: &Lobovsky,
+        sensor1: &[(f64, f64)],
+        scores: &mut Scores,
+    ) {
+        let height = self.case.column_height;
+        let time_scale = (height / self.case.gravity).sqrt();
+        let pressure: Vec<_> = sensor1
+            .iter()
+            .map(|(t, p)| (t / time_scale, p / self.pressure_scale))
+            .collect();
+        let band = against_band(
+            &pressure,
+            &lobovsky.sensor1,
+            EXPERIMENT_WINDOW,
+            ARRIVAL_THRESHOLD,
+        );
+        scores.exp_arrival_error = band.arrival_error.map(|e| e * time_scale);
+        scores.exp_probe_rms = band.rms;
+        scores.exp_band_share = band.share_in_band;
+        let gate = self.case.column_width;
+        let front: Vec<_> = self
+            .front
+            .iter()
+            .map(|(t, x)| (t / time_scale, (x - gate) / height))
+            .collect();
+        let wall = (self.tank_length - gate - self.case.dp) / height;
+        scores.exp_front_rms = front_error(&front, &lobovsky.front, 1.0, wall);
+    }
 }
 
 impl CaseObserver for DambreakObserver {
@@ -297,8 +365,14 @@ impl CaseObserver for DambreakObserver {
         let front = surge_front(sim, self.case.dp, &mut self.band);
         self.front.push((sim.time, front));
         row.push(front);
+        let first_probe = row.len();
         for Probe { x, y, .. } in &self.case.probes {
             row.push(probe_pressure(sim, &self.kernel, *x, *y));
+        }
+        if let Some(sensor) = &mut self.experiment {
+            sensor
+                .history
+                .push((sim.time, row[first_probe + sensor.probe]));
         }
     }
 
@@ -323,6 +397,9 @@ impl CaseObserver for DambreakObserver {
             scores.front_error = front_error(&self.front, &ko, a, self.tank_length);
             scores.front_error_mm = front_error(&self.front, &mm, a, self.tank_length);
         }
+        if let Some(sensor) = &self.experiment {
+            self.score_against_lobovsky(&sensor.lobovsky, &sensor.history, scores);
+        }
         Ok(())
     }
 }
@@ -330,6 +407,7 @@ impl CaseObserver for DambreakObserver {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Setting;
 
     #[test]
     fn references_load_and_scale() {
@@ -356,46 +434,6 @@ mod tests {
         assert!((e - 0.1).abs() < 1e-12);
     }
 
-    /// A history against itself deviates by zero; against a copy shifted by a constant `d`
-    /// by `d / scale`, whatever the window; a sine of period T averaged over whole periods
-    /// vanishes, so a ringing on top of a shared mean is not counted, while with a window
-    /// much shorter than T it is counted nearly in full (RMS of a sine: amplitude / sqrt 2).
-    #[test]
-    fn probe_deviation_compares_moving_means() {
-        let dt = 1e-3;
-        let base: Vec<(f64, f64)> = (0..600)
-            .map(|k| {
-                let t = k as f64 * dt;
-                (t, if t < 0.2 { 0.0 } else { 3000.0 * (1.0 - t) })
-            })
-            .collect();
-        assert_eq!(probe_deviation(&base, &base, 0.04, 1000.0), Some(0.0));
-        let shifted: Vec<_> = base.iter().map(|(t, p)| (*t, p + 500.0)).collect();
-        let d = probe_deviation(&shifted, &base, 0.04, 1000.0).unwrap();
-        assert!((d - 0.5).abs() < 1e-12, "{d}");
-        let period = 0.01;
-        let ringing: Vec<_> = base
-            .iter()
-            .map(|(t, p)| {
-                (
-                    *t,
-                    p + 800.0 * (2.0 * std::f64::consts::PI * t / period).sin(),
-                )
-            })
-            .collect();
-        let whole_periods = probe_deviation(&ringing, &base, 4.0 * period, 1000.0).unwrap();
-        assert!(whole_periods < 0.03, "{whole_periods}");
-        let short = probe_deviation(&ringing, &base, 0.0, 1000.0).unwrap();
-        assert!((short - 0.8 / 2f64.sqrt()).abs() < 0.01, "{short}");
-        // The comparison starts where the flow reaches the probe in the reference.
-        let late: Vec<_> = base
-            .iter()
-            .map(|(t, p)| (*t, if *t < 0.3 { 0.0 } else { *p }))
-            .collect();
-        assert!(probe_deviation(&late, &base, 0.0, 1000.0).unwrap() > 0.5);
-        assert_eq!(probe_deviation(&base, &[(0.0, 0.0); 3], 0.04, 1000.0), None);
-    }
-
     /// The shipped copies of the reference data equal `shared/reference/` where it is present.
     #[test]
     fn embedded_references_equal_the_shared_ones() {
@@ -408,6 +446,71 @@ mod tests {
                 assert_eq!(text, embedded, "{name} differs from shared/reference");
             }
         }
+        // The Lobovsky copies carry a header of their source; their numbers are the shared ones.
+        for (name, embedded) in [
+            ("lobovsky2014/sensor1.csv", LOBOVSKY_SENSOR1),
+            ("lobovsky2014/front.csv", LOBOVSKY_FRONT),
+        ] {
+            if let Ok(text) = std::fs::read_to_string(shared.join(name)) {
+                let data: Vec<&str> = embedded.lines().filter(|l| !l.starts_with('#')).collect();
+                assert_eq!(data, text.lines().collect::<Vec<_>>(), "{name}");
+            }
+        }
+    }
+
+    /// The Lobovsky series load Froude-scaled: 25,001 pressure samples to t = 1.25 s
+    /// (7.15 sqrt(H/g)), the median's impact peak 2.66 rho g H between its percentiles, and the
+    /// front moved onto the pressure's clock by the 0.1275 between the front's wall arrival
+    /// (2.573) and the median's (2.446), so the moved front reaches the wall as the pressure
+    /// rises.
+    #[test]
+    fn the_lobovsky_series_share_one_clock() {
+        let lobovsky = Lobovsky::load();
+        let band = &lobovsky.sensor1;
+        assert_eq!(band.median.len(), 25_001);
+        let end = band.median.last().expect("samples").0;
+        assert!((end * (0.3f64 / 9.81).sqrt() - 1.25).abs() < 1e-3, "{end}");
+        let peak = band.median.iter().map(|s| s.1).fold(f64::MIN, f64::max);
+        assert!((peak - 2.66).abs() < 0.01, "{peak}");
+        for ((lo, m), hi) in band.low.iter().zip(&band.median).zip(&band.high) {
+            assert!(lo.1 <= m.1 && m.1 <= hi.1, "at t* {}", m.0);
+        }
+        let lead = Lobovsky::front_clock_lead(band);
+        assert!((lead - 0.1275).abs() < 1e-3, "{lead}");
+        let wall = Lobovsky::TANK_LENGTH - Lobovsky::COLUMN_WIDTH - 0.01;
+        let at_wall = lobovsky
+            .front
+            .iter()
+            .find(|p| p.1 >= wall)
+            .expect("reaches")
+            .0;
+        let arrival = crate::scores::series::arrival(&band.median, ARRIVAL_THRESHOLD).unwrap();
+        assert!((at_wall - arrival).abs() < 1e-9);
+    }
+
+    /// The scores against the experiment apply to its tank alone, and find sensor 1 among the
+    /// probes by position: the shipped configuration's `s1` at any resolution; none in the
+    /// paper's tank or with the probe moved up.
+    #[test]
+    fn sensor_one_is_found_by_position_in_the_experiments_tank_only() {
+        let case_of = |name: &str, settings: &[Setting]| match Config::resolve(name, settings)
+            .expect("valid")
+            .case
+        {
+            CaseConfig::Dambreak(c) => c,
+            CaseConfig::Hydrostatic(_) => unreachable!(),
+        };
+        for dp in [0.002, 0.003, 0.004] {
+            let case = case_of("lobovsky", &[Setting::new("case.dp", dp)]);
+            assert_eq!(Lobovsky::sensor1_probe(&case), Some(0), "dp {dp}");
+        }
+        assert_eq!(Lobovsky::sensor1_probe(&case_of("dambreak", &[])), None);
+        let mut moved = case_of("lobovsky", &[]);
+        moved.probes[0].y = 0.01;
+        assert_eq!(Lobovsky::sensor1_probe(&moved), None);
+        moved.probes[0].y = 0.003;
+        moved.column_width = 0.5;
+        assert_eq!(Lobovsky::sensor1_probe(&moved), None);
     }
 
     /// The shipped Lobovsky et al. (2014) configuration builds the experiment's 2D tank: a

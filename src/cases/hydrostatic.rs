@@ -23,8 +23,8 @@
 
 use std::path::Path;
 
-use super::{simulation, CaseObserver, Setup};
-use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase};
+use super::{push_with_state, simulation, CaseObserver, Setup};
+use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase, StartName, WallsName};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
@@ -40,20 +40,41 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
     let rho0 = config.eos.rho0;
     let nx = (case.width / dp).round().max(1.0) as usize;
     let ny = (case.height / dp).round().max(1.0) as usize;
+    // Unloaded at rho0 while gravity ramps in (the paper's start), or in PID's equilibrium
+    // under full gravity (`eos.start = equilibrium`).
+    let loaded = config.eos.start == StartName::Equilibrium;
+    let column_top = ny as f64 * dp;
+    let walls_tait = config.eos.walls == WallsName::Tait;
+    let state = |y: f64, tait_law: bool| {
+        if loaded {
+            config.initial_state(rho0 * case.gravity * (column_top - y), tait_law)
+        } else {
+            (rho0, 0.0)
+        }
+    };
     let mut particles = Particles::default();
     for j in 0..ny {
         for i in 0..nx {
-            particles.push((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp, rho0, true);
+            let y = (j as f64 + 0.5) * dp;
+            push_with_state(
+                &mut particles,
+                (i as f64 + 0.5) * dp,
+                y,
+                state(y, false),
+                true,
+            );
         }
     }
     let mirror = case.bottom == BottomName::Mirror;
     let wall_layers = if mirror { 0 } else { case.wall_layers };
     for layer in 0..wall_layers {
         for i in 0..nx {
-            particles.push(
+            let y = -(layer as f64 + 0.5) * dp;
+            push_with_state(
+                &mut particles,
                 (i as f64 + 0.5) * dp,
-                -(layer as f64 + 0.5) * dp,
-                rho0,
+                y,
+                state(y, walls_tait),
                 false,
             );
         }

@@ -46,6 +46,11 @@ const COMMON: &[ParamDoc] = &[
         "pressure law of the wall particles: tait (Tait of the wall density floored at rho0, as DualSPHysics' DBC: no integral, no derivative term), eos (the run's EOS with its integral, density floored at rho0) or eos-unfloored (the run's EOS without the floor); a dry wall (no fluid in its support) is reset to rho0 under each. Default: eos for the hydrostatic column (a steady load), tait for the dam break (docs/eos.md, Walls)",
     ),
     doc(
+        "eos.start",
+        "-",
+        "how a fluid under its own weight starts: tait (Tait's density of the hydrostatic pressure, integral zero: the paper's; the hydrostatic column starts at rho0 and ramps gravity in instead) or equilibrium (PID's own: density rho0, the integral holding rho0 g (H - y), so nothing is compressed to start with; eos.model = pid only, and the column needs case.gravity_ramp = 0); docs/eos.md, Start",
+    ),
+    doc(
         "eos.clamp.limit",
         "rho0 c^2",
         "pid-clamped: bound on |K_i R|; the integral is clamped to it after every update",

@@ -58,6 +58,10 @@ pub enum CaseConfig {
     Dambreak(DambreakCase),
 }
 
+/// Keys added since results were first committed, with their default: `(section, key,
+/// default)`; [`Config::run_id`] leaves them out at their default.
+const ADDED_KEYS: &[(&str, &str, &str)] = &[("eos", "start", "tait")];
+
 /// The names of all cases, for messages and `pidsph list`: the two cases and the shipped
 /// configurations of them (`lobovsky`, the dam break in the tank of Lobovsky et al. 2014).
 pub const CASE_NAMES: &[&str] = &["hydrostatic", "dambreak", "lobovsky"];
@@ -221,6 +225,9 @@ pub struct EosConfig {
     pub gain_scaling: GainScaling,
     /// The pressure law of the wall particles ([`crate::sph::WallPressure`]).
     pub walls: WallsName,
+    /// The initial state of a loaded fluid ([`StartName`]).
+    #[serde(default)]
+    pub start: StartName,
     /// `pid-clamped`: anti-windup bound.
     pub clamp: ClampConfig,
     /// `pid-conditional`: integration only with a complete kernel support.
@@ -246,6 +253,19 @@ pub enum GainScaling {
 }
 
 pub const GAIN_SCALING_NAMES: &[&str] = &["paper", "critical", "body"];
+
+/// `eos.start`: how a fluid under its own weight starts.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum StartName {
+    /// Tait's density of the hydrostatic pressure, the integral zero (the paper's start); the
+    /// hydrostatic column starts at `rho0` and ramps gravity in instead.
+    #[default]
+    Tait,
+    /// PID's own equilibrium: density `rho0`, the integral holding the hydrostatic pressure,
+    /// `R = rho0 g (H - y) / K_i`, under full gravity from t = 0 (`eos.model = pid` only).
+    Equilibrium,
+}
 
 /// `eos.walls`: the pressure law of the wall particles (core/src/boundary.rs).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -552,6 +572,7 @@ impl Config {
             kd_factor: 1.0,
             gain_scaling: GainScaling::Paper,
             walls: WallsName::Tait,
+            start: StartName::Tait,
             clamp: ClampConfig { limit: 0.02 },
             conditional: ConditionalConfig {
                 threshold: 0.9,
@@ -712,7 +733,17 @@ impl Config {
     /// A stable identifier of the configuration: 16 hex digits of the FNV-1a hash of its
     /// canonical TOML text.
     pub fn run_id(&self) -> String {
-        fnv_hex(&self.to_toml())
+        let mut table = self.to_table();
+        // Keys added after results were committed leave, at their default, the run id as it
+        // was, so those results stay reusable (a resumed study, a reference run).
+        for (section, key, default) in ADDED_KEYS {
+            if let Some(toml::Value::Table(t)) = table.get_mut(*section) {
+                if t.get(*key).and_then(toml::Value::as_str) == Some(default) {
+                    t.remove(*key);
+                }
+            }
+        }
+        fnv_hex(&toml::to_string(&table).unwrap_or_default())
     }
 
     /// Smoothing length `h = coefh sqrt(2) dp` (m).

@@ -5,7 +5,7 @@
 
 use super::{
     CaseConfig, Config, DensityDiffusionModel, DensityRateName, EosModel, GainScaling,
-    IntegratorName, ViscosityModel,
+    IntegratorName, StartName, ViscosityModel,
 };
 use crate::sph::eos::self_tuning::TuningLaw;
 use crate::sph::eos::{
@@ -70,6 +70,19 @@ impl CaseConfig {
 }
 
 impl Config {
+    /// The initial density (kg/m^3) and integral `R` (kg s/m^3) of a particle of the fluid at
+    /// hydrostatic pressure `p` (Pa), as `eos.start` sets it: Tait's density of `p` and no
+    /// integral, or PID's equilibrium, `rho0` and `R = p / K_i` (eq. 19 gives `p` back).
+    /// `tait_law`: the particle's pressure is Tait's law whatever the EOS (walls under
+    /// `eos.walls = tait`), so it starts at Tait's density.
+    pub fn initial_state(&self, p: f64, tait_law: bool) -> (f64, f64) {
+        let tait = Tait::new(self.eos.rho0, self.case.sound_speed(), self.eos.gamma);
+        match self.eos.start {
+            StartName::Equilibrium if !tait_law => (self.eos.rho0, p / self.gains().0),
+            _ => (tait.density_of(p), 0.0),
+        }
+    }
+
     /// The pressure scale `rho0 g H` (Pa).
     pub fn pressure_scale(&self) -> f64 {
         self.eos.rho0 * self.case.gravity() * self.case.water_height()

@@ -1,6 +1,6 @@
 //! Range checks of a resolved configuration. Each message names the parameter and what is valid.
 
-use super::{CaseConfig, Config};
+use super::{CaseConfig, Config, EosModel, StartName};
 use crate::error::Result;
 use crate::input_error;
 
@@ -62,6 +62,22 @@ impl Config {
             ">= 1 (units of h/c; a step is CFL h/c)",
         )?;
         non_negative("eos.schedule.exponent", e.schedule.exponent)?;
+        if e.start == StartName::Equilibrium {
+            if e.model != EosModel::Pid {
+                return Err(input_error!(
+                    "parameter `eos.start` = \"equilibrium\" holds the hydrostatic pressure in PID's integral; `eos.model` = \"{}\" has none that starts so (valid: eos.model = \"pid\", or eos.start = \"tait\")",
+                    e.model.name()
+                ));
+            }
+            if let CaseConfig::Hydrostatic(c) = &self.case {
+                if c.gravity_ramp != 0.0 {
+                    return Err(input_error!(
+                        "parameter `eos.start` = \"equilibrium\" starts the column loaded under full gravity; `case.gravity_ramp` = {} would ramp gravity in on top of it (valid: case.gravity_ramp = 0)",
+                        c.gravity_ramp
+                    ));
+                }
+            }
+        }
         let t = &e.tuning;
         non_negative("eos.tuning.rate", t.rate)?;
         positive("eos.tuning.filter_time", t.filter_time)?;

@@ -3,10 +3,13 @@
 use std::path::{Path, PathBuf};
 
 use super::{label, save, Csv, FieldChart, Figure, LineChart, Series};
-use crate::cases::dambreak::{koshizuka_oka_front, martin_moyce_front};
-use crate::config::CaseConfig;
+use crate::cases::dambreak::{
+    koshizuka_oka_front, martin_moyce_front, Lobovsky, EXPERIMENT_WINDOW,
+};
+use crate::config::{CaseConfig, DambreakCase};
 use crate::error::Result;
 use crate::input_error;
+use crate::scores::series::moving_mean;
 
 /// The run's case (the `[case]` section of its `config.toml`), when readable. Only the case is
 /// read, so folders written by older versions, whose other sections differ, still plot.
@@ -29,7 +32,8 @@ pub fn series_columns(table: &Csv) -> Vec<String> {
         .collect()
 }
 
-/// The experimental fronts of a dam break, in its own units (t in s, x in m).
+/// The experimental fronts of a dam break, in its own units (t in s, x in m): Koshizuka & Oka
+/// and Martin & Moyce for a column of aspect ratio 2, the measured front in the Lobovsky tank.
 pub fn front_references(case: &CaseConfig) -> Vec<Series> {
     let CaseConfig::Dambreak(case) = case else {
         return Vec::new();
@@ -40,6 +44,21 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
         dashed: false,
         marks: true,
     };
+    if Lobovsky::sensor1_probe(case).is_some() {
+        let (height, time_scale) = froude_scales(case);
+        let front = Lobovsky::load()
+            .front
+            .into_iter()
+            .map(|(t, x)| (t * time_scale, case.column_width + x * height))
+            .collect();
+        return vec![mark(
+            "Lobovsky et al. (2014), on the pressure's clock",
+            front,
+        )];
+    }
+    if (case.column_height / case.column_width - 2.0).abs() > 1e-6 {
+        return Vec::new();
+    }
     vec![
         mark(
             "Koshizuka & Oka (1996)",
@@ -52,27 +71,85 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
     ]
 }
 
-/// A time series of `column` (one or several runs), with the experiments added to the front,
-/// clipped to the runs' range (the experiments' fronts run far past a 4 m tank and 1 s).
+/// A dam break's column height H (m) and time scale `sqrt(H / g)` (s).
+fn froude_scales(case: &DambreakCase) -> (f64, f64) {
+    let height = case.column_height;
+    (height, (height / case.gravity).sqrt())
+}
+
+/// The measured band of sensor 1 when `column` is its probe in the Lobovsky tank (t in s, p in
+/// Pa at `rho0` = 1000 kg/m^3), moving-meaned over `window` (s) when given.
+pub fn sensor_band(case: &CaseConfig, column: &str, window: Option<f64>) -> Vec<Series> {
+    let CaseConfig::Dambreak(case) = case else {
+        return Vec::new();
+    };
+    let Some(k) = Lobovsky::sensor1_probe(case) else {
+        return Vec::new();
+    };
+    if column != format!("probe_{}", case.probes[k].name) {
+        return Vec::new();
+    }
+    let (height, time_scale) = froude_scales(case);
+    let pressure_scale = 1000.0 * case.gravity * height;
+    let band = Lobovsky::load().sensor1;
+    [
+        ("Lobovsky et al. (2014), 2.5%", band.low),
+        ("median", band.median),
+        ("97.5%", band.high),
+    ]
+    .into_iter()
+    .map(|(label, curve)| {
+        let si: Vec<_> = curve
+            .into_iter()
+            .map(|(t, p)| (t * time_scale, p * pressure_scale))
+            .collect();
+        let points = match window {
+            Some(w) => moving_mean(&si, w),
+            None => si,
+        };
+        Series {
+            label: label.into(),
+            points,
+            dashed: true,
+            marks: false,
+        }
+    })
+    .collect()
+}
+
+/// A time series of `column` (one or several runs), with the experiments added to the front
+/// and to sensor 1 of the Lobovsky tank, clipped to the runs' range (the experiments' fronts
+/// run far past a 4 m tank and 1 s). `window` (s): the runs' series are moving means over it.
 pub fn time_series_chart(
     title: String,
     column: &str,
     mut series: Vec<Series>,
     case: Option<&CaseConfig>,
+    window: Option<f64>,
 ) -> Figure {
-    if column == "front_x" {
-        if let Some(c) = case {
-            let (t_max, x_max) = series
-                .iter()
-                .flat_map(|s| s.points.iter())
-                .fold((0.0f64, 0.0f64), |(t, x), p| (t.max(p.0), x.max(p.1)));
-            for mut reference in front_references(c) {
-                reference
-                    .points
-                    .retain(|&(t, x)| t <= t_max && x <= 1.02 * x_max);
-                series.push(reference);
-            }
-        }
+    let (t_max, y_max) = series
+        .iter()
+        .flat_map(|s| s.points.iter())
+        .fold((0.0f64, 0.0f64), |(t, x), p| (t.max(p.0), x.max(p.1)));
+    if let Some(c) = case {
+        let references = if column == "front_x" {
+            front_references(c)
+                .into_iter()
+                .map(|mut r| {
+                    r.points.retain(|&(t, x)| t <= t_max && x <= 1.02 * y_max);
+                    r
+                })
+                .collect()
+        } else {
+            sensor_band(c, column, window)
+                .into_iter()
+                .map(|mut r| {
+                    r.points.retain(|&(t, _)| t <= t_max);
+                    r
+                })
+                .collect::<Vec<_>>()
+        };
+        series.extend(references);
     }
     Figure::Lines(LineChart {
         title,
@@ -228,13 +305,34 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
             let Some(points) = table.pairs("t", &column) else {
                 continue;
             };
+            // Sensor 1 of the Lobovsky tank: also its moving mean over the experiment scores'
+            // window against the measured band's, the comparison `exp_probe_rms` makes.
+            let window = match config.as_ref() {
+                Some(case @ CaseConfig::Dambreak(c))
+                    if !sensor_band(case, &column, None).is_empty() =>
+                {
+                    Some(EXPERIMENT_WINDOW * froude_scales(c).1)
+                }
+                _ => None,
+            };
             let figure = time_series_chart(
                 column.clone(),
                 &column,
-                vec![Series::line(column.clone(), points)],
+                vec![Series::line(column.clone(), points.clone())],
                 config.as_ref(),
+                None,
             );
             written.push(save(&figure, out, &format!("timeseries-{column}"))?);
+            if let Some(w) = window {
+                let figure = time_series_chart(
+                    format!("{column}, {:.0} ms moving mean", w * 1e3),
+                    &column,
+                    vec![Series::line(column.clone(), moving_mean(&points, w))],
+                    config.as_ref(),
+                    Some(w),
+                );
+                written.push(save(&figure, out, &format!("timeseries-{column}-mean"))?);
+            }
         }
     }
     if let Some(profiles) = profile_series(run)? {
@@ -278,9 +376,13 @@ mod tests {
     fn front_references_are_clipped_to_the_runs_range() {
         let config = Config::resolve("dambreak", &[]).unwrap();
         let run = Series::line("run", vec![(0.0, 1.0), (0.5, 3.0), (0.8, 4.0)]);
-        let Figure::Lines(chart) =
-            time_series_chart("front".into(), "front_x", vec![run], Some(&config.case))
-        else {
+        let Figure::Lines(chart) = time_series_chart(
+            "front".into(),
+            "front_x",
+            vec![run],
+            Some(&config.case),
+            None,
+        ) else {
             panic!("a line chart");
         };
         let references = &chart.series[1..];

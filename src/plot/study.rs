@@ -9,11 +9,11 @@ use super::run::{
     time_series_chart, Profile,
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
-use crate::cases::dambreak::moving_mean;
 use crate::config::CaseConfig;
 use crate::error::Result;
 use crate::input_error;
 use crate::plot::charts::format_tick;
+use crate::scores::series::moving_mean;
 use crate::study::reference::PROBE_WINDOW;
 
 /// Score columns drawn as heatmaps (log colour scale unless noted).
@@ -233,6 +233,7 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                 &column,
                 series,
                 case_config.as_ref(),
+                None,
             );
             written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
             // A probe's pressure rings at the acoustic period: also its moving mean, the
@@ -254,6 +255,7 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                     &column,
                     series,
                     case_config.as_ref(),
+                    Some(window),
                 );
                 written.push(save(
                     &figure,

@@ -228,6 +228,19 @@ score_columns! {
     front_error: Option<f64> => (Run, "a", Exp),
     /// The same against Martin & Moyce (1952).
     front_error_mm: Option<f64> => (Run, "a", Exp),
+    /// Against Lobovsky et al. (2014), for a dam break in its tank with a probe at its sensor
+    /// 1: the run's arrival there minus the measured median's (each's first sample at 0.05
+    /// `rho g H`).
+    exp_arrival_error: Option<f64> => (Run, "s", Exp),
+    /// Against Lobovsky et al.: the RMS of sensor 1's moving mean over 0.0229 `sqrt(H/g)` (4
+    /// ms in its tank) against the measured median's, from the measured arrival to the end.
+    exp_probe_rms: Option<f64> => (Run, "rho0 g H", Exp),
+    /// Against Lobovsky et al.: the share of that time sensor 1's moving mean lies within the
+    /// measured 2.5-97.5% band's.
+    exp_band_share: Option<f64> => (Run, "-", Exp),
+    /// Against Lobovsky et al.: the RMS distance of the surge front from the measured one (on
+    /// the pressure's clock) until the front reaches the downstream wall.
+    exp_front_rms: Option<f64> => (Run, "H", Exp),
     /// Particles of the run (fluid and wall) at the start.
     particles: u64 => (Run, "-", Plain),
     /// Fluid particles that left the tank over its walls (removed, not scored).
@@ -256,8 +269,11 @@ score_columns! {
     /// column width a, until either front reaches the far wall.
     front_deviation: Option<f64> => (Reference, "a", Exp),
     /// Against the study's reference run: the RMS difference of the first probe's moving means
-    /// over `0.23 sqrt(H/g)` from the flow's arrival, over `rho0 g H`.
+    /// over `0.0229 sqrt(H/g)` (4 ms in the Lobovsky tank) from the flow's arrival, over `rho0 g H`.
     probe_deviation: Option<f64> => (Reference, "rho0 g H", Exp),
+    /// Against the study's reference run, in the Lobovsky tank: its `exp_band_share` less the
+    /// run's (at most 0: the run is within the experiment's band at least as often).
+    exp_band_share_deficit: Option<f64> => (Reference, "-", Exp),
 }
 
 /// A value a study may rank by that is not a column of its own but derived from them.
@@ -275,6 +291,12 @@ pub const DERIVED: &[Derived] = &[
         unit: "-",
         meaning: "|mean_density_offset|",
         value: |s| s.mean_density_offset.map(f64::abs),
+    },
+    Derived {
+        name: "abs_exp_arrival_error",
+        unit: "s",
+        meaning: "|exp_arrival_error|",
+        value: |s| s.exp_arrival_error.map(f64::abs),
     },
     Derived {
         name: "cost_per_sim_second",

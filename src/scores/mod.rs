@@ -3,6 +3,7 @@
 //! ([`noise_verdict`]). The columns themselves are one table, [`columns`].
 
 pub mod columns;
+pub mod series;
 
 pub use columns::Scores;
 

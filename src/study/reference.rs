@@ -2,26 +2,27 @@
 //! the reference's own settings (the study's base does not apply; e.g. the default resolution's
 //! Tait run), run once before the study's runs into `<out>/reference/` (reused when its
 //! `summary.csv` names the same run id) and compared with every run: `front_deviation`, the RMS
-//! of the surge front's difference in units of the column's width until either front reaches
-//! the far wall (`cases::dambreak::front_error` with the reference in place of an
+//! of the surge front's difference in units of the column's width until the run's front reaches
+//! the far wall (within a spacing) (`scores::series::front_error` with the reference in place of an
 //! experiment), and `probe_deviation`, the RMS difference of the first probe's moving mean over
 //! [`PROBE_WINDOW`] `sqrt(H / g)` from the flow's arrival at the probe, in units of `rho0 g H`
-//! (`cases::dambreak::probe_deviation`). Both come from the runs' `timeseries.csv`.
+//! (`scores::series::probe_deviation`). Both come from the runs' `timeseries.csv`.
 
 use std::path::{Path, PathBuf};
 
 use super::definition::{location, Study};
-use crate::cases::dambreak::{front_error, probe_deviation};
 use crate::config::{CaseConfig, Config, DambreakCase, Setting};
 use crate::error::Result;
 use crate::input_error;
 use crate::output::Csv;
+use crate::scores::series::{front_error, probe_deviation};
 use crate::scores::{Scores, Status};
 
 /// The moving mean's width of `probe_deviation` in units of the column's time scale
-/// `sqrt(H / g)`: 40 ms in the Lobovsky tank (H = 0.3 m), four periods of the impact's pressure
-/// ringing at c = 25 m/s, short against the impact's rise and fall.
-pub const PROBE_WINDOW: f64 = 0.23;
+/// `sqrt(H / g)`: the experiment scores' window, 4 ms in the Lobovsky tank. (It was 40 ms
+/// until 2026-12-21, which smoothed the impact away: a history clipped to its post-impact
+/// plateau scored 0.45 against the 0.6 bound of the search.)
+pub const PROBE_WINDOW: f64 = crate::cases::dambreak::EXPERIMENT_WINDOW;
 
 /// The reference run's histories.
 #[derive(Debug, Clone)]
@@ -30,6 +31,9 @@ pub struct Reference {
     front: Vec<(f64, f64)>,
     /// The first probe's name and pressure (t in s, p in Pa).
     probe: Option<(String, Vec<(f64, f64)>)>,
+    /// The reference's share of time within the experiment's band (`exp_band_share`), in the
+    /// Lobovsky tank.
+    band_share: Option<f64>,
 }
 
 /// The reference's configuration: the study's case with the `[reference]` settings, stopped
@@ -151,7 +155,15 @@ impl Reference {
             Some(column) => history(&series, &column, &path)?.map(|h| (column, h)),
             None => None,
         };
-        Ok(Reference { front, probe })
+        let band_share = Csv::read(&summary).ok().and_then(|s| {
+            let k = s.index("exp_band_share")?;
+            s.rows.first()?.get(k)?.parse().ok()
+        });
+        Ok(Reference {
+            front,
+            probe,
+            band_share,
+        })
     }
 
     /// Scores a run (its folder `dir`) against the reference. A run that did not finish `ok`
@@ -166,9 +178,13 @@ impl Reference {
         let path = dir.join("timeseries.csv");
         let series = Csv::read(&path)?;
         if let Some(front) = history(&series, "front_x", &path)? {
-            let tank_length = crate::cases::dambreak::inner_length(case);
-            scores.front_deviation =
-                front_error(&front, &self.front, case.column_width, tank_length);
+            // A front parks within a spacing of the wall it reached (1.6106 m in a 1.611 m
+            // tank): from there on the two fronts agree by construction and are not compared.
+            let wall = crate::cases::dambreak::inner_length(case) - case.dp;
+            scores.front_deviation = front_error(&front, &self.front, case.column_width, wall);
+        }
+        if let (Some(reference), Some(run)) = (self.band_share, scores.exp_band_share) {
+            scores.exp_band_share_deficit = Some(reference - run);
         }
         if let Some((column, reference)) = &self.probe {
             if probe_column(config).as_ref() == Some(column) {
