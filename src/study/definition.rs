@@ -199,8 +199,9 @@ pub struct ScoringSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub window_fraction: Option<f64>,
     /// Upper bounds on score columns (e.g. `density_error_mean = 1e-3`). A run that exceeds
-    /// one gets the objective `CONSTRAINT_PENALTY (1 + sum of relative excesses)`: it ranks
-    /// after every run that keeps the bounds, and an optimiser still sees the way back.
+    /// one gets the objective `CONSTRAINT_PENALTY (1 + sum of relative excesses)` (a bound of 0
+    /// counts its excess as it is): it ranks after every run that keeps the bounds, and an
+    /// optimiser still sees the way back.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub constraints: BTreeMap<String, f64>,
 }
@@ -582,7 +583,10 @@ impl ScoringSpec {
         for (column, limit) in &self.constraints {
             let v = crate::scores::columns::value(scores, column)?;
             if v > *limit {
-                excess += (v - limit) / limit.abs().max(f64::MIN_POSITIVE);
+                // Relative to the bound; a bound of zero (e.g. `particles_left = 0`) has no
+                // scale, so its excess counts as it is.
+                let scale = if *limit == 0.0 { 1.0 } else { limit.abs() };
+                excess += (v - limit) / scale;
             }
         }
         if excess > 0.0 {
@@ -593,5 +597,41 @@ impl ScoringSpec {
             total += w * crate::scores::columns::value(scores, column)?;
         }
         total.is_finite().then_some(total)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scores::{Scores, Status};
+
+    /// A run within every bound is ranked by its weights; one past a bound ranks after all of
+    /// them, the further past the later, a bound of zero included (its excess counted as it
+    /// is, so the objective stays finite and ordered).
+    #[test]
+    fn runs_past_a_bound_rank_last_in_order_of_their_excess() {
+        let spec = ScoringSpec {
+            weights: BTreeMap::from([("steps".to_string(), 1.0)]),
+            unstable: UnstableRank::Last,
+            window_fraction: None,
+            constraints: BTreeMap::from([
+                ("particles_left".to_string(), 0.0),
+                ("density_error_run".to_string(), 1e-3),
+            ]),
+        };
+        let mut s = Scores::empty();
+        s.status = Status::Ok;
+        s.steps = 100;
+        s.density_error_run = Some(5e-4);
+        assert_eq!(spec.objective(&s), Some(100.0));
+        let mut past = |left: u64, error: f64| {
+            s.particles_left = left;
+            s.density_error_run = Some(error);
+            spec.objective(&s).expect("ranked")
+        };
+        assert_eq!(past(0, 2e-3), CONSTRAINT_PENALTY * 2.0);
+        let (few, many) = (past(3, 5e-4), past(30, 5e-4));
+        assert_eq!(few, CONSTRAINT_PENALTY * 4.0);
+        assert!(many > few && many.is_finite());
     }
 }
