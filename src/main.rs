@@ -156,6 +156,16 @@ enum Command {
         /// A study's output folder (runs.csv) or one run's folder (timeseries.csv).
         folder: PathBuf,
     },
+    /// Write <folder>/report.html: one self-contained page (works offline) with the study's
+    /// definition, a summary, the runs table sortable by any column, a section per run and every
+    /// figure; a damaged or partial folder gets a page that says what is missing.
+    Report {
+        /// A study's output folder (runs.csv, study.toml) or one run's folder (summary.csv).
+        folder: PathBuf,
+        /// Print nothing but errors.
+        #[arg(long, short)]
+        quiet: bool,
+    },
     /// Predict where the PID equation of state is linearly stable (docs/stability.md): for a
     /// case, a map of the (K_i, K_d) plane written as CSV; for a study file, the prediction for
     /// every run of the sweep, written next to its runs.csv.
@@ -285,7 +295,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             )?;
             match folder {
                 // A shard's figures would show a part of the study: the merge draws them.
-                Some(folder) if !no_plots && shard.is_none() => plot(&folder, quiet),
+                Some(folder) if !no_plots && shard.is_none() => {
+                    plot(&folder, quiet)?;
+                    write_report(&folder, quiet)
+                }
                 _ => Ok(()),
             }
         }
@@ -300,6 +313,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         } => slurm(&study, out, shards, partition, time, cpus_per_task, submit),
         Command::Merge { folder, no_plots } => merge(&folder, no_plots),
         Command::Plot { folder } => plot(&folder, false),
+        Command::Report { folder, quiet } => write_report(&folder, quiet),
         Command::Bench {
             steps,
             warmup,
@@ -854,6 +868,14 @@ fn plot(folder: &Path, quiet: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn write_report(folder: &Path, quiet: bool) -> anyhow::Result<()> {
+    let path = pidsph::report::write(folder)?;
+    if !quiet {
+        println!("report: {}", path.display());
+    }
+    Ok(())
+}
+
 fn slurm(
     study_path: &Path,
     out: Option<PathBuf>,
@@ -953,6 +975,7 @@ fn merge(folder: &Path, no_plots: bool) -> anyhow::Result<()> {
     }
     if !no_plots {
         plot(folder, false)?;
+        write_report(folder, false)?;
     }
     Ok(())
 }

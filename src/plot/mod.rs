@@ -26,6 +26,7 @@ use crate::input_error;
 use crate::output::Csv;
 
 pub use charts::{Cell, FieldChart, Heatmap, LineChart, Series};
+pub use run::figures as run_figures;
 
 /// A study's case with at most this many runs gets its per-run curves overlaid in one figure.
 pub const OVERLAY_MAX_RUNS: usize = 12;
@@ -82,6 +83,19 @@ pub fn save(figure: &Figure, dir: &Path, name: &str) -> Result<PathBuf> {
         figure.draw(&root).map_err(|e| failed(&svg, e))?;
     }
     Ok(png)
+}
+
+/// `figure` as SVG text, for pages that carry their figures inline (`pidsph report`).
+pub fn svg(figure: &Figure) -> Result<String> {
+    register_font();
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+        figure
+            .draw(&root)
+            .map_err(|e| input_error!("cannot draw a figure: {e}"))?;
+    }
+    Ok(text)
 }
 
 /// `name` as a file name of its own (see [`save`]).

@@ -294,9 +294,11 @@ pub fn profile_series(run: &Path) -> Result<Option<Vec<Profile>>> {
     Ok(Some(out))
 }
 
-/// Every figure of one run folder, into `out`.
-pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
-    let mut written = Vec::new();
+/// The figures of a run folder, named: every time-series column (and, for sensor 1 of the
+/// Lobovsky tank, its moving mean against the measured band), then with `fields` the profiles
+/// and the particle fields.
+pub fn figures(run: &Path, fields: bool) -> Result<Vec<(String, Figure)>> {
+    let mut figures = Vec::new();
     let series_path = run.join("timeseries.csv");
     let config = config(run);
     if series_path.is_file() {
@@ -322,7 +324,7 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
                 config.as_ref(),
                 None,
             );
-            written.push(save(&figure, out, &format!("timeseries-{column}"))?);
+            figures.push((format!("timeseries-{column}"), figure));
             if let Some(w) = window {
                 let figure = time_series_chart(
                     format!("{column}, {:.0} ms moving mean", w * 1e3),
@@ -331,9 +333,12 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
                     config.as_ref(),
                     Some(w),
                 );
-                written.push(save(&figure, out, &format!("timeseries-{column}-mean"))?);
+                figures.push((format!("timeseries-{column}-mean"), figure));
             }
         }
+    }
+    if !fields {
+        return Ok(figures);
     }
     if let Some(profiles) = profile_series(run)? {
         for Profile {
@@ -347,14 +352,23 @@ pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
                 quantity,
                 vec![measured, analytic],
             );
-            written.push(save(&figure, out, &format!("profile-{quantity}"))?);
+            figures.push((format!("profile-{quantity}"), figure));
         }
     }
     let dp = config.as_ref().map(CaseConfig::dp).unwrap_or(0.01);
     for (t, path) in field_files(run) {
         for (column, figure) in field_figures(&path, dp, &format!("t = {t} s"))? {
-            written.push(save(&figure, out, &format!("field-{t}-{column}"))?);
+            figures.push((format!("field-{t}-{column}"), figure));
         }
+    }
+    Ok(figures)
+}
+
+/// Draws every figure of a run folder into `out` ([`figures`]); returns the PNG paths.
+pub fn plot(run: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    let mut written = Vec::new();
+    for (name, figure) in figures(run, true)? {
+        written.push(save(&figure, out, &name)?);
     }
     if written.is_empty() {
         return Err(input_error!(

@@ -1,0 +1,350 @@
+//! The report as one HTML page: inline CSS, inline SVG figures and a small inline script that
+//! sorts the runs table (click a column's head; `#sort=<column>` or `#sort=-<column>` in the
+//! address sorts on load, so a sorted view can be linked) and counts the figures that failed to
+//! render into `<body data-broken-figures>`. No network, no external file.
+
+use std::fmt::Write;
+
+use super::{Report, RunSection};
+use crate::scores::columns;
+
+/// `text` with `& < > " '` escaped, for element content and attribute values alike.
+pub fn escape(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    for c in text.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// An SVG document as an inline `<svg>` element: the XML declaration and doctype dropped.
+fn inline_svg(svg: &str) -> &str {
+    svg.find("<svg").map_or("", |k| &svg[k..])
+}
+
+/// The anchor of a run's section.
+fn anchor(run_id: &str) -> String {
+    let safe: String = run_id
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '-' })
+        .collect();
+    format!("run-{safe}")
+}
+
+/// A column's head: its name and unit, as the CSV columns' documentation gives them.
+fn head(column: &str) -> String {
+    match columns::unit(column) {
+        Some(unit) if unit != "-" && unit != "text" => {
+            format!(
+                "{} <span class=unit>({})</span>",
+                escape(column),
+                escape(unit)
+            )
+        }
+        _ => escape(column),
+    }
+}
+
+const STYLE: &str = "body{font-family:system-ui,sans-serif;margin:1.5em;color:#222;max-width:1400px}\
+h1{font-size:1.6em}h2{margin-top:1.6em;border-bottom:1px solid #ccc}\
+pre{background:#f6f6f6;padding:.6em;overflow:auto;max-height:24em}\
+table{border-collapse:collapse;font-size:.85em}td,th{border:1px solid #ddd;padding:.2em .4em;text-align:right}\
+th{background:#eee;cursor:pointer;position:sticky;top:0}td.t,th.t{text-align:left}\
+.unit{font-weight:normal;color:#666}\
+.status{padding:0 .4em;border-radius:.3em;color:#fff;font-weight:bold}\
+.ok{background:#2a7a2a}.noisy{background:#c07a00}.unstable{background:#b02020}.timeout{background:#6040a0}.failed{background:#555}\
+.problems{background:#fff3f3;border:1px solid #e0a0a0;padding:.4em 1em}\
+.figures{display:flex;flex-wrap:wrap;gap:.5em}.figures figure{margin:0;width:480px}\
+.figures svg{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.8em;color:#555}\
+.scroll{overflow:auto;max-height:40em}";
+
+const SCRIPT: &str = r#"(function(){
+var table=document.getElementById('runs');
+function key(td){var v=td.getAttribute('data-v');if(v===null)v=td.textContent;var x=parseFloat(v);return isNaN(x)?{n:false,v:v}:{n:true,v:x};}
+function sortBy(col,desc){if(!table)return;var heads=table.tHead.rows[0].cells,k=-1;
+for(var i=0;i<heads.length;i++){if(heads[i].getAttribute('data-col')===col)k=i;}
+if(k<0)return;var body=table.tBodies[0],rows=Array.prototype.slice.call(body.rows);
+rows.sort(function(a,b){var x=key(a.cells[k]),y=key(b.cells[k]);
+var ex=a.cells[k].textContent==='',ey=b.cells[k].textContent==='';if(ex!==ey)return ex?1:-1;
+var c=(x.n&&y.n)?x.v-y.v:String(x.v).localeCompare(String(y.v));return desc?-c:c;});
+rows.forEach(function(r){body.appendChild(r);});
+table.setAttribute('data-sorted',(desc?'-':'')+col);}
+if(table){var heads=table.tHead.rows[0].cells;for(var i=0;i<heads.length;i++){(function(h){
+h.addEventListener('click',function(){var col=h.getAttribute('data-col');
+sortBy(col,table.getAttribute('data-sorted')===col);});})(heads[i]);}}
+var m=/sort=(-?)([^&]+)/.exec(location.hash);if(m)sortBy(decodeURIComponent(m[2]),m[1]==='-');
+var broken=0,figs=document.querySelectorAll('figure svg');
+for(var j=0;j<figs.length;j++){var f=figs[j];if(f.childElementCount===0||!(parseFloat(f.getAttribute('width'))>0))broken++;}
+document.body.setAttribute('data-figures',figs.length);
+document.body.setAttribute('data-broken-figures',broken);
+})();"#;
+
+/// The whole page.
+pub fn render(report: &Report) -> String {
+    let mut h = String::new();
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=en><head><meta charset=utf-8><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>Folder <code>{}</code>. Rerun: <code>{}</code></p>\n",
+        escape(&report.title),
+        escape(&report.title),
+        escape(&report.folder.display().to_string()),
+        escape(&report.rerun)
+    );
+    if !report.problems.is_empty() {
+        h.push_str("<div class=problems id=problems><h2>Missing or damaged</h2><ul>\n");
+        for p in &report.problems {
+            let _ = writeln!(h, "<li>{}</li>", escape(p));
+        }
+        h.push_str("</ul></div>\n");
+    }
+    summary(&mut h, report);
+    runs_table(&mut h, report);
+    if !report.figures.is_empty() {
+        h.push_str("<h2 id=figures>Figures</h2><div class=figures>\n");
+        for (name, svg) in &report.figures {
+            figure(&mut h, name, svg);
+        }
+        h.push_str("</div>\n");
+    }
+    if !report.runs.is_empty() {
+        h.push_str("<h2 id=runs-detail>Runs</h2>\n");
+        for run in &report.runs {
+            run_section(&mut h, run, report.runs.len() > 1);
+        }
+    }
+    if let Some(definition) = &report.definition {
+        let _ = writeln!(
+            h,
+            "<h2 id=definition>Definition</h2><pre>{}</pre>",
+            escape(definition)
+        );
+    }
+    let _ = write!(h, "<script>{SCRIPT}</script>\n</body></html>\n");
+    h
+}
+
+fn figure(h: &mut String, name: &str, svg: &str) {
+    let _ = writeln!(
+        h,
+        "<figure>{}<figcaption>{}</figcaption></figure>",
+        inline_svg(svg),
+        escape(name)
+    );
+}
+
+fn status_badge(status: &str) -> String {
+    let class = match status {
+        "ok" | "noisy" | "unstable" | "timeout" | "failed" => status,
+        _ => "failed",
+    };
+    if status.is_empty() {
+        return String::new();
+    }
+    format!("<span class=\"status {class}\">{}</span>", escape(status))
+}
+
+fn summary(h: &mut String, report: &Report) {
+    h.push_str("<h2 id=summary>Summary</h2>\n");
+    if let Some(table) = &report.table {
+        let mut counts: std::collections::BTreeMap<&str, usize> = Default::default();
+        if let Some(k) = table.index("status") {
+            for row in &table.rows {
+                *counts.entry(row[k].as_str()).or_default() += 1;
+            }
+        }
+        let parts: Vec<String> = counts
+            .iter()
+            .map(|(s, n)| format!("{n} {}", status_badge(s)))
+            .collect();
+        let _ = writeln!(h, "<p>{} runs: {}</p>", table.rows.len(), parts.join(", "));
+    }
+    if let Some(ranking) = &report.ranking {
+        let _ = writeln!(h, "<p>Ranking: {}.</p>", escape(ranking));
+    }
+    if !report.best.is_empty() {
+        h.push_str("<table id=best><thead><tr><th class=t>best runs</th><th>objective</th>");
+        for p in &report.parameters {
+            let _ = write!(h, "<th>{}</th>", escape(p));
+        }
+        h.push_str("</tr></thead><tbody>\n");
+        for (run_id, objective) in &report.best {
+            // A run past a bound carries the penalty (definition::CONSTRAINT_PENALTY): say so.
+            let penalty = crate::study::definition::CONSTRAINT_PENALTY;
+            let shown = if *objective >= penalty {
+                format!(
+                    "past a bound by {:.1}%",
+                    100.0 * (objective / penalty - 1.0)
+                )
+            } else {
+                format!("{objective:.6e}")
+            };
+            let _ = write!(
+                h,
+                "<tr><td class=t><a href=\"#{}\">{}</a></td><td>{shown}</td>",
+                anchor(run_id),
+                escape(run_id)
+            );
+            if let Some(run) = report.runs.iter().find(|r| &r.run_id == run_id) {
+                for (_, v) in &run.settings {
+                    let _ = write!(h, "<td>{}</td>", escape(v));
+                }
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</tbody></table>\n");
+    }
+    if let Some((evaluations, best, at)) = report.history {
+        let _ = writeln!(
+            h,
+            "<p>Optimiser: {evaluations} evaluations, the best objective {best:.6e} reached at evaluation {at} (figure <em>convergence</em> below).</p>"
+        );
+    }
+    if !report.stability.is_empty() {
+        h.push_str("<table id=stability><thead><tr><th class=t>predicted stable (docs/stability.md)</th><th class=t>verdict</th><th>runs</th></tr></thead><tbody>\n");
+        for (predicted, status, n) in &report.stability {
+            let _ = writeln!(
+                h,
+                "<tr><td class=t>{}</td><td class=t>{}</td><td>{n}</td></tr>",
+                escape(predicted),
+                status_badge(status)
+            );
+        }
+        h.push_str("</tbody></table>\n");
+    }
+}
+
+fn runs_table(h: &mut String, report: &Report) {
+    let Some(table) = &report.table else {
+        return;
+    };
+    if report.runs.len() <= 1 && report.parameters.is_empty() {
+        return;
+    }
+    h.push_str("<h2>Runs table</h2><p>Click a column's head to sort by it (again to reverse).</p><div class=scroll><table id=runs><thead><tr>");
+    for column in &table.header {
+        let class = if matches!(
+            column.as_str(),
+            "run_id" | "status" | "status_reason" | "integrator"
+        ) {
+            " class=t"
+        } else {
+            ""
+        };
+        let _ = write!(
+            h,
+            "<th{class} data-col=\"{}\">{}</th>",
+            escape(column),
+            head(column)
+        );
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for row in &table.rows {
+        h.push_str("<tr>");
+        for (column, value) in table.header.iter().zip(row) {
+            match column.as_str() {
+                "run_id" => {
+                    let _ = write!(
+                        h,
+                        "<td class=t><a href=\"#{}\">{}</a></td>",
+                        anchor(value),
+                        escape(value)
+                    );
+                }
+                "status" => {
+                    let _ = write!(
+                        h,
+                        "<td class=t data-v=\"{}\">{}</td>",
+                        escape(value),
+                        status_badge(value)
+                    );
+                }
+                "status_reason" | "integrator" => {
+                    let _ = write!(h, "<td class=t>{}</td>", escape(value));
+                }
+                _ => {
+                    let _ = write!(h, "<td>{}</td>", escape(value));
+                }
+            }
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table></div>\n");
+}
+
+fn run_section(h: &mut String, run: &RunSection, fold: bool) {
+    let _ = writeln!(
+        h,
+        "<section id=\"{}\"><h3>{} {}</h3>",
+        anchor(&run.run_id),
+        escape(&run.run_id),
+        status_badge(&run.status)
+    );
+    if !run.status_reason.is_empty() {
+        let _ = writeln!(h, "<p>Status reason: {}</p>", escape(&run.status_reason));
+    }
+    if !run.settings.is_empty() {
+        let parts: Vec<String> = run
+            .settings
+            .iter()
+            .map(|(p, v)| format!("<code>{} = {}</code>", escape(p), escape(v)))
+            .collect();
+        let _ = writeln!(h, "<p>Settings: {}</p>", parts.join(", "));
+    }
+    if !run.scores.is_empty() {
+        h.push_str("<details><summary>Scores</summary><table><tbody>\n");
+        for (column, value) in &run.scores {
+            let unit = columns::unit(column).unwrap_or("-");
+            let _ = writeln!(
+                h,
+                "<tr><td class=t>{}</td><td>{}</td><td class=t>{}</td></tr>",
+                escape(column),
+                escape(value),
+                escape(unit)
+            );
+        }
+        h.push_str("</tbody></table></details>\n");
+    }
+    if let Some(config) = &run.config {
+        let _ = writeln!(
+            h,
+            "<details><summary>config.toml</summary><pre>{}</pre></details>",
+            escape(config)
+        );
+    }
+    if !run.figures.is_empty() {
+        let open = if fold { "" } else { " open" };
+        let _ = writeln!(
+            h,
+            "<details{open}><summary>Time series ({} figures)</summary><div class=figures>",
+            run.figures.len()
+        );
+        for (name, svg) in &run.figures {
+            figure(h, name, svg);
+        }
+        h.push_str("</div></details>\n");
+    }
+    h.push_str("</section>\n");
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn text_is_escaped_and_svg_is_inlined() {
+        assert_eq!(
+            escape("a<b & \"c\" 'd'>"),
+            "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;"
+        );
+        let svg = "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>";
+        assert_eq!(inline_svg(svg), "<svg width=\"1\"></svg>");
+        assert_eq!(anchor("ab/../c"), "run-ab----c");
+    }
+}
