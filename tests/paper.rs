@@ -300,3 +300,95 @@ fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
         }
     }
 }
+
+/// The committed search judged by the experiment (results/pid-at-dfsph-error, issue 32) and its
+/// verification are what their studies define and say what results/README.md says: the
+/// references have the run ids their `[reference]` gives; the verification's runs are its
+/// study's expansion; `best.toml`'s run is the lowest objective of the table under the study's
+/// scoring (every bound kept) and the table has 3 such runs; over the whole record the
+/// optimum keeps the density bound at every resolution, and at dp 0.003 is within the band
+/// 0.7 points less often than the reference.
+#[test]
+fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
+    use pidsph::scores::columns::from_row;
+    use pidsph::study::{expand, load, reference};
+    for name in ["pid-at-dfsph-error", "pid-at-dfsph-error-verification"] {
+        let path = Path::new("studies").join(format!("{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let study = load(&path).unwrap();
+        let committed = Path::new("results").join(name);
+        let config = reference::config(&study, &text, None).unwrap().unwrap();
+        let summary = Csv::read(&committed.join("reference").join("summary.csv")).unwrap();
+        assert_eq!(summary.rows[0][0], config.run_id(), "{name}: reference");
+        let table = Csv::read(&committed.join("runs.csv")).unwrap();
+        let ranked: Vec<(f64, &Vec<String>)> = table
+            .rows
+            .iter()
+            .filter_map(|r| Some((study.scoring.objective(&from_row(&table.header, r))?, r)))
+            .collect();
+        let kept: Vec<_> = ranked
+            .iter()
+            .filter(|(o, _)| *o < pidsph::study::definition::CONSTRAINT_PENALTY)
+            .collect();
+        if name == "pid-at-dfsph-error" {
+            assert_eq!(kept.len(), 3, "{name}: runs within every bound");
+            let best = kept.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+            let best_toml = std::fs::read_to_string(committed.join("best.toml")).unwrap();
+            assert!(
+                best_toml.contains(&format!("(run {})", best.1[0])),
+                "{best_toml}"
+            );
+            continue;
+        }
+        let mut expected: Vec<String> = expand(&study, &text)
+            .unwrap()
+            .into_iter()
+            .map(|r| r.run_id)
+            .collect();
+        let mut got: Vec<String> = table.rows.iter().map(|r| r[0].clone()).collect();
+        expected.sort();
+        got.sort();
+        assert_eq!(got, expected, "{name}: the committed runs are the study's");
+        let cell = |row: &[String], c: &str| row[table.index(c).unwrap()].clone();
+        for row in &table.rows {
+            let error: f64 = cell(row, "density_error_run").parse().unwrap();
+            assert!(error < 5.06e-4, "{}", row[0]);
+            if cell(row, "case.dp") == "0.003" && cell(row, "eos.start") == "equilibrium" {
+                let deficit: f64 = cell(row, "exp_band_share_deficit").parse().unwrap();
+                assert!((deficit - 0.0065).abs() < 5e-4, "{deficit}");
+            }
+        }
+    }
+}
+
+/// The committed verification of the experiment-judged optimum starts as a rerun of its study
+/// does: every run's first 300 steps give its committed time series' rows to 1e-9.
+#[test]
+fn committed_experiment_verification_starts_as_a_rerun_does() {
+    let committed = Path::new("results/pid-at-dfsph-error-verification");
+    let out = rerun_short("pid-at-dfsph-error-verification", 300);
+    let runs = |dir: &Path| {
+        let table = Csv::read(&dir.join("runs.csv")).unwrap();
+        let varied = [
+            table.index("case.dp").unwrap(),
+            table.index("eos.start").unwrap(),
+        ];
+        table
+            .rows
+            .iter()
+            .map(|r| (format!("{} {}", r[varied[0]], r[varied[1]]), r[0].clone()))
+            .collect::<BTreeMap<_, _>>()
+    };
+    let (new, old) = (runs(&out), runs(committed));
+    assert_eq!(
+        new.keys().collect::<Vec<_>>(),
+        old.keys().collect::<Vec<_>>()
+    );
+    for (id, (varied, short_id)) in old.values().zip(&new) {
+        let series = |dir: &Path, id: &str| {
+            Csv::read(&dir.join("runs").join(id).join("timeseries.csv")).unwrap()
+        };
+        let (short, full) = (series(&out, short_id), series(committed, id));
+        assert_series_start(&short, &full, 5, &format!("{varied} ({id})"));
+    }
+}

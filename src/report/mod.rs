@@ -122,6 +122,10 @@ pub struct Report {
     pub parameters: Vec<String>,
     /// `(run_id, objective)` of the best runs, best first, when the study ranks them.
     pub best: Vec<(String, f64)>,
+    /// The columns that rank the runs (weighted or bounded), and each best run's values of
+    /// them, in the order of `best`.
+    pub ranking_columns: Vec<String>,
+    pub ranking_values: Vec<Vec<String>>,
     /// What ranks the runs, in words.
     pub ranking: Option<String>,
     /// `history.csv`: evaluations, best objective and the evaluation that reached it.
@@ -244,6 +248,30 @@ fn study_report(folder: &Path) -> Report {
         report.ranking = Some(ranking);
         ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
         ranked.truncate(5);
+        let ranking_columns: Vec<String> = study
+            .scoring
+            .weights
+            .keys()
+            .chain(study.scoring.constraints.keys())
+            .cloned()
+            .collect();
+        report.ranking_values = ranked
+            .iter()
+            .map(|(id, _)| {
+                let row = table.rows.iter().find(|r| &r[0] == id);
+                let scores = row.map(|r| columns::from_row(&table.header, r));
+                ranking_columns
+                    .iter()
+                    .map(|c| {
+                        scores
+                            .as_ref()
+                            .and_then(|s| columns::value(s, c))
+                            .map_or(String::new(), |v| format!("{v:.4e}"))
+                    })
+                    .collect()
+            })
+            .collect();
+        report.ranking_columns = ranking_columns;
         report.best = ranked;
     }
     report.history = history(folder, &mut problems);

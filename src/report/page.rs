@@ -173,8 +173,11 @@ fn summary(h: &mut String, report: &Report) {
         for p in &report.parameters {
             let _ = write!(h, "<th>{}</th>", escape(p));
         }
+        for c in &report.ranking_columns {
+            let _ = write!(h, "<th>{}</th>", head(c));
+        }
         h.push_str("</tr></thead><tbody>\n");
-        for (run_id, objective) in &report.best {
+        for (k, (run_id, objective)) in report.best.iter().enumerate() {
             // A run past a bound carries the penalty (definition::CONSTRAINT_PENALTY): say so.
             let penalty = crate::study::definition::CONSTRAINT_PENALTY;
             let shown = if *objective >= penalty {
@@ -195,6 +198,9 @@ fn summary(h: &mut String, report: &Report) {
                 for (_, v) in &run.settings {
                     let _ = write!(h, "<td>{}</td>", escape(v));
                 }
+            }
+            for v in report.ranking_values.get(k).into_iter().flatten() {
+                let _ = write!(h, "<td>{}</td>", escape(v));
             }
             h.push_str("</tr>\n");
         }
