@@ -139,19 +139,24 @@ fn table_rows(dom: &str) -> Vec<Vec<String>> {
         .collect()
 }
 
-/// A committed study's report: one self-contained file and nothing else written; one table row
-/// and one section per run, each row linking to its section; every study figure inline; in the
-/// browser the table has one row per run, sorting by a column (`#sort=`) orders the rows by
-/// it, every figure renders and the console stays silent.
+/// Every committed study's report: one self-contained file and nothing else written; one
+/// table row and one section per run, each row linking to its section; every study figure
+/// inline; in the browser the table has one row per run, sorting by a column (`#sort=`) orders
+/// the rows by it (and `#sort=-` the other way), every figure renders and the console stays
+/// silent.
 #[test]
 fn the_committed_studies_reports_render_in_a_browser() {
-    for (name, sort_by) in [
-        ("paper-hydrostatic", "density_error_mean"),
-        (
-            "cheapest-incompressible-dambreak",
-            "density_error_compression",
-        ),
-    ] {
+    let results = Path::new(env!("CARGO_MANIFEST_DIR")).join("results");
+    let mut studies: Vec<String> = std::fs::read_dir(&results)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.join("runs.csv").is_file())
+        .map(|p| p.file_name().unwrap().to_string_lossy().into_owned())
+        .collect();
+    studies.sort();
+    assert!(studies.len() >= 8, "{studies:?}");
+    for name in &studies {
+        let (name, sort_by) = (name.as_str(), "density_error_mean");
         let folder = copy_of(name, "render");
         let before = files(&folder);
         let (code, _, stderr) = pidsph(&["report", folder.to_str().unwrap(), "-q"]);
@@ -298,7 +303,16 @@ fn a_run_folder_gets_its_own_page() {
         html.contains("pidsph simulate hydrostatic"),
         "the rerun command"
     );
-    assert!(html.contains("<td class=t>mean_dt</td><td>"), "scores");
+    // The scores with their units, each value shortened but kept whole as its sort key.
+    let mean_dt = &html[html.find("<td class=t>mean_dt</td>").expect("scores")..];
+    let mean_dt = &mean_dt[..mean_dt.find("</tr>").unwrap()];
+    assert!(mean_dt.ends_with("<td class=t>s</td>"), "{mean_dt}");
+    let summary = pidsph::output::Csv::read(&run.join("summary.csv")).unwrap();
+    let whole = &summary.rows[0][summary.index("mean_dt").unwrap()];
+    assert!(
+        mean_dt.contains(&format!(">{whole}<")) || mean_dt.contains(&format!("data-v=\"{whole}\"")),
+        "{mean_dt} against {whole}"
+    );
     let columns = std::fs::read_to_string(run.join("timeseries.csv"))
         .unwrap()
         .lines()

@@ -194,6 +194,46 @@ mod tests {
         }
     }
 
+    /// The grid's damping rate is the sum of the models' largest lattice-mode rates (a
+    /// conservative sum): the derivative term's `K_d G_max^2`, the viscosity's and density
+    /// diffusion's `delta h c` times the laminar operator's eigenvalue, each alone, add up
+    /// together.
+    #[test]
+    fn grid_damping_rate_sums_the_models_rates() {
+        let (dp, c) = (0.01, 20.0);
+        let h = std::f64::consts::SQRT_2 * dp;
+        let s = LatticeSpectrum::of(&WendlandC2::new(h), dp);
+        let viscosity = Viscosity::Artificial(crate::viscosity::Artificial::new(0.02, c, h));
+        let (kd, delta_h_c) = (0.3 * c * h, 0.1 * h * c);
+        let none = Viscosity::None;
+        let alone = [
+            grid_damping_rate(&s, h, kd, &none, 0.0),
+            grid_damping_rate(&s, h, 0.0, &viscosity, 0.0),
+            grid_damping_rate(&s, h, 0.0, &none, delta_h_c),
+        ];
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs();
+        assert!(close(alone[0], kd * s.grad_div / (h * h)), "{alone:?}");
+        assert!(
+            close(alone[1], 0.02 * c * h * s.artificial / (h * h)),
+            "{alone:?}"
+        );
+        assert!(
+            close(alone[2], delta_h_c * s.laminar / (h * h)),
+            "{alone:?}"
+        );
+        let together = grid_damping_rate(&s, h, kd, &viscosity, delta_h_c);
+        assert!(close(together, alone.iter().sum()), "{together} {alone:?}");
+    }
+
+    /// `diffusive_cfl = 0` switches the diffusive branch off whatever damps, as does nothing
+    /// damping; otherwise the step is `diffusive_cfl z / mu_max`.
+    #[test]
+    fn the_diffusive_branch_is_off_at_zero_and_without_damping() {
+        assert_eq!(diffusive_dt(0.0, 2.0, 5.0), f64::INFINITY);
+        assert_eq!(diffusive_dt(0.8, 2.0, 0.0), f64::INFINITY);
+        assert_eq!(diffusive_dt(0.8, 2.0, 4.0), 0.4);
+    }
+
     /// The long-wave limit of the grad-div eigenvalue is `k^2` (the SPH gradient is consistent):
     /// checked against the brute-force lattice sum at a small wave number.
     #[test]

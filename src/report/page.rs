@@ -38,6 +38,49 @@ fn anchor(run_id: &str) -> String {
     format!("run-{safe}")
 }
 
+/// A number as a person reads it in a table: four significant digits (`0.1402`, `2.818e8`);
+/// integers and text as they are. The full value goes in the cell's `data-v` (the sort key)
+/// and `title` (shown on hover), so nothing is lost.
+fn short(value: &str) -> String {
+    let Ok(x) = value.parse::<f64>() else {
+        return value.to_string();
+    };
+    if !x.is_finite() || !value.contains(['.', 'e', 'E']) {
+        return value.to_string();
+    }
+    if x == 0.0 {
+        return "0".to_string();
+    }
+    let magnitude = x.abs().log10().floor();
+    if (-3.0..5.0).contains(&magnitude) {
+        let decimals = (3.0 - magnitude) as usize;
+        let fixed = format!("{x:.decimals$}");
+        let trimmed = if fixed.contains('.') {
+            fixed.trim_end_matches('0').trim_end_matches('.')
+        } else {
+            &fixed
+        };
+        trimmed.to_string()
+    } else {
+        format!("{x:.3e}")
+    }
+}
+
+/// A table cell of a value: shortened for reading, the full value kept as its sort key and
+/// tooltip.
+fn value_cell(value: &str) -> String {
+    let shown = short(value);
+    if shown == value {
+        format!("<td>{}</td>", escape(value))
+    } else {
+        format!(
+            "<td data-v=\"{0}\" title=\"{0}\">{1}</td>",
+            escape(value),
+            escape(&shown)
+        )
+    }
+}
+
 /// A column's head: its name and unit, as the CSV columns' documentation gives them.
 fn head(column: &str) -> String {
     match columns::unit(column) {
@@ -196,11 +239,11 @@ fn summary(h: &mut String, report: &Report) {
             );
             if let Some(run) = report.runs.iter().find(|r| &r.run_id == run_id) {
                 for (_, v) in &run.settings {
-                    let _ = write!(h, "<td>{}</td>", escape(v));
+                    h.push_str(&value_cell(v));
                 }
             }
             for v in report.ranking_values.get(k).into_iter().flatten() {
-                let _ = write!(h, "<td>{}</td>", escape(v));
+                h.push_str(&value_cell(v));
             }
             h.push_str("</tr>\n");
         }
@@ -274,9 +317,7 @@ fn runs_table(h: &mut String, report: &Report) {
                 "status_reason" | "integrator" => {
                     let _ = write!(h, "<td class=t>{}</td>", escape(value));
                 }
-                _ => {
-                    let _ = write!(h, "<td>{}</td>", escape(value));
-                }
+                _ => h.push_str(&value_cell(value)),
             }
         }
         h.push_str("</tr>\n");
@@ -309,9 +350,9 @@ fn run_section(h: &mut String, run: &RunSection, fold: bool) {
             let unit = columns::unit(column).unwrap_or("-");
             let _ = writeln!(
                 h,
-                "<tr><td class=t>{}</td><td>{}</td><td class=t>{}</td></tr>",
+                "<tr><td class=t>{}</td>{}<td class=t>{}</td></tr>",
                 escape(column),
-                escape(value),
+                value_cell(value),
                 escape(unit)
             );
         }
@@ -352,5 +393,31 @@ mod tests {
         let svg = "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>";
         assert_eq!(inline_svg(svg), "<svg width=\"1\"></svg>");
         assert_eq!(anchor("ab/../c"), "run-ab----c");
+    }
+
+    /// Four significant digits shown, the full value kept; integers, text and values already
+    /// short stay as they are.
+    #[test]
+    fn values_are_shown_short_and_kept_whole() {
+        let cases = [
+            ("0.14023314074957824", "0.1402"),
+            ("12.632322452271032", "12.63"),
+            ("15.0", "15"),
+            ("281804600.0", "2.818e8"),
+            ("0.000045912", "4.591e-5"),
+            ("-0.0047", "-0.0047"),
+            ("0.0", "0"),
+            ("30", "30"),
+            ("NaN", "NaN"),
+            ("ok", "ok"),
+        ];
+        for (value, shown) in cases {
+            assert_eq!(short(value), shown, "{value}");
+        }
+        assert_eq!(value_cell("30"), "<td>30</td>");
+        assert_eq!(
+            value_cell("0.14023314074957824"),
+            "<td data-v=\"0.14023314074957824\" title=\"0.14023314074957824\">0.1402</td>"
+        );
     }
 }
