@@ -1,30 +1,45 @@
-//! Wendland C2 kernel in two dimensions (paper eq. 5, exponent restored per NOTES.md erratum 1).
+//! Wendland C2 kernel in two and three dimensions (paper eq. 5, exponent restored per NOTES.md
+//! erratum 1).
 //!
-//! `W(q, h) = 7 / (4 pi h^2) (1 - q/2)^4 (2q + 1)` for `0 <= q <= 2`, zero beyond,
-//! `q = |r_i - r_j| / h`. The support radius is `2h`.
+//! `W(q, h) = alpha_D (1 - q/2)^4 (2q + 1)` for `0 <= q <= 2`, zero beyond, `q = |r_i - r_j| /
+//! h`, with `alpha_2 = 7 / (4 pi h^2)` (the paper's) and `alpha_3 = 21 / (16 pi h^3)` (Wendland
+//! 1995; Dehnen & Aly 2012, table 1, for the support radius `2h`). The support radius is `2h`.
 
 use std::f64::consts::PI;
 
 use super::lanes::Lanes;
 
-/// The 2D Wendland C2 kernel for one smoothing length, with its constants precomputed.
+/// The Wendland C2 kernel in `D` dimensions (2 or 3) for one smoothing length, with its
+/// constants precomputed. `WendlandC2` alone is the 2D kernel.
 #[derive(Debug, Clone, Copy)]
-pub struct WendlandC2 {
+pub struct WendlandC2<const D: usize = 2> {
     /// Smoothing length h (m).
     pub h: f64,
     inv_h: f64,
-    /// `7 / (4 pi h^2)` (1/m^2).
+    /// `alpha_D`: `7 / (4 pi h^2)` (1/m^2) in 2D, `21 / (16 pi h^3)` (1/m^3) in 3D.
     alpha: f64,
-    /// `-35 / (4 pi h^4)`: the factor of `grad W = F(r) (r_i - r_j)` (1/m^4).
+    /// `-5 alpha_D / h^2`: the factor of `grad W = F(r) (r_i - r_j)` (1/m^(D+2)).
     grad_factor: f64,
     /// `(2h)^2` (m^2).
     support_sq: f64,
 }
 
 impl WendlandC2 {
-    /// Kernel for smoothing length `h` (m), `h > 0`.
+    /// The 2D kernel for smoothing length `h` (m), `h > 0`.
     pub fn new(h: f64) -> Self {
-        let alpha = 7.0 / (4.0 * PI * h * h);
+        Self::in_dimensions(h)
+    }
+}
+
+impl<const D: usize> WendlandC2<D> {
+    /// The kernel in `D` dimensions for smoothing length `h` (m), `h > 0`.
+    pub fn in_dimensions(h: f64) -> Self {
+        const { assert!(D == 2 || D == 3, "the Wendland C2 kernel here is 2D or 3D") };
+        let alpha = if D == 2 {
+            7.0 / (4.0 * PI * h * h)
+        } else {
+            21.0 / (16.0 * PI * h * h * h)
+        };
         Self {
             h,
             inv_h: 1.0 / h,
@@ -70,7 +85,8 @@ impl WendlandC2 {
         t * t * t
     }
 
-    /// The constant `C = -35 / (4 pi h^4)` of `F(r) = C (1 - r / 2h)^3` (1/m^4).
+    /// The constant `C = -5 alpha_D / h^2` of `F(r) = C (1 - r / 2h)^3` (`-35 / (4 pi h^4)` in
+    /// 2D, `-105 / (16 pi h^5)` in 3D).
     pub fn grad_scale(&self) -> f64 {
         self.grad_factor
     }
@@ -85,7 +101,7 @@ impl WendlandC2 {
     }
 
     /// `F(r)` such that `grad_i W_ij = F(r) (r_i - r_j)`, i.e. `(dW/dq) / (h r)`
-    /// with `dW/dq = 7/(4 pi h^2) (-5 q) (1 - q/2)^3` (NOTES.md erratum 1).
+    /// with `dW/dq = alpha_D (-5 q) (1 - q/2)^3` (NOTES.md erratum 1).
     /// Needs `r < 2h`; finite (and negative) at `r = 0`.
     #[inline(always)]
     pub fn grad_factor(&self, r: f64) -> f64 {
@@ -210,6 +226,70 @@ mod tests {
                     }
                 }
             }
+            for (a, row) in m.iter().enumerate() {
+                for (b, &cell) in row.iter().enumerate() {
+                    let identity = if a == b { 1.0 } else { 0.0 };
+                    assert!((cell - identity).abs() < 1e-2, "coefh {coefh}: M = {m:?}");
+                }
+            }
+        }
+    }
+
+    /// In 3D: the integral over space (a radial midpoint quadrature of `4 pi r^2 W`) is 1, the
+    /// gradient is the value's derivative, and on the cubic lattice, at `h = sqrt(3) dp` (and
+    /// 1.3 times it), `sum_j V W_ij` is 1 and the gradient's first moment the identity to 1%,
+    /// `sum_j V grad W_ij` zero.
+    #[test]
+    fn three_dimensions() {
+        for h in [0.01, 0.3, 2.0] {
+            let k = WendlandC2::<3>::in_dimensions(h);
+            let n = 20_000;
+            let dr = 2.0 * h / n as f64;
+            let integral: f64 = (0..n)
+                .map(|i| {
+                    let r = (i as f64 + 0.5) * dr;
+                    4.0 * PI * r * r * k.value(r) * dr
+                })
+                .sum();
+            assert!((integral - 1.0).abs() < 1e-8, "h={h}: {integral}");
+            for i in 1..100 {
+                let r = 2.0 * h * i as f64 / 100.0;
+                let eps = 1e-6 * h;
+                let fd = (k.value(r + eps) - k.value(r - eps)) / (2.0 * eps);
+                let analytic = k.grad_factor(r) * r;
+                assert!(
+                    (fd - analytic).abs() < 1e-6 * analytic.abs().max(k.value(0.0) / h),
+                    "r={r}: fd {fd} analytic {analytic}"
+                );
+            }
+        }
+        let dp = 0.01;
+        for coefh in [1.0, 1.3] {
+            let k = WendlandC2::<3>::in_dimensions(coefh * 3f64.sqrt() * dp);
+            let v = dp * dp * dp;
+            let mut sum_w = v * k.value(0.0);
+            let mut sum_grad = [0.0; 3];
+            let mut m = [[0.0; 3]; 3];
+            for (d, r) in super::super::lattice::neighbours::<3>(dp, k.support()) {
+                sum_w += v * k.value(r);
+                let f = k.grad_factor(r);
+                assert!(f < 0.0, "F({r}) = {f}");
+                // r_i - r_j = -d for the neighbour at d.
+                let grad = d.map(|c| -f * c);
+                for (row, &da) in m.iter_mut().zip(&d) {
+                    for (cell, &g) in row.iter_mut().zip(&grad) {
+                        *cell += v * da * g;
+                    }
+                }
+                for (s, g) in sum_grad.iter_mut().zip(grad) {
+                    *s += v * g;
+                }
+            }
+            assert!(
+                (sum_w - 1.0).abs() < 1e-2,
+                "coefh {coefh}: sum V W = {sum_w}"
+            );
+            assert!(sum_grad.iter().all(|g| g.abs() < 1e-9), "{sum_grad:?}");
             for (a, row) in m.iter().enumerate() {
                 for (b, &cell) in row.iter().enumerate() {
                     let identity = if a == b { 1.0 } else { 0.0 };

@@ -1,5 +1,7 @@
-//! The embedded 2D SPH core: kernel, particle store, neighbour search, equations of state,
-//! viscosity and the time loop. It knows nothing of studies, files or progress bars.
+//! The embedded SPH core: kernel, particle store, neighbour search, equations of state,
+//! viscosity and the time loop. It knows nothing of studies, files or progress bars. The
+//! simulation is 2D; the kernel and the lattice theory (`kernel`, `lattice`, `time_step`'s
+//! spectrum) are 2D and 3D.
 
 pub mod boundary;
 pub mod diffusion;
@@ -8,6 +10,7 @@ pub mod forces;
 pub mod integrator_choice;
 pub mod kernel;
 pub mod lanes;
+pub mod lattice;
 pub mod linear_step;
 pub mod mirror;
 pub mod neighbours;

@@ -11,6 +11,7 @@
 //! `dt <= C h^2 / (K_d + nu_eff)` with `C = diffusive_cfl z / (G_max h)^2`.
 
 use super::kernel::WendlandC2;
+use super::lattice;
 use super::simulation::Integrator;
 use super::viscosity::Viscosity;
 
@@ -42,10 +43,10 @@ impl DtBranchCounts {
 }
 
 /// The largest eigenvalues, times `h^2`, of the discrete operators of the pair pass for the
-/// modes `exp(i k.x)` of a square lattice of spacing `dp` (the grid-scale modes are the
-/// fastest): the grad-div operator of the pressure and continuity terms (`(G_max h)^2`), and
-/// the damping operators of the viscosity models (per `alpha c h` for Monaghan's, linearised as
-/// if every pair approached, and per `nu` for the laminar one).
+/// modes `exp(i k.x)` of a square (2D) or cubic (3D) lattice of spacing `dp` (the grid-scale
+/// modes are the fastest): the grad-div operator of the pressure and continuity terms
+/// (`(G_max h)^2`), and the damping operators of the viscosity models (per `alpha c h` for
+/// Monaghan's, linearised as if every pair approached, and per `nu` for the laminar one).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LatticeSpectrum {
     pub grad_div: f64,
@@ -54,58 +55,58 @@ pub struct LatticeSpectrum {
 }
 
 impl LatticeSpectrum {
-    /// Computed from the kernel's lattice sums, with wave vectors sampled over the first
-    /// Brillouin zone's quarter (the lattice is symmetric). With `g(k) = sum_j V sin(k.r_ij)
-    /// grad W_ij`, the grad-div eigenvalue is `|g(k)|^2`; Monaghan's term gives the matrix
-    /// `-sum_j V (1 - cos k.r) F r r^T / (r^2 + eta^2)`, the laminar one the scalar
-    /// `-2 sum_j V (1 - cos k.r) F r^2 / (r^2 + eta^2)`, `eta^2 = 0.01 h^2`.
-    pub fn of(kernel: &WendlandC2, dp: f64) -> Self {
+    /// Computed from the kernel's lattice sums, with wave vectors sampled over the wedge
+    /// `pi/dp >= k_1 >= k_2 (>= k_3) >= 0` of the first Brillouin zone (the lattice's
+    /// symmetries, permuting and reflecting the axes, map it onto the whole zone). With `g(k) =
+    /// sum_j V sin(k.r_ij) grad W_ij`, `V = dp^D`, the grad-div eigenvalue is `|g(k)|^2`;
+    /// Monaghan's term gives the matrix `-sum_j V (1 - cos k.r) F r r^T / (r^2 + eta^2)`, the
+    /// laminar one the scalar `-2 sum_j V (1 - cos k.r) F r^2 / (r^2 + eta^2)`, `eta^2 = 0.01
+    /// h^2`.
+    pub fn of<const D: usize>(kernel: &WendlandC2<D>, dp: f64) -> Self {
+        // 64 samples an axis in 2D; in 3D 32 (the wedge holds 6,545 vectors), the extremes
+        // lying on the zone's axes and corners, which every sampling holds.
+        let samples = if D == 2 { 64 } else { 32 };
+        Self::sampled(kernel, dp, samples)
+    }
+
+    /// [`LatticeSpectrum::of`] with `samples` wave numbers an axis.
+    pub fn sampled<const D: usize>(kernel: &WendlandC2<D>, dp: f64, samples: usize) -> Self {
         let h = kernel.h;
-        let v = dp * dp;
+        let v = if D == 2 { dp * dp } else { dp * dp * dp };
         let eta2 = super::viscosity::ETA2_PER_H2 * h * h;
-        let reach = (kernel.support() / dp).ceil() as i64;
-        let mut pairs = Vec::new();
-        for a in -reach..=reach {
-            for b in -reach..=reach {
-                let (x, y) = (a as f64 * dp, b as f64 * dp);
-                let r = (x * x + y * y).sqrt();
-                if r > 0.0 && r < kernel.support() {
-                    pairs.push((x, y, r * r, kernel.grad_factor(r)));
-                }
-            }
-        }
-        const SAMPLES: usize = 64;
+        let pairs: Vec<([f64; D], f64, f64)> = lattice::neighbours::<D>(dp, kernel.support())
+            .into_iter()
+            .map(|(x, r)| (x, r * r, kernel.grad_factor(r)))
+            .collect();
         let mut best = LatticeSpectrum {
             grad_div: 0.0,
             artificial: 0.0,
             laminar: 0.0,
         };
         let kmax = std::f64::consts::PI / dp;
-        for s in 0..=SAMPLES {
-            for t in 0..=s {
-                let (kx, ky) = (
-                    kmax * s as f64 / SAMPLES as f64,
-                    kmax * t as f64 / SAMPLES as f64,
-                );
-                let (mut gx, mut gy) = (0.0, 0.0);
-                let (mut axx, mut axy, mut ayy, mut lam) = (0.0, 0.0, 0.0, 0.0);
-                for &(x, y, r2, f) in &pairs {
-                    let phase = kx * x + ky * y;
-                    gx += v * phase.sin() * f * x;
-                    gy += v * phase.sin() * f * y;
-                    let w = -v * (1.0 - phase.cos()) * f / (r2 + eta2);
-                    axx += w * x * x;
-                    axy += w * x * y;
-                    ayy += w * y * y;
-                    lam += 2.0 * w * r2;
+        let wedge = lattice::offsets::<D>(samples as i64)
+            .filter(|n| n.iter().all(|&a| a >= 0) && n.windows(2).all(|w| w[0] >= w[1]));
+        for n in wedge {
+            let k = n.map(|a| kmax * a as f64 / samples as f64);
+            let mut g = [0.0; D];
+            let mut a = [[0.0; D]; D];
+            let mut lam = 0.0;
+            for (x, r2, f) in &pairs {
+                let phase: f64 = k.iter().zip(x).map(|(k, x)| k * x).sum();
+                for (g, x) in g.iter_mut().zip(x) {
+                    *g += v * phase.sin() * f * x;
                 }
-                let half_trace = 0.5 * (axx + ayy);
-                let det = axx * ayy - axy * axy;
-                let artificial = half_trace + (half_trace * half_trace - det).max(0.0).sqrt();
-                best.grad_div = best.grad_div.max(gx * gx + gy * gy);
-                best.artificial = best.artificial.max(artificial);
-                best.laminar = best.laminar.max(lam);
+                let w = -v * (1.0 - phase.cos()) * f / (r2 + eta2);
+                for (row, xi) in a.iter_mut().zip(x) {
+                    for (cell, xj) in row.iter_mut().zip(x) {
+                        *cell += w * xi * xj;
+                    }
+                }
+                lam += 2.0 * w * r2;
             }
+            best.grad_div = best.grad_div.max(g.iter().map(|g| g * g).sum());
+            best.artificial = best.artificial.max(largest_eigenvalue(&a));
+            best.laminar = best.laminar.max(lam);
         }
         LatticeSpectrum {
             grad_div: best.grad_div * h * h,
@@ -113,6 +114,29 @@ impl LatticeSpectrum {
             laminar: best.laminar * h * h,
         }
     }
+}
+
+/// The largest eigenvalue of a symmetric 2x2 or 3x3 matrix, in closed form (3x3: the
+/// trigonometric solution of the characteristic cubic, Smith 1961).
+fn largest_eigenvalue<const D: usize>(a: &[[f64; D]; D]) -> f64 {
+    if D == 2 {
+        let half_trace = 0.5 * (a[0][0] + a[1][1]);
+        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        return half_trace + (half_trace * half_trace - det).max(0.0).sqrt();
+    }
+    let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
+    let off = a[0][1] * a[0][1] + a[0][2] * a[0][2] + a[1][2] * a[1][2];
+    let p2 = (0..3).map(|i| (a[i][i] - q).powi(2)).sum::<f64>() + 2.0 * off;
+    if p2 <= 1e-30 * q * q {
+        return q;
+    }
+    let p = (p2 / 6.0).sqrt();
+    let b = |i: usize, j: usize| (a[i][j] - if i == j { q } else { 0.0 }) / p;
+    let det_b = b(0, 0) * (b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1))
+        - b(0, 1) * (b(1, 0) * b(2, 2) - b(1, 2) * b(2, 0))
+        + b(0, 2) * (b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0));
+    let phi = (0.5 * det_b).clamp(-1.0, 1.0).acos() / 3.0;
+    q + 2.0 * p * phi.cos()
 }
 
 /// The largest stable `z = mu dt` of an integrator for a velocity mode damped at rate `mu` by
@@ -180,6 +204,8 @@ pub fn time_step(cfl: f64, h: f64, c: f64, max_accel: f64, diffusive: f64) -> (f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::f64::consts::SQRT_2;
+    const SQRT_3: f64 = 1.732_050_807_568_877_2;
 
     /// `G_max h = 1.118` on the default lattice (`h = sqrt(2) dp`), the figure of the issue, and
     /// the eigenvalues scale as `1 / h^2` (their products with `h^2` do not depend on `dp`).
@@ -255,6 +281,126 @@ mod tests {
             (g * g / (kx * kx) - 1.0).abs() < 0.02,
             "{}",
             g * g / (kx * kx)
+        );
+    }
+
+    /// On the cubic lattice the long-wave grad-div eigenvalue is `k^2` too, along an axis and
+    /// along the diagonal (the 3D gradient is consistent, with the 3D kernel's normalisation).
+    #[test]
+    fn grad_div_is_k_squared_for_long_waves_on_the_cubic_lattice() {
+        let dp = 0.01;
+        for h in [SQRT_3 * dp, 1.2 * SQRT_3 * dp] {
+            let kernel = WendlandC2::<3>::in_dimensions(h);
+            let pairs = lattice::neighbours::<3>(dp, kernel.support());
+            for direction in [[1.0, 0.0, 0.0], [1.0 / SQRT_3; 3]] {
+                let k = direction.map(|d: f64| 0.05 / dp * d);
+                let mut g = [0.0; 3];
+                for (x, r) in &pairs {
+                    let phase = k[0] * x[0] + k[1] * x[1] + k[2] * x[2];
+                    for (g, x) in g.iter_mut().zip(x) {
+                        *g += dp.powi(3) * phase.sin() * kernel.grad_factor(*r) * x;
+                    }
+                }
+                let ratio = g.iter().map(|g| g * g).sum::<f64>() / (0.05 / dp).powi(2);
+                assert!((ratio - 1.0).abs() < 0.02, "h {h}, {direction:?}: {ratio}");
+            }
+        }
+    }
+
+    /// The largest eigenvalue in closed form is an eigenvalue (`det(A - l I) = 0`) and the
+    /// largest (`x^T (A - l I) x <= 0` for every direction tried), on random symmetric
+    /// matrices, a diagonal one and multiples of the identity.
+    #[test]
+    fn largest_eigenvalue_of_symmetric_matrices() {
+        let mut seed = 12345u64;
+        let mut random = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut matrices = vec![
+            [[3.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 2.0]],
+            [[2.5, 0.0, 0.0], [0.0, 2.5, 0.0], [0.0, 0.0, 2.5]],
+        ];
+        for _ in 0..200 {
+            let [d0, d1, d2, o01, o02, o12] = [(); 6].map(|_| random());
+            matrices.push([[d0, o01, o02], [o01, d1, o12], [o02, o12, d2]]);
+        }
+        for a in matrices {
+            let l = largest_eigenvalue(&a);
+            let m = |i: usize, j: usize| a[i][j] - if i == j { l } else { 0.0 };
+            let det = m(0, 0) * (m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1))
+                - m(0, 1) * (m(1, 0) * m(2, 2) - m(1, 2) * m(2, 0))
+                + m(0, 2) * (m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0));
+            assert!(det.abs() < 1e-9, "{a:?}: {l}, det {det}");
+            for _ in 0..50 {
+                let x = [random(), random(), random()];
+                let quadratic: f64 = (0..3)
+                    .flat_map(|i| (0..3).map(move |j| (i, j)))
+                    .map(|(i, j)| x[i] * m(i, j) * x[j])
+                    .sum();
+                assert!(quadratic <= 1e-9, "{a:?}: {l} is not the largest");
+            }
+        }
+        let a2 = [[2.0, 1.0], [1.0, 2.0]];
+        assert!((largest_eigenvalue(&a2) - 3.0).abs() < 1e-15);
+    }
+
+    /// The wedge of wave vectors holds the cubic lattice's whole spectrum: the extremes over
+    /// the whole zone `[-pi/dp, pi/dp]^3`, sampled alike, are the wedge's.
+    #[test]
+    fn the_wedge_holds_the_cubic_lattice_spectrum() {
+        let dp = 0.01;
+        let h = SQRT_3 * dp;
+        let kernel = WendlandC2::<3>::in_dimensions(h);
+        let samples = 8;
+        let wedge = LatticeSpectrum::sampled(&kernel, dp, samples);
+        let pairs = lattice::neighbours::<3>(dp, kernel.support());
+        let eta2 = crate::viscosity::ETA2_PER_H2 * h * h;
+        let v = dp.powi(3);
+        let (mut grad_div, mut artificial, mut laminar) = (0.0f64, 0.0f64, 0.0f64);
+        for n in lattice::offsets::<3>(samples as i64) {
+            let k = n.map(|a| std::f64::consts::PI / dp * a as f64 / samples as f64);
+            let (mut g, mut a, mut lam) = ([0.0; 3], [[0.0; 3]; 3], 0.0);
+            for (x, r) in &pairs {
+                let f = kernel.grad_factor(*r);
+                let phase = k[0] * x[0] + k[1] * x[1] + k[2] * x[2];
+                let w = -v * (1.0 - phase.cos()) * f / (r * r + eta2);
+                for i in 0..3 {
+                    g[i] += v * phase.sin() * f * x[i];
+                    for j in 0..3 {
+                        a[i][j] += w * x[i] * x[j];
+                    }
+                }
+                lam += 2.0 * w * r * r;
+            }
+            grad_div = grad_div.max(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+            artificial = artificial.max(largest_eigenvalue(&a));
+            laminar = laminar.max(lam);
+        }
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b;
+        assert!(
+            close(wedge.grad_div, grad_div * h * h),
+            "{wedge:?} {grad_div}"
+        );
+        assert!(close(wedge.artificial, artificial * h * h), "{wedge:?}");
+        assert!(close(wedge.laminar, laminar * h * h), "{wedge:?}");
+        // The default sampling finds no larger extreme than a finer one.
+        let default = LatticeSpectrum::of(&kernel, dp);
+        let fine = LatticeSpectrum::sampled(&kernel, dp, 48);
+        for (a, b) in [
+            (default.grad_div, fine.grad_div),
+            (default.artificial, fine.artificial),
+            (default.laminar, fine.laminar),
+        ] {
+            assert!((a - b).abs() <= 1e-3 * b, "{default:?} {fine:?}");
+        }
+        eprintln!("cubic lattice, h = sqrt(3) dp: {default:?}");
+        let k2 = WendlandC2::<3>::in_dimensions(SQRT_2 * dp);
+        eprintln!(
+            "cubic lattice, h = sqrt(2) dp: {:?}",
+            LatticeSpectrum::of(&k2, dp)
         );
     }
 
@@ -389,6 +535,82 @@ mod tests {
                 let off = spectral_radius(step_matrix(integrator, lagged, dt, g, kd, 0.0));
                 assert!(off > 1.0, "{integrator:?} {lagged} cfl {cfl}: {off}");
             }
+        }
+    }
+
+    /// On the cubic lattice (`h = sqrt(3) dp`) the derivative gain's thresholds at CFL 0.2,
+    /// with sound (bisection on the linearised step over 80 modes), are the closed form `z /
+    /// ((G_max h)^2 CFL)` of the cubic spectrum to 8%, as on the square lattice, and below the
+    /// square lattice's by the ratio of the two spectra, `1.25 / 1.342` (docs/stability.md,
+    /// "On the cubic lattice"); the symplectic scheme's acoustic CFL limit, with the cases'
+    /// artificial viscosity (alpha 0.02), is lower on the cubic lattice: 0.431 against 0.505
+    /// without a derivative term, and lower with `K_d = c h` too.
+    #[test]
+    fn the_cubic_lattice_thresholds() {
+        let (h, c, cfl) = (1.0, 1.0, 0.2);
+        let square = LatticeSpectrum::of(&WendlandC2::new(h), h / SQRT_2);
+        let cubic = LatticeSpectrum::of(&WendlandC2::<3>::in_dimensions(h), h / SQRT_3);
+        let threshold = |spectrum: &LatticeSpectrum, scheme: (Integrator, bool)| {
+            let stable = |kd_factor: f64| {
+                worst_mode(spectrum, h, scheme, cfl * h / c, kd_factor * c * h, 0.0, 80)
+                    <= 1.0 + 1e-9
+            };
+            let (mut lo, mut hi) = (0.5, 40.0);
+            assert!(stable(lo) && !stable(hi), "{scheme:?}");
+            for _ in 0..40 {
+                let mid = 0.5 * (lo + hi);
+                if stable(mid) {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            lo
+        };
+        for scheme in SCHEMES {
+            let closed = damping_limit(scheme.0, scheme.1) / (cubic.grad_div * cfl);
+            let (t3, t2) = (threshold(&cubic, scheme), threshold(&square, scheme));
+            eprintln!("{scheme:?}: cubic {t3:.3} (closed form {closed:.3}), square {t2:.3}");
+            assert!(
+                (t3 / closed - 1.0).abs() < 0.08,
+                "{scheme:?}: {t3} against {closed}"
+            );
+            let ratio = square.grad_div / cubic.grad_div;
+            assert!(
+                (t3 / t2 / ratio - 1.0).abs() < 0.03,
+                "{scheme:?}: {t3} {t2}"
+            );
+        }
+        let acoustic_limit = |spectrum: &LatticeSpectrum, lagged: bool, kd: f64| {
+            let mu_v = 0.02 * c * h * spectrum.artificial / (h * h);
+            let scheme = (Integrator::Symplectic, lagged);
+            let stable =
+                |cfl: f64| worst_mode(spectrum, h, scheme, cfl * h / c, kd, mu_v, 80) <= 1.0 + 1e-9;
+            let (mut lo, mut hi) = (0.05, 2.0);
+            assert!(stable(lo) && !stable(hi));
+            for _ in 0..30 {
+                let mid = 0.5 * (lo + hi);
+                if stable(mid) {
+                    lo = mid
+                } else {
+                    hi = mid
+                }
+            }
+            lo
+        };
+        for lagged in [false, true] {
+            for kd in [0.0, c * h] {
+                let (l3, l2) = (
+                    acoustic_limit(&cubic, lagged, kd),
+                    acoustic_limit(&square, lagged, kd),
+                );
+                eprintln!("CFL limit, lagged {lagged}, K_d {kd}: cubic {l3:.3}, square {l2:.3}");
+                assert!(l3 < l2, "lagged {lagged}, K_d {kd}: {l3} against {l2}");
+            }
+            let tait = acoustic_limit(&cubic, lagged, 0.0);
+            assert!((0.42..0.44).contains(&tait), "Tait's CFL limit {tait}");
+            let square_tait = acoustic_limit(&square, lagged, 0.0);
+            assert!((0.5..0.51).contains(&square_tait), "{square_tait}");
         }
     }
 
