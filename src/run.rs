@@ -116,7 +116,7 @@ pub fn run_with_report(
     };
     let vtk_interval = config.output.vtk_interval;
     let mut vtk = match out {
-        Some(dir) if vtk_interval > 0.0 => Some(VtkSeries::new(dir)?),
+        Some(dir) if vtk_interval > 0.0 => Some(VtkSeries::new(dir, config.output.vtk_format)?),
         _ => None,
     };
     let mut next_vtk = 0u64;

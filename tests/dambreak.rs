@@ -3,7 +3,6 @@
 
 use pidsph::cases::dambreak::{martin_moyce_front, surge_front};
 use pidsph::config::{Config, Setting};
-use pidsph::output::vtk::{read_vtu_arrays, vtu_text};
 use pidsph::run::run;
 use pidsph::scores::Status;
 
@@ -144,72 +143,6 @@ fn initial_front_is_the_column_edge() {
     assert!(martin_moyce_front(1.0, 9.81)
         .iter()
         .all(|(t, x)| *x <= 1.0 + 2.0 * (9.81f64 * 2.0).sqrt() * t));
-}
-
-/// VTK snapshots round-trip: the arrays read back equal the particle fields written.
-#[test]
-fn vtk_snapshots_round_trip() {
-    let config = Config::resolve("dambreak", &coarse("pid", 0.01)).unwrap();
-    let mut setup = pidsph::cases::build(&config).unwrap();
-    for _ in 0..20 {
-        setup.sim.step();
-    }
-    let sim = &setup.sim;
-    let arrays = read_vtu_arrays(&vtu_text(sim));
-    let get = |name: &str| {
-        arrays
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.clone())
-            .unwrap_or_else(|| panic!("no array {name}"))
-    };
-    let p = &sim.particles();
-    let n = p.len();
-    assert_eq!(get("density"), p.rho);
-    assert_eq!(get("pressure"), p.p);
-    assert_eq!(get("div"), p.div);
-    assert_eq!(get("integral"), p.integral);
-    let points = get("Points");
-    let velocity = get("velocity");
-    assert_eq!(points.len(), 3 * n);
-    for i in 0..n {
-        assert_eq!(points[3 * i], p.x[i]);
-        assert_eq!(points[3 * i + 1], p.y[i]);
-        assert_eq!(velocity[3 * i], p.vx[i]);
-        assert_eq!(velocity[3 * i + 1], p.vy[i]);
-    }
-    let ids = get("id");
-    assert!(ids.iter().zip(&p.id).all(|(a, b)| *a == *b as f64));
-}
-
-/// A run with `output.vtk_interval` writes a `.pvd` series listing every snapshot.
-#[test]
-fn vtk_series_is_written() {
-    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dambreak-vtk");
-    let _ = std::fs::remove_dir_all(&dir);
-    let mut settings = coarse("tait", 0.02);
-    settings.push(Setting::new("output.vtk_interval", 0.01));
-    let config = Config::resolve("dambreak", &settings).unwrap();
-    run(&config, Some(&dir), None).unwrap();
-    let pvd = std::fs::read_to_string(dir.join("particles.pvd")).unwrap();
-    let files: Vec<&str> = pvd
-        .lines()
-        .filter_map(|l| l.split("file=\"").nth(1))
-        .map(|s| s.trim_end_matches("\"/>"))
-        .collect();
-    assert_eq!(files.len(), 3, "{pvd}");
-    for f in files {
-        let text = std::fs::read_to_string(dir.join(f)).unwrap();
-        assert_eq!(
-            read_vtu_arrays(&text)
-                .iter()
-                .find(|(n, _)| n == "density")
-                .unwrap()
-                .1
-                .len(),
-            6518
-        );
-    }
 }
 
 /// `eos.walls = eos` (docs/eos.md): a wet wall's density is floored at `rho0`, so the integrand

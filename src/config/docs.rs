@@ -183,6 +183,11 @@ const COMMON: &[ParamDoc] = &[
         "s",
         "time between VTK particle snapshots (vtk/*.vtu and particles.pvd); 0: none",
     ),
+    doc(
+        "output.vtk_format",
+        "-",
+        "how the VTK snapshots store their arrays: binary (raw bytes appended after the XML, as ParaView writes them: 94 bytes a particle) or ascii (text, about twice as large)",
+    ),
 ];
 
 const HYDROSTATIC: &[ParamDoc] = &[

@@ -60,7 +60,8 @@ pub enum CaseConfig {
 
 /// Keys added since results were first committed, with their default: `(section, key,
 /// default)`; [`Config::run_id`] leaves them out at their default.
-const ADDED_KEYS: &[(&str, &str, &str)] = &[("eos", "start", "tait")];
+const ADDED_KEYS: &[(&str, &str, &str)] =
+    &[("eos", "start", "tait"), ("output", "vtk_format", "binary")];
 
 /// The names of all cases, for messages and `pidsph list`: the two cases and the shipped
 /// configurations of them (`lobovsky`, the dam break in the tank of Lobovsky et al. 2014).
@@ -485,6 +486,21 @@ pub struct OutputConfig {
     pub interval: f64,
     /// Interval between VTK particle snapshots (s); 0 switches them off.
     pub vtk_interval: f64,
+    /// How the snapshots store their arrays ([`VtkFormat`]).
+    #[serde(default)]
+    pub vtk_format: VtkFormat,
+}
+
+/// `output.vtk_format`: how a `.vtu` snapshot stores its arrays.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum VtkFormat {
+    /// Raw little-endian bytes appended after the XML (`<AppendedData encoding="raw">`), as
+    /// ParaView writes them: 94 bytes a particle, 0.55 of the ASCII size once the flow moves (docs/output.md).
+    #[default]
+    Binary,
+    /// Every value as text (shortest round-trip form): readable, about twice as large.
+    Ascii,
 }
 
 /// Whether `text` has the form of a run id ([`Config::run_id`]: 16 lower-case hex digits).
@@ -605,6 +621,7 @@ impl Config {
         let output = OutputConfig {
             interval: 0.01,
             vtk_interval: 0.0,
+            vtk_format: VtkFormat::Binary,
         };
         match case {
             "hydrostatic" => Ok(Config {
