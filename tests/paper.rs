@@ -141,27 +141,27 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
     }
 }
 
-/// The committed Lobovsky verification (results/cheapest-dambreak-verification) starts as a
-/// rerun of its study does: every run's first 300 steps give its committed time series' rows
-/// to 1e-9, so a change of the code that moves these results fails here.
-#[test]
-fn committed_lobovsky_verification_starts_as_a_rerun_does() {
-    let committed = Path::new("results/cheapest-dambreak-verification");
-    let out = rerun_short("cheapest-dambreak-verification", 300);
-    // The runs by their varied values (the step limit changes the run ids).
+/// A committed verification study starts as a rerun of it does: every run's first `steps`
+/// steps give its committed time series' first `rows` rows to 1e-9. The runs are matched by
+/// their values of the `varied` parameters (the step limit changes the run ids).
+fn assert_verification_starts_as_a_rerun(
+    study: &str,
+    varied: [&str; 2],
+    steps: u64,
+    rows: usize,
+) {
+    let committed = Path::new("results").join(study);
+    let out = rerun_short(study, steps);
     let runs = |dir: &Path| {
         let table = Csv::read(&dir.join("runs.csv")).unwrap();
-        let varied = [
-            table.index("case.dp").unwrap(),
-            table.index("case.c_factor").unwrap(),
-        ];
+        let varied = varied.map(|name| table.index(name).unwrap());
         table
             .rows
             .iter()
             .map(|r| (format!("{} {}", r[varied[0]], r[varied[1]]), r[0].clone()))
             .collect::<BTreeMap<_, _>>()
     };
-    let (new, old) = (runs(&out), runs(committed));
+    let (new, old) = (runs(&out), runs(&committed));
     assert_eq!(
         new.keys().collect::<Vec<_>>(),
         old.keys().collect::<Vec<_>>()
@@ -170,9 +170,22 @@ fn committed_lobovsky_verification_starts_as_a_rerun_does() {
         let series = |dir: &Path, id: &str| {
             Csv::read(&dir.join("runs").join(id).join("timeseries.csv")).unwrap()
         };
-        let (short, full) = (series(&out, short_id), series(committed, id));
-        assert_series_start(&short, &full, 10, &format!("{varied} ({id})"));
+        let (short, full) = (series(&out, short_id), series(&committed, id));
+        assert_series_start(&short, &full, rows, &format!("{varied} ({id})"));
     }
+}
+
+/// The committed Lobovsky verification (results/cheapest-dambreak-verification) starts as a
+/// rerun of its study does: every run's first 300 steps give its committed time series' rows
+/// to 1e-9, so a change of the code that moves these results fails here.
+#[test]
+fn committed_lobovsky_verification_starts_as_a_rerun_does() {
+    assert_verification_starts_as_a_rerun(
+        "cheapest-dambreak-verification",
+        ["case.dp", "case.c_factor"],
+        300,
+        10,
+    );
 }
 
 /// The committed baselines (results/baselines, `pidsph run studies/baselines.toml`): every run
@@ -365,30 +378,10 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
 /// does: every run's first 300 steps give its committed time series' rows to 1e-9.
 #[test]
 fn committed_experiment_verification_starts_as_a_rerun_does() {
-    let committed = Path::new("results/pid-at-dfsph-error-verification");
-    let out = rerun_short("pid-at-dfsph-error-verification", 300);
-    let runs = |dir: &Path| {
-        let table = Csv::read(&dir.join("runs.csv")).unwrap();
-        let varied = [
-            table.index("case.dp").unwrap(),
-            table.index("eos.start").unwrap(),
-        ];
-        table
-            .rows
-            .iter()
-            .map(|r| (format!("{} {}", r[varied[0]], r[varied[1]]), r[0].clone()))
-            .collect::<BTreeMap<_, _>>()
-    };
-    let (new, old) = (runs(&out), runs(committed));
-    assert_eq!(
-        new.keys().collect::<Vec<_>>(),
-        old.keys().collect::<Vec<_>>()
+    assert_verification_starts_as_a_rerun(
+        "pid-at-dfsph-error-verification",
+        ["case.dp", "eos.start"],
+        300,
+        5,
     );
-    for (id, (varied, short_id)) in old.values().zip(&new) {
-        let series = |dir: &Path, id: &str| {
-            Csv::read(&dir.join("runs").join(id).join("timeseries.csv")).unwrap()
-        };
-        let (short, full) = (series(&out, short_id), series(committed, id));
-        assert_series_start(&short, &full, 5, &format!("{varied} ({id})"));
-    }
 }
