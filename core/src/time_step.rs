@@ -121,7 +121,7 @@ impl LatticeSpectrum {
 fn largest_eigenvalue<const D: usize>(a: &[[f64; D]; D]) -> f64 {
     if D == 2 {
         let half_trace = 0.5 * (a[0][0] + a[1][1]);
-        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+        let det = a[0][0] * a[1][1] - a[0][1] * a[0][1];
         return half_trace + (half_trace * half_trace - det).max(0.0).sqrt();
     }
     let q = (a[0][0] + a[1][1] + a[2][2]) / 3.0;
