@@ -144,12 +144,7 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
 /// A committed verification study starts as a rerun of it does: every run's first `steps`
 /// steps give its committed time series' first `rows` rows to 1e-9. The runs are matched by
 /// their values of the `varied` parameters (the step limit changes the run ids).
-fn assert_verification_starts_as_a_rerun(
-    study: &str,
-    varied: [&str; 2],
-    steps: u64,
-    rows: usize,
-) {
+fn assert_verification_starts_as_a_rerun(study: &str, varied: [&str; 2], steps: u64, rows: usize) {
     let committed = Path::new("results").join(study);
     let out = rerun_short(study, steps);
     let runs = |dir: &Path| {
@@ -318,14 +313,22 @@ fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
 /// verification are what their studies define and say what results/README.md says: the
 /// references have the run ids their `[reference]` gives; the verification's runs are its
 /// study's expansion; `best.toml`'s run is the lowest objective of the table under the study's
-/// scoring (every bound kept) and the table has 3 such runs; over the whole record the
-/// optimum keeps the density bound at every resolution, and at dp 0.003 is within the band
-/// 0.7 points less often than the reference.
+/// scoring (every bound kept) and the table has 3 such runs (2 from the paper's start, the
+/// best at 1.77 times the optimum's cost); over the whole record the optimum keeps the density
+/// bound at every resolution, and at dp 0.003 is within the band 0.7 points less often than
+/// the reference; the optimum's settings from either start keep every bound at its cost, the
+/// equilibrium run being the search's best.
 #[test]
 fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
     use pidsph::scores::columns::from_row;
     use pidsph::study::{expand, load, reference};
-    for name in ["pid-at-dfsph-error", "pid-at-dfsph-error-verification"] {
+    let mut optimum: Option<(f64, String)> = None;
+    for name in [
+        "pid-at-dfsph-error",
+        "pid-at-dfsph-error-paper-start",
+        "pid-at-dfsph-error-verification",
+        "pid-at-dfsph-error-start",
+    ] {
         let path = Path::new("studies").join(format!("{name}.toml"));
         let text = std::fs::read_to_string(&path).unwrap();
         let study = load(&path).unwrap();
@@ -343,14 +346,28 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
             .iter()
             .filter(|(o, _)| *o < pidsph::study::definition::CONSTRAINT_PENALTY)
             .collect();
-        if name == "pid-at-dfsph-error" {
-            assert_eq!(kept.len(), 3, "{name}: runs within every bound");
+        if name.ends_with("error") || name.ends_with("paper-start") {
             let best = kept.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
             let best_toml = std::fs::read_to_string(committed.join("best.toml")).unwrap();
             assert!(
                 best_toml.contains(&format!("(run {})", best.1[0])),
                 "{best_toml}"
             );
+            match &optimum {
+                None => {
+                    assert_eq!(kept.len(), 3, "{name}: runs within every bound");
+                    optimum = Some((best.0, best.1[0].clone()));
+                }
+                // From the paper's start the swarm's best costs 1.77 times the optimum's.
+                Some((cost, _)) => {
+                    assert_eq!(kept.len(), 2, "{name}: runs within every bound");
+                    assert!(
+                        (best.0 / cost - 1.77).abs() < 0.01,
+                        "{name}: {}",
+                        best.0 / cost
+                    );
+                }
+            }
             continue;
         }
         let mut expected: Vec<String> = expand(&study, &text)
@@ -363,6 +380,19 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
         got.sort();
         assert_eq!(got, expected, "{name}: the committed runs are the study's");
         let cell = |row: &[String], c: &str| row[table.index(c).unwrap()].clone();
+        if name.ends_with("-start") {
+            // The optimum from both starts: the equilibrium row is the search's best run, and
+            // from the paper's start the same settings keep every bound at the same cost.
+            let (cost, best_id) = optimum.as_ref().unwrap();
+            assert_eq!(kept.len(), 2, "{name}: both starts within every bound");
+            for (objective, row) in &kept {
+                assert!((objective / cost - 1.0).abs() < 1e-3, "{name}: {objective}");
+                if cell(row, "eos.start") == "equilibrium" {
+                    assert_eq!(&row[0], best_id, "{name}");
+                }
+            }
+            continue;
+        }
         for row in &table.rows {
             let error: f64 = cell(row, "density_error_run").parse().unwrap();
             assert!(error < 5.06e-4, "{}", row[0]);
