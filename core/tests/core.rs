@@ -1349,8 +1349,8 @@ fn equations_of_state_report_their_derivative_gain_and_scale() {
         (Box::new(Pid::new(tait, 1.0, 0.05)), 0.05),
     ];
     for (eos, kd) in cases {
-        assert_eq!(eos.derivative_gain(), kd, "{}", eos.name());
-        assert_eq!(eos.gain_scale(), 1.0, "{}", eos.name());
+        assert_eq!(eos.derivative_gain(), kd, "{eos:?}");
+        assert_eq!(eos.gain_scale(), 1.0, "{eos:?}");
         let mut sim = periodic_box_tuned(
             (10, 10),
             0.01,

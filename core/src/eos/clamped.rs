@@ -30,10 +30,6 @@ impl Clamped {
 }
 
 impl EquationOfState for Clamped {
-    fn name(&self) -> &'static str {
-        "pid-clamped"
-    }
-
     pid_pressure!();
 
     #[inline(always)]
@@ -64,6 +60,22 @@ mod tests {
             if (pid.ki * r).abs() <= bound {
                 assert_eq!(clamped.bound_integral(r), r);
             }
+        }
+    }
+
+    /// Inside the bound the integral's law is the paper's, eq. 20: `dR/dt = rho - rho0`.
+    #[test]
+    fn integrates_the_density_error() {
+        let pid = Pid::new(Tait::new(1000.0, 30.0, 7.0), 10.0, 0.5);
+        let clamped = Clamped::new(pid, 0.02, 30.0);
+        for (rho, integral) in [(1001.5, 0.0), (998.0, 3.0)] {
+            let local = Local {
+                rho,
+                drho: 4.0,
+                integral,
+                completeness: 0.4,
+            };
+            assert_eq!(clamped.integral_rate(local), rho - 1000.0);
         }
     }
 }

@@ -34,10 +34,6 @@ impl Conditional {
 }
 
 impl EquationOfState for Conditional {
-    fn name(&self) -> &'static str {
-        "pid-conditional"
-    }
-
     pid_pressure!();
 
     fn uses_completeness(&self) -> bool {
@@ -69,6 +65,10 @@ mod tests {
             integral: 2.0,
             completeness,
         };
+        assert!(
+            eos.uses_completeness(),
+            "it reads s_i, so the pair pass must sum it"
+        );
         assert_eq!(eos.integral_rate(at(0.95)), 1.0);
         assert_eq!(eos.integral_rate(at(0.5)), -0.1 * 30.0 / 0.02 * 2.0);
     }

@@ -30,14 +30,36 @@ impl Leaky {
 }
 
 impl EquationOfState for Leaky {
-    fn name(&self) -> &'static str {
-        "pid-leaky"
-    }
-
     pid_pressure!();
 
     #[inline(always)]
     fn integral_rate(&self, local: Local) -> f64 {
         self.pid.error(local.rho) - self.leak * local.integral
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eos::Tait;
+
+    /// The leaky law `dR/dt = (rho - rho0) - R / tau` with `tau = T h / c`, and its steady
+    /// state `R = tau (rho - rho0)` (the rate vanishes there).
+    #[test]
+    fn the_integral_forgets_at_its_time_constant() {
+        let (c, h, time) = (30.0, 0.02, 50.0);
+        let pid = Pid::new(Tait::new(1000.0, c, 7.0), 10.0, 0.5);
+        let leaky = Leaky::new(pid, time, c, h);
+        let tau = time * h / c;
+        let at = |rho, integral| Local {
+            rho,
+            drho: 0.0,
+            integral,
+            completeness: 1.0,
+        };
+        let rate = leaky.integral_rate(at(1002.0, 0.01));
+        assert!((rate - (2.0 - 0.01 / tau)).abs() < 1e-12, "{rate}");
+        let steady = leaky.integral_rate(at(1002.0, 2.0 * tau));
+        assert!(steady.abs() < 1e-12, "{steady}");
     }
 }

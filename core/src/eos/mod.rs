@@ -68,9 +68,6 @@ pub struct Local {
 
 /// A barotropic (or controlled) equation of state `p_i = p(rho_i, drho_i/dt, R_i, s_i)`.
 pub trait EquationOfState: Send + Sync + std::fmt::Debug {
-    /// The name by which `eos.model` selects this model.
-    fn name(&self) -> &'static str;
-
     /// Whether the pressure depends on `drho/dt` (the derivative term of eq. 16).
     fn uses_density_rate(&self) -> bool;
 

@@ -48,10 +48,6 @@ impl Pid {
 }
 
 impl EquationOfState for Pid {
-    fn name(&self) -> &'static str {
-        "pid"
-    }
-
     fn uses_density_rate(&self) -> bool {
         self.kd != 0.0
     }

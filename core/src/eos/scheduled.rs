@@ -37,10 +37,6 @@ impl Scheduled {
 }
 
 impl EquationOfState for Scheduled {
-    fn name(&self) -> &'static str {
-        "pid-scheduled"
-    }
-
     fn uses_density_rate(&self) -> bool {
         self.pid.uses_density_rate()
     }

@@ -59,10 +59,6 @@ impl SelfTuning {
 }
 
 impl EquationOfState for SelfTuning {
-    fn name(&self) -> &'static str {
-        "pid-self-tuning"
-    }
-
     pid_pressure!();
 
     #[inline(always)]

@@ -52,10 +52,6 @@ impl Tait {
 }
 
 impl EquationOfState for Tait {
-    fn name(&self) -> &'static str {
-        "tait"
-    }
-
     fn uses_density_rate(&self) -> bool {
         false
     }
