@@ -72,3 +72,43 @@ impl EquationOfState for Pid {
         self.error(local.rho)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Eq. 18 as corrected (NOTES.md erratum 3): `K_i = 1e-3 c^3 / h`, `K_d = c h`; at c = 30
+    /// m/s and h = 0.02 m, 1350 m^2/s^3 and 0.6 m^2/s.
+    #[test]
+    fn the_papers_gains_are_eq_18() {
+        assert!((default_ki(30.0, 0.02) - 1350.0).abs() < 1e-9);
+        assert!((default_kd(30.0, 0.02) - 0.6).abs() < 1e-15);
+        assert!((default_ki(10.0, 0.5) - 2.0).abs() < 1e-12);
+        assert!((default_kd(10.0, 0.5) - 5.0).abs() < 1e-12);
+    }
+
+    /// Eq. 19 term by term, and weighted: `Tait(rho) + w (K_i R + K_d drho/dt)`, `w = 1` giving
+    /// the unweighted pressure bit for bit (the scheduled variant relies on it).
+    #[test]
+    fn pressure_is_tait_plus_the_weighted_control_terms() {
+        let tait = Tait::new(1000.0, 30.0, 7.0);
+        let pid = Pid::new(tait, 1350.0, 0.6);
+        let local = Local {
+            rho: 1003.0,
+            drho: -40.0,
+            integral: 0.02,
+            completeness: 1.0,
+        };
+        let tait_part = tait.pressure_of(1003.0);
+        for w in [0.0, 0.25, 1.0] {
+            let expected = tait_part + w * (1350.0 * 0.02 + 0.6 * -40.0);
+            let got = pid.weighted_pressure(local, w);
+            assert!(
+                (got - expected).abs() < 1e-9 * expected.abs(),
+                "w {w}: {got}"
+            );
+        }
+        assert_eq!(pid.weighted_pressure(local, 1.0), pid.pressure(local));
+        assert_eq!(pid.integral_rate(local), 3.0);
+    }
+}
