@@ -88,7 +88,8 @@ mod tests {
     }
 
     /// Eq. 19 term by term, and weighted: `Tait(rho) + w (K_i R + K_d drho/dt)`, `w = 1` giving
-    /// the unweighted pressure bit for bit (the scheduled variant relies on it).
+    /// the unweighted pressure bit for bit (the scheduled variant relies on it); the
+    /// proportional part is Tait's.
     #[test]
     fn pressure_is_tait_plus_the_weighted_control_terms() {
         let tait = Tait::new(1000.0, 30.0, 7.0);
@@ -109,6 +110,8 @@ mod tests {
             );
         }
         assert_eq!(pid.weighted_pressure(local, 1.0), pid.pressure(local));
+        // What Tait-law walls carry under PID (`eos.walls = tait`): Tait's eq. 9 alone.
+        assert_eq!(pid.proportional_pressure(1003.0), tait_part);
         assert_eq!(pid.integral_rate(local), 3.0);
     }
 }
