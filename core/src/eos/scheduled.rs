@@ -79,4 +79,29 @@ mod tests {
         assert!((eos.weight(0.5) - 0.25).abs() < 1e-15);
         assert_eq!(Scheduled::new(pid, 0.0).weight(0.3), 1.0);
     }
+
+    /// Eq. 19 with both control terms weighted by `w = min(s, 1)^n`, the rest PID's: the
+    /// proportional part and the integral's law are the paper's, the density rate is read when
+    /// `K_d > 0`, the largest derivative gain is `K_d` (the bulk's), and the completeness is read
+    /// unless `n = 0`.
+    #[test]
+    fn pressure_weights_the_control_terms_and_the_rest_is_pid() {
+        let tait = Tait::new(1000.0, 30.0, 7.0);
+        let pid = Pid::new(tait, 10.0, 0.5);
+        let eos = Scheduled::new(pid, 2.0);
+        let local = Local {
+            rho: 1004.0,
+            drho: 30.0,
+            integral: 0.7,
+            completeness: 0.5,
+        };
+        let expected = tait.pressure_of(1004.0) + 0.25 * (10.0 * 0.7 + 0.5 * 30.0);
+        assert!((eos.pressure(local) - expected).abs() < 1e-9 * expected);
+        assert_eq!(eos.proportional_pressure(1004.0), tait.pressure_of(1004.0));
+        assert_eq!(eos.integral_rate(local), 4.0);
+        assert_eq!(eos.derivative_gain(), 0.5);
+        assert!(eos.uses_density_rate() && eos.uses_completeness());
+        let without_kd = Scheduled::new(Pid::new(tait, 10.0, 0.0), 0.0);
+        assert!(!without_kd.uses_density_rate() && !without_kd.uses_completeness());
+    }
 }

@@ -131,4 +131,24 @@ mod tests {
         off.adapt(&stats(1.1), dt);
         assert_eq!(off.gain_scale(), 1.0);
     }
+
+    /// The integral's law scaled by the run-wide multiplier: `dR/dt = scale (rho - rho0)`, the
+    /// multiplier being what adaptation has made it.
+    #[test]
+    fn the_integral_grows_at_the_scaled_rate() {
+        let mut eos = tuning(2.0);
+        let local = Local {
+            rho: 1002.0,
+            drho: 0.0,
+            integral: 0.0,
+            completeness: 1.0,
+        };
+        assert_eq!(eos.integral_rate(local), 2.0);
+        for _ in 0..100 {
+            eos.adapt(&stats(1.0 + 1e-3), 1e-3);
+        }
+        let scale = eos.gain_scale();
+        assert!(scale > 1.0, "{scale}");
+        assert!((eos.integral_rate(local) - 2.0 * scale).abs() < 1e-12);
+    }
 }
