@@ -21,6 +21,8 @@ fn copy_of(name: &str, test: &str) -> PathBuf {
         .join(name);
     let to = fresh(&format!("report-{test}-{name}"));
     copy_dir(&from, &to);
+    // A page an earlier `pidsph run` or `report` left in the working tree (it is not committed).
+    let _ = std::fs::remove_file(to.join("report.html"));
     to
 }
 
