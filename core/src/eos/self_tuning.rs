@@ -151,4 +151,24 @@ mod tests {
         assert!(scale > 1.0, "{scale}");
         assert!((eos.integral_rate(local) - 2.0 * scale).abs() < 1e-12);
     }
+
+    /// The measured offset is a first-order filter of the mean density error with time constant
+    /// `filter_time`: after a step of the error it has covered `1 - (1 - dt / T)^n` of it, about
+    /// `1 - 1/e` at `n dt = T`.
+    #[test]
+    fn the_offset_follows_the_error_at_the_filter_time() {
+        let (dt, error) = (1e-3, 2e-4);
+        let mut eos = tuning(2.0);
+        let steps = (0.05 / dt) as i32;
+        for _ in 0..steps {
+            eos.adapt(&stats(1.0 + error), dt);
+        }
+        let expected = error * (1.0 - (1.0 - dt / 0.05).powi(steps));
+        assert!(
+            (eos.offset - expected).abs() < 1e-9 * error,
+            "{}",
+            eos.offset
+        );
+        assert!((eos.offset / error - (1.0 - (-1.0f64).exp())).abs() < 0.01);
+    }
 }
