@@ -538,6 +538,24 @@ mod tests {
         }
     }
 
+    /// The largest value in `[lo, hi]` at which `stable` holds, by bisection to 1e-9 of the
+    /// bracket (stable at `lo`, not at `hi`).
+    fn largest_stable(stable: impl Fn(f64) -> bool, mut lo: f64, mut hi: f64) -> f64 {
+        assert!(
+            stable(lo) && !stable(hi),
+            "[{lo}, {hi}] does not bracket the limit"
+        );
+        while hi - lo > 1e-9 * hi {
+            let mid = 0.5 * (lo + hi);
+            if stable(mid) {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        lo
+    }
+
     /// On the cubic lattice (`h = sqrt(3) dp`) the derivative gain's thresholds at CFL 0.2,
     /// with sound (bisection on the linearised step over 80 modes), are the closed form `z /
     /// ((G_max h)^2 CFL)` of the cubic spectrum to 8%, as on the square lattice, and below the
@@ -555,17 +573,7 @@ mod tests {
                 worst_mode(spectrum, h, scheme, cfl * h / c, kd_factor * c * h, 0.0, 80)
                     <= 1.0 + 1e-9
             };
-            let (mut lo, mut hi) = (0.5, 40.0);
-            assert!(stable(lo) && !stable(hi), "{scheme:?}");
-            for _ in 0..40 {
-                let mid = 0.5 * (lo + hi);
-                if stable(mid) {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            lo
+            largest_stable(stable, 0.5, 40.0)
         };
         for scheme in SCHEMES {
             let closed = damping_limit(scheme.0, scheme.1) / (cubic.grad_div * cfl);
@@ -586,17 +594,7 @@ mod tests {
             let scheme = (Integrator::Symplectic, lagged);
             let stable =
                 |cfl: f64| worst_mode(spectrum, h, scheme, cfl * h / c, kd, mu_v, 80) <= 1.0 + 1e-9;
-            let (mut lo, mut hi) = (0.05, 2.0);
-            assert!(stable(lo) && !stable(hi));
-            for _ in 0..30 {
-                let mid = 0.5 * (lo + hi);
-                if stable(mid) {
-                    lo = mid
-                } else {
-                    hi = mid
-                }
-            }
-            lo
+            largest_stable(stable, 0.05, 2.0)
         };
         for lagged in [false, true] {
             for kd in [0.0, c * h] {
