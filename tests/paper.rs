@@ -141,6 +141,19 @@ fn committed_dambreak_results_start_as_a_rerun_does() {
     }
 }
 
+/// The committed table's runs are exactly those the study expands to (by run id).
+fn assert_runs_are_the_studys(study: &pidsph::study::Study, text: &str, table: &Csv, name: &str) {
+    let mut expected: Vec<String> = pidsph::study::expand(study, text)
+        .unwrap()
+        .into_iter()
+        .map(|r| r.run_id)
+        .collect();
+    let mut got: Vec<String> = table.rows.iter().map(|r| r[0].clone()).collect();
+    expected.sort();
+    got.sort();
+    assert_eq!(got, expected, "{name}: the committed runs are the study's");
+}
+
 /// A committed verification study starts as a rerun of it does: every run's first `steps`
 /// steps give its committed time series' first `rows` rows to 1e-9. The runs are matched by
 /// their values of the `varied` parameters (the step limit changes the run ids).
@@ -236,7 +249,7 @@ fn committed_baselines_are_clean_and_their_hydrostatic_rows_reproduce() {
 /// density error's.
 #[test]
 fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
-    use pidsph::study::{expand, load, reference};
+    use pidsph::study::{load, reference};
     let bounds_kept = |table: &Csv, row: &[String], constraints: &BTreeMap<String, f64>| {
         let cell = |name: &str| &row[table.index(name).unwrap_or_else(|| panic!("{name}"))];
         cell("status") == "ok"
@@ -284,15 +297,7 @@ fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
             assert!(bounds_kept(&table, row, constraints), "{name}: best {id}");
             continue;
         }
-        let mut expected: Vec<String> = expand(&study, &text)
-            .unwrap()
-            .into_iter()
-            .map(|r| r.run_id)
-            .collect();
-        let mut got: Vec<String> = table.rows.iter().map(|r| r[0].clone()).collect();
-        expected.sort();
-        got.sort();
-        assert_eq!(got, expected, "{name}: the committed runs are the study's");
+        assert_runs_are_the_studys(&study, &text, &table, name);
         if name == "cheapest-dambreak-verification" {
             let c = table.index("case.c_factor").unwrap();
             for row in &table.rows {
@@ -321,7 +326,7 @@ fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
 #[test]
 fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
     use pidsph::scores::columns::from_row;
-    use pidsph::study::{expand, load, reference};
+    use pidsph::study::{load, reference};
     let mut optimum: Option<(f64, String)> = None;
     for name in [
         "pid-at-dfsph-error",
@@ -370,15 +375,7 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
             }
             continue;
         }
-        let mut expected: Vec<String> = expand(&study, &text)
-            .unwrap()
-            .into_iter()
-            .map(|r| r.run_id)
-            .collect();
-        let mut got: Vec<String> = table.rows.iter().map(|r| r[0].clone()).collect();
-        expected.sort();
-        got.sort();
-        assert_eq!(got, expected, "{name}: the committed runs are the study's");
+        assert_runs_are_the_studys(&study, &text, &table, name);
         let cell = |row: &[String], c: &str| row[table.index(c).unwrap()].clone();
         if name.ends_with("-start") {
             // The optimum from both starts: the equilibrium row is the search's best run, and
