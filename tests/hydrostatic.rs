@@ -377,7 +377,7 @@ fn pid_started_in_its_equilibrium_keeps_the_column_at_rho0() {
     let top = (case.height / case.dp).round() * case.dp;
     for i in (0..p.len()).filter(|&i| p.fluid[i]) {
         assert_eq!(p.rho[i], config.eos.rho0);
-        let hydrostatic = config.eos.rho0 * case.gravity * (top - p.y[i]);
+        let hydrostatic = config.eos.rho0 * case.gravity * (top - p.pos[1][i]);
         assert!((ki * p.integral[i] - hydrostatic).abs() <= 1e-9 * hydrostatic.max(1.0));
     }
     let equilibrium = hydrostatic(&settings);

@@ -57,8 +57,8 @@ fn snapshots_round_trip_in_both_formats() {
         let (points, velocity) = (array(&arrays, "Points"), array(&arrays, "velocity"));
         assert_eq!(points.len(), 3 * n);
         for i in 0..n {
-            assert_eq!(points[3 * i..3 * i + 3], [p.x[i], p.y[i], 0.0]);
-            assert_eq!(velocity[3 * i..3 * i + 3], [p.vx[i], p.vy[i], 0.0]);
+            assert_eq!(points[3 * i..3 * i + 3], [p.pos[0][i], p.pos[1][i], 0.0]);
+            assert_eq!(velocity[3 * i..3 * i + 3], [p.vel[0][i], p.vel[1][i], 0.0]);
         }
         let ids = array(&arrays, "id");
         assert!(ids.iter().zip(&p.id).all(|(a, b)| *a == *b as f64));

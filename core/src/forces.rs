@@ -1,5 +1,6 @@
 //! The force evaluation's pair pass (paper eq. 7-8): each particle sums over its own
-//! neighbours (gather form), `LANES` neighbours at a time in SIMD, from packed records.
+//! neighbours (gather form), `LANES` neighbours at a time in SIMD, from packed records, in `D`
+//! dimensions (a constant of every loop: 2D compiles to the 2D core it always was).
 
 use rayon::prelude::*;
 
@@ -8,19 +9,72 @@ use super::kernel::WendlandC2;
 use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use super::mirror::ghosts;
 use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours};
-use super::particles::Particles;
+use super::particles::{axis_chunks_mut, Particles};
+use super::vector::{dot_lanes, norm2, vertical};
 use super::viscosity::PairViscosity;
 
-/// What a pair loop reads of a neighbour, in one 64-byte cache line: position, velocity,
-/// `1 / rho` (for `V_j = m / rho_j`), `p / rho^2` and `rho`. No division is left in the loops
-/// for these, and a neighbour costs one cache line instead of one per field.
-#[derive(Debug, Clone, Copy, Default)]
+/// What a pair loop reads of a neighbour: position, velocity, `1 / rho` (for `V_j = m / rho_j`),
+/// `p / rho^2`, `rho` and whether it is fluid, as rows of four values (one vector load each):
+/// `[r, v, 1 / rho, p / rho^2, rho, fluid (1) or wall (0)]`, `2 D + 4` values in `D` rows
+/// (2D: `[x, y, vx, vy]`, `[1 / rho, p / rho^2, rho, fluid]`, one 64-byte cache line; 3D: three
+/// rows, the last two values zero, 128 bytes with the alignment). No division is left in the
+/// loops for these, and a neighbour costs one cache line (two in 3D) instead of one per field.
+#[derive(Debug, Clone, Copy)]
 #[repr(C, align(64))]
-pub(super) struct Packed {
-    /// `[x, y, vx, vy]`.
-    pub(super) kin: [f64; 4],
+pub(super) struct Packed<const D: usize> {
+    rows: [[f64; 4]; D],
+}
+
+impl<const D: usize> Default for Packed<D> {
+    fn default() -> Self {
+        Self {
+            rows: [[0.0; 4]; D],
+        }
+    }
+}
+
+impl<const D: usize> Packed<D> {
+    /// The `2 D + 4` values fit in `D` rows of four for `D` = 2 and 3.
+    const FITS: () = assert!(D == 2 || D == 3, "the core is two- or three-dimensional");
+    /// Index of `1 / rho` (then `p / rho^2`, `rho`, the fluid flag).
+    const AUX: usize = 2 * D;
+
+    #[inline(always)]
+    fn value(&self, k: usize) -> f64 {
+        self.rows[k / 4][k % 4]
+    }
+
+    #[inline(always)]
+    fn set(&mut self, k: usize, value: f64) {
+        self.rows[k / 4][k % 4] = value;
+    }
+
+    /// Position and velocity.
+    #[inline(always)]
+    pub(super) fn set_kinematics(&mut self, r: [f64; D], v: [f64; D]) {
+        let () = Self::FITS;
+        for d in 0..D {
+            self.set(d, r[d]);
+            self.set(D + d, v[d]);
+        }
+    }
+
     /// `[1 / rho, p / rho^2, rho, 1 for fluid or 0 for a wall]`.
-    pub(super) aux: [f64; 4],
+    #[inline(always)]
+    pub(super) fn set_aux(&mut self, aux: [f64; 4]) {
+        for (k, value) in aux.into_iter().enumerate() {
+            self.set(Self::AUX + k, value);
+        }
+    }
+
+    /// A record far below any floor, of density `1000` and no pressure: the mirror's padding
+    /// lanes, whose ghosts lie outside every support.
+    pub(super) fn far_below() -> Self {
+        let mut far = Self::default();
+        far.set(vertical(D), -1.0e6);
+        far.set_aux([1.0e-3, 0.0, 1.0e3, 0.0]);
+        far
+    }
 }
 
 /// A wall whose fluid neighbours' kernel sum `sum_j V_j W_ij` is at most this is dry (the sum
@@ -36,12 +90,12 @@ const CHUNK: usize = 256;
 const CHUNKS_PER_TASK: usize = 4;
 
 /// Constants of one force evaluation.
-pub(super) struct PairContext<V> {
-    pub(super) kernel: WendlandC2,
+pub(super) struct PairContext<V, const D: usize> {
+    pub(super) kernel: WendlandC2<D>,
     pub(super) mass: f64,
-    pub(super) mx: MinImage,
-    pub(super) my: MinImage,
-    pub(super) gravity: [f64; 2],
+    /// The minimum image of each axis.
+    pub(super) min_image: [MinImage; D],
+    pub(super) gravity: [f64; D],
     pub(super) visc: V,
     /// Density diffusion: `delta h c` (m^2/s) and the hydrostatic density gradient it discounts
     /// (kg/m^4, Fourtakas' only); `eta^2 = 0.01 h^2` (m^2) of the viscosity and diffusion.
@@ -50,6 +104,36 @@ pub(super) struct PairContext<V> {
     pub(super) eta2: f64,
     /// Height of a symmetric (mirror) floor ([`super::mirror`]), if the case has one (m).
     pub(super) mirror_floor: Option<f64>,
+}
+
+/// What one particle's pair loop sums over its neighbours (before the factor `m C`, or `m` for
+/// the kernel sum): the velocity divergence, the acceleration, the kernel sum and density
+/// diffusion, one partial sum per lane.
+#[derive(Clone, Copy)]
+pub(super) struct Sums<const D: usize> {
+    pub(super) div: Lanes,
+    pub(super) acc: [Lanes; D],
+    pub(super) kernel: Lanes,
+    pub(super) diffusion: Lanes,
+}
+
+impl<const D: usize> Sums<D> {
+    pub(super) const ZERO: Self = Self {
+        div: Lanes::ZERO,
+        acc: [Lanes::ZERO; D],
+        kernel: Lanes::ZERO,
+        diffusion: Lanes::ZERO,
+    };
+
+    /// Adds `other` to these sums, lane by lane.
+    fn add(&mut self, other: &Self) {
+        self.div += other.div;
+        for (a, b) in self.acc.iter_mut().zip(other.acc) {
+            *a += b;
+        }
+        self.kernel += other.kernel;
+        self.diffusion += other.diffusion;
+    }
 }
 
 /// The SPH sums in gather form, each particle over its own neighbours, `LANES` neighbours at a
@@ -72,16 +156,16 @@ pub(super) fn interact<
     const FORCE: bool,
     const SHEPARD: bool,
     const DIFFUSION: u8,
+    const D: usize,
 >(
-    ctx: &PairContext<V>,
-    list: &NeighbourList,
-    p: &mut Particles,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    list: &NeighbourList<D>,
+    p: &mut Particles<D>,
+    packed: &[Packed<D>],
 ) -> f64 {
     let Particles {
         fluid,
-        ax,
-        ay,
+        acc,
         drho,
         div,
         completeness,
@@ -101,152 +185,149 @@ pub(super) fn interact<
     let max_a2 =
         div.par_chunks_mut(CHUNK)
             .zip(drho.par_chunks_mut(CHUNK))
-            .zip(ax.par_chunks_mut(CHUNK))
-            .zip(ay.par_chunks_mut(CHUNK))
+            .zip(axis_chunks_mut(acc, CHUNK))
             .zip(completeness.par_chunks_mut(CHUNK))
             .enumerate()
             .with_max_len(CHUNKS_PER_TASK)
-            .map(
-                |(chunk, ((((div_c, drho_c), ax_c), ay_c), completeness_c))| {
-                    let mut max_a2: f64 = 0.0;
-                    let base = chunk * CHUNK;
-                    for k in 0..div_c.len() {
-                        let i = base + k;
-                        let active = DENSITY || (FORCE && fluid[i]);
-                        if !active {
-                            ax_c[k] = 0.0;
-                            ay_c[k] = 0.0;
-                            continue;
+            .map(|(chunk, (((div_c, drho_c), mut acc_c), completeness_c))| {
+                let mut max_a2: f64 = 0.0;
+                let base = chunk * CHUNK;
+                for k in 0..div_c.len() {
+                    let i = base + k;
+                    let active = DENSITY || (FORCE && fluid[i]);
+                    if !active {
+                        for a in &mut acc_c {
+                            a[k] = 0.0;
                         }
-                        let own = Own::new(&packed[i]);
-                        let neighbours = list.of(i);
-                        // A wall's acceleration stays zero: it needs the density sum, and the kernel
-                        // sum of its (fluid) neighbours to tell whether it is wet.
-                        let [sum_div, sum_ax, sum_ay, sum_w, sum_diffusion] =
-                            if fluid[i] || !DENSITY {
-                                let mut sums =
-                                    neighbour_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false>(
-                                        ctx, &own, packed, i, neighbours, 0.0,
-                                    );
-                                if let Some(floor) = ctx.mirror_floor {
-                                    if fluid[i] && own.y_scalar - floor < ctx.kernel.support() {
-                                        let ghosts = neighbour_sums::<
-                                            V,
-                                            DENSITY,
-                                            FORCE,
-                                            SHEPARD,
-                                            DIFFUSION,
-                                            true,
-                                        >(
-                                            ctx, &own, packed, i, neighbours, floor
-                                        );
-                                        for (sum, ghost) in sums.iter_mut().zip(ghosts) {
-                                            *sum += ghost;
-                                        }
-                                    }
-                                }
-                                sums
-                            } else {
-                                neighbour_sums::<V, true, false, true, { diffusion::NONE }, false>(
-                                    ctx, &own, packed, i, neighbours, 0.0,
-                                )
-                            };
-                        // The padding lanes added W(0) / rho_i each.
-                        let pads = (LANES - neighbours.len() % LANES) % LANES;
-                        if DENSITY {
-                            // (v_j - v_i) = -dv
-                            let d = -mass_grad * lane_sum(sum_div);
-                            div_c[k] = d;
-                            drho_c[k] = -own.rho * d;
-                            if DIFFUSION != diffusion::NONE && fluid[i] {
-                                drho_c[k] += ctx.delta_h_c * mass_grad * lane_sum(sum_diffusion);
+                        continue;
+                    }
+                    let own = Own::new(&packed[i]);
+                    let neighbours = list.of(i);
+                    // A wall's acceleration stays zero: it needs the density sum, and the kernel
+                    // sum of its (fluid) neighbours to tell whether it is wet.
+                    let sums = if fluid[i] || !DENSITY {
+                        let mut sums =
+                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, D>(
+                                ctx, &own, packed, i, neighbours, 0.0,
+                            );
+                        if let Some(floor) = ctx.mirror_floor {
+                            if fluid[i] && own.height - floor < ctx.kernel.support() {
+                                let ghosts = neighbour_sums::<
+                                    V,
+                                    DENSITY,
+                                    FORCE,
+                                    SHEPARD,
+                                    DIFFUSION,
+                                    true,
+                                    D,
+                                >(
+                                    ctx, &own, packed, i, neighbours, floor
+                                );
+                                sums.add(&ghosts);
                             }
                         }
-                        if DENSITY && SHEPARD && fluid[i] {
-                            // i itself counts once.
-                            completeness_c[k] = mass
-                                * (lane_sum(sum_w) + (1.0 - pads as f64) * self_weight / own.rho);
+                        sums
+                    } else {
+                        neighbour_sums::<V, true, false, true, { diffusion::NONE }, false, D>(
+                            ctx, &own, packed, i, neighbours, 0.0,
+                        )
+                    };
+                    // The padding lanes added W(0) / rho_i each.
+                    let pads = (LANES - neighbours.len() % LANES) % LANES;
+                    if DENSITY {
+                        // (v_j - v_i) = -dv
+                        let d = -mass_grad * lane_sum(sums.div);
+                        div_c[k] = d;
+                        drho_c[k] = -own.rho * d;
+                        if DIFFUSION != diffusion::NONE && fluid[i] {
+                            drho_c[k] += ctx.delta_h_c * mass_grad * lane_sum(sums.diffusion);
                         }
-                        if DENSITY && !fluid[i] {
-                            // 1 for a wet wall, 0 for a dry one (no fluid inside its support).
-                            let fluid_sum =
-                                mass * (lane_sum(sum_w) - pads as f64 * self_weight / own.rho);
-                            completeness_c[k] = if fluid_sum > DRY_SUM { 1.0 } else { 0.0 };
-                        }
-                        if FORCE {
-                            if fluid[i] {
-                                let a = [
-                                    mass_grad * lane_sum(sum_ax) + ctx.gravity[0],
-                                    mass_grad * lane_sum(sum_ay) + ctx.gravity[1],
-                                ];
-                                ax_c[k] = a[0];
-                                ay_c[k] = a[1];
-                                max_a2 = max_a2.max(a[0] * a[0] + a[1] * a[1]);
-                            } else {
-                                ax_c[k] = 0.0;
-                                ay_c[k] = 0.0;
+                    }
+                    if DENSITY && SHEPARD && fluid[i] {
+                        // i itself counts once.
+                        completeness_c[k] = mass
+                            * (lane_sum(sums.kernel) + (1.0 - pads as f64) * self_weight / own.rho);
+                    }
+                    if DENSITY && !fluid[i] {
+                        // 1 for a wet wall, 0 for a dry one (no fluid inside its support).
+                        let fluid_sum =
+                            mass * (lane_sum(sums.kernel) - pads as f64 * self_weight / own.rho);
+                        completeness_c[k] = if fluid_sum > DRY_SUM { 1.0 } else { 0.0 };
+                    }
+                    if FORCE {
+                        if fluid[i] {
+                            let a: [f64; D] = std::array::from_fn(|d| {
+                                mass_grad * lane_sum(sums.acc[d]) + ctx.gravity[d]
+                            });
+                            for (acc, a) in acc_c.iter_mut().zip(a) {
+                                acc[k] = a;
+                            }
+                            max_a2 = max_a2.max(norm2(a));
+                        } else {
+                            for a in &mut acc_c {
+                                a[k] = 0.0;
                             }
                         }
                     }
-                    max_a2
-                },
-            )
+                }
+                max_a2
+            })
             .reduce(|| 0.0, f64::max);
     max_a2.sqrt()
 }
 
 /// [`interact`] with `DENSITY`, compiled once per density-diffusion model (`kind`, a
 /// [`super::diffusion`] constant): the default (none) pays nothing for the others.
-pub(super) fn interact_density<V: PairViscosity, const FORCE: bool, const SHEPARD: bool>(
+pub(super) fn interact_density<
+    V: PairViscosity,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    const D: usize,
+>(
     kind: u8,
-    ctx: &PairContext<V>,
-    list: &NeighbourList,
-    p: &mut Particles,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    list: &NeighbourList<D>,
+    p: &mut Particles<D>,
+    packed: &[Packed<D>],
 ) -> f64 {
     match kind {
         diffusion::MOLTENI => {
-            interact::<V, true, FORCE, SHEPARD, { diffusion::MOLTENI }>(ctx, list, p, packed)
+            interact::<V, true, FORCE, SHEPARD, { diffusion::MOLTENI }, D>(ctx, list, p, packed)
         }
         diffusion::FOURTAKAS => {
-            interact::<V, true, FORCE, SHEPARD, { diffusion::FOURTAKAS }>(ctx, list, p, packed)
+            interact::<V, true, FORCE, SHEPARD, { diffusion::FOURTAKAS }, D>(ctx, list, p, packed)
         }
-        _ => interact::<V, true, FORCE, SHEPARD, { diffusion::NONE }>(ctx, list, p, packed),
+        _ => interact::<V, true, FORCE, SHEPARD, { diffusion::NONE }, D>(ctx, list, p, packed),
     }
 }
 
 /// The state of particle i, broadcast to all lanes.
-pub(super) struct Own {
+pub(super) struct Own<const D: usize> {
     rho: f64,
     /// Its height (m).
-    pub(super) y_scalar: f64,
-    x: Lanes,
-    y: Lanes,
-    vx: Lanes,
-    vy: Lanes,
+    pub(super) height: f64,
+    r: [Lanes; D],
+    v: [Lanes; D],
     rho4: Lanes,
     p_term: Lanes,
 }
 
-impl Own {
+impl<const D: usize> Own<D> {
     #[inline(always)]
-    fn new(me: &Packed) -> Self {
-        let [x, y, vx, vy] = me.kin.map(Lanes::splat);
+    fn new(me: &Packed<D>) -> Self {
+        let aux = Packed::<D>::AUX;
         Self {
-            rho: me.aux[2],
-            y_scalar: me.kin[1],
-            x,
-            y,
-            vx,
-            vy,
-            rho4: Lanes::splat(me.aux[2]),
-            p_term: Lanes::splat(me.aux[1]),
+            rho: me.value(aux + 2),
+            height: me.value(vertical(D)),
+            r: std::array::from_fn(|d| Lanes::splat(me.value(d))),
+            v: std::array::from_fn(|d| Lanes::splat(me.value(D + d))),
+            rho4: Lanes::splat(me.value(aux + 2)),
+            p_term: Lanes::splat(me.value(aux + 1)),
         }
     }
 }
 
-/// The sums `[divergence, ax, ay, kernel sum, diffusion]` (before the factor `m C`, or `m` for
-/// the kernel sum) of particle `i` (`own`) over its `neighbours`, in either storage of the
+/// The [`Sums`] of particle `i` (`own`) over its `neighbours`, in either storage of the
 /// list; with `MIRROR`, over their ghosts and its own in the mirror floor at height `floor`
 /// ([`super::mirror`]).
 #[inline(always)]
@@ -257,31 +338,34 @@ fn neighbour_sums<
     const SHEPARD: bool,
     const DIFFUSION: u8,
     const MIRROR: bool,
+    const D: usize,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
     i: usize,
     neighbours: Neighbours,
     floor: f64,
-) -> [Lanes; 5] {
-    let closed = !ctx.mx.is_periodic() && !ctx.my.is_periodic();
+) -> Sums<D> {
+    let closed = !ctx.min_image.iter().any(MinImage::is_periodic);
     // One storage of the list or the other, the list's own sums or the ghosts' (`MIRROR` is a
     // constant: each instance keeps one branch).
     match neighbours {
         Neighbours::Narrow { base, offsets } if MIRROR => {
-            ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
+            ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, D, _>(
                 ctx, own, packed, i, base, offsets, floor,
             )
         }
-        Neighbours::Wide(indices) if MIRROR => ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, _>(
-            ctx, own, packed, i, 0, indices, floor,
-        ),
+        Neighbours::Wide(indices) if MIRROR => {
+            ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, D, _>(
+                ctx, own, packed, i, 0, indices, floor,
+            )
+        }
         // Both axes closed (the dam break): no minimum image, nor its test in each group.
-        _ if closed => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false>(
+        _ if closed => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, D>(
             ctx, own, packed, i, neighbours,
         ),
-        _ => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true>(
+        _ => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, D>(
             ctx, own, packed, i, neighbours,
         ),
     }
@@ -296,21 +380,22 @@ fn list_sums<
     const SHEPARD: bool,
     const DIFFUSION: u8,
     const PERIODIC: bool,
+    const D: usize,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
     i: usize,
     neighbours: Neighbours,
-) -> [Lanes; 5] {
+) -> Sums<D> {
     match neighbours {
         Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, _>(
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D, _>(
                 ctx, own, packed, i, base, offsets,
             )
         }
         Neighbours::Wide(indices) => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, _>(
+            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D, _>(
                 ctx, own, packed, i, 0, indices,
             )
         }
@@ -326,24 +411,25 @@ fn sums_over<
     const SHEPARD: bool,
     const DIFFUSION: u8,
     const PERIODIC: bool,
+    const D: usize,
     N: NeighbourIndex,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
     i: usize,
     base: u32,
     neighbours: &[N],
-) -> [Lanes; 5] {
+) -> Sums<D> {
     let base = base as usize;
-    let mut sums = [Lanes::ZERO; 5];
+    let mut sums = Sums::ZERO;
     // Whole groups index the records straight from the list (a group of unknown length went
     // through a buffer on the stack, on the loads' critical path: measured slower).
     let groups = neighbours.chunks_exact(LANES);
     let rest = groups.remainder();
     for group in groups {
         let js = std::array::from_fn(|l| base + group[l].get());
-        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC>(
+        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D>(
             ctx, own, packed, js, &mut sums,
         );
     }
@@ -351,16 +437,14 @@ fn sums_over<
         // Lanes past the end of the list point at the particle itself, whose contribution is
         // exactly zero.
         let js = std::array::from_fn(|l| rest.get(l).map_or(i, |j| base + j.get()));
-        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC>(
+        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D>(
             ctx, own, packed, js, &mut sums,
         );
     }
     sums
 }
 
-/// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to
-/// `sums = [divergence, ax, ay, kernel sum, diffusion]` (before the factor `m C`, or `m` for the
-/// kernel sum).
+/// Adds the contributions of the neighbours `js` (one per lane) of particle `own` to `sums`.
 #[inline(always)]
 fn accumulate<
     V: PairViscosity,
@@ -369,27 +453,28 @@ fn accumulate<
     const SHEPARD: bool,
     const DIFFUSION: u8,
     const PERIODIC: bool,
+    const D: usize,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
     js: [usize; LANES],
-    sums: &mut [Lanes; 5],
+    sums: &mut Sums<D>,
 ) {
     debug_assert!(js.iter().all(|&j| j < packed.len()));
     // SAFETY: every index in the neighbour list, and the padding `i`, is below the particle
     // count, the length of `packed` (`interact` checks that the list and the packed copy
     // describe the same store).
-    let nb: [&Packed; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, false>(
+    let nb: [&Packed<D>; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, false, D>(
         ctx, own, nb, 0.0, sums,
     );
 }
 
 /// [`accumulate`] of the neighbours' records `nb` (the minimum image only with `PERIODIC`, which
-/// must be set when either axis is periodic), or with `MIRROR` of their ghosts in the
-/// mirror floor at height `floor` ([`super::mirror`]): position `(x_j, 2 floor - y_j)`, velocity
-/// `(vx_j, -vy_j)`, the rest the neighbour's.
+/// must be set when any axis is periodic), or with `MIRROR` of their ghosts in the mirror floor
+/// at height `floor` ([`super::mirror`]): the height `2 floor - z_j`, the vertical velocity
+/// reversed, the rest the neighbour's.
 #[inline(always)]
 pub(super) fn accumulate_records<
     V: PairViscosity,
@@ -399,30 +484,47 @@ pub(super) fn accumulate_records<
     const DIFFUSION: u8,
     const PERIODIC: bool,
     const MIRROR: bool,
+    const D: usize,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    nb: [&Packed; LANES],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    nb: [&Packed<D>; LANES],
     floor: f64,
-    sums: &mut [Lanes; 5],
+    sums: &mut Sums<D>,
 ) {
-    let [xj, yj, vxj, vyj] = transpose4([&nb[0].kin, &nb[1].kin, &nb[2].kin, &nb[3].kin]);
-    let [inv_rho_j, p_term_j, rho_j, fluid_j] =
-        transpose4([&nb[0].aux, &nb[1].aux, &nb[2].aux, &nb[3].aux]);
-    let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
-    let dx = wrap(&ctx.mx, own.x - xj);
-    // `dy_source` is the height difference to the neighbour itself: a ghost carries its
+    // Each row of the four records transposed: column `k` holds value `k` of each neighbour.
+    let rows: [[Lanes; 4]; D] =
+        std::array::from_fn(|row| transpose4(std::array::from_fn(|l| &nb[l].rows[row])));
+    let column = |k: usize| rows[k / 4][k % 4];
+    let aux = Packed::<D>::AUX;
+    let (inv_rho_j, p_term_j, rho_j, fluid_j) = (
+        column(aux),
+        column(aux + 1),
+        column(aux + 2),
+        column(aux + 3),
+    );
+    let up = vertical(D);
+    let mut rj: [Lanes; D] = std::array::from_fn(column);
+    let mut vj: [Lanes; D] = std::array::from_fn(|d| column(D + d));
+    // `dz_source` is the height difference to the neighbour itself: a ghost carries its
     // source's density, so the hydrostatic part of density diffusion is the source's.
-    let (dy, dy_source, vyj) = if MIRROR {
-        let ghost_y = Lanes::splat(2.0 * floor) - yj;
-        (own.y - ghost_y, own.y - yj, -vyj)
-    } else {
-        let dy = wrap(&ctx.my, own.y - yj);
-        (dy, dy, vyj)
-    };
-    let dvx = own.vx - vxj;
-    let dvy = own.vy - vyj;
-    let r2 = dx.mul_add(dx, dy * dy);
+    let dz_source = own.r[up] - rj[up];
+    if MIRROR {
+        rj[up] = Lanes::splat(2.0 * floor) - rj[up];
+        vj[up] = -vj[up];
+    }
+    let dr: [Lanes; D] = std::array::from_fn(|d| {
+        let delta = own.r[d] - rj[d];
+        // Ghosts lie below a closed vertical axis; the minimum image is the list's own.
+        if PERIODIC && !(MIRROR && d == up) {
+            ctx.min_image[d].wrap_lanes(delta)
+        } else {
+            delta
+        }
+    });
+    let dz_source = if MIRROR { dz_source } else { dr[up] };
+    let dv: [Lanes; D] = std::array::from_fn(|d| own.v[d] - vj[d]);
+    let r2 = dot_lanes(dr, dr);
     let r = r2.sqrt();
     // `F / C`, zero beyond the support: listed pairs just outside add nothing. The sums are
     // before the factor `C`, which `interact` applies with the mass.
@@ -432,10 +534,10 @@ pub(super) fn accumulate_records<
     let rho_sum = own.rho4 + rho_j;
     let inv_den = Lanes::ONE / (rho_sum * (r2 + Lanes::splat(ctx.eta2)));
     if DENSITY {
-        sums[0] = (dvx.mul_add(dx, dvy * dy) * f).mul_add(inv_rho_j, sums[0]);
+        sums.div = (dot_lanes(dv, dr) * f).mul_add(inv_rho_j, sums.div);
     }
     if DENSITY && SHEPARD {
-        sums[3] = ctx.kernel.value_or_zero(r).mul_add(inv_rho_j, sums[3]);
+        sums.kernel = ctx.kernel.value_or_zero(r).mul_add(inv_rho_j, sums.kernel);
     }
     if DENSITY && DIFFUSION != diffusion::NONE {
         let gradient = if DIFFUSION == diffusion::FOURTAKAS {
@@ -443,11 +545,11 @@ pub(super) fn accumulate_records<
         } else {
             Lanes::ZERO
         };
-        sums[4] += diffusion::pair_term(
+        sums.diffusion += diffusion::pair_term(
             own.rho4,
             rho_j,
             inv_rho_j,
-            dy_source,
+            dz_source,
             r2 * rho_sum * inv_den,
             f,
             gradient,
@@ -456,14 +558,14 @@ pub(super) fn accumulate_records<
     }
     if FORCE {
         let p_terms = own.p_term + p_term_j;
-        let [along_dr, along_dv] = ctx
-            .visc
-            .momentum([dvx, dvy], [dx, dy], r2, f, inv_den, p_terms);
-        sums[1] = along_dr.mul_add(dx, sums[1]);
-        sums[2] = along_dr.mul_add(dy, sums[2]);
+        let [along_dr, along_dv] = ctx.visc.momentum(dv, dr, r2, f, inv_den, p_terms);
+        for d in 0..D {
+            sums.acc[d] = along_dr.mul_add(dr[d], sums.acc[d]);
+        }
         if V::ALONG_DV {
-            sums[1] = along_dv.mul_add(dvx, sums[1]);
-            sums[2] = along_dv.mul_add(dvy, sums[2]);
+            for d in 0..D {
+                sums.acc[d] = along_dv.mul_add(dv[d], sums.acc[d]);
+            }
         }
     }
 }

@@ -1,7 +1,12 @@
 //! The embedded SPH core: kernel, particle store, neighbour search, equations of state,
-//! viscosity and the time loop. It knows nothing of studies, files or progress bars. The
-//! simulation is 2D; the kernel and the lattice theory (`kernel`, `lattice`, `time_step`'s
-//! spectrum) are 2D and 3D.
+//! viscosity and the time loop. It knows nothing of studies, files or progress bars. One core
+//! for two and three dimensions: the dimension `D` is a const generic of the particle store,
+//! the neighbour list, the pair loops and the simulation (`Simulation<2>`, the default, and
+//! `Simulation<3>`), so no loop branches on it at run time; the vertical axis is the last.
+
+// Loops over the `D` axes index several per-axis arrays at once (positions, velocities,
+// accelerations, the start state): an index reads better than zipped iterators there.
+#![allow(clippy::needless_range_loop)]
 
 pub mod boundary;
 pub mod diffusion;
@@ -20,6 +25,7 @@ pub mod simulation;
 pub mod skin;
 mod step_stats;
 pub mod time_step;
+pub mod vector;
 pub mod viscosity;
 
 pub use boundary::WallPressure;

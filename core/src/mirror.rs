@@ -1,9 +1,10 @@
 //! The symmetric (mirror) floor of the paper's hydrostatic column (section 4.1, Fig. 1: "periodic
 //! at the vertical and symmetric at the bottom boundaries"), `case.bottom = "mirror"`.
 //!
-//! Each fluid particle `j` within the kernel's support of the floor plane `y = y_f` has a ghost
-//! `j'` at `(x_j, 2 y_f - y_j)` with the velocity reflected, `(vx_j, -vy_j)` (the normal component
-//! reversed, the tangential one kept: a free-slip floor), and `j`'s mass, density and pressure.
+//! Each fluid particle `j` within the kernel's support of the floor plane `z = z_f` (`z` the
+//! vertical axis: y in 2D) has a ghost `j'` at the height `2 z_f - z_j` with the velocity
+//! reflected, its vertical component reversed and the horizontal ones kept (a free-slip floor),
+//! and `j`'s mass, density and pressure.
 //! Ghosts are not stored. A fluid particle `i` near the floor adds the pairs `(i, j')` for the
 //! `j` of its own neighbour list and its own ghost `i'`: both above the floor, `|r_i - r_j'| >=
 //! |r_i - r_j|`, so every ghost within reach is the image of a listed neighbour and the Verlet
@@ -19,20 +20,12 @@
 //! the hydrostatic one is `rho g`; the bottom layer carries less than its weight and settles
 //! until the density jump makes up for it (measured in `results/paper-hydrostatic`).
 
-use super::forces::{accumulate_records, Own, Packed, PairContext};
-use super::lanes::{Lanes, LANES};
+use super::forces::{accumulate_records, Own, Packed, PairContext, Sums};
+use super::lanes::LANES;
 use super::neighbours::NeighbourIndex;
 use super::viscosity::PairViscosity;
 
-/// A record whose ghost lies far beyond any kernel support of the floor: pads a lane group,
-/// contributing exactly zero (`F = W = 0`, every other factor finite).
-const FAR: Packed = Packed {
-    kin: [0.0, -1.0e6, 0.0, 0.0],
-    aux: [1.0e-3, 0.0, 1.0e3, 0.0],
-};
-
-/// The sums `[divergence, ax, ay, kernel sum, diffusion]` (before the factor `m C`, or `m` for
-/// the kernel sum, as `forces::neighbour_sums`, which calls this with `MIRROR`) of fluid
+/// The [`Sums`] (as `forces::neighbour_sums`, which calls this with `MIRROR`) of fluid
 /// particle `i` (`own`) over the ghosts in the floor at height `floor` of its neighbours
 /// `base + neighbours[k]` and of itself.
 #[inline(always)]
@@ -43,29 +36,31 @@ pub(super) fn ghosts<
     const FORCE: bool,
     const SHEPARD: bool,
     const DIFFUSION: u8,
+    const D: usize,
     N: NeighbourIndex,
 >(
-    ctx: &PairContext<V>,
-    own: &Own,
-    packed: &[Packed],
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
     i: usize,
     base: u32,
     neighbours: &[N],
     floor: f64,
-) -> [Lanes; 5] {
+) -> Sums<D> {
     let base = base as usize;
-    let mut sums = [Lanes::ZERO; 5];
-    let record = |j: usize| -> &Packed { &packed[j] };
+    let mut sums = Sums::ZERO;
+    let far = Packed::far_below();
+    let record = |j: usize| -> &Packed<D> { &packed[j] };
     for group in neighbours.chunks(LANES) {
-        let nb: [&Packed; LANES] =
-            std::array::from_fn(|l| group.get(l).map_or(&FAR, |j| record(base + j.get())));
-        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true>(
+        let nb: [&Packed<D>; LANES] =
+            std::array::from_fn(|l| group.get(l).map_or(&far, |j| record(base + j.get())));
+        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
             ctx, own, nb, floor, &mut sums,
         );
     }
-    // Its own ghost, at 2 (y_i - floor) below it.
-    let nb = [record(i), &FAR, &FAR, &FAR];
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true>(
+    // Its own ghost, at 2 (z_i - floor) below it.
+    let nb = [record(i), &far, &far, &far];
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
         ctx, own, nb, floor, &mut sums,
     );
     sums

@@ -12,6 +12,7 @@ use rayon::prelude::*;
 use super::lanes::{Lanes, LANES};
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
+use super::vector::{norm2, norm2_lanes};
 
 /// A periodic axis: positions wrap into `[origin, origin + length)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -20,11 +21,29 @@ pub struct PeriodicAxis {
     pub length: f64,
 }
 
-/// Which axes of the domain are periodic.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
-pub struct Periodicity {
-    pub x: Option<PeriodicAxis>,
-    pub y: Option<PeriodicAxis>,
+/// Which axes of the domain are periodic, in `D` dimensions.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Periodicity<const D: usize = 2> {
+    pub axes: [Option<PeriodicAxis>; D],
+}
+
+impl<const D: usize> Default for Periodicity<D> {
+    /// Every axis closed.
+    fn default() -> Self {
+        Self { axes: [None; D] }
+    }
+}
+
+impl<const D: usize> Periodicity<D> {
+    /// The minimum image of each axis.
+    pub fn min_images(&self) -> [MinImage; D] {
+        self.axes.map(MinImage::new)
+    }
+
+    /// Whether any axis is periodic.
+    pub fn any(&self) -> bool {
+        self.axes.iter().any(Option::is_some)
+    }
 }
 
 /// Minimum-image convention along one axis: `d - L round(d / L)` on a periodic axis (length
@@ -159,50 +178,74 @@ const CHUNK: usize = 1024;
 /// thread, 410 on two (room for 40 then: 354 on two threads).
 const RESERVED_PER_PARTICLE: usize = 32;
 
-/// Cells along a side of a tile.
-const TILE: usize = 8;
+/// Cells along a side of a tile: 8 x 8 in 2D, 4 x 4 x 4 in 3D (64 cells a tile either way).
+const fn tile_side(dimensions: usize) -> usize {
+    if dimensions == 2 {
+        8
+    } else {
+        4
+    }
+}
 
-/// The order of the cells in memory: tiles of `TILE x TILE` cells, row-major within a tile, and
-/// the tiles along a Z-order (Morton) curve. Cells that are neighbours in space then lie close in
-/// memory whatever the domain's shape: plain row-major cells put a whole row between vertical
-/// neighbours and made the pair loops of an 8 m wide column 40% dearer per particle than those of
-/// a 0.5 m one (measured); row-major tiles still left a row of tiles between them.
-#[derive(Debug, Clone, Default)]
-struct Tiling {
-    tiles_x: usize,
-    tiles_y: usize,
-    /// Position along the curve of the tile at row-major index `ty * tiles_x + tx`.
+/// The order of the cells in memory: tiles of `T^D` cells (`T` = [`tile_side`]), row-major
+/// within a tile (the first axis fastest), and the tiles along a Z-order (Morton) curve. Cells
+/// that are neighbours in space then lie close in memory whatever the domain's shape: plain
+/// row-major cells put a whole row between vertical neighbours and made the pair loops of an
+/// 8 m wide column 40% dearer per particle than those of a 0.5 m one (measured in 2D);
+/// row-major tiles still left a row of tiles between them.
+#[derive(Debug, Clone)]
+struct Tiling<const D: usize> {
+    /// Tiles along each axis.
+    tiles: [usize; D],
+    /// Position along the curve of the tile at row-major index `sum_d t_d stride_d`.
     rank: Vec<u32>,
     /// Row-major index of the tile at each position along the curve.
     tile_at: Vec<u32>,
 }
 
-/// Interleaves the bits of `x` (even bits) and `y` (odd bits).
-fn morton(x: usize, y: usize) -> u64 {
-    let spread = |v: usize| {
-        let mut v = v as u64 & 0xffff_ffff;
-        v = (v | (v << 16)) & 0x0000_ffff_0000_ffff;
-        v = (v | (v << 8)) & 0x00ff_00ff_00ff_00ff;
-        v = (v | (v << 4)) & 0x0f0f_0f0f_0f0f_0f0f;
-        v = (v | (v << 2)) & 0x3333_3333_3333_3333;
-        (v | (v << 1)) & 0x5555_5555_5555_5555
-    };
-    spread(x) | (spread(y) << 1)
+impl<const D: usize> Default for Tiling<D> {
+    fn default() -> Self {
+        Self {
+            tiles: [0; D],
+            rank: Vec::new(),
+            tile_at: Vec::new(),
+        }
+    }
 }
 
-impl Tiling {
-    /// Makes the order for a grid of `nx` x `ny` cells, reusing `self` when the grid is unchanged.
-    fn update(&mut self, nx: usize, ny: usize) {
-        let (tiles_x, tiles_y) = (nx.div_ceil(TILE), ny.div_ceil(TILE));
-        if (tiles_x, tiles_y) == (self.tiles_x, self.tiles_y) && !self.rank.is_empty() {
+/// Interleaves the bits of the `D` coordinates: bit `b` of axis `d` becomes bit `b D + d`.
+fn morton<const D: usize>(c: [usize; D]) -> u64 {
+    let mut key = 0u64;
+    for bit in 0..64 / D {
+        for (d, &c) in c.iter().enumerate() {
+            key |= ((c as u64 >> bit) & 1) << (bit * D + d);
+        }
+    }
+    key
+}
+
+impl<const D: usize> Tiling<D> {
+    const SIDE: usize = tile_side(D);
+    /// Cells in a tile.
+    const CELLS: usize = Self::SIDE.pow(D as u32);
+
+    /// Makes the order for a grid of `counts` cells along the axes, reusing `self` when the
+    /// grid is unchanged.
+    fn update(&mut self, counts: [usize; D]) {
+        let tiles = counts.map(|n| n.div_ceil(Self::SIDE));
+        if tiles == self.tiles && !self.rank.is_empty() {
             return;
         }
-        self.tiles_x = tiles_x;
-        self.tiles_y = tiles_y;
+        self.tiles = tiles;
+        let count: usize = tiles.iter().product();
         self.tile_at.clear();
-        self.tile_at.extend(0..(tiles_x * tiles_y) as u32);
+        self.tile_at.extend(0..count as u32);
+        let this = Self {
+            tiles,
+            ..Self::default()
+        };
         self.tile_at
-            .sort_unstable_by_key(|&t| morton(t as usize % tiles_x, t as usize / tiles_x));
+            .sort_unstable_by_key(|&t| morton(this.tile_coords(t as usize)));
         self.rank.clear();
         self.rank.resize(self.tile_at.len(), 0);
         for (position, &tile) in self.tile_at.iter().enumerate() {
@@ -210,25 +253,44 @@ impl Tiling {
         }
     }
 
+    /// The coordinates of the tile at row-major index `tile`.
+    fn tile_coords(&self, tile: usize) -> [usize; D] {
+        let mut rest = tile;
+        self.tiles.map(|n| {
+            let c = rest % n;
+            rest /= n;
+            c
+        })
+    }
+
     /// Number of cell keys (some belong to cells past the grid's edge and stay empty).
     fn keys(&self) -> usize {
-        self.tiles_x * self.tiles_y * TILE * TILE
+        self.tiles.iter().product::<usize>() * Self::CELLS
     }
 
     #[inline]
-    fn key(&self, cx: usize, cy: usize) -> usize {
-        let tile = self.rank[(cy / TILE) * self.tiles_x + cx / TILE] as usize;
-        tile * TILE * TILE + (cy % TILE) * TILE + cx % TILE
+    fn key(&self, cell: [usize; D]) -> usize {
+        let (mut tile, mut stride) = (0, 1);
+        let (mut local, mut local_stride) = (0, 1);
+        for d in 0..D {
+            tile += (cell[d] / Self::SIDE) * stride;
+            stride *= self.tiles[d];
+            local += (cell[d] % Self::SIDE) * local_stride;
+            local_stride *= Self::SIDE;
+        }
+        self.rank[tile] as usize * Self::CELLS + local
     }
 
     #[inline]
-    fn coords(&self, key: usize) -> (usize, usize) {
-        let (position, local) = (key / (TILE * TILE), key % (TILE * TILE));
-        let tile = self.tile_at[position] as usize;
-        (
-            (tile % self.tiles_x) * TILE + local % TILE,
-            (tile / self.tiles_x) * TILE + local / TILE,
-        )
+    fn coords(&self, key: usize) -> [usize; D] {
+        let (position, mut local) = (key / Self::CELLS, key % Self::CELLS);
+        let mut tile = self.tile_at[position] as usize;
+        self.tiles.map(|n| {
+            let c = (tile % n) * Self::SIDE + local % Self::SIDE;
+            tile /= n;
+            local /= Self::SIDE;
+            c
+        })
     }
 }
 
@@ -304,9 +366,9 @@ impl NeighbourIndex for u32 {
 }
 
 /// Verlet neighbour list of all pairs closer than `support + s_i + s_j` (except wall-wall
-/// pairs), `s_i` each particle's share of the skin.
+/// pairs), `s_i` each particle's share of the skin, in `D` dimensions.
 #[derive(Debug, Clone, Default)]
-pub struct NeighbourList {
+pub struct NeighbourList<const D: usize = 2> {
     /// The kernel's support (m).
     support: f64,
     /// The widest pair cutoff of the last build, `support + 2 max_i s_i`: the grid's cell (m).
@@ -316,7 +378,7 @@ pub struct NeighbourList {
     particles: usize,
     chunks: Vec<Chunk>,
     cell_start: Vec<u32>,
-    tiling: Tiling,
+    tiling: Tiling<D>,
     /// The re-sort's buffer for the fluid flags (the other fields go through borrowed buffers).
     fluid_scratch: Vec<bool>,
     /// Chunks whose neighbours span at most this many indices store 16-bit differences
@@ -324,7 +386,7 @@ pub struct NeighbourList {
     max_narrow_span: u32,
 }
 
-impl NeighbourList {
+impl<const D: usize> NeighbourList<D> {
     /// An empty list for a kernel of this support (m).
     pub fn new(support: f64) -> Self {
         Self {
@@ -418,14 +480,15 @@ impl NeighbourList {
     /// flags' and the shares (`f32`).
     pub fn rebuild(
         &mut self,
-        particles: &mut Particles,
-        periodicity: &Periodicity,
+        particles: &mut Particles<D>,
+        periodicity: &Periodicity<D>,
         skin: &SkinRule,
         scratch: [&mut Vec<f64>; 4],
     ) {
         let [f64_a, f64_b, sort_buffer, id_buffer] = scratch;
-        wrap_positions(&mut particles.x, periodicity.x);
-        wrap_positions(&mut particles.y, periodicity.y);
+        for (coords, &axis) in particles.pos.iter_mut().zip(&periodicity.axes) {
+            wrap_positions(coords, axis);
+        }
         // The cell holds the widest pair's cutoff, summed as each pair's is below.
         let widest = {
             let p = &*particles;
@@ -436,9 +499,10 @@ impl NeighbourList {
                 .reduce(|| 0.0, f32::max)
         };
         self.cutoff = (self.support + f64::from(widest)) + f64::from(widest);
-        let gx = AxisCells::new(periodicity.x, &particles.x, self.cutoff);
-        let gy = AxisCells::new(periodicity.y, &particles.y, self.cutoff);
-        self.tiling.update(gx.count, gy.count);
+        let grid: [AxisCells; D] = std::array::from_fn(|d| {
+            AxisCells::new(periodicity.axes[d], &particles.pos[d], self.cutoff)
+        });
+        self.tiling.update(grid.map(|g| g.count));
         let tiles = &self.tiling;
         let n_cells = tiles.keys();
         let n = particles.len();
@@ -449,11 +513,11 @@ impl NeighbourList {
         id_buffer.resize(n, 0.0);
         let id_scratch = &mut bytemuck::cast_slice_mut::<f64, u32>(id_buffer)[..n];
 
-        // Counting sort of particles by cell (cells in row-major order, rows along x).
-        cell_of
-            .par_iter_mut()
-            .zip(particles.x.par_iter().zip(&particles.y))
-            .for_each(|(c, (&x, &y))| *c = tiles.key(gx.cell(x), gy.cell(y)) as u32);
+        // Counting sort of particles by cell (in the tiling's order).
+        let pos = &particles.pos;
+        cell_of.par_iter_mut().enumerate().for_each(|(i, c)| {
+            *c = tiles.key(std::array::from_fn(|d| grid[d].cell(pos[d][i]))) as u32
+        });
         self.cell_start.clear();
         self.cell_start.resize(n_cells + 1, 0);
         for &c in cell_of.iter() {
@@ -497,15 +561,14 @@ impl NeighbourList {
         let n_chunks = n.div_ceil(CHUNK);
         self.chunks.resize_with(n_chunks, Chunk::default);
         self.particles = n;
-        let (xs, ys, fluid) = (&particles.x, &particles.y, &particles.fluid);
+        let (pos, fluid) = (&particles.pos, &particles.fluid);
         let cell_start = &self.cell_start;
         let max_narrow_span = self.max_narrow_span;
-        let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
-        let periodic = mx.is_periodic() || my.is_periodic();
+        let min_image = periodicity.min_images();
+        let periodic = periodicity.any();
         let (support, shares) = (self.support, &f64_a[..]);
         let candidates = Candidates {
-            x: xs,
-            y: ys,
+            pos: pos.each_ref().map(|axis| &axis[..]),
             fluid,
             shares,
         };
@@ -520,12 +583,11 @@ impl NeighbourList {
             for i in start..(start + CHUNK).min(n) {
                 if cell_of[i] as usize != cell {
                     cell = cell_of[i] as usize;
-                    candidate_ranges = CellRanges::around(cell, tiles, &gx, &gy, cell_start);
+                    candidate_ranges = CellRanges::around(cell, tiles, &grid, cell_start);
                 }
                 let own = Own {
                     index: i,
-                    x: xs[i],
-                    y: ys[i],
+                    pos: std::array::from_fn(|d| pos[d][i]),
                     fluid: fluid[i],
                     // The pair's cutoff is `(support + s_i) + s_j`.
                     reach: support + shares[i],
@@ -539,9 +601,9 @@ impl NeighbourList {
                     // A slice of its own, so the loop keeps its pointer in a register.
                     let out = &mut buf.indices[start + kept..];
                     kept += if periodic {
-                        candidates.accept::<true>(a..b, &own, mx, my, out)
+                        candidates.accept::<true>(a..b, &own, &min_image, out)
                     } else {
-                        candidates.accept::<false>(a..b, &own, mx, my, out)
+                        candidates.accept::<false>(a..b, &own, &min_image, out)
                     };
                 }
                 buf.indices.truncate(start + kept);
@@ -563,44 +625,45 @@ impl NeighbourList {
     }
 }
 
-/// The candidates of a cell's particles: the particles of the (up to) three by three cells
-/// around it, as ranges of the sorted store, row by row; ranges that touch (consecutive keys,
+/// The candidates of a cell's particles: the particles of the (up to) `3^D` cells around it, as
+/// ranges of the sorted store, the first axis fastest; ranges that touch (consecutive keys,
 /// mostly: cells of one tile row) are one, so most rows are one loop instead of three.
 #[derive(Debug, Default, Clone, Copy)]
 struct CellRanges {
-    ranges: [(usize, usize); 9],
+    ranges: [(usize, usize); 27],
     count: usize,
     /// Candidates in all the ranges.
     total: usize,
 }
 
 impl CellRanges {
-    fn around(
+    fn around<const D: usize>(
         cell: usize,
-        tiles: &Tiling,
-        gx: &AxisCells,
-        gy: &AxisCells,
+        tiles: &Tiling<D>,
+        grid: &[AxisCells; D],
         cell_start: &[u32],
     ) -> Self {
-        let (cx, cy) = tiles.coords(cell);
+        let centre = tiles.coords(cell);
         let mut r = Self::default();
-        for oy in -1..=1 {
-            let Some(ny) = gy.neighbour(cy, oy) else {
-                continue;
-            };
-            for ox in -1..=1 {
-                let Some(nx) = gx.neighbour(cx, ox) else {
-                    continue;
+        'cells: for k in 0..3usize.pow(D as u32) {
+            let mut around = [0; D];
+            let mut digits = k;
+            for d in 0..D {
+                let offset = (digits % 3) as isize - 1;
+                digits /= 3;
+                let Some(c) = grid[d].neighbour(centre[d], offset) else {
+                    continue 'cells;
                 };
-                let key = tiles.key(nx, ny);
-                let (a, b) = (cell_start[key] as usize, cell_start[key + 1] as usize);
-                r.total += b - a;
-                if r.count > 0 && r.ranges[r.count - 1].1 == a {
-                    r.ranges[r.count - 1].1 = b;
-                } else {
-                    r.ranges[r.count] = (a, b);
-                    r.count += 1;
-                }
+                around[d] = c;
+            }
+            let key = tiles.key(around);
+            let (a, b) = (cell_start[key] as usize, cell_start[key + 1] as usize);
+            r.total += b - a;
+            if r.count > 0 && r.ranges[r.count - 1].1 == a {
+                r.ranges[r.count - 1].1 = b;
+            } else {
+                r.ranges[r.count] = (a, b);
+                r.count += 1;
             }
         }
         r
@@ -612,10 +675,9 @@ impl CellRanges {
 }
 
 /// The particle a list is built for.
-struct Own {
+struct Own<const D: usize> {
     index: usize,
-    x: f64,
-    y: f64,
+    pos: [f64; D],
     fluid: bool,
     /// `support + s_i`: a pair's cutoff is this plus the neighbour's share.
     reach: f64,
@@ -623,9 +685,8 @@ struct Own {
 
 /// What the list build reads of the sorted store's candidates: positions, fluid flags and
 /// (widened) shares of the skin.
-struct Candidates<'a> {
-    x: &'a [f64],
-    y: &'a [f64],
+struct Candidates<'a, const D: usize> {
+    pos: [&'a [f64]; D],
     fluid: &'a [bool],
     shares: &'a [f64],
 }
@@ -650,7 +711,7 @@ const ACCEPTED_LANES: [[u32; LANES]; 1 << LANES] = {
     table
 };
 
-impl Candidates<'_> {
+impl<const D: usize> Candidates<'_, D> {
     /// Writes the store indices of the candidates in `range` within their pair's cutoff of `own`
     /// to the front of `out` (the range's length and `LANES - 1` more long), in its order, and
     /// returns how many. Leaves out `own` itself and wall-wall pairs: walls never move, so such
@@ -662,9 +723,8 @@ impl Candidates<'_> {
     fn accept<const PERIODIC: bool>(
         &self,
         range: std::ops::Range<usize>,
-        own: &Own,
-        mx: MinImage,
-        my: MinImage,
+        own: &Own<D>,
+        min_image: &[MinImage; D],
         out: &mut [u32],
     ) -> usize {
         let (first, end) = (range.start, range.end);
@@ -672,24 +732,24 @@ impl Candidates<'_> {
             out.len() + 1 >= end - first + LANES,
             "room for every candidate and a group's overhang"
         );
-        let (xi, yi, reach_i) = (
-            Lanes::splat(own.x),
-            Lanes::splat(own.y),
-            Lanes::splat(own.reach),
-        );
+        let (pos_i, reach_i) = (own.pos.map(Lanes::splat), Lanes::splat(own.reach));
         let mut kept = 0;
         // The accepted of the `count` first candidates from `j`.
         let mut group = |j: usize, count: usize, kept: &mut usize| {
             // One bounds check a slice: the loads merge into vector loads.
-            let (xc, yc) = (&self.x[j..j + LANES], &self.y[j..j + LANES]);
             let (sc, fc) = (&self.shares[j..j + LANES], &self.fluid[j..j + LANES]);
-            let xj = Lanes::new(std::array::from_fn(|k| xc[k]));
-            let yj = Lanes::new(std::array::from_fn(|k| yc[k]));
+            let dr: [Lanes; D] = std::array::from_fn(|d| {
+                let coords = &self.pos[d][j..j + LANES];
+                let d_pos = pos_i[d] - Lanes::new(std::array::from_fn(|k| coords[k]));
+                if PERIODIC {
+                    min_image[d].wrap_lanes(d_pos)
+                } else {
+                    d_pos
+                }
+            });
             let sj = Lanes::new(std::array::from_fn(|k| sc[k]));
-            let wrap = |m: &MinImage, d: Lanes| if PERIODIC { m.wrap_lanes(d) } else { d };
-            let (dx, dy) = (wrap(&mx, xi - xj), wrap(&my, yi - yj));
             let cutoff = reach_i + sj;
-            let mut accept = (dx * dx + dy * dy).simd_lt(cutoff * cutoff).to_bitmask();
+            let mut accept = norm2_lanes(dr).simd_lt(cutoff * cutoff).to_bitmask();
             accept &= (1 << count) - 1;
             if !own.fluid {
                 for (k, &fluid_j) in fc.iter().enumerate() {
@@ -715,13 +775,14 @@ impl Candidates<'_> {
         }
         let tail = first + whole;
         if tail < end {
-            if tail + LANES <= self.x.len() {
+            if tail + LANES <= self.fluid.len() {
                 group(tail, end - tail, &mut kept);
             } else {
                 for j in tail..end {
-                    let (dx, dy) = (mx.wrap(own.x - self.x[j]), my.wrap(own.y - self.y[j]));
+                    let dr: [f64; D] =
+                        std::array::from_fn(|d| min_image[d].wrap(own.pos[d] - self.pos[d][j]));
                     let cutoff = own.reach + self.shares[j];
-                    let accept = (dx * dx + dy * dy < cutoff * cutoff)
+                    let accept = (norm2(dr) < cutoff * cutoff)
                         & (j != own.index)
                         & (own.fluid | self.fluid[j]);
                     out[kept] = j as u32;
@@ -812,19 +873,29 @@ mod tests {
         }
     }
 
-    fn check_against_brute_force(periodicity: Periodicity, seed: u64) {
+    /// A box of particles at random with random velocities, a fifth of them walls: the list
+    /// against a brute-force search of all pairs, with shares of the skin by speed.
+    fn check_against_brute_force<const D: usize>(
+        periodicity: Periodicity<D>,
+        origin: [f64; D],
+        extent: [f64; D],
+        count: usize,
+        support: f64,
+        seed: u64,
+    ) {
         let mut state = seed;
-        let mut p = Particles::default();
-        for _ in 0..1500 {
-            let x = 2.0 * uniform(&mut state) - 0.3;
-            let y = 1.3 * uniform(&mut state);
+        let mut p = Particles::<D>::default();
+        for _ in 0..count {
+            let r = std::array::from_fn(|d| origin[d] + extent[d] * uniform(&mut state));
             // A fifth of the particles are walls, whose mutual pairs are left out.
-            p.push(x, y, 1000.0, uniform(&mut state) > 0.2);
+            p.push(r, 1000.0, uniform(&mut state) > 0.2);
             let k = p.len() - 1;
-            (p.vx[k], p.vy[k]) = (uniform(&mut state) - 0.5, uniform(&mut state) - 0.5);
+            for v in &mut p.vel {
+                v[k] = uniform(&mut state) - 0.5;
+            }
         }
-        // Shares from 0 (at rest) to 0.015 (the fastest a fifth of the particles), walls 0.005.
-        let (support, widest) = (0.08, 0.015);
+        // Shares from 0 (at rest) to 0.015 (the fastest particles), walls 0.005.
+        let widest = 0.015;
         let skin = SkinRule::by_speed(0.03, 0.0, widest, 0.005);
         let mut list = NeighbourList::new(support);
         let mut scratch: [Vec<f64>; 4] = Default::default();
@@ -833,19 +904,18 @@ mod tests {
         let w = f64::from(widest as f32);
         assert_eq!(list.cutoff(), (support + w) + w);
         let shares = list.shares();
-        let (mx, my) = (MinImage::new(periodicity.x), MinImage::new(periodicity.y));
+        let min_image = periodicity.min_images();
         let mut pairs_found = 0;
         for i in 0..p.len() {
-            // The shares follow the sorted store.
             assert_eq!(shares[i], skin.share(&p, i));
             let mut expected: Vec<u32> = (0..p.len() as u32)
                 .filter(|&j| {
                     let j = j as usize;
-                    let dx = mx.wrap(p.x[i] - p.x[j]);
-                    let dy = my.wrap(p.y[i] - p.y[j]);
+                    let dr: [f64; D] =
+                        std::array::from_fn(|d| min_image[d].wrap(p.pos[d][i] - p.pos[d][j]));
                     let not_wall_pair = p.fluid[i] || p.fluid[j];
                     let cutoff = support + f64::from(shares[i]) + f64::from(shares[j]);
-                    j != i && not_wall_pair && dx * dx + dy * dy < cutoff * cutoff
+                    j != i && not_wall_pair && norm2(dr) < cutoff * cutoff
                 })
                 .collect();
             let mut got = list.of(i).to_vec();
@@ -855,10 +925,21 @@ mod tests {
             pairs_found += got.len();
         }
         assert!(pairs_found > 10 * p.len(), "too few pairs to be a test");
-        // Sorting must keep every particle exactly once.
         let mut ids = p.id.clone();
         ids.sort_unstable();
         assert!(ids.iter().enumerate().all(|(k, &id)| id as usize == k));
+    }
+
+    /// [`check_against_brute_force`] in 2D: 1,500 particles in 2 m by 1.3 m, support 0.08 m.
+    fn check_2d(periodicity: Periodicity<2>, seed: u64) {
+        check_against_brute_force(periodicity, [-0.3, 0.0], [2.0, 1.3], 1500, 0.08, seed);
+    }
+
+    /// [`check_against_brute_force`] in 3D: 4,000 particles in 1 m by 0.8 m by 0.6 m, support
+    /// 0.15 m (the cell grid's 27 cells around each).
+    fn check_3d(periodicity: Periodicity<3>, seed: u64) {
+        let (origin, extent) = ([-0.3, 0.0, 0.1], [1.0, 0.8, 0.6]);
+        check_against_brute_force(periodicity, origin, extent, 4000, 0.15, seed);
     }
 
     /// More than 2^16 particles over many tiles: some chunks' neighbours span more than 2^16
@@ -871,7 +952,7 @@ mod tests {
         for _ in 0..150_000 {
             let x = 8.0 * uniform(&mut state);
             let y = 2.0 * uniform(&mut state);
-            p.push(x, y, 1000.0, true);
+            p.push([x, y], 1000.0, true);
         }
         let cutoff = 0.03;
         let mut list = NeighbourList::new(cutoff);
@@ -888,8 +969,8 @@ mod tests {
         for i in (0..p.len()).step_by(97) {
             let mut expected: Vec<u32> = (0..p.len() as u32)
                 .filter(|&j| {
-                    let (dx, dy) = (p.x[i] - p.x[j as usize], p.y[i] - p.y[j as usize]);
-                    j as usize != i && dx * dx + dy * dy < cutoff * cutoff
+                    let dr = [0, 1].map(|d| p.pos[d][i] - p.pos[d][j as usize]);
+                    j as usize != i && norm2(dr) < cutoff * cutoff
                 })
                 .collect();
             let mut got = list.of(i).to_vec();
@@ -902,24 +983,51 @@ mod tests {
         assert!(pairs_found > 5 * p.len() / 97, "too few pairs to be a test");
     }
 
-    #[test]
-    fn tiling_is_a_bijection() {
-        let mut t = Tiling::default();
-        t.update(19, 11);
+    /// Every cell of a grid has one key, and the key gives the cell back.
+    fn check_tiling<const D: usize>(counts: [usize; D]) {
+        let mut t = Tiling::<D>::default();
+        t.update(counts);
         let mut seen = std::collections::HashSet::new();
-        for cy in 0..11 {
-            for cx in 0..19 {
-                let k = t.key(cx, cy);
-                assert!(k < t.keys());
-                assert_eq!(t.coords(k), (cx, cy));
-                assert!(seen.insert(k));
-            }
+        let cells: usize = counts.iter().product();
+        for k in 0..cells {
+            let mut rest = k;
+            let cell = counts.map(|n| {
+                let c = rest % n;
+                rest /= n;
+                c
+            });
+            let key = t.key(cell);
+            assert!(key < t.keys());
+            assert_eq!(t.coords(key), cell);
+            assert!(seen.insert(key));
         }
     }
 
     #[test]
+    fn tiling_is_a_bijection() {
+        check_tiling([19, 11]);
+        check_tiling([9, 13, 6]);
+    }
+
+    /// The 2D order is the one the 2D-only core had: tiles of 8 x 8 along the Morton curve of
+    /// `x` in the even bits and `y` in the odd ones.
+    #[test]
+    fn the_2d_tiling_is_the_morton_order_of_8_by_8_tiles() {
+        let mut t = Tiling::<2>::default();
+        t.update([40, 20]);
+        assert_eq!(morton([0b101, 0b011]), 0b01_10_11);
+        assert_eq!(t.key([0, 0]), 0);
+        assert_eq!(t.key([7, 0]), 7);
+        assert_eq!(t.key([0, 1]), 8);
+        // Tile (1, 0) is second on the curve, tile (0, 1) third, tile (1, 1) fourth.
+        assert_eq!(t.key([8, 0]), 64);
+        assert_eq!(t.key([0, 8]), 128);
+        assert_eq!(t.key([9, 9]), 3 * 64 + 9);
+    }
+
+    #[test]
     fn equals_brute_force_open() {
-        check_against_brute_force(Periodicity::default(), 1);
+        check_2d(Periodicity::default(), 1);
     }
 
     #[test]
@@ -928,7 +1036,7 @@ mod tests {
             origin: -0.3,
             length: 2.0,
         });
-        check_against_brute_force(Periodicity { x, y: None }, 2);
+        check_2d(Periodicity { axes: [x, None] }, 2);
     }
 
     #[test]
@@ -941,6 +1049,30 @@ mod tests {
             origin: 0.0,
             length: 1.3,
         });
-        check_against_brute_force(Periodicity { x, y }, 3);
+        check_2d(Periodicity { axes: [x, y] }, 3);
+    }
+
+    #[test]
+    fn equals_brute_force_in_3d_open_and_periodic() {
+        check_3d(Periodicity::default(), 4);
+        let x = Some(PeriodicAxis {
+            origin: -0.3,
+            length: 1.0,
+        });
+        let y = Some(PeriodicAxis {
+            origin: 0.0,
+            length: 0.8,
+        });
+        check_3d(Periodicity { axes: [x, y, None] }, 5);
+        let z = Some(PeriodicAxis {
+            origin: 0.1,
+            length: 0.6,
+        });
+        check_3d(
+            Periodicity {
+                axes: [None, None, z],
+            },
+            6,
+        );
     }
 }

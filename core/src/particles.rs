@@ -1,24 +1,22 @@
-//! Struct-of-arrays particle store: every persistent per-particle field is one `Vec`.
+//! Struct-of-arrays particle store: every persistent per-particle field is one `Vec`, a vector
+//! field one `Vec` per axis, in `D` dimensions (2 or 3; the last axis is vertical, gravity's).
 //!
 //! Fluid and wall (boundary) particles share the store; `fluid[i]` tells them apart. The
 //! neighbour search reorders the store by cell, so `id[i]` keeps each particle's original index.
 
-/// All persistent particle fields of one run (SI units).
-#[derive(Debug, Clone, Default)]
-pub struct Particles {
+/// All persistent particle fields of one run (SI units), in `D` dimensions.
+#[derive(Debug, Clone)]
+pub struct Particles<const D: usize = 2> {
     /// Original index of each particle (stable across re-sorting).
     pub id: Vec<u32>,
     /// `true` for fluid, `false` for a wall (dynamic boundary) particle.
     pub fluid: Vec<bool>,
-    /// Position (m).
-    pub x: Vec<f64>,
-    pub y: Vec<f64>,
+    /// Position (m), one array an axis (`pos[0]` is x; `pos[D - 1]` the height).
+    pub pos: [Vec<f64>; D],
     /// Velocity (m/s).
-    pub vx: Vec<f64>,
-    pub vy: Vec<f64>,
+    pub vel: [Vec<f64>; D],
     /// Acceleration (m/s^2) from the last force evaluation.
-    pub ax: Vec<f64>,
-    pub ay: Vec<f64>,
+    pub acc: [Vec<f64>; D],
     /// Density (kg/m^3).
     pub rho: Vec<f64>,
     /// Density rate `drho/dt` (kg/(m^3 s)), eq. 8, from the last force evaluation.
@@ -35,58 +33,55 @@ pub struct Particles {
     pub completeness: Vec<f64>,
 }
 
-/// The `f64` fields of a `&Particles` or `&mut Particles`, as an array of references of the
-/// same kind (one list of the fields for both).
-macro_rules! f64_fields_of {
-    ($particles:expr) => {{
-        let Particles {
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-            ..
-        } = $particles;
-        [
-            x,
-            y,
-            vx,
-            vy,
-            ax,
-            ay,
-            rho,
-            drho,
-            div,
-            p,
-            integral,
-            completeness,
-        ]
-    }};
+impl<const D: usize> Default for Particles<D> {
+    fn default() -> Self {
+        Self {
+            id: Vec::new(),
+            fluid: Vec::new(),
+            pos: std::array::from_fn(|_| Vec::new()),
+            vel: std::array::from_fn(|_| Vec::new()),
+            acc: std::array::from_fn(|_| Vec::new()),
+            rho: Vec::new(),
+            drho: Vec::new(),
+            div: Vec::new(),
+            p: Vec::new(),
+            integral: Vec::new(),
+            completeness: Vec::new(),
+        }
+    }
 }
 
-impl Particles {
+impl<const D: usize> Particles<D> {
     /// Number of particles, fluid and wall.
     pub fn len(&self) -> usize {
-        self.x.len()
+        self.id.len()
     }
 
     pub fn is_empty(&self) -> bool {
-        self.x.is_empty()
+        self.id.is_empty()
+    }
+
+    /// Particle `i`'s position (m).
+    #[inline]
+    pub fn position(&self, i: usize) -> [f64; D] {
+        std::array::from_fn(|d| self.pos[d][i])
+    }
+
+    /// Particle `i`'s velocity (m/s).
+    #[inline]
+    pub fn velocity(&self, i: usize) -> [f64; D] {
+        std::array::from_fn(|d| self.vel[d][i])
+    }
+
+    /// Particle `i`'s height (m): its coordinate on the vertical (last) axis.
+    #[inline]
+    pub fn height(&self, i: usize) -> f64 {
+        self.pos[D - 1][i]
     }
 
     /// Heap memory the store holds (bytes): the capacity of every field.
     pub fn heap_bytes(&self) -> usize {
-        self.f64_fields()
-            .iter()
-            .map(|v| heap_bytes(v))
-            .sum::<usize>()
+        self.f64_fields().map(heap_bytes).sum::<usize>()
             + heap_bytes(&self.id)
             + heap_bytes(&self.fluid)
     }
@@ -101,13 +96,38 @@ impl Particles {
         }
     }
 
-    fn f64_fields(&self) -> [&Vec<f64>; 12] {
-        f64_fields_of!(self)
+    /// Every `f64` field: the vector fields' axes, then the scalar fields.
+    fn f64_fields(&self) -> impl Iterator<Item = &Vec<f64>> {
+        let scalars = [
+            &self.rho,
+            &self.drho,
+            &self.div,
+            &self.p,
+            &self.integral,
+            &self.completeness,
+        ];
+        self.pos
+            .iter()
+            .chain(&self.vel)
+            .chain(&self.acc)
+            .chain(scalars)
     }
 
     /// Every `f64` field, in the order of [`Particles::f64_fields`].
-    fn f64_fields_mut(&mut self) -> [&mut Vec<f64>; 12] {
-        f64_fields_of!(self)
+    fn f64_fields_mut(&mut self) -> impl Iterator<Item = &mut Vec<f64>> {
+        let scalars = [
+            &mut self.rho,
+            &mut self.drho,
+            &mut self.div,
+            &mut self.p,
+            &mut self.integral,
+            &mut self.completeness,
+        ];
+        self.pos
+            .iter_mut()
+            .chain(&mut self.vel)
+            .chain(&mut self.acc)
+            .chain(scalars)
     }
 
     /// Number of fluid particles.
@@ -115,22 +135,19 @@ impl Particles {
         self.fluid.iter().filter(|&&f| f).count()
     }
 
-    /// Appends one particle at rest with density `rho`.
-    pub fn push(&mut self, x: f64, y: f64, rho: f64, fluid: bool) {
-        self.id.push(self.x.len() as u32);
+    /// Appends one particle at rest at `position` with density `rho`.
+    pub fn push(&mut self, position: [f64; D], rho: f64, fluid: bool) {
+        self.id.push(self.id.len() as u32);
         self.fluid.push(fluid);
-        self.x.push(x);
-        self.y.push(y);
-        for v in [
-            &mut self.vx,
-            &mut self.vy,
-            &mut self.ax,
-            &mut self.ay,
+        for (axis, &c) in self.pos.iter_mut().zip(&position) {
+            axis.push(c);
+        }
+        for v in self.vel.iter_mut().chain(&mut self.acc).chain([
             &mut self.drho,
             &mut self.div,
             &mut self.p,
             &mut self.integral,
-        ] {
+        ]) {
             v.push(0.0);
         }
         self.rho.push(rho);
@@ -148,9 +165,10 @@ impl Particles {
     }
 
     /// Reorders every field so that new index `k` holds old particle `order[k]`, the fields
-    /// in two parallel groups, each through one of the two `f64s` buffers (any contents; they
-    /// come back holding old fields' buffers, of the store's length); the ids through `u32s`
-    /// (at least the store's length) and the flags through `bools`.
+    /// in two parallel groups (the vector fields, the scalar ones), each through one of the two
+    /// `f64s` buffers (any contents; they come back holding old fields' buffers, of the store's
+    /// length); the ids through `u32s` (at least the store's length) and the flags through
+    /// `bools`.
     pub fn permute(
         &mut self,
         order: &[u32],
@@ -159,25 +177,21 @@ impl Particles {
         bools: &mut Vec<bool>,
     ) {
         debug_assert_eq!(order.len(), self.len());
-        let (kinematics, rest) = (
-            [
-                &mut self.x,
-                &mut self.y,
-                &mut self.vx,
-                &mut self.vy,
-                &mut self.ax,
-                &mut self.ay,
-            ],
-            [
-                &mut self.rho,
-                &mut self.drho,
-                &mut self.div,
-                &mut self.p,
-                &mut self.integral,
-                &mut self.completeness,
-            ],
-        );
-        let (id, fluid) = (&mut self.id, &mut self.fluid);
+        let Self {
+            id,
+            fluid,
+            pos,
+            vel,
+            acc,
+            rho,
+            drho,
+            div,
+            p,
+            integral,
+            completeness,
+        } = self;
+        let kinematics = pos.iter_mut().chain(vel.iter_mut()).chain(acc.iter_mut());
+        let rest = [rho, drho, div, p, integral, completeness];
         rayon::join(
             || {
                 for field in kinematics {
@@ -197,6 +211,33 @@ impl Particles {
             },
         );
     }
+}
+
+/// Each of the `D` axes of a vector field in chunks of `size`, gathered by chunk: entry `c`
+/// holds chunk `c` of every axis (for the parallel stages, which zip one entry a chunk).
+pub fn axis_chunks_mut<const D: usize>(
+    field: &mut [Vec<f64>; D],
+    size: usize,
+) -> Vec<[&mut [f64]; D]> {
+    let mut axes = field.each_mut().map(|axis| axis.chunks_mut(size));
+    let chunks = field_chunk_count(axes.each_ref().map(|a| a.len()));
+    (0..chunks)
+        .map(|_| axes.each_mut().map(|a| a.next().unwrap_or_default()))
+        .collect()
+}
+
+/// [`axis_chunks_mut`] for reading.
+pub fn axis_chunks<const D: usize>(field: &[Vec<f64>; D], size: usize) -> Vec<[&[f64]; D]> {
+    let mut axes = field.each_ref().map(|axis| axis.chunks(size));
+    let chunks = field_chunk_count(axes.each_ref().map(|a| a.len()));
+    (0..chunks)
+        .map(|_| axes.each_mut().map(|a| a.next().unwrap_or_default()))
+        .collect()
+}
+
+fn field_chunk_count<const D: usize>(counts: [usize; D]) -> usize {
+    debug_assert!(counts.iter().all(|&c| c == counts[0]), "axes of one length");
+    counts.first().copied().unwrap_or(0)
 }
 
 /// Heap memory a vector holds (bytes): its capacity, used or not.

@@ -14,21 +14,22 @@
 use rayon::prelude::*;
 
 use super::kernel::WendlandC2;
-use super::neighbours::{MinImage, NeighbourList, Periodicity};
+use super::neighbours::{NeighbourList, Periodicity};
 use super::particles::Particles;
 use super::simulation::Simulation;
+use super::vector::norm2;
 
 /// Fewest fluid neighbours within the kernel support for a particle to be measured.
 pub const MIN_NEIGHBOURS: usize = 6;
 
-/// The smallest `det(M) / (sum w)^3` of the fit's normal matrix `M` (in units of `h`) for a
-/// particle to be measured: neighbours spread about one line give nearly zero.
+/// The smallest `det(M) / (sum w)^(D+1)` of the fit's normal matrix `M` (in units of `h`) for a
+/// particle to be measured: neighbours spread about one line (or plane) give nearly zero.
 const MIN_SPREAD: f64 = 1e-4;
 
 /// The RMS over the measured fluid particles of `p_i - a_i` (Pa) and the number measured, for
 /// the pressures of the simulation's last force evaluation; `None` where no particle could be
 /// measured.
-pub fn rms(sim: &Simulation) -> Option<(f64, usize)> {
+pub fn rms<const D: usize>(sim: &Simulation<D>) -> Option<(f64, usize)> {
     rms_of(
         sim.particles(),
         sim.neighbour_list(),
@@ -39,39 +40,43 @@ pub fn rms(sim: &Simulation) -> Option<(f64, usize)> {
 
 /// [`rms`] of the pressures `p.p` of particles `p`, whose neighbour list `list` holds every
 /// pair within the support of `kernel`.
-pub fn rms_of(
-    p: &Particles,
-    list: &NeighbourList,
-    kernel: &WendlandC2,
-    periodicity: &Periodicity,
+pub fn rms_of<const D: usize>(
+    p: &Particles<D>,
+    list: &NeighbourList<D>,
+    kernel: &WendlandC2<D>,
+    periodicity: &Periodicity<D>,
 ) -> Option<(f64, usize)> {
-    let mx = MinImage::new(periodicity.x);
-    let my = MinImage::new(periodicity.y);
+    let min_image = periodicity.min_images();
     let inv_h = 1.0 / kernel.h;
     let residual = |i: usize| -> Option<f64> {
         if !p.fluid[i] {
             return None;
         }
-        // Normal equations of the weighted fit in (1, dx/h, dy/h).
-        let mut m = [[0.0f64; 3]; 3];
-        let mut rhs = [0.0f64; 3];
+        // Normal equations of the weighted fit in (1, dr/h), always four by four: in 2D the
+        // last row and column are those of the identity, which leaves the determinants the
+        // 3 x 3 ones exactly (`determinant` expands along the last row).
+        let mut m = [[0.0f64; 4]; 4];
+        let mut rhs = [0.0f64; 4];
         let mut count = 0;
         for j in list.of(i).to_vec() {
             let j = j as usize;
             if !p.fluid[j] {
                 continue;
             }
-            let dx = mx.wrap(p.x[j] - p.x[i]);
-            let dy = my.wrap(p.y[j] - p.y[i]);
-            let r = (dx * dx + dy * dy).sqrt();
+            let dr: [f64; D] =
+                std::array::from_fn(|d| min_image[d].wrap(p.pos[d][j] - p.pos[d][i]));
+            let r = norm2(dr).sqrt();
             if r >= kernel.support() {
                 continue;
             }
             count += 1;
             let w = kernel.value(r) / p.rho[j];
-            let basis = [1.0, dx * inv_h, dy * inv_h];
-            for a in 0..3 {
-                for b in 0..3 {
+            let mut basis = [1.0, 0.0, 0.0, 0.0];
+            for d in 0..D {
+                basis[d + 1] = dr[d] * inv_h;
+            }
+            for a in 0..4 {
+                for b in 0..4 {
                     m[a][b] += w * basis[a] * basis[b];
                 }
                 rhs[a] += w * p.p[j] * basis[a];
@@ -80,8 +85,11 @@ pub fn rms_of(
         if count < MIN_NEIGHBOURS {
             return None;
         }
+        if D == 2 {
+            m[3][3] = 1.0;
+        }
         let det = determinant(&m);
-        if det <= MIN_SPREAD * m[0][0].powi(3) {
+        if det <= MIN_SPREAD * m[0][0].powi(D as i32 + 1) {
             return None;
         }
         // Cramer's rule for the constant term a.
@@ -101,10 +109,27 @@ pub fn rms_of(
     (count > 0).then(|| ((sum / count as f64).sqrt(), count))
 }
 
-fn determinant(m: &[[f64; 3]; 3]) -> f64 {
-    m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
-        - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
-        + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+/// The determinant of a 4 x 4 matrix, expanded along its last row (the zeros of a padded 2D
+/// system add nothing, exactly).
+fn determinant(m: &[[f64; 4]; 4]) -> f64 {
+    let minor = |skip: usize| -> f64 {
+        let columns = match skip {
+            0 => [1, 2, 3],
+            1 => [0, 2, 3],
+            2 => [0, 1, 3],
+            _ => [0, 1, 2],
+        };
+        let e = |r: usize, c: usize| m[r][columns[c]];
+        e(0, 0) * (e(1, 1) * e(2, 2) - e(1, 2) * e(2, 1))
+            - e(0, 1) * (e(1, 0) * e(2, 2) - e(1, 2) * e(2, 0))
+            + e(0, 2) * (e(1, 0) * e(2, 1) - e(1, 1) * e(2, 0))
+    };
+    let mut det = 0.0;
+    for (k, &entry) in m[3].iter().enumerate() {
+        let sign = if (3 + k) % 2 == 0 { 1.0 } else { -1.0 };
+        det += sign * entry * minor(k);
+    }
+    det
 }
 
 #[cfg(test)]
@@ -126,12 +151,12 @@ mod tests {
                     (i as f64 + 0.5 + jitter) * dp,
                     (j as f64 + 0.5 - jitter) * dp,
                 );
-                p.push(x, y, 1000.0, true);
+                p.push([x, y], 1000.0, true);
                 let k = p.len() - 1;
                 p.p[k] = pressure(i, j, x, y);
             }
         }
-        let periodicity = Periodicity { x: None, y: None };
+        let periodicity = Periodicity::default();
         let mut list = NeighbourList::new(kernel.support());
         let mut scratch: [Vec<f64>; 4] = Default::default();
         let [a, b, c, d] = &mut scratch;

@@ -13,12 +13,13 @@ use super::diffusion::{self, DensityDiffusion};
 use super::eos::EquationOfState;
 use super::forces::{interact, interact_density, Packed, PairContext};
 use super::kernel::WendlandC2;
-use super::neighbours::{MinImage, NeighbourList, Periodicity};
+use super::neighbours::{NeighbourList, Periodicity};
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
 pub use super::step_stats::StepStats;
 use super::step_stats::{built_chunks, Built, PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
+use super::vector::vertical;
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
 mod integrators;
@@ -28,16 +29,17 @@ pub use integrators::Integrator;
 use integrators::SavedState;
 use stages::{pack, pack_pressures, packing, stage_chunks, STEP_CHUNK};
 
-/// The domain of the fluid (non-periodic axes only). Where the walls have a finite top, a fluid
-/// particle outside the box above `wall_top`, or above `ymax`, has left the tank over its walls
-/// (a splash): physics, and removed from the run, as DualSPHysics excludes its out-of-domain
-/// particles. Any other particle outside the box went through a wall: a numerical failure.
+/// The domain of the fluid (non-periodic axes only), in `D` dimensions, the last vertical. Where
+/// the walls have a finite top, a fluid particle outside the box above `wall_top`, or above the
+/// box's top, has left the tank over its walls (a splash): physics, and removed from the run,
+/// as DualSPHysics excludes its out-of-domain particles. Any other particle outside the box
+/// went through a wall: a numerical failure.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bounds {
-    pub xmin: f64,
-    pub xmax: f64,
-    pub ymin: f64,
-    pub ymax: f64,
+pub struct Bounds<const D: usize = 2> {
+    /// The box's lowest corner (m).
+    pub min: [f64; D],
+    /// The box's highest corner (m).
+    pub max: [f64; D],
     /// Height of the walls' top (m); infinite where nothing can leave over a wall.
     pub wall_top: f64,
 }
@@ -52,15 +54,17 @@ pub(super) enum Place {
     Breached,
 }
 
-impl Bounds {
-    pub(super) fn place(&self, x: f64, y: f64, periodic_x: bool, periodic_y: bool) -> Place {
-        let inside_x = periodic_x || (x >= self.xmin && x <= self.xmax);
-        let inside_y = periodic_y || (y >= self.ymin && y <= self.ymax);
-        if inside_x && inside_y {
+impl<const D: usize> Bounds<D> {
+    /// Where a fluid particle at `r` is; `periodic` axes have no bounds.
+    pub(super) fn place(&self, r: [f64; D], periodic: [bool; D]) -> Place {
+        let inside = |d: usize| periodic[d] || (r[d] >= self.min[d] && r[d] <= self.max[d]);
+        let up = vertical(D);
+        let inside_horizontally = (0..up).all(inside);
+        if inside_horizontally && inside(up) {
             Place::Inside
         } else if self.wall_top.is_finite()
-            && !periodic_y
-            && (y > self.ymax || (!inside_x && y > self.wall_top))
+            && !periodic[up]
+            && (r[up] > self.max[up] || (!inside_horizontally && r[up] > self.wall_top))
         {
             Place::Escaped
         } else {
@@ -71,7 +75,7 @@ impl Bounds {
 
 /// Physical and numerical parameters of one simulation, fully resolved (SI units).
 #[derive(Debug, Clone)]
-pub struct SimParams {
+pub struct SimParams<const D: usize = 2> {
     /// Smoothing length h (m).
     pub h: f64,
     /// Mass of every particle (kg).
@@ -81,7 +85,7 @@ pub struct SimParams {
     /// Speed of sound c (m/s).
     pub sound_speed: f64,
     /// Gravitational acceleration vector at full strength (m/s^2).
-    pub gravity: [f64; 2],
+    pub gravity: [f64; D],
     /// Gravity ramps in smoothly, `g (1 - cos(pi t / T)) / 2`, over this time T (s); 0 = none.
     pub gravity_ramp: f64,
     /// CFL number of eq. 12.
@@ -108,12 +112,12 @@ pub struct SimParams {
     /// Height of a symmetric (mirror) floor, if any (m): fluid particles near it see their
     /// ghosts ([`super::mirror`]).
     pub mirror_floor: Option<f64>,
-    pub periodicity: Periodicity,
+    pub periodicity: Periodicity<D>,
     /// Box that fluid must not leave.
-    pub bounds: Bounds,
+    pub bounds: Bounds<D>,
 }
 
-impl SimParams {
+impl<const D: usize> SimParams<D> {
     /// The largest time step eq. 12 can ever give, `CFL h / c` (s).
     pub fn dt_cap(&self) -> f64 {
         self.cfl * self.h / self.sound_speed
@@ -133,16 +137,16 @@ pub struct PhaseTimes {
     pub integration: Duration,
 }
 
-/// The owned state of one run.
-pub struct Simulation {
-    pub params: SimParams,
+/// The owned state of one run, in `D` dimensions (2 or 3).
+pub struct Simulation<const D: usize = 2> {
+    pub params: SimParams<D>,
     /// Read through [`Simulation::particles`]: the step keeps copies of the state (the packed
     /// pair-loop records, the start of a step) that outside writes would bypass.
-    particles: Particles,
-    pub kernel: WendlandC2,
+    particles: Particles<D>,
+    pub kernel: WendlandC2<D>,
     eos: Box<dyn EquationOfState>,
     viscosity: Viscosity,
-    neighbours: NeighbourList,
+    neighbours: NeighbourList<D>,
     /// Simulated time (s).
     pub time: f64,
     /// Steps taken.
@@ -161,14 +165,13 @@ pub struct Simulation {
     pub first_escape_time: Option<f64>,
     /// The diffusive branch of the time step (s), constant for a run; infinite when off.
     dt_diffusive: f64,
-    /// Whether `particles.ax/ay/drho` hold the rates a step starts from (the schemes of one
+    /// Whether `particles.acc` and `drho` hold the rates a step starts from (the schemes of one
     /// evaluation a step: of the current state, or of the state the last step predicted).
     forces_current: bool,
     /// The largest fluid acceleration of those rates (m/s^2), while `forces_current`.
     max_accel: f64,
     /// Positions at the last neighbour-list build.
-    build_x: Vec<f64>,
-    build_y: Vec<f64>,
+    build_pos: [Vec<f64>; D],
     /// The largest overrun of a fluid particle's share of the skin (m, [`SkinRule::overrun`]),
     /// measured after each step; 0 when none overran: the list is rebuilt when positive.
     skin_overrun: f64,
@@ -176,10 +179,10 @@ pub struct Simulation {
     /// [`SkinRule::uncovered`]); positive means a pair may have been missed.
     uncovered_reach: f64,
     last_stats: StepStats,
-    saved: SavedState,
+    saved: SavedState<D>,
     /// What the pair loops read of each neighbour, packed into one cache line per particle
-    /// by the stage that produced the state (see [`Packed`]).
-    packed: Vec<Packed>,
+    /// (two in 3D) by the stage that produced the state (see [`Packed`]).
+    packed: Vec<Packed<D>>,
     /// Whether `packed` (and `particles.p`, where pressures are packed) describe the current
     /// state; a rebuild re-sorts the store and clears it.
     packed_current: bool,
@@ -188,23 +191,20 @@ pub struct Simulation {
     partial_stats: Vec<PartialStats>,
 }
 
-impl Simulation {
+impl<const D: usize> Simulation<D> {
     /// A simulation of `particles` (at rest or not) with the given models.
     pub fn new(
-        params: SimParams,
-        particles: Particles,
+        params: SimParams<D>,
+        particles: Particles<D>,
         eos: Box<dyn EquationOfState>,
         viscosity: Viscosity,
     ) -> Self {
-        let kernel = WendlandC2::new(params.h);
+        let kernel = WendlandC2::<D>::in_dimensions(params.h);
         let mut particles = particles;
         particles.shrink_to_fit();
         let mut params = params;
         // A periodic axis needs three grid cells of a cutoff across its length.
-        for axis in [params.periodicity.x, params.periodicity.y]
-            .into_iter()
-            .flatten()
-        {
+        for axis in params.periodicity.axes.into_iter().flatten() {
             let widest = axis.length / 3.0 - kernel.support();
             params.max_skin = params.max_skin.min(widest).max(params.skin);
         }
@@ -228,8 +228,7 @@ impl Simulation {
             dt_diffusive,
             forces_current: false,
             max_accel: 0.0,
-            build_x: Vec::new(),
-            build_y: Vec::new(),
+            build_pos: std::array::from_fn(|_| Vec::new()),
             skin_overrun: 0.0,
             uncovered_reach: f64::NEG_INFINITY,
             last_stats: StepStats::default(),
@@ -245,7 +244,7 @@ impl Simulation {
     }
 
     /// The particle store (fluid and walls, sorted by cell; `id` gives the original order).
-    pub fn particles(&self) -> &Particles {
+    pub fn particles(&self) -> &Particles<D> {
         &self.particles
     }
 
@@ -260,7 +259,7 @@ impl Simulation {
     }
 
     /// The current neighbour list.
-    pub fn neighbour_list(&self) -> &NeighbourList {
+    pub fn neighbour_list(&self) -> &NeighbourList<D> {
         &self.neighbours
     }
 
@@ -268,17 +267,11 @@ impl Simulation {
     /// buffers, the start-of-step state, the packed copy and the positions at the last build,
     /// by capacity (reserved room included).
     pub fn heap_bytes(&self) -> usize {
-        let s = &self.saved;
-        let saved: usize = [&s.x, &s.y, &s.vx, &s.vy, &s.ax, &s.ay, &s.rho, &s.integral]
-            .iter()
-            .map(|v| heap_bytes(v))
-            .sum();
         self.particles.heap_bytes()
             + self.neighbours.heap_bytes()
-            + saved
+            + self.saved.heap_bytes()
             + heap_bytes(&self.packed)
-            + heap_bytes(&self.build_x)
-            + heap_bytes(&self.build_y)
+            + self.build_pos.iter().map(heap_bytes).sum::<usize>()
             + heap_bytes(&self.partial_stats)
     }
 
@@ -305,14 +298,14 @@ impl Simulation {
     }
 
     /// Gravity at time `t`, with the ramp.
-    pub fn gravity_at(&self, t: f64) -> [f64; 2] {
+    pub fn gravity_at(&self, t: f64) -> [f64; D] {
         let ramp = self.params.gravity_ramp;
         let s = if ramp > 0.0 && t < ramp {
             0.5 * (1.0 - (std::f64::consts::PI * t / ramp).cos())
         } else {
             1.0
         };
-        [self.params.gravity[0] * s, self.params.gravity[1] * s]
+        self.params.gravity.map(|g| g * s)
     }
 
     /// Advances one time step and returns the statistics of the new state.
@@ -351,7 +344,7 @@ impl Simulation {
     fn remove_escaped(&mut self) {
         let stats = StatsContext::of(&self.params, None);
         let p = &self.particles;
-        let escaped = |i: usize| p.fluid[i] && stats.place(p.x[i], p.y[i]) == Place::Escaped;
+        let escaped = |i: usize| p.fluid[i] && stats.place(p.position(i)) == Place::Escaped;
         let gone: Vec<bool> = (0..p.len()).map(escaped).collect();
         self.particles.retain(|i| !gone[i]);
         let left = self.last_stats.escaped;
@@ -383,15 +376,11 @@ impl Simulation {
             &self.params.periodicity,
             &rule,
             // The start-of-step buffers hold nothing between steps.
-            [
-                &mut self.saved.x,
-                &mut self.saved.y,
-                &mut self.saved.vx,
-                &mut self.saved.vy,
-            ],
+            self.saved.scratch(),
         );
-        self.build_x.clone_from(&self.particles.x);
-        self.build_y.clone_from(&self.particles.y);
+        for (built, now) in self.build_pos.iter_mut().zip(&self.particles.pos) {
+            built.clone_from(now);
+        }
         // No particle has moved: only a share the grid capped below a reach can overrun.
         let uncovered = rule.uncovered(&self.particles, self.neighbours.shares());
         self.skin_overrun = uncovered.max(0.0);
@@ -423,17 +412,19 @@ impl Simulation {
         }
     }
 
-    fn evaluate_with<V: PairViscosity>(&mut self, visc: V, gravity: [f64; 2]) -> f64 {
+    fn evaluate_with<V: PairViscosity>(&mut self, visc: V, gravity: [f64; D]) -> f64 {
         let eos = &*self.eos;
         let ctx = PairContext {
             kernel: self.kernel,
             mass: self.params.mass,
-            mx: MinImage::new(self.params.periodicity.x),
-            my: MinImage::new(self.params.periodicity.y),
+            min_image: self.params.periodicity.min_images(),
             gravity,
             visc,
             delta_h_c: self.params.diffusion.delta_h_c(),
-            hydrostatic_gradient: self.params.diffusion.hydrostatic_gradient(gravity[1]),
+            hydrostatic_gradient: self
+                .params
+                .diffusion
+                .hydrostatic_gradient(gravity[vertical(D)]),
             eta2: super::viscosity::ETA2_PER_H2 * self.params.h * self.params.h,
             mirror_floor: self.params.mirror_floor,
         };
@@ -452,24 +443,28 @@ impl Simulation {
         if density_first {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
             if shepard {
-                interact_density::<V, false, true>(kind, &ctx, list, p, &self.packed);
+                interact_density::<V, false, true, D>(kind, &ctx, list, p, &self.packed);
             } else {
-                interact_density::<V, false, false>(kind, &ctx, list, p, &self.packed);
+                interact_density::<V, false, false, D>(kind, &ctx, list, p, &self.packed);
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
             pack_pressures(&mut self.packed, p, eos, self.params.walls);
-            let a =
-                interact::<V, false, true, false, { diffusion::NONE }>(&ctx, list, p, &self.packed);
+            let a = interact::<V, false, true, false, { diffusion::NONE }, D>(
+                &ctx,
+                list,
+                p,
+                &self.packed,
+            );
             self.times.force_pass += mid.elapsed();
             a
         } else {
             // Tait, or PID with the previous evaluation's drho/dt: EOS while packing, then one
             // fused pair pass.
             let a = if shepard {
-                interact_density::<V, true, true>(kind, &ctx, list, p, &self.packed)
+                interact_density::<V, true, true, D>(kind, &ctx, list, p, &self.packed)
             } else {
-                interact_density::<V, true, false>(kind, &ctx, list, p, &self.packed)
+                interact_density::<V, true, false, D>(kind, &ctx, list, p, &self.packed)
             };
             self.times.force_pass += start.elapsed();
             a
@@ -487,7 +482,7 @@ impl Simulation {
     fn collect_stats(&mut self) {
         let accel = self.forces_current.then_some(self.max_accel);
         let stats = StatsContext::of(&self.params, accel);
-        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
+        let built = built_of(&self.build_pos, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(built)
             .map(|(k, built)| stats.chunk(&k.state(), &built))
@@ -510,16 +505,16 @@ impl Simulation {
 /// `mu_max` the largest grid-scale damping rate of the derivative term (`K_d (G_max h)^2 / h^2`),
 /// the viscosity and density diffusion on the run's lattice (spacing `sqrt(m / rho0)`), `z` the integrator's
 /// damping limit ([`time_step::damping_limit`]).
-fn diffusive_time_step(
-    params: &SimParams,
-    kernel: &WendlandC2,
+fn diffusive_time_step<const D: usize>(
+    params: &SimParams<D>,
+    kernel: &WendlandC2<D>,
     eos: &dyn EquationOfState,
     viscosity: &Viscosity,
 ) -> f64 {
     if params.diffusive_cfl <= 0.0 {
         return f64::INFINITY;
     }
-    let dp = (params.mass / params.rho0).sqrt();
+    let dp = lattice_spacing::<D>(params.mass / params.rho0);
     let spectrum = LatticeSpectrum::of(kernel, dp);
     let kd = if eos.uses_density_rate() {
         eos.derivative_gain()
@@ -534,24 +529,34 @@ fn diffusive_time_step(
 
 /// The last neighbour build's positions and skin shares in the chunks of [`stage_chunks`], for
 /// the statistics' displacement and overrun.
-fn built_of<'a>(
-    build_x: &'a [f64],
-    build_y: &'a [f64],
-    list: &'a NeighbourList,
-) -> impl IndexedParallelIterator<Item = Built<'a>> {
-    built_chunks(build_x, build_y, list.shares(), STEP_CHUNK)
+fn built_of<'a, const D: usize>(
+    build_pos: &'a [Vec<f64>; D],
+    list: &'a NeighbourList<D>,
+) -> impl IndexedParallelIterator<Item = Built<'a, D>> {
+    built_chunks(build_pos, list.shares(), STEP_CHUNK)
+}
+
+/// The spacing of the lattice whose cells hold `volume` (m^D) each: its square root in 2D, its
+/// cube root in 3D (m).
+pub fn lattice_spacing<const D: usize>(volume: f64) -> f64 {
+    match D {
+        2 => volume.sqrt(),
+        3 => volume.cbrt(),
+        _ => volume.powf(1.0 / D as f64),
+    }
 }
 
 /// Whether an evaluation runs a density pass before the force pass: the pressure needs this
 /// evaluation's `drho/dt`.
-fn separate_density_pass(eos: &dyn EquationOfState, params: &SimParams) -> bool {
+fn separate_density_pass<const D: usize>(eos: &dyn EquationOfState, params: &SimParams<D>) -> bool {
     eos.uses_density_rate() && !params.lagged_density_rate
 }
 
 /// Compile-time check that a simulation can move to a worker thread.
 const _: () = {
     const fn assert_send<T: Send>() {}
-    assert_send::<Simulation>();
+    assert_send::<Simulation<2>>();
+    assert_send::<Simulation<3>>();
 };
 
 #[cfg(test)]
@@ -577,19 +582,19 @@ mod tests {
         for j in 0..cells(column_h) {
             for i in 0..cells(1.0) {
                 let y = (j as f64 + 0.5) * dp;
-                particles.push((i as f64 + 0.5) * dp, y, density_at(y), true);
+                particles.push([(i as f64 + 0.5) * dp, y], density_at(y), true);
             }
         }
         for k in 0..layers {
             let offset = (k as f64 + 0.5) * dp;
             for i in 0..cells(tank_l) + 2 * layers {
                 let x = (i as f64 - layers as f64 + 0.5) * dp;
-                particles.push(x, -offset, rho0, false);
+                particles.push([x, -offset], rho0, false);
             }
             for j in 0..cells(wall_h) {
                 let y = (j as f64 + 0.5) * dp;
-                particles.push(-offset, y, density_at(y), false);
-                particles.push(tank_l + offset, y, rho0, false);
+                particles.push([-offset, y], density_at(y), false);
+                particles.push([tank_l + offset, y], rho0, false);
             }
         }
         let reach = layers as f64 * dp;
@@ -611,10 +616,8 @@ mod tests {
             mirror_floor: None,
             periodicity: Periodicity::default(),
             bounds: Bounds {
-                xmin: -reach,
-                xmax: tank_l + reach,
-                ymin: -reach,
-                ymax: 10.0 * wall_h,
+                min: [-reach, -reach],
+                max: [tank_l + reach, 10.0 * wall_h],
                 wall_top: cells(wall_h) as f64 * dp,
             },
         };
@@ -639,12 +642,12 @@ mod tests {
         assert_eq!(wide_chunks, chunks, "every chunk must be stored wide");
         assert_eq!(narrow.neighbours.wide_chunks().0, 0);
         let (a, b) = (narrow.particles(), wide.particles());
-        assert!(a.vx.iter().any(|&v| v != 0.0), "the flow must move");
-        assert_eq!(a.x, b.x);
-        assert_eq!(a.y, b.y);
-        assert_eq!(a.vx, b.vx);
+        assert!(a.vel[0].iter().any(|&v| v != 0.0), "the flow must move");
+        assert_eq!(a.pos[0], b.pos[0]);
+        assert_eq!(a.pos[1], b.pos[1]);
+        assert_eq!(a.vel[0], b.vel[0]);
         assert_eq!(a.rho, b.rho);
-        assert_eq!(a.ax, b.ax);
+        assert_eq!(a.acc[0], b.acc[0]);
     }
 
     /// Fluid thrown over a wall leaves the run, counted; fluid through a wall is a breach. The
@@ -657,11 +660,11 @@ mod tests {
         let p = &mut sim.particles;
         let mut thrown = 0;
         for i in 0..p.len() {
-            if p.fluid[i] && p.y[i] > 1.9 && p.x[i] > 0.3 && p.x[i] < 0.6 {
+            if p.fluid[i] && p.pos[1][i] > 1.9 && p.pos[0][i] > 0.3 && p.pos[0][i] < 0.6 {
                 // Lifted clear of the column (no tension holds it), then thrown.
-                p.y[i] += 0.9;
-                p.vx[i] = -3.0;
-                p.vy[i] = 5.0;
+                p.pos[1][i] += 0.9;
+                p.vel[0][i] = -3.0;
+                p.vel[1][i] = 5.0;
                 thrown += 1;
             }
         }
@@ -684,15 +687,19 @@ mod tests {
         let b = sim.params.bounds;
         let p = sim.particles();
         for i in (0..p.len()).filter(|&i| p.fluid[i]) {
-            assert!(p.x[i] >= b.xmin && p.x[i] <= b.xmax, "x = {}", p.x[i]);
+            assert!(
+                p.pos[0][i] >= b.min[0] && p.pos[0][i] <= b.max[0],
+                "x = {}",
+                p.pos[0][i]
+            );
         }
         // Outside the box below the walls' top, or below the bottom: through a wall.
-        let place = |x, y| b.place(x, y, false, false);
-        assert_eq!(place(b.xmin - 0.1, 0.5 * b.wall_top), Place::Breached);
-        assert_eq!(place(b.xmax + 0.1, 0.5 * b.wall_top), Place::Breached);
-        assert_eq!(place(1.0, b.ymin - 0.1), Place::Breached);
-        assert_eq!(place(b.xmax + 0.1, b.wall_top + 0.1), Place::Escaped);
-        assert_eq!(place(1.0, b.ymax + 0.1), Place::Escaped);
+        let place = |x, y| b.place([x, y], [false; 2]);
+        assert_eq!(place(b.min[0] - 0.1, 0.5 * b.wall_top), Place::Breached);
+        assert_eq!(place(b.max[0] + 0.1, 0.5 * b.wall_top), Place::Breached);
+        assert_eq!(place(1.0, b.min[1] - 0.1), Place::Breached);
+        assert_eq!(place(b.max[0] + 0.1, b.wall_top + 0.1), Place::Escaped);
+        assert_eq!(place(1.0, b.max[1] + 0.1), Place::Escaped);
         assert_eq!(place(1.0, 1.0), Place::Inside);
         // Without a wall top (the column), anything outside is a breach.
         let closed = Bounds {
@@ -700,7 +707,7 @@ mod tests {
             ..b
         };
         assert_eq!(
-            closed.place(1.0, b.ymax + 0.1, false, false),
+            closed.place([1.0, b.max[1] + 0.1], [false; 2]),
             Place::Breached
         );
     }

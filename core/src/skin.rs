@@ -11,6 +11,7 @@
 
 use super::particles::Particles;
 use super::simulation::{Integrator, SimParams};
+use super::vector::norm2;
 
 /// Steps a neighbour list should last at a particle's current speed, when its share of the skin
 /// allows (the cost balance of rebuilds against longer lists, measured on the dam break).
@@ -43,10 +44,12 @@ impl SkinRule {
     /// skins are of a pair, both shares), widened to twice the particle's reach where that is
     /// more (large CFL numbers, fast particles), up to what a periodic axis allows; walls never
     /// move and take none.
-    pub fn of(params: &SimParams) -> Self {
+    pub fn of<const D: usize>(params: &SimParams<D>) -> Self {
         let dt_cap = params.dt_cap();
         let support = 2.0 * params.h;
-        let hard_max = [params.periodicity.x, params.periodicity.y]
+        let hard_max = params
+            .periodicity
+            .axes
             .into_iter()
             .flatten()
             // Just below the limit, for the shares' rounding to `f32`.
@@ -125,11 +128,11 @@ impl SkinRule {
     /// that is wider, so that a list just built covers at least that step
     /// ([`SkinRule::uncovered`] says where even the widest share the grid allows does not).
     #[inline]
-    pub fn share(&self, p: &Particles, i: usize) -> f32 {
+    pub fn share<const D: usize>(&self, p: &Particles<D>, i: usize) -> f32 {
         if !p.fluid[i] {
             return self.wall as f32;
         }
-        let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
+        let speed = norm2(p.velocity(i)).sqrt();
         let by_speed = (self.per_speed * speed).clamp(self.min, self.max);
         by_speed.max(2.0 * self.reach(speed)).min(self.hard_max) as f32
     }
@@ -151,11 +154,11 @@ impl SkinRule {
     /// How far the widest share falls short of a particle's reach right after a build (m), the
     /// largest over the fluid; positive only where the grid caps the share (a periodic axis
     /// shorter than the step's reach needs), and then the list cannot cover the step.
-    pub fn uncovered(&self, p: &Particles, shares: &[f32]) -> f64 {
+    pub fn uncovered<const D: usize>(&self, p: &Particles<D>, shares: &[f32]) -> f64 {
         (0..p.len())
             .filter(|&i| p.fluid[i])
             .map(|i| {
-                let speed = (p.vx[i] * p.vx[i] + p.vy[i] * p.vy[i]).sqrt();
+                let speed = norm2(p.velocity(i)).sqrt();
                 self.overrun(0.0, speed, shares[i])
             })
             .fold(f64::NEG_INFINITY, f64::max)

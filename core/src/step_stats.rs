@@ -6,8 +6,10 @@
 use rayon::prelude::*;
 
 use super::neighbours::MinImage;
+use super::particles::axis_chunks;
 use super::simulation::{Bounds, Place, SimParams};
 use super::skin::SkinRule;
+use super::vector::norm2;
 
 /// Reductions over the particles after a step, computed in the step's last pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -40,72 +42,64 @@ pub struct StepStats {
 }
 
 /// One chunk of the state the statistics read.
-pub(super) struct ChunkState<'a> {
-    pub(super) x: &'a [f64],
-    pub(super) y: &'a [f64],
-    pub(super) vx: &'a [f64],
-    pub(super) vy: &'a [f64],
+pub(super) struct ChunkState<'a, const D: usize> {
+    pub(super) pos: [&'a [f64]; D],
+    pub(super) vel: [&'a [f64]; D],
     pub(super) rho: &'a [f64],
     pub(super) div: &'a [f64],
     pub(super) fluid: &'a [bool],
 }
 
 /// One chunk of the positions at the last neighbour build and of the skin's shares.
-pub(super) struct Built<'a> {
-    x: &'a [f64],
-    y: &'a [f64],
+pub(super) struct Built<'a, const D: usize> {
+    pos: [&'a [f64]; D],
     shares: &'a [f32],
 }
 
 /// The positions at the last neighbour build and the skin's shares in chunks of `chunk`,
 /// matching the chunks of the state.
-pub(super) fn built_chunks<'a>(
-    x: &'a [f64],
-    y: &'a [f64],
+pub(super) fn built_chunks<'a, const D: usize>(
+    pos: &'a [Vec<f64>; D],
     shares: &'a [f32],
     chunk: usize,
-) -> impl IndexedParallelIterator<Item = Built<'a>> {
-    x.par_chunks(chunk)
-        .zip(y.par_chunks(chunk))
+) -> impl IndexedParallelIterator<Item = Built<'a, D>> {
+    axis_chunks(pos, chunk)
+        .into_par_iter()
         .zip(shares.par_chunks(chunk))
-        .map(|((x, y), shares)| Built { x, y, shares })
+        .map(|(pos, shares)| Built { pos, shares })
 }
 
 /// Constants of the statistics (see [`StepStats`]).
-pub(super) struct StatsContext {
-    bounds: Bounds,
-    periodic_x: bool,
-    periodic_y: bool,
-    mx: MinImage,
-    my: MinImage,
+pub(super) struct StatsContext<const D: usize> {
+    bounds: Bounds<D>,
+    periodic: [bool; D],
+    min_image: [MinImage; D],
     inv_rho0: f64,
     skin: SkinRule,
 }
 
-impl StatsContext {
+impl<const D: usize> StatsContext<D> {
     /// The statistics of a run's step; `max_accel`, the largest fluid acceleration of the rates
     /// the next step starts from when they are known, bounds that step's motion more tightly
     /// ([`SkinRule::at_acceleration`]).
-    pub(super) fn of(params: &SimParams, max_accel: Option<f64>) -> Self {
+    pub(super) fn of(params: &SimParams<D>, max_accel: Option<f64>) -> Self {
         Self {
             bounds: params.bounds,
-            periodic_x: params.periodicity.x.is_some(),
-            periodic_y: params.periodicity.y.is_some(),
-            mx: MinImage::new(params.periodicity.x),
-            my: MinImage::new(params.periodicity.y),
+            periodic: params.periodicity.axes.map(|a| a.is_some()),
+            min_image: params.periodicity.min_images(),
             inv_rho0: 1.0 / params.rho0,
             skin: SkinRule::of(params).at_acceleration(max_accel),
         }
     }
 
-    pub(super) fn place(&self, x: f64, y: f64) -> Place {
-        self.bounds.place(x, y, self.periodic_x, self.periodic_y)
+    pub(super) fn place(&self, r: [f64; D]) -> Place {
+        self.bounds.place(r, self.periodic)
     }
 
     /// The sums and extremes of one chunk; `built` is its part of the last neighbour build.
-    pub(super) fn chunk(&self, k: &ChunkState, built: &Built) -> PartialStats {
+    pub(super) fn chunk(&self, k: &ChunkState<D>, built: &Built<D>) -> PartialStats {
         let mut s = PartialStats::default();
-        for i in 0..k.x.len() {
+        for i in 0..k.rho.len() {
             if !k.fluid[i] {
                 continue;
             }
@@ -118,21 +112,22 @@ impl StatsContext {
             s.sum_expansion += (1.0 - ratio).max(0.0);
             s.max_err = s.max_err.max(err);
             s.sum_div2 += k.div[i] * k.div[i];
-            let v2 = k.vx[i] * k.vx[i] + k.vy[i] * k.vy[i];
+            let v2 = norm2::<D>(std::array::from_fn(|d| k.vel[d][i]));
             s.sum_v2 += v2;
             s.max_v2 = s.max_v2.max(v2);
-            let dx = self.mx.wrap(k.x[i] - built.x[i]);
-            let dy = self.my.wrap(k.y[i] - built.y[i]);
+            let r: [f64; D] = std::array::from_fn(|d| k.pos[d][i]);
+            let moved: [f64; D] =
+                std::array::from_fn(|d| self.min_image[d].wrap(r[d] - built.pos[d][i]));
             let overrun = self
                 .skin
-                .overrun((dx * dx + dy * dy).sqrt(), v2.sqrt(), built.shares[i]);
+                .overrun(norm2(moved).sqrt(), v2.sqrt(), built.shares[i]);
             s.skin_overrun = s.skin_overrun.max(overrun);
-            match self.place(k.x[i], k.y[i]) {
+            match self.place(r) {
                 Place::Inside => {}
                 Place::Escaped => s.escaped += 1,
                 Place::Breached => s.breached += 1,
             }
-            let finite = k.x[i].is_finite() && k.y[i].is_finite();
+            let finite = r.iter().all(|c| c.is_finite());
             if !(finite && v2.is_finite() && ratio.is_finite()) {
                 s.non_finite = true;
             }

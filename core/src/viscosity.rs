@@ -5,6 +5,7 @@
 //! mass `m_j`; the pair loop is compiled once per model, so `none` costs nothing.
 
 use super::lanes::Lanes;
+use super::vector::dot_lanes;
 
 /// The pair's momentum term: the acceleration of i due to j, divided by `m_j`, pressure and
 /// viscosity together, for one neighbour per lane of the pair loop, as two coefficients:
@@ -21,10 +22,10 @@ pub trait PairViscosity: Copy + Send + Sync {
     /// denominator both models share with density diffusion: one division a pair for all
     /// three) and `p_terms = p_i / rho_i^2 + p_j / rho_j^2`: `along_dr = -p_terms f + (viscous)`
     /// (paper eq. 8).
-    fn momentum(
+    fn momentum<const D: usize>(
         &self,
-        dv: [Lanes; 2],
-        dr: [Lanes; 2],
+        dv: [Lanes; D],
+        dr: [Lanes; D],
         r2: Lanes,
         f: Lanes,
         inv_den: Lanes,
@@ -44,10 +45,10 @@ impl PairViscosity for Inviscid {
     const ALONG_DV: bool = false;
 
     #[inline(always)]
-    fn momentum(
+    fn momentum<const D: usize>(
         &self,
-        _: [Lanes; 2],
-        _: [Lanes; 2],
+        _: [Lanes; D],
+        _: [Lanes; D],
         _: Lanes,
         f: Lanes,
         _: Lanes,
@@ -78,17 +79,17 @@ impl PairViscosity for Artificial {
     const ALONG_DV: bool = false;
 
     #[inline(always)]
-    fn momentum(
+    fn momentum<const D: usize>(
         &self,
-        dv: [Lanes; 2],
-        dr: [Lanes; 2],
+        dv: [Lanes; D],
+        dr: [Lanes; D],
         _r2: Lanes,
         f: Lanes,
         inv_den: Lanes,
         p_terms: Lanes,
     ) -> [Lanes; 2] {
         // Only approaching pairs (v_ij . r_ij < 0).
-        let vr = dv[0].mul_add(dr[0], dv[1] * dr[1]).fast_min(Lanes::ZERO);
+        let vr = dot_lanes(dv, dr).fast_min(Lanes::ZERO);
         // -Pi_ij = alpha c h vr / ((r2 + eta2) rho_ij), with rho_ij = (ri + rj) / 2.
         let minus_pi = Lanes::splat(2.0 * self.alpha_c_h) * vr * inv_den;
         [(minus_pi - p_terms) * f, Lanes::ZERO]
@@ -114,10 +115,10 @@ impl PairViscosity for Laminar {
     const ALONG_DV: bool = true;
 
     #[inline(always)]
-    fn momentum(
+    fn momentum<const D: usize>(
         &self,
-        _: [Lanes; 2],
-        _: [Lanes; 2],
+        _: [Lanes; D],
+        _: [Lanes; D],
         r2: Lanes,
         f: Lanes,
         inv_den: Lanes,

@@ -56,10 +56,10 @@ fn periodic_box_tuned(
         for i in 0..nx {
             let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
             let [vx, vy, rho, integral] = state(x, y, j * nx + i);
-            particles.push(x, y, rho, true);
+            particles.push([x, y], rho, true);
             let k = particles.len() - 1;
-            particles.vx[k] = vx;
-            particles.vy[k] = vy;
+            particles.vel[0][k] = vx;
+            particles.vel[1][k] = vy;
             particles.integral[k] = integral;
         }
     }
@@ -74,8 +74,7 @@ fn periodic_box_tuned(
         c,
         integrator,
         Periodicity {
-            x: axis(nx),
-            y: axis(ny),
+            axes: [axis(nx), axis(ny)],
         },
     );
     tune(&mut params, &mut particles);
@@ -104,10 +103,8 @@ fn box_params(dp: f64, c: f64, integrator: Integrator, periodicity: Periodicity)
         mirror_floor: None,
         periodicity,
         bounds: Bounds {
-            xmin: f64::NEG_INFINITY,
-            xmax: f64::INFINITY,
-            ymin: f64::NEG_INFINITY,
-            ymax: f64::INFINITY,
+            min: [f64::NEG_INFINITY; 2],
+            max: [f64::INFINITY; 2],
             wall_top: f64::INFINITY,
         },
     }
@@ -120,15 +117,20 @@ fn periodic_in_x_params(nx: usize, dp: f64, c: f64) -> SimParams {
         origin: 0.0,
         length: nx as f64 * dp,
     });
-    box_params(dp, c, Integrator::Symplectic, Periodicity { x, y: None })
+    box_params(
+        dp,
+        c,
+        Integrator::Symplectic,
+        Periodicity { axes: [x, None] },
+    )
 }
 
 fn momentum(sim: &Simulation) -> [f64; 2] {
     let p = &sim.particles();
     let m = sim.params.mass;
     [
-        p.vx.iter().map(|v| m * v).sum(),
-        p.vy.iter().map(|v| m * v).sum(),
+        p.vel[0].iter().map(|v| m * v).sum(),
+        p.vel[1].iter().map(|v| m * v).sum(),
     ]
 }
 
@@ -170,11 +172,9 @@ fn momentum_and_mass_are_conserved() {
             |_, _, k| [0.3 + 0.5 * noise(k, 1), -0.2 + 0.5 * noise(k, 2)],
         );
         let p0 = momentum(&sim);
-        let scale: f64 = sim
-            .particles()
-            .vx
+        let scale: f64 = sim.particles().vel[0]
             .iter()
-            .zip(&sim.particles().vy)
+            .zip(&sim.particles().vel[1])
             .map(|(a, b)| sim.params.mass * (a * a + b * b).sqrt())
             .sum();
         let n = sim.particles().len();
@@ -379,7 +379,10 @@ fn assert_list_covers_the_support(sim: &Simulation, length: f64, what: &str) {
     for i in 0..p.len() {
         let listed = list.of(i).to_vec();
         for j in 0..p.len() {
-            let (dx, dy) = (wrap(p.x[i] - p.x[j]), wrap(p.y[i] - p.y[j]));
+            let (dx, dy) = (
+                wrap(p.pos[0][i] - p.pos[0][j]),
+                wrap(p.pos[1][i] - p.pos[1][j]),
+            );
             if i != j && dx * dx + dy * dy < support_sq {
                 assert!(
                     listed.contains(&(j as u32)),
@@ -431,8 +434,8 @@ fn neighbour_list_covers_the_step_past_the_skin_parameters() {
                 params.skin = 0.002 * h;
                 params.max_skin = 0.002 * h;
                 for k in 0..particles.len() {
-                    particles.x[k] += 0.6 * dp * noise(k, 7);
-                    particles.y[k] += 0.6 * dp * noise(k, 8);
+                    particles.pos[0][k] += 0.6 * dp * noise(k, 7);
+                    particles.pos[1][k] += 0.6 * dp * noise(k, 8);
                 }
             },
         );
@@ -804,7 +807,7 @@ fn integral_settles_at_the_linear_theorys_slow_root() {
         let p = sim.particles();
         let (mut num, mut den) = (0.0, 0.0);
         for i in 0..p.len() {
-            let w = (k * p.x[i]).cos();
+            let w = (k * p.pos[0][i]).cos();
             num += w * p.integral[i];
             den += w * w;
         }
@@ -995,7 +998,7 @@ fn fourtakas_leaves_the_column_alone(mirror: bool) {
         for j in 0..ny {
             for i in 0..nx {
                 let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
-                particles.push(x, y, RHO0 * (1.0 + g * (height - y) / (c * c)), true);
+                particles.push([x, y], RHO0 * (1.0 + g * (height - y) / (c * c)), true);
             }
         }
         let mut params = periodic_in_x_params(nx, dp, c);
@@ -1053,10 +1056,10 @@ fn forces_above_the_floor(
     let ghosts = if explicit_ghosts { 2 } else { 1 };
     for sign in [1.0, -1.0].into_iter().take(ghosts) {
         for &[x, y, vx, vy, rho] in &states {
-            particles.push(x, sign * y, rho, true);
+            particles.push([x, sign * y], rho, true);
             let k = particles.len() - 1;
-            particles.vx[k] = vx;
-            particles.vy[k] = sign * vy;
+            particles.vel[0][k] = vx;
+            particles.vel[1][k] = sign * vy;
         }
     }
     let mut params = periodic_in_x_params(nx, dp, c);
@@ -1075,7 +1078,7 @@ fn forces_above_the_floor(
     for k in 0..p.len() {
         let id = p.id[k] as usize;
         if id < n {
-            by_id[id] = [p.ax[k], p.ay[k], p.drho[k]];
+            by_id[id] = [p.acc[0][k], p.acc[1][k], p.drho[k]];
         }
     }
     by_id
@@ -1210,10 +1213,10 @@ fn pair_pass_equals_the_brute_force_sums() {
             for i in 0..16 {
                 let x = (i as f64 + 0.5 + 0.3 * noise(k, 1)) * dp;
                 let y = (j as f64 + 0.5 + 0.3 * noise(k, 2)) * dp;
-                particles.push(x, y, RHO0 * (1.0 + 0.01 * noise(k, 3)), true);
+                particles.push([x, y], RHO0 * (1.0 + 0.01 * noise(k, 3)), true);
                 let n = particles.len() - 1;
-                particles.vx[n] = 0.3 * noise(k, 4);
-                particles.vy[n] = 0.3 * noise(k, 5);
+                particles.vel[0][n] = 0.3 * noise(k, 4);
+                particles.vel[1][n] = 0.3 * noise(k, 5);
                 particles.integral[n] = 0.01 * noise(k, 6);
                 k += 1;
             }
@@ -1222,8 +1225,7 @@ fn pair_pass_equals_the_brute_force_sums() {
             let y = -(layer as f64 + 0.5) * dp;
             for i in -2..18 {
                 particles.push(
-                    (i as f64 + 0.5) * dp,
-                    y,
+                    [(i as f64 + 0.5) * dp, y],
                     RHO0 * (1.0 + 0.005 * noise(k, 7).abs()),
                     false,
                 );
@@ -1231,11 +1233,11 @@ fn pair_pass_equals_the_brute_force_sums() {
             }
             let x = -(layer as f64 + 0.5) * dp;
             for j in 0..12 {
-                particles.push(x, (j as f64 + 0.5) * dp, RHO0, false);
+                particles.push([x, (j as f64 + 0.5) * dp], RHO0, false);
             }
         }
         for i in 0..6 {
-            particles.push(0.4 + i as f64 * dp, 0.4, RHO0, false);
+            particles.push([0.4 + i as f64 * dp, 0.4], RHO0, false);
         }
         let mut params = box_params(dp, c, Integrator::Symplectic, Periodicity::default());
         params.gravity = [0.3, -9.81];
@@ -1268,14 +1270,14 @@ fn pair_pass_equals_the_brute_force_sums() {
         for i in 0..n {
             let (mut div, mut diff, mut a, mut w) = (0.0, 0.0, [0.0, 0.0], 0.0);
             for j in 0..n {
-                let (dx, dy) = (p.x[i] - p.x[j], p.y[i] - p.y[j]);
+                let (dx, dy) = (p.pos[0][i] - p.pos[0][j], p.pos[1][i] - p.pos[1][j]);
                 let r2 = dx * dx + dy * dy;
                 if j == i || r2 >= kernel.support_sq() || !(p.fluid[i] || p.fluid[j]) {
                     continue;
                 }
                 let r = r2.sqrt();
                 let f = kernel.grad_factor(r);
-                let (dvx, dvy) = (p.vx[i] - p.vx[j], p.vy[i] - p.vy[j]);
+                let (dvx, dvy) = (p.vel[0][i] - p.vel[0][j], p.vel[1][i] - p.vel[1][j]);
                 let vj = m / p.rho[j];
                 div -= vj * (dvx * dx + dvy * dy) * f;
                 w += vj * kernel.value(r);
@@ -1308,7 +1310,13 @@ fn pair_pass_equals_the_brute_force_sums() {
             } else {
                 [0.0, 0.0, div, drho, completeness]
             };
-            let got = [p.ax[i], p.ay[i], p.div[i], p.drho[i], p.completeness[i]];
+            let got = [
+                p.acc[0][i],
+                p.acc[1][i],
+                p.div[i],
+                p.drho[i],
+                p.completeness[i],
+            ];
             for q in 0..5 {
                 if q == 4 && p.fluid[i] && !completeness_eos {
                     continue;

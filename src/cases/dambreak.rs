@@ -191,7 +191,7 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         for j in 0..n_height {
             let y = (j as f64 + 0.5) * dp;
             push_with_state(&mut particles, -offset, y, wall(-offset, y), false);
-            particles.push(tank_length + offset, y, rho0, false);
+            particles.push([tank_length + offset, y], rho0, false);
         }
     }
     let reach = layers as f64 * dp;
@@ -213,10 +213,8 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         mirror_floor: None,
         periodicity: Periodicity::default(),
         bounds: Bounds {
-            xmin: -reach,
-            xmax: tank_length + reach,
-            ymin: -reach,
-            ymax: 10.0 * case.tank_height.max(column_h),
+            min: [-reach, -reach],
+            max: [tank_length + reach, 10.0 * case.tank_height.max(column_h)],
             wall_top: n_height as f64 * dp,
         },
     };
@@ -252,8 +250,8 @@ pub fn surge_front(sim: &Simulation, dp: f64, band: &mut Vec<f64>) -> f64 {
     band.clear();
     band.extend(
         (0..p.len())
-            .filter(|&i| p.fluid[i] && p.y[i] < 3.0 * dp)
-            .map(|i| p.x[i]),
+            .filter(|&i| p.fluid[i] && p.pos[1][i] < 3.0 * dp)
+            .map(|i| p.pos[0][i]),
     );
     band.sort_by(f64::total_cmp);
     let gap = sim.kernel.support();
@@ -281,7 +279,7 @@ pub fn probe_pressure(sim: &Simulation, kernel: &WendlandC2, x: f64, y: f64) -> 
         if !p.fluid[i] {
             continue;
         }
-        let (dx, dy) = (p.x[i] - x, p.y[i] - y);
+        let (dx, dy) = (p.pos[0][i] - x, p.pos[1][i] - y);
         let r2 = dx * dx + dy * dy;
         if r2 < support_sq {
             let vw = sim.params.mass / p.rho[i] * kernel.value(r2.sqrt());
@@ -534,7 +532,7 @@ mod tests {
                     (lo.min(v[i]), hi.max(v[i]))
                 })
         };
-        let (x, y) = (extent(&p.x), extent(&p.y));
+        let (x, y) = (extent(&p.pos[0]), extent(&p.pos[1]));
         let dp = case.dp;
         assert!((x.1 + 0.5 * dp - 0.6).abs() < 1e-9 && (y.1 + 0.5 * dp - 0.3).abs() < 1e-9);
         assert!(
@@ -544,8 +542,8 @@ mod tests {
         );
         // The downstream wall's inner face: the side walls' lowest x beyond the column.
         let face = (0..p.len())
-            .filter(|&i| !p.fluid[i] && p.x[i] > 1.0 && p.y[i] > 0.0)
-            .map(|i| p.x[i] - 0.5 * dp)
+            .filter(|&i| !p.fluid[i] && p.pos[0][i] > 1.0 && p.pos[1][i] > 0.0)
+            .map(|i| p.pos[0][i] - 0.5 * dp)
             .fold(f64::INFINITY, f64::min);
         assert!((face - 1.61).abs() <= 0.5 * dp, "wall face at {face} m");
         let heights: Vec<f64> = case.probes.iter().map(|q| q.y).collect();

@@ -98,17 +98,17 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: mirror.then_some(0.0),
         periodicity: Periodicity {
-            x: Some(PeriodicAxis {
-                origin: 0.0,
-                length: width,
-            }),
-            y: None,
+            axes: [
+                Some(PeriodicAxis {
+                    origin: 0.0,
+                    length: width,
+                }),
+                None,
+            ],
         },
         bounds: Bounds {
-            xmin: f64::NEG_INFINITY,
-            xmax: f64::INFINITY,
-            ymin: -(wall_layers as f64) * dp,
-            ymax: 3.0 * height,
+            min: [f64::NEG_INFINITY, -(wall_layers as f64) * dp],
+            max: [f64::INFINITY, 3.0 * height],
             wall_top: f64::INFINITY,
         },
     };
@@ -158,10 +158,10 @@ impl CaseObserver for HydrostaticObserver {
             if !p.fluid[i] {
                 continue;
             }
-            let err = p.p[i] - self.analytic_pressure(p.y[i]);
+            let err = p.p[i] - self.analytic_pressure(p.pos[1][i]);
             sum_sq += err * err;
             n += 1;
-            let bin = (p.y[i] / self.dp).floor();
+            let bin = (p.pos[1][i] / self.dp).floor();
             if bin >= 0.0 && (bin as usize) < bins {
                 let b = bin as usize;
                 rho_sum[b] += p.rho[i];

@@ -53,7 +53,7 @@ pub fn build(config: &Config) -> Result<Setup> {
 /// Appends a particle at rest with its initial `(density, integral)`
 /// ([`Config::initial_state`]).
 pub fn push_with_state(particles: &mut Particles, x: f64, y: f64, state: (f64, f64), fluid: bool) {
-    particles.push(x, y, state.0, fluid);
+    particles.push([x, y], state.0, fluid);
     if let Some(r) = particles.integral.last_mut() {
         *r = state.1;
     }

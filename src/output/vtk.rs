@@ -112,13 +112,17 @@ fn arrays(sim: &Simulation) -> (Vec<Array>, Vec<Array>, Vec<Array>) {
             1,
             Values::UInt8(p.fluid.iter().map(|&f| f as u8).collect()),
         ),
-        array("velocity", 3, Values::Float64(xyz(&p.vx, &p.vy))),
+        array("velocity", 3, Values::Float64(xyz(&p.vel[0], &p.vel[1]))),
         array("density", 1, Values::Float64(p.rho.clone())),
         array("pressure", 1, Values::Float64(p.p.clone())),
         array("div", 1, Values::Float64(p.div.clone())),
         array("integral", 1, Values::Float64(p.integral.clone())),
     ];
-    let points = vec![array("Points", 3, Values::Float64(xyz(&p.x, &p.y)))];
+    let points = vec![array(
+        "Points",
+        3,
+        Values::Float64(xyz(&p.pos[0], &p.pos[1])),
+    )];
     let cells = vec![
         array("connectivity", 1, Values::Int32((0..n as i32).collect())),
         array("offsets", 1, Values::Int32((1..=n as i32).collect())),

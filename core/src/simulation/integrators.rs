@@ -4,7 +4,7 @@
 
 use rayon::prelude::*;
 
-use super::super::particles::Particles;
+use super::super::particles::{axis_chunks, axis_chunks_mut, heap_bytes, Particles};
 use super::super::step_stats::StatsContext;
 use super::super::MIN_LEN;
 use super::stages::{packing, stage_chunks, STEP_CHUNK};
@@ -70,67 +70,89 @@ pub(super) enum StageTarget {
 }
 
 /// The state at the start of a step, kept by the integrators.
-#[derive(Debug, Clone, Default)]
-pub(super) struct SavedState {
-    pub(super) x: Vec<f64>,
-    pub(super) y: Vec<f64>,
-    pub(super) vx: Vec<f64>,
-    pub(super) vy: Vec<f64>,
-    pub(super) ax: Vec<f64>,
-    pub(super) ay: Vec<f64>,
+#[derive(Debug, Clone)]
+pub(super) struct SavedState<const D: usize> {
+    pub(super) pos: [Vec<f64>; D],
+    pub(super) vel: [Vec<f64>; D],
+    pub(super) acc: [Vec<f64>; D],
     pub(super) rho: Vec<f64>,
     pub(super) integral: Vec<f64>,
 }
 
-impl SavedState {
-    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`]:
-    /// `(integral, rho, x, y, vx, vy)`.
-    #[allow(clippy::type_complexity)]
-    pub(super) fn chunks(
-        &self,
-    ) -> (
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-        rayon::slice::Chunks<'_, f64>,
-    ) {
+impl<const D: usize> Default for SavedState<D> {
+    fn default() -> Self {
+        Self {
+            pos: std::array::from_fn(|_| Vec::new()),
+            vel: std::array::from_fn(|_| Vec::new()),
+            acc: std::array::from_fn(|_| Vec::new()),
+            rho: Vec::new(),
+            integral: Vec::new(),
+        }
+    }
+}
+
+/// One chunk of the start state: `(integral, rho, pos, vel)`.
+pub(super) type StartChunk<'a, const D: usize> =
+    (&'a [f64], &'a [f64], [&'a [f64]; D], [&'a [f64]; D]);
+
+impl<const D: usize> SavedState<D> {
+    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`].
+    pub(super) fn chunks(&self) -> impl IndexedParallelIterator<Item = StartChunk<'_, D>> {
         let c = STEP_CHUNK;
         (
             self.integral.par_chunks(c),
             self.rho.par_chunks(c),
-            self.x.par_chunks(c),
-            self.y.par_chunks(c),
-            self.vx.par_chunks(c),
-            self.vy.par_chunks(c),
+            axis_chunks(&self.pos, c),
+            axis_chunks(&self.vel, c),
         )
+            .into_par_iter()
+    }
+
+    /// Four buffers that hold nothing between steps, for a neighbour rebuild's scratch.
+    pub(super) fn scratch(&mut self) -> [&mut Vec<f64>; 4] {
+        let mut buffers = self.pos.iter_mut().chain(&mut self.vel);
+        std::array::from_fn(|_| buffers.next().expect("2 D >= 4 buffers"))
+    }
+
+    /// Heap memory the state holds (bytes).
+    pub(super) fn heap_bytes(&self) -> usize {
+        self.pos
+            .iter()
+            .chain(&self.vel)
+            .chain(&self.acc)
+            .chain([&self.rho, &self.integral])
+            .map(heap_bytes)
+            .sum()
     }
 
     /// Makes the store's state the start state without copying it: the store's buffers and
     /// these trade places, and the stage that follows writes every particle of the store's.
     /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
-    pub(super) fn take_from(&mut self, p: &mut Particles, with_accel: bool) {
+    pub(super) fn take_from(&mut self, p: &mut Particles<D>, with_accel: bool) {
         let n = p.len();
-        for (mine, store) in [
-            (&mut self.x, &mut p.x),
-            (&mut self.y, &mut p.y),
-            (&mut self.vx, &mut p.vx),
-            (&mut self.vy, &mut p.vy),
-            (&mut self.rho, &mut p.rho),
-            (&mut self.integral, &mut p.integral),
-        ] {
+        let mine = self
+            .pos
+            .iter_mut()
+            .chain(&mut self.vel)
+            .chain([&mut self.rho, &mut self.integral]);
+        let store = p
+            .pos
+            .iter_mut()
+            .chain(&mut p.vel)
+            .chain([&mut p.rho, &mut p.integral]);
+        for (mine, store) in mine.zip(store) {
             mine.resize(n, 0.0);
             std::mem::swap(mine, store);
         }
         if with_accel {
-            self.ax.clone_from(&p.ax);
-            self.ay.clone_from(&p.ay);
+            for (mine, store) in self.acc.iter_mut().zip(&p.acc) {
+                mine.clone_from(store);
+            }
         }
     }
 }
 
-impl Simulation {
+impl<const D: usize> Simulation<D> {
     pub(super) fn step_symplectic(&mut self) {
         let t = self.time;
         let max_accel = self.evaluate(t);
@@ -147,11 +169,11 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params, None);
         let start = self.saved.chunks();
-        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
+        let built = built_of(&self.build_pos, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
             .zip(built)
-            .map(|((mut k, (r0, rho_start, x0, y0, vx0, vy0)), built)| {
+            .map(|((mut k, (r0, rho_start, pos0, vel0)), built)| {
                 // The integral from the half step's density, before the density moves on.
                 eos.advance_integrals(k.integral, Some(r0), k.rho, k.drho, k.completeness, dt);
                 for ((rho, &drho), &rho_start) in k.rho.iter_mut().zip(k.drho).zip(rho_start) {
@@ -159,20 +181,21 @@ impl Simulation {
                     *rho = rho_start * (2.0 - e) / (2.0 + e);
                 }
                 k.update_walls(walls, rho0);
-                let n = k.x.len();
-                let (x0, y0, vx0, vy0) = (&x0[..n], &y0[..n], &vx0[..n], &vy0[..n]);
-                let (ax, ay, fluid) = (&k.ax[..n], &k.ay[..n], &k.fluid[..n]);
-                for i in 0..n {
-                    // Walls keep the start state (the predictor left the store's positions
-                    // of walls unwritten too). Both values and a select, over slices of one
-                    // length: the loop vectorises.
-                    let (vx, vy) = (vx0[i] + dt * ax[i], vy0[i] + dt * ay[i]);
-                    let (x, y) = (x0[i] + half * (vx + vx0[i]), y0[i] + half * (vy + vy0[i]));
-                    let f = fluid[i];
-                    k.vx[i] = if f { vx } else { vx0[i] };
-                    k.vy[i] = if f { vy } else { vy0[i] };
-                    k.x[i] = if f { x } else { x0[i] };
-                    k.y[i] = if f { y } else { y0[i] };
+                let n = k.len();
+                let fluid = &k.fluid[..n];
+                for d in 0..D {
+                    let (x0, v0, a) = (&pos0[d][..n], &vel0[d][..n], &k.acc[d][..n]);
+                    let (x, v) = (&mut k.pos[d][..n], &mut k.vel[d][..n]);
+                    for i in 0..n {
+                        // Walls keep the start state (the predictor left the store's positions
+                        // of walls unwritten too). Both values and a select, over slices of one
+                        // length: the loop vectorises.
+                        let v_new = v0[i] + dt * a[i];
+                        let x_new = x0[i] + half * (v_new + v0[i]);
+                        let f = fluid[i];
+                        v[i] = if f { v_new } else { v0[i] };
+                        x[i] = if f { x_new } else { x0[i] };
+                    }
                 }
                 // The next step's first evaluation and this step's statistics, while the
                 // chunk is in cache.
@@ -195,25 +218,22 @@ impl Simulation {
         // Eq. 10 (velocity): the average of the old and new accelerations.
         let p = &mut self.particles;
         let s = &self.saved;
-        (
-            &mut p.vx[..],
-            &mut p.vy[..],
-            &p.ax[..],
-            &p.ay[..],
-            &s.vx[..],
-            &s.vy[..],
-            &s.ax[..],
-            &s.ay[..],
-            &p.fluid[..],
-        )
-            .into_par_iter()
-            .with_min_len(MIN_LEN)
-            .for_each(|(vx, vy, ax, ay, vx0, vy0, ax0, ay0, &fluid)| {
-                if fluid {
-                    *vx = vx0 + 0.5 * dt * (ax0 + ax);
-                    *vy = vy0 + 0.5 * dt * (ay0 + ay);
-                }
-            });
+        for d in 0..D {
+            (
+                &mut p.vel[d][..],
+                &p.acc[d][..],
+                &s.vel[d][..],
+                &s.acc[d][..],
+                &p.fluid[..],
+            )
+                .into_par_iter()
+                .with_min_len(MIN_LEN)
+                .for_each(|(v, a, v0, a0, &fluid)| {
+                    if fluid {
+                        *v = v0 + 0.5 * dt * (a0 + a);
+                    }
+                });
+        }
         // The velocities changed after the last packing.
         self.packed_current = false;
         self.collect_stats();
@@ -236,21 +256,21 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let stats = StatsContext::of(&self.params, Some(self.max_accel));
         let s = &self.saved;
-        let built = built_of(&self.build_x, &self.build_y, &self.neighbours);
+        let built = built_of(&self.build_pos, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(s.rho.par_chunks(STEP_CHUNK))
-            .zip(s.vx.par_chunks(STEP_CHUNK))
-            .zip(s.vy.par_chunks(STEP_CHUNK))
+            .zip(axis_chunks(&s.vel, STEP_CHUNK))
             .zip(built)
-            .map(|((((mut k, rho_h), vx_h), vy_h), built)| {
-                let len = k.x.len();
+            .map(|(((mut k, rho_h), vel_h), built)| {
+                let len = k.len();
                 kick_density(k.rho, rho_h, k.drho, half);
                 k.update_walls(walls, rho0);
-                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
-                for i in 0..len {
-                    let f = fluid[i];
-                    k.vx[i] = if f { vx_h[i] + half * ax[i] } else { k.vx[i] };
-                    k.vy[i] = if f { vy_h[i] + half * ay[i] } else { k.vy[i] };
+                let fluid = &k.fluid[..len];
+                for d in 0..D {
+                    let (a, v_h, v) = (&k.acc[d][..len], &vel_h[d][..len], &mut k.vel[d][..len]);
+                    for i in 0..len {
+                        v[i] = if fluid[i] { v_h[i] + half * a[i] } else { v[i] };
+                    }
                 }
                 if let Some(eos) = packing.eos {
                     k.store_pressures(eos, walls);
@@ -273,15 +293,14 @@ impl Simulation {
         let packing = packing(&*self.eos, &self.params);
         let n = self.particles.len();
         let s = &mut self.saved;
-        for half_kicked in [&mut s.rho, &mut s.vx, &mut s.vy] {
+        for half_kicked in s.vel.iter_mut().chain([&mut s.rho]) {
             half_kicked.resize(n, 0.0);
         }
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(s.rho.par_chunks_mut(STEP_CHUNK))
-            .zip(s.vx.par_chunks_mut(STEP_CHUNK))
-            .zip(s.vy.par_chunks_mut(STEP_CHUNK))
-            .for_each(|(((mut k, rho_h), vx_h), vy_h)| {
-                let len = k.x.len();
+            .zip(axis_chunks_mut(&mut s.vel, STEP_CHUNK))
+            .for_each(|((mut k, rho_h), vel_h)| {
+                let len = k.len();
                 for ((rho_h, &rho), &drho) in rho_h.iter_mut().zip(&*k.rho).zip(k.drho) {
                     *rho_h = rho + half * drho;
                 }
@@ -294,17 +313,22 @@ impl Simulation {
                 eos.advance_integrals(k.integral, None, integrand, k.drho, k.completeness, dt);
                 kick_density(k.rho, rho_h, k.drho, half);
                 k.update_walls(walls, rho0);
-                let (ax, ay, fluid) = (&k.ax[..len], &k.ay[..len], &k.fluid[..len]);
-                for i in 0..len {
-                    // Walls never move (the pair pass leaves their acceleration zero).
-                    let f = fluid[i];
-                    let (vx, vy) = (k.vx[i] + half * ax[i], k.vy[i] + half * ay[i]);
-                    vx_h[i] = if f { vx } else { k.vx[i] };
-                    vy_h[i] = if f { vy } else { k.vy[i] };
-                    k.x[i] = if f { k.x[i] + dt * vx } else { k.x[i] };
-                    k.y[i] = if f { k.y[i] + dt * vy } else { k.y[i] };
-                    k.vx[i] = if f { vx + half * ax[i] } else { k.vx[i] };
-                    k.vy[i] = if f { vy + half * ay[i] } else { k.vy[i] };
+                let fluid = &k.fluid[..len];
+                for d in 0..D {
+                    let a = &k.acc[d][..len];
+                    let (x, v, v_h) = (
+                        &mut k.pos[d][..len],
+                        &mut k.vel[d][..len],
+                        &mut vel_h[d][..len],
+                    );
+                    for i in 0..len {
+                        // Walls never move (the pair pass leaves their acceleration zero).
+                        let f = fluid[i];
+                        let v_half = v[i] + half * a[i];
+                        v_h[i] = if f { v_half } else { v[i] };
+                        x[i] = if f { x[i] + dt * v_half } else { x[i] };
+                        v[i] = if f { v_half + half * a[i] } else { v[i] };
+                    }
                 }
                 k.pack(&packing);
             });
@@ -339,7 +363,7 @@ impl Simulation {
         let start = self.saved.chunks();
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(start)
-            .for_each(|(mut k, (r0, rho_start, x0, y0, vx0, vy0))| {
+            .for_each(|(mut k, (r0, rho_start, pos0, vel0))| {
                 // The rate reads the integral itself: start from R0 in place.
                 k.integral.copy_from_slice(r0);
                 eos.advance_integrals(k.integral, None, rho_start, k.drho, k.completeness, dt_rho);
@@ -347,41 +371,47 @@ impl Simulation {
                     *rho = rho_start + dt_rho * drho;
                 }
                 k.update_walls(walls, rho0);
-                // The two targets' loops are written out: one closure giving `[x, y, vx, vy]`
-                // for both made these stages measurably slower (their share of the column's time
-                // 1-2.5 points higher at every bench size).
+                // The two targets' loops are written out: one closure giving the new position and
+                // velocity for both made these stages measurably slower in 2D (their share of the
+                // column's time 1-2.5 points higher at every bench size).
+                let n = k.len();
+                let fluid = &k.fluid[..n];
                 match target {
                     StageTarget::Store => {
-                        for i in 0..k.x.len() {
-                            if k.fluid[i] {
-                                k.x[i] = x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]);
-                                k.y[i] = y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]);
-                                k.vx[i] = vx0[i] + dt_v * k.ax[i];
-                                k.vy[i] = vy0[i] + dt_v * k.ay[i];
-                            } else {
-                                k.x[i] = x0[i];
-                                k.y[i] = y0[i];
-                                k.vx[i] = vx0[i];
-                                k.vy[i] = vy0[i];
+                        for d in 0..D {
+                            let (x0, v0, a) = (&pos0[d][..n], &vel0[d][..n], &k.acc[d][..n]);
+                            let (x, v) = (&mut k.pos[d][..n], &mut k.vel[d][..n]);
+                            for i in 0..n {
+                                if fluid[i] {
+                                    x[i] = x0[i] + (dt_x * v0[i] + dt2_x * a[i]);
+                                    v[i] = v0[i] + dt_v * a[i];
+                                } else {
+                                    x[i] = x0[i];
+                                    v[i] = v0[i];
+                                }
                             }
                         }
                         k.pack(&packing);
                     }
                     StageTarget::PackedOnly => {
-                        for i in 0..k.x.len() {
-                            k.packed[i].kin = if k.fluid[i] {
-                                [
-                                    x0[i] + (dt_x * vx0[i] + dt2_x * k.ax[i]),
-                                    y0[i] + (dt_x * vy0[i] + dt2_x * k.ay[i]),
-                                    vx0[i] + dt_v * k.ax[i],
-                                    vy0[i] + dt_v * k.ay[i],
-                                ]
+                        for i in 0..n {
+                            let (r, v) = if fluid[i] {
+                                (
+                                    std::array::from_fn(|d| {
+                                        pos0[d][i] + (dt_x * vel0[d][i] + dt2_x * k.acc[d][i])
+                                    }),
+                                    std::array::from_fn(|d| vel0[d][i] + dt_v * k.acc[d][i]),
+                                )
                             } else {
-                                [x0[i], y0[i], vx0[i], vy0[i]]
+                                (
+                                    std::array::from_fn(|d| pos0[d][i]),
+                                    std::array::from_fn(|d| vel0[d][i]),
+                                )
                             };
+                            k.packed[i].set_kinematics(r, v);
                         }
                         let mut pressure = [0.0; STEP_CHUNK];
-                        k.pack_aux(&packing, Some(&mut pressure[..k.x.len()]));
+                        k.pack_aux(&packing, Some(&mut pressure[..n]));
                     }
                 }
             });

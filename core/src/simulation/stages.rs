@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::super::boundary::{self, WallPressure};
 use super::super::eos::EquationOfState;
 use super::super::forces::Packed;
-use super::super::particles::Particles;
+use super::super::particles::{axis_chunks, axis_chunks_mut, Particles};
 use super::super::step_stats::ChunkState;
 use super::super::MIN_LEN;
 use super::{separate_density_pass, SimParams};
@@ -22,7 +22,10 @@ pub(super) struct Packing<'a> {
     pub(super) walls: WallPressure,
 }
 
-pub(super) fn packing<'a>(eos: &'a dyn EquationOfState, params: &SimParams) -> Packing<'a> {
+pub(super) fn packing<'a, const D: usize>(
+    eos: &'a dyn EquationOfState,
+    params: &SimParams<D>,
+) -> Packing<'a> {
     Packing {
         eos: (!separate_density_pass(eos, params)).then_some(eos),
         walls: params.walls,
@@ -39,14 +42,18 @@ pub(super) const STEP_CHUNK: usize = MIN_LEN;
 /// `p.p`) and packs their terms in the same pass (otherwise [`pack_pressures`] follows). The
 /// integrator stages pack as they go ([`StageChunk::pack`]); this is for a state they did not
 /// produce (the first, and one just re-sorted).
-pub(super) fn pack(packed: &mut Vec<Packed>, p: &mut Particles, packing: &Packing) {
+pub(super) fn pack<const D: usize>(
+    packed: &mut Vec<Packed<D>>,
+    p: &mut Particles<D>,
+    packing: &Packing,
+) {
     stage_chunks(p, packed).for_each(|mut k| k.pack(packing));
 }
 
 /// The pressures (into `p.p`) and their packed terms `p / rho^2`, after a separate density pass.
-pub(super) fn pack_pressures(
-    packed: &mut Vec<Packed>,
-    p: &mut Particles,
+pub(super) fn pack_pressures<const D: usize>(
+    packed: &mut Vec<Packed<D>>,
+    p: &mut Particles<D>,
     eos: &dyn EquationOfState,
     walls: WallPressure,
 ) {
@@ -60,31 +67,31 @@ pub(super) fn pack_pressures(
 /// One chunk of what an integrator stage updates (integral, density, position, velocity, and
 /// the packed copy with the pressure) and reads (density rate, completeness, acceleration,
 /// fluid flag, divergence).
-pub(super) struct StageChunk<'a> {
+pub(super) struct StageChunk<'a, const D: usize> {
     pub(super) integral: &'a mut [f64],
     pub(super) rho: &'a mut [f64],
-    pub(super) x: &'a mut [f64],
-    pub(super) y: &'a mut [f64],
-    pub(super) vx: &'a mut [f64],
-    pub(super) vy: &'a mut [f64],
+    pub(super) pos: [&'a mut [f64]; D],
+    pub(super) vel: [&'a mut [f64]; D],
     pub(super) pressure: &'a mut [f64],
-    pub(super) packed: &'a mut [Packed],
+    pub(super) packed: &'a mut [Packed<D>],
     pub(super) drho: &'a [f64],
     pub(super) completeness: &'a [f64],
-    pub(super) ax: &'a [f64],
-    pub(super) ay: &'a [f64],
+    pub(super) acc: [&'a [f64]; D],
     pub(super) fluid: &'a [bool],
     pub(super) div: &'a [f64],
 }
 
-impl StageChunk<'_> {
+impl<const D: usize> StageChunk<'_, D> {
+    /// Particles in the chunk.
+    pub(super) fn len(&self) -> usize {
+        self.rho.len()
+    }
+
     /// What the statistics read of the chunk.
-    pub(super) fn state(&self) -> ChunkState<'_> {
+    pub(super) fn state(&self) -> ChunkState<'_, D> {
         ChunkState {
-            x: self.x,
-            y: self.y,
-            vx: self.vx,
-            vy: self.vy,
+            pos: self.pos.each_ref().map(|a| &**a),
+            vel: self.vel.each_ref().map(|a| &**a),
             rho: self.rho,
             div: self.div,
             fluid: self.fluid,
@@ -95,7 +102,11 @@ impl StageChunk<'_> {
     /// `pressure`, one dynamic call for the chunk).
     pub(super) fn pack(&mut self, packing: &Packing) {
         for k in 0..self.packed.len() {
-            self.packed[k].kin = [self.x[k], self.y[k], self.vx[k], self.vy[k]];
+            let (r, v) = (
+                std::array::from_fn(|d| self.pos[d][k]),
+                std::array::from_fn(|d| self.vel[d][k]),
+            );
+            self.packed[k].set_kinematics(r, v);
         }
         self.pack_aux(packing, None);
     }
@@ -187,7 +198,7 @@ impl StageChunk<'_> {
             } else {
                 0.0
             };
-            record.aux = [inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }];
+            record.set_aux([inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }]);
         }
         self.pressure = own;
     }
@@ -195,18 +206,15 @@ impl StageChunk<'_> {
 
 /// The particle store and its packed copy (resized to the store) in chunks of [`STEP_CHUNK`],
 /// in parallel, for an integrator stage.
-pub(super) fn stage_chunks<'a>(
-    p: &'a mut Particles,
-    packed: &'a mut Vec<Packed>,
-) -> impl IndexedParallelIterator<Item = StageChunk<'a>> {
+pub(super) fn stage_chunks<'a, const D: usize>(
+    p: &'a mut Particles<D>,
+    packed: &'a mut Vec<Packed<D>>,
+) -> impl IndexedParallelIterator<Item = StageChunk<'a, D>> {
     packed.resize(p.len(), Packed::default());
     let Particles {
-        x,
-        y,
-        vx,
-        vy,
-        ax,
-        ay,
+        pos,
+        vel,
+        acc,
         rho,
         drho,
         integral,
@@ -221,18 +229,15 @@ pub(super) fn stage_chunks<'a>(
         (
             integral.par_chunks_mut(c),
             rho.par_chunks_mut(c),
-            x.par_chunks_mut(c),
-            y.par_chunks_mut(c),
-            vx.par_chunks_mut(c),
-            vy.par_chunks_mut(c),
+            axis_chunks_mut(pos, c),
+            axis_chunks_mut(vel, c),
             pressure.par_chunks_mut(c),
             packed.par_chunks_mut(c),
         ),
         (
             drho.par_chunks(c),
             completeness.par_chunks(c),
-            ax.par_chunks(c),
-            ay.par_chunks(c),
+            axis_chunks(acc, c),
             fluid.par_chunks(c),
             div.par_chunks(c),
         ),
@@ -240,21 +245,18 @@ pub(super) fn stage_chunks<'a>(
         .into_par_iter()
         .map(
             |(
-                (integral, rho, x, y, vx, vy, pressure, packed),
-                (drho, completeness, ax, ay, fluid, div),
+                (integral, rho, pos, vel, pressure, packed),
+                (drho, completeness, acc, fluid, div),
             )| StageChunk {
                 integral,
                 rho,
-                x,
-                y,
-                vx,
-                vy,
+                pos,
+                vel,
                 pressure,
                 packed,
                 drho,
                 completeness,
-                ax,
-                ay,
+                acc,
                 fluid,
                 div,
             },
