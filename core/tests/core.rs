@@ -1,4 +1,5 @@
-//! Conservation and stability of the SPH core on periodic boxes (no walls, no gravity).
+//! Conservation and stability of the SPH core on periodic boxes (no walls, no gravity), and the
+//! pair pass against brute force, in two dimensions and, where marked, three.
 
 use pidsph_core::eos::{pid, Pid, Tait};
 use pidsph_core::viscosity::Artificial;
@@ -81,16 +82,21 @@ fn periodic_box_tuned(
     Simulation::new(params, particles, eos, viscosity)
 }
 
-/// The parameters of the boxes of these tests: spacing `dp`, `h = sqrt(2) dp`, sound speed `c`,
+/// The parameters of the boxes of these tests: spacing `dp`, `h = sqrt(D) dp`, sound speed `c`,
 /// CFL 0.2 with the diffusive branch off, no gravity, no density diffusion, no mirror, no bounds.
-fn box_params(dp: f64, c: f64, integrator: Integrator, periodicity: Periodicity) -> SimParams {
-    let h = std::f64::consts::SQRT_2 * dp;
+fn box_params<const D: usize>(
+    dp: f64,
+    c: f64,
+    integrator: Integrator,
+    periodicity: Periodicity<D>,
+) -> SimParams<D> {
+    let h = (D as f64).sqrt() * dp;
     SimParams {
         h,
-        mass: RHO0 * dp * dp,
+        mass: RHO0 * dp.powi(D as i32),
         rho0: RHO0,
         sound_speed: c,
-        gravity: [0.0, 0.0],
+        gravity: [0.0; D],
         gravity_ramp: 0.0,
         cfl: 0.2,
         diffusive_cfl: 0.0,
@@ -103,8 +109,8 @@ fn box_params(dp: f64, c: f64, integrator: Integrator, periodicity: Periodicity)
         mirror_floor: None,
         periodicity,
         bounds: Bounds {
-            min: [f64::NEG_INFINITY; 2],
-            max: [f64::INFINITY; 2],
+            min: [f64::NEG_INFINITY; D],
+            max: [f64::INFINITY; D],
             wall_top: f64::INFINITY,
         },
     }
@@ -193,6 +199,70 @@ fn momentum_and_mass_are_conserved() {
         ids.sort_unstable();
         assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
         assert_eq!(sim.particles().fluid_count(), n);
+    }
+}
+
+/// [`momentum_and_mass_are_conserved`] in three dimensions: a cube of 14^3 particles periodic
+/// on all three axes (the fewest that hold three cells of the widest cutoff), moving at random
+/// about a mean drift, under Tait and PID and each integrator.
+#[test]
+fn momentum_and_mass_are_conserved_in_3d() {
+    let (dp, c, n_side) = (0.01, 10.0, 14);
+    for (use_pid, integrator) in [
+        (false, Integrator::Symplectic),
+        (true, Integrator::PaperVerlet),
+        (true, Integrator::KickDriftKick),
+    ] {
+        let axis = Some(PeriodicAxis {
+            origin: 0.0,
+            length: n_side as f64 * dp,
+        });
+        let params = box_params(dp, c, integrator, Periodicity { axes: [axis; 3] });
+        let h = params.h;
+        let mut particles = Particles::<3>::default();
+        for (k, cell) in lattice([n_side; 3]).enumerate() {
+            particles.push(cell.map(|i| (i as f64 + 0.5) * dp), RHO0, true);
+            for d in 0..3 {
+                particles.vel[d][k] = [0.3, -0.2, 0.1][d] + 0.5 * noise(k, 1 + d as u64);
+            }
+        }
+        let tait = Tait::new(RHO0, c, 7.0);
+        let eos: Box<dyn EquationOfState> = if use_pid {
+            Box::new(Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h)))
+        } else {
+            Box::new(tait)
+        };
+        let viscosity = Viscosity::Artificial(Artificial::new(0.1, c, h));
+        let mut sim = Simulation::new(params, particles, eos, viscosity);
+        let momentum = |sim: &Simulation<3>| -> [f64; 3] {
+            let m = sim.params.mass;
+            std::array::from_fn(|d| sim.particles().vel[d].iter().map(|v| m * v).sum())
+        };
+        let p0 = momentum(&sim);
+        let p = sim.particles();
+        let scale: f64 = (0..p.len())
+            .map(|i| sim.params.mass * p.velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt())
+            .sum();
+        let n = p.len();
+        for _ in 0..150 {
+            sim.step();
+        }
+        assert!(sim.rebuilds > 3, "the test must exercise re-sorting");
+        let p1 = momentum(&sim);
+        for d in 0..3 {
+            assert!(
+                (p1[d] - p0[d]).abs() < 1e-12 * scale,
+                "{integrator:?}, pid={use_pid}: momentum {p0:?} -> {p1:?}"
+            );
+        }
+        let mut ids = sim.particles().id.clone();
+        ids.sort_unstable();
+        assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
+        let stats = sim.stats();
+        assert!(
+            stats.density_error_max < 0.05 && !stats.non_finite,
+            "{integrator:?}: {stats:?}"
+        );
     }
 }
 
@@ -1193,154 +1263,186 @@ fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
     }
 }
 
+/// The points of a lattice of `counts` points along the axes, the first axis fastest.
+fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
+    let total: usize = counts.iter().product();
+    (0..total).map(move |k| {
+        let mut rest = k;
+        counts.map(|n| {
+            let c = rest % n;
+            rest /= n;
+            c
+        })
+    })
+}
+
 /// The pair pass (SIMD lanes over packed records, the kernel's constant applied to the sums,
 /// walls' density-only sums) against a scalar brute-force sum over all pairs of eq. 7-8, with
 /// fluid and wall particles (some walls dry), gravity, artificial viscosity and Molteni's
 /// density diffusion:
 /// for the fused pass (Tait, lagged density rate) and for the separate density pass with the
-/// kernel completeness (a PID variant that uses it). Accelerations, divergences, density rates
-/// and completeness agree to round-off.
+/// kernel completeness (a PID variant that uses it), in two and three dimensions.
+/// Accelerations, divergences, density rates and completeness agree to round-off.
 #[test]
 fn pair_pass_equals_the_brute_force_sums() {
     for completeness_eos in [false, true] {
-        let (dp, c) = (0.01, 10.0);
-        let h = std::f64::consts::SQRT_2 * dp;
-        let mut particles = Particles::default();
-        let mut k = 0;
-        // A jittered block of fluid on two layers of wall (floor and left side), and a patch of
-        // wall far from any fluid (dry).
-        for j in 0..12 {
-            for i in 0..16 {
-                let x = (i as f64 + 0.5 + 0.3 * noise(k, 1)) * dp;
-                let y = (j as f64 + 0.5 + 0.3 * noise(k, 2)) * dp;
-                particles.push([x, y], RHO0 * (1.0 + 0.01 * noise(k, 3)), true);
-                let n = particles.len() - 1;
-                particles.vel[0][n] = 0.3 * noise(k, 4);
-                particles.vel[1][n] = 0.3 * noise(k, 5);
-                particles.integral[n] = 0.01 * noise(k, 6);
-                k += 1;
-            }
-        }
-        for layer in 0..2 {
-            let y = -(layer as f64 + 0.5) * dp;
-            for i in -2..18 {
-                particles.push(
-                    [(i as f64 + 0.5) * dp, y],
-                    RHO0 * (1.0 + 0.005 * noise(k, 7).abs()),
-                    false,
-                );
-                k += 1;
-            }
-            let x = -(layer as f64 + 0.5) * dp;
-            for j in 0..12 {
-                particles.push([x, (j as f64 + 0.5) * dp], RHO0, false);
-            }
-        }
-        for i in 0..6 {
-            particles.push([0.4 + i as f64 * dp, 0.4], RHO0, false);
-        }
-        let mut params = box_params(dp, c, Integrator::Symplectic, Periodicity::default());
-        params.gravity = [0.3, -9.81];
-        params.diffusion = DensityDiffusion::Molteni {
-            delta_h_c: 0.1 * h * c,
-        };
-        params.lagged_density_rate = !completeness_eos;
-        let tait = Tait::new(RHO0, c, 7.0);
-        let eos: Box<dyn EquationOfState> = if completeness_eos {
-            let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
-            Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
-        } else {
-            Box::new(tait)
-        };
-        assert_eq!(eos.uses_completeness(), completeness_eos);
-        let alpha_c_h = 0.1 * c * h;
-        let mut sim = Simulation::new(
-            params.clone(),
-            particles,
-            eos,
-            Viscosity::Artificial(Artificial::new(0.1, c, h)),
-        );
-        sim.refresh_forces();
-        let p = sim.particles();
-        let kernel = pidsph_core::WendlandC2::new(h);
-        let m = params.mass;
-        let eta2 = 0.01 * h * h;
-        let n = p.len();
-        let (mut worst, mut scale) = ([0.0f64; 5], [0.0f64; 5]);
-        for i in 0..n {
-            let (mut div, mut diff, mut a, mut w) = (0.0, 0.0, [0.0, 0.0], 0.0);
-            for j in 0..n {
-                let (dx, dy) = (p.pos[0][i] - p.pos[0][j], p.pos[1][i] - p.pos[1][j]);
-                let r2 = dx * dx + dy * dy;
-                if j == i || r2 >= kernel.support_sq() || !(p.fluid[i] || p.fluid[j]) {
-                    continue;
-                }
-                let r = r2.sqrt();
-                let f = kernel.grad_factor(r);
-                let (dvx, dvy) = (p.vel[0][i] - p.vel[0][j], p.vel[1][i] - p.vel[1][j]);
-                let vj = m / p.rho[j];
-                div -= vj * (dvx * dx + dvy * dy) * f;
-                w += vj * kernel.value(r);
-                if p.fluid[i] && p.fluid[j] {
-                    diff += vj * -2.0 * (p.rho[j] - p.rho[i]) * r2 * f / (r2 + eta2);
-                }
-                let vr = (dvx * dx + dvy * dy).min(0.0);
-                let pi = -alpha_c_h * vr / (r2 + eta2) / (0.5 * (p.rho[i] + p.rho[j]));
-                let coefficient =
-                    p.p[i] / (p.rho[i] * p.rho[i]) + p.p[j] / (p.rho[j] * p.rho[j]) + pi;
-                a[0] -= m * coefficient * f * dx;
-                a[1] -= m * coefficient * f * dy;
-            }
-            let drho = -p.rho[i] * div + 0.1 * h * c * diff;
-            let completeness = if p.fluid[i] {
-                w + m / p.rho[i] * kernel.value(0.0)
-            } else if w > 1e-9 {
-                1.0
-            } else {
-                0.0
-            };
-            let expected = if p.fluid[i] {
-                [
-                    a[0] + params.gravity[0],
-                    a[1] + params.gravity[1],
-                    div,
-                    drho,
-                    completeness,
-                ]
-            } else {
-                [0.0, 0.0, div, drho, completeness]
-            };
-            let got = [
-                p.acc[0][i],
-                p.acc[1][i],
-                p.div[i],
-                p.drho[i],
-                p.completeness[i],
-            ];
-            for q in 0..5 {
-                if q == 4 && p.fluid[i] && !completeness_eos {
-                    continue;
-                }
-                worst[q] = worst[q].max((got[q] - expected[q]).abs());
-                scale[q] = scale[q].max(expected[q].abs());
-            }
-        }
-        for q in 0..5 {
-            assert!(
-                worst[q] <= 1e-10 * scale[q] && scale[q] > 0.0,
-                "completeness EOS {completeness_eos}, quantity {q}: differs by {:e} (scale {:e})",
-                worst[q],
-                scale[q]
-            );
-        }
-        let dry = (0..n)
-            .filter(|&i| !p.fluid[i] && p.completeness[i] == 0.0)
-            .count();
-        let wet = (0..n)
-            .filter(|&i| !p.fluid[i] && p.completeness[i] == 1.0)
-            .count();
-        assert!(dry >= 6 && wet > 20, "{dry} dry and {wet} wet walls");
+        check_pair_pass::<2>([16, 12], [0.3, -9.81], completeness_eos);
+        check_pair_pass::<3>([8, 7, 6], [0.3, -0.2, -9.81], completeness_eos);
     }
+}
+
+/// [`pair_pass_equals_the_brute_force_sums`] for a jittered block of `fluid` particles standing
+/// on two layers of wall (a floor and the side at x = 0), with a patch of wall far from any
+/// fluid (dry), under `gravity`.
+fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], completeness_eos: bool) {
+    let (dp, c) = (0.01, 10.0);
+    let up = D - 1;
+    let mut particles = Particles::<D>::default();
+    let mut k = 0;
+    for cell in lattice(fluid) {
+        let r = std::array::from_fn(|d| (cell[d] as f64 + 0.5 + 0.3 * noise(k, 1 + d as u64)) * dp);
+        particles.push(r, RHO0 * (1.0 + 0.01 * noise(k, 4)), true);
+        let n = particles.len() - 1;
+        for d in 0..D {
+            particles.vel[d][n] = 0.3 * noise(k, 5 + d as u64);
+        }
+        particles.integral[n] = 0.01 * noise(k, 9);
+        k += 1;
+    }
+    for layer in 0..2 {
+        let depth = -(layer as f64 + 0.5) * dp;
+        // The floor, two particles wider than the block on each side.
+        let mut floor = fluid;
+        for d in 0..up {
+            floor[d] += 4;
+        }
+        floor[up] = 1;
+        for cell in lattice(floor) {
+            let r = std::array::from_fn(|d| {
+                if d == up {
+                    depth
+                } else {
+                    (cell[d] as f64 - 1.5) * dp
+                }
+            });
+            particles.push(r, RHO0 * (1.0 + 0.005 * noise(k, 10).abs()), false);
+            k += 1;
+        }
+        // The side at x = 0, as high as the block.
+        let mut side = fluid;
+        side[0] = 1;
+        for cell in lattice(side) {
+            let r = std::array::from_fn(|d| {
+                if d == 0 {
+                    depth
+                } else {
+                    (cell[d] as f64 + 0.5) * dp
+                }
+            });
+            particles.push(r, RHO0, false);
+        }
+    }
+    for i in 0..6 {
+        let mut r = [0.4; D];
+        r[0] += i as f64 * dp;
+        particles.push(r, RHO0, false);
+    }
+    let mut params = box_params(dp, c, Integrator::Symplectic, Periodicity::default());
+    let h = params.h;
+    params.gravity = gravity;
+    params.diffusion = DensityDiffusion::Molteni {
+        delta_h_c: 0.1 * h * c,
+    };
+    params.lagged_density_rate = !completeness_eos;
+    let tait = Tait::new(RHO0, c, 7.0);
+    let eos: Box<dyn EquationOfState> = if completeness_eos {
+        let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
+        Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
+    } else {
+        Box::new(tait)
+    };
+    assert_eq!(eos.uses_completeness(), completeness_eos);
+    let alpha_c_h = 0.1 * c * h;
+    let mut sim = Simulation::new(
+        params.clone(),
+        particles,
+        eos,
+        Viscosity::Artificial(Artificial::new(0.1, c, h)),
+    );
+    sim.refresh_forces();
+    let p = sim.particles();
+    let kernel = pidsph_core::WendlandC2::<D>::in_dimensions(h);
+    let m = params.mass;
+    let eta2 = 0.01 * h * h;
+    let n = p.len();
+    let dot = |a: [f64; D], b: [f64; D]| (0..D).map(|d| a[d] * b[d]).sum::<f64>();
+    // Accelerations, divergence, density rate, completeness.
+    let (mut worst, mut scale) = ([0.0f64; 4], [0.0f64; 4]);
+    for i in 0..n {
+        let (mut div, mut diff, mut a, mut w) = (0.0, 0.0, [0.0; D], 0.0);
+        for j in 0..n {
+            let dr: [f64; D] = std::array::from_fn(|d| p.pos[d][i] - p.pos[d][j]);
+            let r2 = dot(dr, dr);
+            if j == i || r2 >= kernel.support_sq() || !(p.fluid[i] || p.fluid[j]) {
+                continue;
+            }
+            let r = r2.sqrt();
+            let f = kernel.grad_factor(r);
+            let dv: [f64; D] = std::array::from_fn(|d| p.vel[d][i] - p.vel[d][j]);
+            let vj = m / p.rho[j];
+            div -= vj * dot(dv, dr) * f;
+            w += vj * kernel.value(r);
+            if p.fluid[i] && p.fluid[j] {
+                diff += vj * -2.0 * (p.rho[j] - p.rho[i]) * r2 * f / (r2 + eta2);
+            }
+            let vr = dot(dv, dr).min(0.0);
+            let pi = -alpha_c_h * vr / (r2 + eta2) / (0.5 * (p.rho[i] + p.rho[j]));
+            let coefficient = p.p[i] / (p.rho[i] * p.rho[i]) + p.p[j] / (p.rho[j] * p.rho[j]) + pi;
+            for d in 0..D {
+                a[d] -= m * coefficient * f * dr[d];
+            }
+        }
+        let drho = -p.rho[i] * div + 0.1 * h * c * diff;
+        let completeness = if p.fluid[i] {
+            w + m / p.rho[i] * kernel.value(0.0)
+        } else if w > 1e-9 {
+            1.0
+        } else {
+            0.0
+        };
+        for d in 0..D {
+            let expected = if p.fluid[i] { a[d] + gravity[d] } else { 0.0 };
+            worst[0] = worst[0].max((p.acc[d][i] - expected).abs());
+            scale[0] = scale[0].max(expected.abs());
+        }
+        let others = [
+            (div, p.div[i]),
+            (drho, p.drho[i]),
+            (completeness, p.completeness[i]),
+        ];
+        for (q, (expected, got)) in others.into_iter().enumerate() {
+            if q == 2 && p.fluid[i] && !completeness_eos {
+                continue;
+            }
+            worst[q + 1] = worst[q + 1].max((got - expected).abs());
+            scale[q + 1] = scale[q + 1].max(expected.abs());
+        }
+    }
+    for q in 0..4 {
+        assert!(
+            worst[q] <= 1e-10 * scale[q] && scale[q] > 0.0,
+            "{D}D, completeness EOS {completeness_eos}, quantity {q}: differs by {:e} (scale {:e})",
+            worst[q],
+            scale[q]
+        );
+    }
+    let dry = (0..n)
+        .filter(|&i| !p.fluid[i] && p.completeness[i] == 0.0)
+        .count();
+    let wet = (0..n)
+        .filter(|&i| !p.fluid[i] && p.completeness[i] == 1.0)
+        .count();
+    assert!(dry >= 6 && wet > 20, "{D}D: {dry} dry and {wet} wet walls");
 }
 
 /// What an EOS reports of its gains: none without a derivative term, so with no viscosity
