@@ -75,9 +75,23 @@ pub fn measure(
         .num_threads(threads)
         .build()
         .map_err(|e| crate::input_error!("cannot start {threads} threads: {e}"))?;
-    pool.install(|| {
+    pool.install(|| match config.case.dimensions() {
+        3 => measure_in::<3>(label, &config, warmup, steps, threads),
+        _ => measure_in::<2>(label, &config, warmup, steps, threads),
+    })
+}
+
+/// [`measure`] of a configuration in `D` dimensions, on the current thread pool.
+fn measure_in<const D: usize>(
+    label: &str,
+    config: &Config,
+    warmup: u64,
+    steps: Option<u64>,
+    threads: usize,
+) -> Result<BenchResult> {
+    {
         let before = resident_bytes();
-        let mut setup = cases::build(&config)?;
+        let mut setup = cases::build::<D>(config)?;
         let sim = &mut setup.sim;
         for _ in 0..warmup {
             sim.step();
@@ -118,7 +132,7 @@ pub fn measure(
                 .zip(after)
                 .map(|(b, a)| (a - b).max(0.0) / particles as f64),
         })
-    })
+    }
 }
 
 /// Speed of a compute-only reference loop (independent fused multiply-adds in SIMD lanes, no

@@ -79,6 +79,11 @@ enum Command {
         /// Repetitions of each measurement; the table gives the median and the best.
         #[arg(long, default_value_t = 3)]
         repeat: usize,
+        /// 3: the three-dimensional core instead (columns of 10,000 to 1,000,000 particles and
+        /// a 3D dam break; a step costs about eight times a 2D one: try `--steps 20 --warmup
+        /// 5`).
+        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
+        dimensions: u8,
     },
     /// Run a study (a sweep of many runs) from a study file; rerunning into the same folder
     /// resumes, skipping the runs already in its runs.csv.
@@ -322,6 +327,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             whole_run,
             case,
             repeat,
+            dimensions,
         } => {
             // The whole run: every step from the start, to the case's end time.
             let (warmup, steps) = if whole_run {
@@ -336,6 +342,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 quick || whole_run,
                 case.as_deref(),
                 repeat,
+                usize::from(dimensions),
             )
         }
     }
@@ -613,6 +620,7 @@ fn bench(
     quick: bool,
     only_case: Option<&str>,
     repeat: usize,
+    dimensions: usize,
 ) -> anyhow::Result<()> {
     if repeat == 0 {
         return Err(input_error!("--repeat must be at least 1").into());
@@ -675,6 +683,9 @@ fn bench(
                 1,
             ));
         }
+    }
+    if dimensions == 3 {
+        plan = plan_in_3d(&eos_setting, quick);
     }
     if let Some(c) = only_case {
         plan.retain(|(_, case, _, _)| *case == c);
@@ -779,6 +790,53 @@ fn bench(
         print_size_ratio(&plan, &rounds, case);
     }
     Ok(())
+}
+
+/// The plan of `pidsph bench --dimensions 3`: (label, case, settings, threads), the largest
+/// first. Columns 1 m high at dp = 0.02 m (h = sqrt(3) dp, 53 layers with the walls), periodic
+/// squares 0.28, 0.88 and 2.8 m wide: 10,388, 102,608 and 1,038,800 particles, whether the cost
+/// per pair-step stays flat from 10^4 to 10^6; the dam break in a tank 0.2 m wide, 2.2 m high
+/// (192,880 particles, 50,000 of them fluid) on one and two threads.
+fn plan_in_3d(eos: &Setting, quick: bool) -> Vec<(String, &'static str, Vec<Setting>, usize)> {
+    let three = |settings: &[Setting]| {
+        let mut all = vec![eos.clone(), Setting::new("case.dimensions", 3)];
+        all.extend_from_slice(settings);
+        all
+    };
+    let column = |width: f64| {
+        (
+            format!("hydrostatic 3D dp=0.02 W={width}"),
+            "hydrostatic",
+            three(&[
+                Setting::new("case.dp", 0.02),
+                Setting::new("case.width", width),
+            ]),
+            1,
+        )
+    };
+    let dambreak = |threads: usize| {
+        (
+            "dambreak 3D dp=0.02 (default)".to_string(),
+            "dambreak",
+            three(&[
+                Setting::new("case.dp", 0.02),
+                Setting::new("case.tank_width", 0.2),
+                Setting::new("case.tank_height", 2.2),
+            ]),
+            threads,
+        )
+    };
+    let mut plan = Vec::new();
+    if !quick {
+        plan.push(column(2.8));
+    }
+    plan.push(dambreak(1));
+    plan.push(dambreak(2));
+    if !quick {
+        plan.push(column(0.88));
+        plan.push(column(0.28));
+    }
+    plan
 }
 
 /// Prints how much more a particle-step (and a pair-step) costs at the largest one-thread size

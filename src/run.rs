@@ -60,11 +60,23 @@ pub fn run_with_report(
     out: Option<&Path>,
     progress: Option<Progress>,
 ) -> Result<RunReport> {
+    match config.case.dimensions() {
+        3 => run_in::<3>(config, out, progress),
+        _ => run_in::<2>(config, out, progress),
+    }
+}
+
+/// [`run_with_report`] of a case in `D` dimensions (`case.dimensions`).
+fn run_in<const D: usize>(
+    config: &Config,
+    out: Option<&Path>,
+    progress: Option<Progress>,
+) -> Result<RunReport> {
     let started = Instant::now();
     let cases::Setup {
         mut sim,
         mut observer,
-    } = cases::build(config)?;
+    } = cases::build::<D>(config)?;
     let mut scores = Scores::empty();
     scores.particles = sim.particles().len() as u64;
     scores.integrator = sim.params.integrator.name().to_string();
@@ -93,9 +105,9 @@ pub fn run_with_report(
     let pressure_scale = config.pressure_scale();
     let mut next_row = 0u64;
     let mut row = Vec::new();
-    let mut write_row = |sim: &Simulation,
+    let mut write_row = |sim: &Simulation<D>,
                          stats: &StepStats,
-                         observer: &mut dyn cases::CaseObserver,
+                         observer: &mut dyn cases::CaseObserver<D>,
                          series: &mut Option<Table>|
      -> Result<()> {
         if let Some(table) = series {
@@ -120,7 +132,7 @@ pub fn run_with_report(
         _ => None,
     };
     let mut next_vtk = 0u64;
-    let mut write_vtk = |sim: &Simulation, vtk: &mut Option<VtkSeries>| -> Result<()> {
+    let mut write_vtk = |sim: &Simulation<D>, vtk: &mut Option<VtkSeries>| -> Result<()> {
         if let Some(series) = vtk {
             if sim.time >= next_vtk as f64 * vtk_interval {
                 series.write(sim)?;

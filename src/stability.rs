@@ -98,8 +98,12 @@ pub fn predict(config: &Config) -> Prediction {
     let v = &config.viscosity;
     let nu = match v.model {
         ViscosityModel::None => 0.0,
-        // Monaghan's artificial viscosity acts as nu = alpha h c / 8 in 2D.
-        ViscosityModel::Artificial => v.alpha * h * c / 8.0,
+        // Monaghan's artificial viscosity acts as nu = alpha h c / (2 (d + 2)) (Monaghan 2005):
+        // / 8 in 2D, / 10 in 3D.
+        ViscosityModel::Artificial => {
+            let d = config.case.dimensions() as f64;
+            v.alpha * h * c / (2.0 * (d + 2.0))
+        }
         ViscosityModel::Laminar => v.nu,
     };
     let d = kd + nu;
@@ -283,5 +287,29 @@ mod tests {
         let bound = std::f64::consts::PI / (2.0 * 1e-3_f64.sqrt());
         assert!(stable_at(0.99 * bound));
         assert!(!stable_at(1.01 * bound));
+    }
+
+    /// With Monaghan's viscosity (alpha 0.02) the limit moves to `H/h = (pi / 2) sqrt((1 +
+    /// alpha / (2 (d + 2))) / 1e-3)`: 49.735 in 2D, 49.723 in 3D (docs/stability.md, "The H/h
+    /// limit in 3D"); a column just past the 3D limit, and still inside the 2D one, is
+    /// predicted unstable in 3D and stable in 2D.
+    #[test]
+    fn the_h_over_h_limit_in_3d_has_monaghans_3d_viscosity() {
+        let stable_at = |dimensions: i64, ratio: f64| {
+            let mut c = Config::defaults("hydrostatic").expect("defaults");
+            if let CaseConfig::Hydrostatic(h) = &mut c.case {
+                h.dimensions = dimensions;
+                h.dp = 1.0 / (ratio * (dimensions as f64).sqrt());
+            }
+            predict(&c).stable()
+        };
+        let alpha = Config::defaults("hydrostatic").unwrap().viscosity.alpha;
+        let limit = |d: f64| {
+            std::f64::consts::FRAC_PI_2 * ((1.0 + alpha / (2.0 * (d + 2.0))) / 1e-3).sqrt()
+        };
+        let (two, three) = (limit(2.0), limit(3.0));
+        assert!((two - 49.735).abs() < 1e-3 && (three - 49.723).abs() < 1e-3);
+        assert!(stable_at(3, 0.9999 * three) && !stable_at(3, 1.0001 * three));
+        assert!(stable_at(2, 1.0001 * three) && !stable_at(2, 1.0001 * two));
     }
 }

@@ -154,6 +154,62 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             &["noequals", "path=value"],
         ),
         (&["hydrostatic", "--threads", "0"], &["--threads"]),
+        // Three dimensions: the dimension itself, a 3D-only key on a 2D case, a 3D dam break
+        // without its width, a 3D size over the particle limit, a probe outside a 3D tank.
+        (
+            &["hydrostatic", "--set", "case.dimensions=4"],
+            &["case.dimensions", "2 (the paper's) or 3"],
+        ),
+        (
+            &["hydrostatic", "--set", "case.depth=0.3"],
+            &["case.depth", "3D key", "case.dimensions = 3"],
+        ),
+        (
+            &["dambreak", "--set", "case.tank_width=0.3"],
+            &["case.tank_width", "3D key"],
+        ),
+        (
+            &["dambreak", "--set", "case.dimensions=3"],
+            &["case.tank_width", "at least 2 dp"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.dimensions=3",
+                "--set",
+                "case.tank_width=2",
+            ],
+            &[
+                "numerics.max_particles",
+                "case.tank_width = 2",
+                "dimensions = 3",
+            ],
+        ),
+        (
+            &[
+                "hydrostatic",
+                "--set",
+                "case.dimensions=3",
+                "--set",
+                "case.width=0.3",
+                "--set",
+                "case.depth=0.05",
+            ],
+            &["case.depth", "three neighbour cutoffs"],
+        ),
+        (
+            &[
+                "lobovsky",
+                "--set",
+                "case.dimensions=3",
+                "--set",
+                "case.tank_width=0.1",
+                "--set",
+                "case.tank_length=1.5",
+            ],
+            &["case.probes", "outside the tank"],
+        ),
     ];
     for (i, (args, words)) in cases.iter().enumerate() {
         let out = scratch(&format!("bad-input-{i}"));

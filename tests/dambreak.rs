@@ -65,7 +65,7 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
         let pressure = column(&fields, "pressure");
         // Mass: every fluid particle is in the snapshot unless it left over a wall.
         let fluid_now = fluid.iter().filter(|&&f| f == 1.0).count();
-        let fluid_start = pidsph::cases::build(&config)
+        let fluid_start = pidsph::cases::build::<2>(&config)
             .unwrap()
             .sim
             .particles()
@@ -136,7 +136,7 @@ fn dambreak_front_follows_experiments_and_pid_keeps_density_closer_to_rho0() {
 #[test]
 fn initial_front_is_the_column_edge() {
     let config = Config::resolve("dambreak", &coarse("tait", 0.01)).unwrap();
-    let setup = pidsph::cases::build(&config).unwrap();
+    let setup = pidsph::cases::build::<2>(&config).unwrap();
     let mut band = Vec::new();
     let front = surge_front(&setup.sim, 0.02, &mut band);
     assert!((front - 1.0).abs() < 1e-12, "{front}");
@@ -162,7 +162,7 @@ fn a_wet_walls_integral_never_decreases_under_every_scheme() {
             ],
         )
         .unwrap();
-        let mut sim = pidsph::cases::build(&config).unwrap().sim;
+        let mut sim = pidsph::cases::build::<2>(&config).unwrap().sim;
         let walls_by_id = |sim: &pidsph::sph::Simulation| {
             let p = sim.particles();
             let mut integral = vec![f64::NAN; p.len()];

@@ -172,14 +172,14 @@ fn gains_past_the_time_step_limit_are_noisy_without_the_diffusive_branch_and_cle
 #[test]
 fn probe_reads_the_hydrostatic_pressure_and_pid_settles_under_the_papers_scheme() {
     let config = Config::resolve("hydrostatic", &[Setting::new("eos.model", "pid")]).unwrap();
-    let mut sim = pidsph::cases::build(&config).unwrap().sim;
+    let mut sim = pidsph::cases::build::<2>(&config).unwrap().sim;
     while sim.time < config.numerics.end_time {
         sim.step();
     }
     let kernel = pidsph::sph::WendlandC2::new(config.h());
     let (rho0, g, height) = (1000.0, 9.81, 1.0);
     for y in [0.2, 0.5, 0.8] {
-        let p = pidsph::cases::dambreak::probe_pressure(&sim, &kernel, 0.1, y);
+        let p = pidsph::cases::dambreak::probe_pressure(&sim, &kernel, [0.1, y]);
         let exact = rho0 * g * (height - y);
         assert!(
             (p - exact).abs() < 0.03 * rho0 * g * height,
@@ -232,13 +232,51 @@ fn a_run_past_its_wall_clock_limit_ends_as_timeout_and_sizes_are_estimated_exact
         ),
     ] {
         let config = Config::resolve(case, &settings).unwrap();
-        let built = pidsph::cases::build(&config).unwrap().sim.particles().len();
+        let built = pidsph::cases::build::<2>(&config)
+            .unwrap()
+            .sim
+            .particles()
+            .len();
         assert_eq!(
             config.case.estimated_particles(),
             built as f64,
             "{case} {settings:?}"
         );
     }
+    let three = |case: &str, settings: &[Setting]| {
+        let mut all = vec![Setting::new("case.dimensions", 3)];
+        all.extend_from_slice(settings);
+        let config = Config::resolve(case, &all).unwrap();
+        let built = pidsph::cases::build::<3>(&config)
+            .unwrap()
+            .sim
+            .particles()
+            .len();
+        assert_eq!(
+            config.case.estimated_particles(),
+            built as f64,
+            "{case} {all:?}"
+        );
+        built
+    };
+    let column = three(
+        "hydrostatic",
+        &[
+            Setting::new("case.dp", 0.04),
+            Setting::new("case.width", 0.48),
+            Setting::new("case.depth", 0.52),
+        ],
+    );
+    // 12 x 13 x (25 + 3 wall layers).
+    assert_eq!(column, 12 * 13 * 28);
+    three(
+        "dambreak",
+        &[
+            Setting::new("case.dp", 0.05),
+            Setting::new("case.tank_width", 0.3),
+            Setting::new("case.wall_layers", 2),
+        ],
+    );
 }
 
 /// Density diffusion on Tait's column against the analytic density profile: Molteni &
@@ -368,7 +406,7 @@ fn pid_started_in_its_equilibrium_keeps_the_column_at_rho0() {
         Setting::new("case.gravity_ramp", 0.0),
     ];
     let config = Config::resolve("hydrostatic", &settings).expect("valid");
-    let setup = pidsph::cases::build(&config).expect("builds");
+    let setup = pidsph::cases::build::<2>(&config).expect("builds");
     let p = setup.sim.particles();
     let (ki, _) = config.gains();
     let pidsph::config::CaseConfig::Hydrostatic(case) = &config.case else {
@@ -396,4 +434,48 @@ fn pid_started_in_its_equilibrium_keeps_the_column_at_rho0() {
     let max = |s: &Scores| s.density_error_max.expect("scored");
     assert!(max(&equilibrium) < max(&paper) / 3.0);
     assert!(equilibrium.pressure_error.unwrap() < paper.pressure_error.unwrap());
+}
+
+/// The column in three dimensions (`case.dimensions = 3`: periodic in x and y, z up), on the
+/// analytical references as in 2D: Tait's remnant offset is `g H / (2 c^2)` whatever the
+/// dimension (the linearised Tait law integrated over the depth), the pressure follows
+/// `rho0 g (H - z)`, and PID removes the offset. A coarse column (dp = 0.04 m, H = 0.6 m:
+/// 11 x 11 x 15 fluid particles, h = sqrt(3) dp). The integral removes the offset at the rate
+/// `K_i / c^2 = ki_factor 1e-3 c / h` in 3D as in 2D (measured 0.349/s at ki_factor 1 against
+/// 0.351/s predicted, 1.07/s at 3): this column's `c / h` is a third of the 2D default's, so
+/// it takes ki_factor 3 to settle within the 4 s run. The bottom layers next to the wall
+/// particles carry most of the pressure error (3.9% Tait, 6.7% PID, measured; 2D: 2.3%, 1.3%).
+#[test]
+fn three_dimensional_column_keeps_the_analytic_offset_and_pid_removes_it() {
+    let column = |eos: &str| {
+        hydrostatic(&[
+            Setting::new("eos.model", eos),
+            Setting::new("eos.ki_factor", 3.0),
+            Setting::new("case.dimensions", 3),
+            Setting::new("case.dp", 0.04),
+            Setting::new("case.height", 0.6),
+            Setting::new("case.width", 0.44),
+            Setting::new("numerics.end_time", 4.0),
+        ])
+    };
+    let (tait, pid) = (column("tait"), column("pid"));
+    assert_eq!(tait.status, Status::Ok, "{}", tait.status_reason);
+    assert_eq!(pid.status, Status::Ok, "{}", pid.status_reason);
+    assert_eq!(tait.particles, 11 * 11 * (15 + 3));
+    // c = 10 sqrt(g H): g H / (2 c^2) = 1/200.
+    let analytic = 1.0 / 200.0;
+    let tait_offset = tait.mean_density_offset.unwrap();
+    assert!(
+        (tait_offset / analytic - 1.0).abs() < 0.05,
+        "3D Tait offset {tait_offset:e}, analytic {analytic:e}"
+    );
+    let pid_offset = pid.mean_density_offset.unwrap();
+    assert!(
+        pid_offset.abs() <= 0.1 * tait_offset.abs(),
+        "3D PID offset {pid_offset:e} vs Tait {tait_offset:e}"
+    );
+    for (name, scores, bound) in [("tait", &tait, 0.05), ("pid", &pid, 0.08)] {
+        let error = scores.pressure_error.unwrap();
+        assert!(error < bound, "3D {name}: pressure error {error}");
+    }
 }

@@ -22,7 +22,7 @@ fn moved_dambreak() -> Simulation {
         Setting::new("numerics.end_time", 0.01),
     ];
     let config = Config::resolve("dambreak", &settings).unwrap();
-    let mut setup = pidsph::cases::build(&config).unwrap();
+    let mut setup = pidsph::cases::build::<2>(&config).unwrap();
     for _ in 0..20 {
         setup.sim.step();
     }

@@ -210,8 +210,10 @@ pub(super) fn interact<
                             neighbour_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, D>(
                                 ctx, &own, packed, i, neighbours, 0.0,
                             );
+                        // Only fluid reaches here: walls take the density-only sums below, or
+                        // are skipped without `DENSITY`.
                         if let Some(floor) = ctx.mirror_floor {
-                            if fluid[i] && own.height - floor < ctx.kernel.support() {
+                            if own.height - floor < ctx.kernel.support() {
                                 let ghosts = neighbour_sums::<
                                     V,
                                     DENSITY,

@@ -23,6 +23,8 @@ use linear_step::{LatticeRates, Scheme, MODES, STABLE_AMPLIFICATION};
 /// What the choice reads of a run.
 #[derive(Debug, Clone, Copy)]
 pub struct RunNumerics {
+    /// Dimensions of the run (2 or 3): the lattice is square or cubic.
+    pub dimensions: usize,
     /// Smoothing length (m).
     pub h: f64,
     /// Particle spacing (m).
@@ -91,7 +93,11 @@ pub struct Choice {
 
 impl RunNumerics {
     fn lattice(&self) -> LatticeRates {
-        let spectrum = LatticeSpectrum::of(&WendlandC2::new(self.h), self.dp);
+        let spectrum = if self.dimensions == 3 {
+            LatticeSpectrum::of(&WendlandC2::<3>::in_dimensions(self.h), self.dp)
+        } else {
+            LatticeSpectrum::of(&WendlandC2::new(self.h), self.dp)
+        };
         let h2 = self.h * self.h;
         LatticeRates {
             spectrum,
@@ -195,6 +201,7 @@ mod tests {
         let (dp, c) = (0.04, 30.0);
         let h = std::f64::consts::SQRT_2 * dp;
         RunNumerics {
+            dimensions: 2,
             h,
             dp,
             c,

@@ -735,25 +735,37 @@ fn pid_derivative_term_damps_an_acoustic_mode_at_the_linear_rate() {
 
 /// Whether grid-scale noise grows in a periodic box at rest under PID's derivative term alone
 /// (`K_i = 0`, no viscosity, the diffusive branch of the time step off, so `dt = CFL h / c`):
-/// the RMS divergence after 600 steps against after the first.
-fn noise_grows(integrator: Integrator, lagged: bool, kd_factor: f64) -> bool {
+/// the RMS divergence after 600 steps against after the first; the box `cells` particles of
+/// `dp = 0.01` m a side, in `D` dimensions (`h = sqrt(D) dp`).
+fn noise_grows_in<const D: usize>(
+    cells: [usize; D],
+    integrator: Integrator,
+    lagged: bool,
+    kd_factor: f64,
+) -> bool {
     let (dp, c) = (0.01, 10.0);
-    let h = std::f64::consts::SQRT_2 * dp;
+    let axes = cells.map(|n| {
+        Some(PeriodicAxis {
+            origin: 0.0,
+            length: n as f64 * dp,
+        })
+    });
+    let mut params = box_params(dp, c, integrator, Periodicity { axes });
+    params.lagged_density_rate = lagged;
+    let h = params.h;
+    let mut particles = Particles::<D>::default();
+    for (k, cell) in lattice(cells).enumerate() {
+        particles.push(cell.map(|i| (i as f64 + 0.5) * dp), RHO0, true);
+        for d in 0..D {
+            particles.vel[d][k] = 1e-4 * c * noise(k, 5 + d as u64);
+        }
+    }
     let eos = Box::new(Pid::new(
         Tait::new(RHO0, c, 7.0),
         0.0,
         kd_factor * pid::default_kd(c, h),
     ));
-    let mut sim = periodic_box(
-        (20, 20),
-        dp,
-        c,
-        integrator,
-        eos,
-        Viscosity::None,
-        |_, _, k| [1e-4 * c * noise(k, 5), 1e-4 * c * noise(k, 6)],
-    );
-    sim.params.lagged_density_rate = lagged;
+    let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
     let first = sim.step().div_rms;
     let mut last = first;
     for _ in 0..600 {
@@ -763,6 +775,33 @@ fn noise_grows(integrator: Integrator, lagged: bool, kd_factor: f64) -> bool {
         }
     }
     last > first
+}
+
+/// The largest stable `kd_factor` of [`noise_grows_in`], by bisection from `[low, high]` (the
+/// first stable, the second not: checked) over `halvings` halvings.
+fn kd_threshold<const D: usize>(
+    cells: [usize; D],
+    integrator: Integrator,
+    lagged: bool,
+    [low, high]: [f64; 2],
+    halvings: usize,
+) -> f64 {
+    let grows = |kd: f64| noise_grows_in(cells, integrator, lagged, kd);
+    let (mut stable, mut unstable) = (low, high);
+    assert!(
+        !grows(stable),
+        "{D}D {integrator:?}: {stable} must be stable"
+    );
+    assert!(grows(unstable), "{D}D {integrator:?}: {unstable} must not");
+    for _ in 0..halvings {
+        let mid = 0.5 * (stable + unstable);
+        if grows(mid) {
+            unstable = mid;
+        } else {
+            stable = mid;
+        }
+    }
+    0.5 * (stable + unstable)
 }
 
 /// The derivative term's time-step limit (docs/stability.md): at `dt = CFL h / c` a periodic
@@ -786,22 +825,44 @@ fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
         (Integrator::KickDriftKick, true),
     ] {
         let derived = damping_limit(integrator, lagged) / (spectrum.grad_div * 0.2);
-        let (mut stable, mut unstable) = (0.5 * derived, 2.0 * derived);
-        assert!(!noise_grows(integrator, lagged, stable));
-        assert!(noise_grows(integrator, lagged, unstable));
-        for _ in 0..8 {
-            let mid = 0.5 * (stable + unstable);
-            if noise_grows(integrator, lagged, mid) {
-                unstable = mid;
-            } else {
-                stable = mid;
-            }
-        }
-        let measured = 0.5 * (stable + unstable);
+        let bracket = [0.5 * derived, 2.0 * derived];
+        let measured = kd_threshold([20, 20], integrator, lagged, bracket, 8);
         eprintln!("{integrator:?} lagged={lagged}: kd_factor threshold derived {derived:.3}, measured {measured:.3}");
         assert!(
             (measured / derived - 1.0).abs() < 0.08,
             "{integrator:?} lagged={lagged}: derived {derived}, measured {measured}"
+        );
+    }
+}
+
+/// The derivative term's time-step limit on the cubic lattice, measured by bisection in a 3D
+/// periodic cube (14^3 particles, `h = sqrt(3) dp`) for the default scheme (kick-drift-kick with
+/// the previous density rate) and the symplectic one with the current rate, against the same
+/// bisection in 2D: the cubic lattice's grad-div spectral radius is larger, `(G_max h)^2` 1.342
+/// against 1.250, so each threshold falls by their ratio, 0.931 (docs/stability.md, "On the
+/// cubic lattice"; predicted from the linearised step 2.85 against 3.08 and 7.55 against 8.10).
+/// The measured ratio agrees within 4%.
+#[test]
+fn derivative_gain_threshold_in_3d_falls_by_the_cubic_spectrum_ratio() {
+    use pidsph_core::time_step::LatticeSpectrum;
+    use pidsph_core::WendlandC2;
+    let dp = 0.01;
+    let square = LatticeSpectrum::of(&WendlandC2::new(2f64.sqrt() * dp), dp);
+    let cubic = LatticeSpectrum::of(&WendlandC2::<3>::in_dimensions(3f64.sqrt() * dp), dp);
+    let predicted = square.grad_div / cubic.grad_div;
+    for (integrator, lagged, bracket) in [
+        (Integrator::KickDriftKick, true, [2.0, 4.0]),
+        (Integrator::Symplectic, false, [6.0, 10.0]),
+    ] {
+        let flat = kd_threshold([20, 20], integrator, lagged, bracket, 7);
+        let cube = kd_threshold([14, 14, 14], integrator, lagged, bracket, 7);
+        let ratio = cube / flat;
+        eprintln!(
+            "{integrator:?} lagged={lagged}: kd_factor threshold 2D {flat:.3}, 3D {cube:.3}, ratio {ratio:.3} (predicted {predicted:.3})"
+        );
+        assert!(
+            (ratio / predicted - 1.0).abs() < 0.04,
+            "{integrator:?} lagged={lagged}: 2D {flat}, 3D {cube}, ratio {ratio}, predicted {predicted}"
         );
     }
 }
@@ -1108,6 +1169,7 @@ fn forces_above_the_floor(
     mirror: bool,
     explicit_ghosts: bool,
     diffusion: DensityDiffusion,
+    floor: f64,
 ) -> Vec<[f64; 3]> {
     let (nx, ny, dp, c) = (20, 8, 0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
@@ -1126,7 +1188,7 @@ fn forces_above_the_floor(
     let ghosts = if explicit_ghosts { 2 } else { 1 };
     for sign in [1.0, -1.0].into_iter().take(ghosts) {
         for &[x, y, vx, vy, rho] in &states {
-            particles.push([x, sign * y], rho, true);
+            particles.push([x, floor + sign * y], rho, true);
             let k = particles.len() - 1;
             particles.vel[0][k] = vx;
             particles.vel[1][k] = sign * vy;
@@ -1135,7 +1197,7 @@ fn forces_above_the_floor(
     let mut params = periodic_in_x_params(nx, dp, c);
     params.diffusion = diffusion;
     params.gravity = [0.0, -9.81];
-    params.mirror_floor = mirror.then_some(0.0);
+    params.mirror_floor = mirror.then_some(floor);
     let mut sim = Simulation::new(
         params,
         particles,
@@ -1157,7 +1219,9 @@ fn forces_above_the_floor(
 /// The mirror floor (`case.bottom = "mirror"`, core/src/mirror.rs) against brute force: the
 /// accelerations and density rates (pressure, artificial viscosity, gravity, Molteni's
 /// diffusion) of the particles above it equal those with every ghost stored as a particle, to
-/// round-off; and the ghosts matter (without them the bottom rows' forces differ by far more).
+/// round-off, with the floor at height 0 and raised to 0.37 m (the ghosts are mirrored in the
+/// floor, not in 0); and the ghosts matter (without them the bottom rows' forces differ by far
+/// more).
 /// (Fourtakas' hydrostatic term reads a ghost's source's height, not its own, as its density is
 /// the source's: no stored particle does that; `fourtakas_diffusion_leaves_the_hydrostatic_
 /// column_alone` tests it.)
@@ -1167,9 +1231,16 @@ fn mirror_floor_matches_explicitly_stored_ghosts() {
     let diffusion = DensityDiffusion::Molteni {
         delta_h_c: 0.1 * h * c,
     };
-    let mirrored = forces_above_the_floor(true, false, diffusion);
-    let explicit = forces_above_the_floor(false, true, diffusion);
-    let bare = forces_above_the_floor(false, false, diffusion);
+    for floor in [0.0, 0.37] {
+        check_mirror_floor_at(floor, diffusion);
+    }
+}
+
+/// [`mirror_floor_matches_explicitly_stored_ghosts`] with the floor at height `floor`.
+fn check_mirror_floor_at(floor: f64, diffusion: DensityDiffusion) {
+    let mirrored = forces_above_the_floor(true, false, diffusion, floor);
+    let explicit = forces_above_the_floor(false, true, diffusion, floor);
+    let bare = forces_above_the_floor(false, false, diffusion, floor);
     for q in 0..3 {
         let scale = explicit.iter().map(|f| f[q].abs()).fold(0.0, f64::max);
         let worst = |other: &[[f64; 3]]| {
@@ -1181,7 +1252,7 @@ fn mirror_floor_matches_explicitly_stored_ghosts() {
         };
         assert!(
             worst(&mirrored) <= 1e-10 * scale,
-            "{diffusion:?} quantity {q}: mirror differs by {:e} (scale {scale:e})",
+            "{diffusion:?}, floor {floor}, quantity {q}: mirror differs by {:e} (scale {scale:e})",
             worst(&mirrored)
         );
         assert!(
@@ -1313,8 +1384,8 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
         let depth = -(layer as f64 + 0.5) * dp;
         // The floor, two particles wider than the block on each side.
         let mut floor = fluid;
-        for d in 0..up {
-            floor[d] += 4;
+        for cells in &mut floor[..up] {
+            *cells += 4;
         }
         floor[up] = 1;
         for cell in lattice(floor) {

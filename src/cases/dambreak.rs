@@ -9,14 +9,15 @@
 
 use std::path::Path;
 
-use super::{push_with_state, simulation, CaseObserver, Setup};
+use super::{lattice, push_with_state, simulation, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, Probe, WallsName};
+use crate::config::{Config, DambreakCase, DensityRateName, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::{against_band, front_error, Band};
 use crate::scores::Scores;
+use crate::sph::vector::norm2;
 use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation, WendlandC2};
 
 /// Koshizuka & Oka (1996) surge front, Froude-scaled to a 1 m column: (t in s, x in m).
@@ -140,67 +141,118 @@ pub fn inner_length(case: &DambreakCase) -> f64 {
     (case.tank_length / case.dp).round() * case.dp
 }
 
-/// Builds the tank (inner region `[0, L] x [0, tank_height]`, walls of `wall_layers` rows
-/// outside it, corners filled) and the column (lattice at dp/2 from the walls).
-pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
+/// Builds the tank (inner region `[0, L] x [0, tank_height]`, in 3D `[0, L] x [0, W] x
+/// [0, tank_height]`, walls of `wall_layers` layers outside it, corners filled) and the column
+/// (lattice at dp/2 from the walls; in 3D spanning the tank's width). The vertical axis is the
+/// last: y in 2D, z in 3D.
+pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Setup<D>> {
     let dp = case.dp;
     let h = config.h();
     let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
+    let up = D - 1;
     let (g, column_h) = (case.gravity, case.column_height);
     // Hydrostatic pressure, zero above the column; the state holding it as `eos.start` says.
-    let pressure_at = |y: f64| rho0 * g * (column_h - y).max(0.0);
+    let pressure_at = |z: f64| rho0 * g * (column_h - z).max(0.0);
     let walls_tait = config.eos.walls == WallsName::Tait;
-    let fluid_state = |y: f64| config.initial_state(pressure_at(y), false);
-    let wall_state = |y: f64| config.initial_state(pressure_at(y), walls_tait);
-
-    let mut particles = Particles::default();
-    let nx = (case.column_width / dp).round().max(1.0) as usize;
-    let ny = (case.column_height / dp).round().max(1.0) as usize;
-    for j in 0..ny {
-        for i in 0..nx {
-            let y = (j as f64 + 0.5) * dp;
-            push_with_state(
-                &mut particles,
-                (i as f64 + 0.5) * dp,
-                y,
-                fluid_state(y),
-                true,
-            );
-        }
-    }
-    let layers = case.wall_layers as usize;
+    let fluid_state = |z: f64| config.initial_state(pressure_at(z), false);
+    let wall_state = |z: f64| config.initial_state(pressure_at(z), walls_tait);
+    let cells = |length: f64| (length / dp).round().max(1.0) as usize;
+    // The column's cells along x, across (3D) and up; the tank's inner cells likewise.
+    let across = cells(config.case.across());
+    let column: [usize; D] = std::array::from_fn(|d| match d {
+        0 => cells(case.column_width),
+        _ if d == up => cells(case.column_height),
+        _ => across,
+    });
     let n_len = (case.tank_length / dp).round() as usize;
     let n_height = (case.tank_height / dp).round() as usize;
+    let at = |cell: [usize; D]| cell.map(|i| (i as f64 + 0.5) * dp);
+    let mut particles = Particles::<D>::default();
+    for cell in lattice(column) {
+        let r = at(cell);
+        push_with_state(&mut particles, r, fluid_state(r[up]), true);
+    }
+    let layers = case.wall_layers as usize;
     let tank_length = inner_length(case);
-    let column_edge = nx as f64 * dp;
+    let column_edge = column[0] as f64 * dp;
     // Walls next to the column start in equilibrium with it; the rest at rho0.
-    let wall = |x: f64, y: f64| {
-        if x <= column_edge {
-            wall_state(y)
+    let wall = |r: [f64; D]| {
+        if r[0] <= column_edge {
+            wall_state(r[up])
         } else {
             (rho0, 0.0)
         }
     };
-    for k in 0..layers {
+    // Layer `k` outside the inner region, below 0 or past `inner` cells (m).
+    let outside = |k: usize, below: bool, inner: usize| {
         let offset = (k as f64 + 0.5) * dp;
-        for i in 0..n_len + 2 * layers {
-            let x = (i as f64 - layers as f64 + 0.5) * dp;
-            push_with_state(&mut particles, x, -offset, wall(x, -offset), false);
+        if below {
+            -offset
+        } else {
+            inner as f64 * dp + offset
         }
-        for j in 0..n_height {
-            let y = (j as f64 + 0.5) * dp;
-            push_with_state(&mut particles, -offset, y, wall(-offset, y), false);
-            particles.push([tank_length + offset, y], rho0, false);
+    };
+    let widen = |count: usize| count + 2 * layers;
+    let shifted = |i: usize| (i as f64 - layers as f64 + 0.5) * dp;
+    for k in 0..layers {
+        // The floor, under the walls too.
+        let mut floor: [usize; D] = std::array::from_fn(|d| match d {
+            0 => widen(n_len),
+            _ => widen(across),
+        });
+        floor[up] = 1;
+        for cell in lattice(floor) {
+            let mut r = cell.map(shifted);
+            r[up] = outside(k, true, 0);
+            push_with_state(&mut particles, r, wall(r), false);
+        }
+        // The upstream and downstream walls, across the width and the side walls' corners.
+        let mut end: [usize; D] = std::array::from_fn(|_| widen(across));
+        (end[0], end[up]) = (1, n_height);
+        for cell in lattice(end) {
+            for downstream in [false, true] {
+                let r: [f64; D] = std::array::from_fn(|d| match d {
+                    0 => outside(k, !downstream, n_len),
+                    _ if d == up => (cell[d] as f64 + 0.5) * dp,
+                    _ => shifted(cell[d]),
+                });
+                if downstream {
+                    particles.push(r, rho0, false);
+                } else {
+                    push_with_state(&mut particles, r, wall(r), false);
+                }
+            }
+        }
+        // In 3D the side walls along the tank, between the end walls.
+        if D == 3 {
+            for cell in lattice([n_len, 1, n_height]) {
+                for far in [false, true] {
+                    let r: [f64; D] = std::array::from_fn(|d| match d {
+                        0 => (cell[0] as f64 + 0.5) * dp,
+                        1 => outside(k, !far, across),
+                        _ => (cell[2] as f64 + 0.5) * dp,
+                    });
+                    push_with_state(&mut particles, r, wall(r), false);
+                }
+            }
         }
     }
     let reach = layers as f64 * dp;
+    let mut gravity = [0.0; D];
+    gravity[up] = -g;
+    let (min, mut max) = ([-reach; D], [0.0; D]);
+    max[0] = tank_length + reach;
+    if D == 3 {
+        max[1] = across as f64 * dp + reach;
+    }
+    max[up] = 10.0 * case.tank_height.max(column_h);
     let params = SimParams {
         h,
-        mass: rho0 * dp * dp,
+        mass: rho0 * dp.powi(D as i32),
         rho0,
         sound_speed: c,
-        gravity: [0.0, -g],
+        gravity,
         gravity_ramp: 0.0,
         cfl: config.numerics.cfl,
         diffusive_cfl: config.numerics.diffusive_cfl,
@@ -213,20 +265,34 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
         mirror_floor: None,
         periodicity: Periodicity::default(),
         bounds: Bounds {
-            min: [-reach, -reach],
-            max: [tank_length + reach, 10.0 * case.tank_height.max(column_h)],
+            min,
+            max,
             wall_top: n_height as f64 * dp,
         },
     };
     let sim = simulation(config, params, particles, c, h);
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
+    // The probes on the middle plane across in 3D.
+    let probes = case
+        .probes
+        .iter()
+        .map(|probe| {
+            let mut r = [0.0; D];
+            (r[0], r[up]) = (probe.x, probe.y);
+            if D == 3 {
+                r[1] = 0.5 * across as f64 * dp;
+            }
+            r
+        })
+        .collect();
     Ok(Setup {
         sim,
         observer: Box::new(DambreakObserver {
             case: case.clone(),
             tank_length,
-            kernel: WendlandC2::new(h),
+            kernel: WendlandC2::<D>::in_dimensions(h),
+            probes,
             pressure_scale: config.pressure_scale(),
             experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
                 lobovsky: Lobovsky::load(),
@@ -245,12 +311,12 @@ pub fn build(config: &Config, case: &DambreakCase) -> Result<Setup> {
 /// bottom. Fluid particles below `3 dp` are taken in order of x; the front is the last one
 /// before a gap wider than the kernel support `2h` (so isolated spray ahead of the body is
 /// ignored), plus half a spacing.
-pub fn surge_front(sim: &Simulation, dp: f64, band: &mut Vec<f64>) -> f64 {
+pub fn surge_front<const D: usize>(sim: &Simulation<D>, dp: f64, band: &mut Vec<f64>) -> f64 {
     let p = &sim.particles();
     band.clear();
     band.extend(
         (0..p.len())
-            .filter(|&i| p.fluid[i] && p.pos[1][i] < 3.0 * dp)
+            .filter(|&i| p.fluid[i] && p.height(i) < 3.0 * dp)
             .map(|i| p.pos[0][i]),
     );
     band.sort_by(f64::total_cmp);
@@ -271,7 +337,11 @@ pub fn surge_front(sim: &Simulation, dp: f64, band: &mut Vec<f64>) -> f64 {
 /// Pressure at a point (Pa): the Shepard-normalised kernel interpolation of fluid pressure,
 /// `sum_j V_j p_j W_j / sum_j V_j W_j`, as DualSPHysics' MeasureTool; zero where the kernel sum
 /// is below 0.1 (no fluid near).
-pub fn probe_pressure(sim: &Simulation, kernel: &WendlandC2, x: f64, y: f64) -> f64 {
+pub fn probe_pressure<const D: usize>(
+    sim: &Simulation<D>,
+    kernel: &WendlandC2<D>,
+    at: [f64; D],
+) -> f64 {
     let p = &sim.particles();
     let support_sq = kernel.support_sq();
     let (mut sum_w, mut sum_pw) = (0.0, 0.0);
@@ -279,8 +349,7 @@ pub fn probe_pressure(sim: &Simulation, kernel: &WendlandC2, x: f64, y: f64) -> 
         if !p.fluid[i] {
             continue;
         }
-        let (dx, dy) = (p.pos[0][i] - x, p.pos[1][i] - y);
-        let r2 = dx * dx + dy * dy;
+        let r2 = norm2::<D>(std::array::from_fn(|d| p.pos[d][i] - at[d]));
         if r2 < support_sq {
             let vw = sim.params.mass / p.rho[i] * kernel.value(r2.sqrt());
             sum_w += vw;
@@ -301,14 +370,16 @@ struct SensorRecord {
     history: Vec<(f64, f64)>,
 }
 
-struct DambreakObserver {
+struct DambreakObserver<const D: usize> {
     case: DambreakCase,
     tank_length: f64,
+    /// The probes' positions (on the middle plane across in 3D).
+    probes: Vec<[f64; D]>,
     /// `rho0 g H` (Pa).
     pressure_scale: f64,
     /// The Lobovsky experiment and its sensor 1's probe, when the case is its tank.
     experiment: Option<SensorRecord>,
-    kernel: WendlandC2,
+    kernel: WendlandC2<D>,
     /// Sampled front history (t, x).
     front: Vec<(f64, f64)>,
     field_times: Vec<f64>,
@@ -316,7 +387,7 @@ struct DambreakObserver {
     band: Vec<f64>,
 }
 
-impl DambreakObserver {
+impl<const D: usize> DambreakObserver<D> {
     /// The scores against the Lobovsky experiment (`exp_*`), Froude-scaled: sensor 1 against
     /// its band over [`EXPERIMENT_WINDOW`], the front against the measured one until the run's
     /// front reaches the downstream wall (within `dp`, where a front parks).
@@ -352,20 +423,20 @@ impl DambreakObserver {
     }
 }
 
-impl CaseObserver for DambreakObserver {
+impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
     fn columns(&self) -> Vec<String> {
         std::iter::once("front_x".to_string())
             .chain(self.case.probes.iter().map(|p| format!("probe_{}", p.name)))
             .collect()
     }
 
-    fn sample(&mut self, sim: &Simulation, row: &mut Vec<f64>) {
+    fn sample(&mut self, sim: &Simulation<D>, row: &mut Vec<f64>) {
         let front = surge_front(sim, self.case.dp, &mut self.band);
         self.front.push((sim.time, front));
         row.push(front);
         let first_probe = row.len();
-        for Probe { x, y, .. } in &self.case.probes {
-            row.push(probe_pressure(sim, &self.kernel, *x, *y));
+        for &at in &self.probes {
+            row.push(probe_pressure(sim, &self.kernel, at));
         }
         if let Some(sensor) = &mut self.experiment {
             sensor
@@ -374,7 +445,7 @@ impl CaseObserver for DambreakObserver {
         }
     }
 
-    fn after_step(&mut self, sim: &Simulation, out: Option<&Path>) -> Result<()> {
+    fn after_step(&mut self, sim: &Simulation<D>, out: Option<&Path>) -> Result<()> {
         while self.next_field < self.field_times.len()
             && sim.time >= self.field_times[self.next_field]
         {
@@ -386,7 +457,12 @@ impl CaseObserver for DambreakObserver {
         Ok(())
     }
 
-    fn finish(&mut self, _: &mut Simulation, scores: &mut Scores, _: Option<&Path>) -> Result<()> {
+    fn finish(
+        &mut self,
+        _: &mut Simulation<D>,
+        scores: &mut Scores,
+        _: Option<&Path>,
+    ) -> Result<()> {
         let a = self.case.column_width;
         let aspect = self.case.column_height / a;
         if (aspect - 2.0).abs() < 1e-6 {
@@ -521,7 +597,7 @@ mod tests {
         let CaseConfig::Dambreak(case) = &config.case else {
             panic!("the Lobovsky configuration is a dam break");
         };
-        let setup = build(&config, case).expect("builds");
+        let setup = build::<2>(&config, case).expect("builds");
         let p = setup.sim.particles();
         let fluid: Vec<usize> = (0..p.len()).filter(|&i| p.fluid[i]).collect();
         assert_eq!(fluid.len(), 20_000);

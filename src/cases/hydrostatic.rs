@@ -23,70 +23,69 @@
 
 use std::path::Path;
 
-use super::{push_with_state, simulation, CaseObserver, Setup};
+use super::{lattice, push_with_state, simulation, CaseObserver, Setup};
 use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase, StartName, WallsName};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
 use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
 
-/// Builds the column: `round(W/dp)` by `round(H/dp)` fluid particles on a lattice offset by
-/// dp/2 from the bottom (y = 0) and the periodic sides, and `wall_layers` rows of wall
-/// particles below y = 0, or nothing below it where the bottom is a mirror.
-pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
+/// Builds the column: `round(W/dp)` (by `round(depth/dp)` in 3D) by `round(H/dp)` fluid
+/// particles on a lattice offset by dp/2 from the bottom (height 0) and the periodic sides, and
+/// `wall_layers` layers of wall particles below height 0, or nothing below it where the bottom
+/// is a mirror. The vertical axis is the last: y in 2D, z in 3D.
+pub fn build<const D: usize>(config: &Config, case: &HydrostaticCase) -> Result<Setup<D>> {
     let dp = case.dp;
     let h = config.h();
     let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
-    let nx = (case.width / dp).round().max(1.0) as usize;
-    let ny = (case.height / dp).round().max(1.0) as usize;
+    let up = D - 1;
+    let cells = |length: f64| (length / dp).round().max(1.0) as usize;
+    // Cells along each axis: the width, the depth in 3D, the height.
+    let counts: [usize; D] = std::array::from_fn(|d| match d {
+        _ if d == up => cells(case.height),
+        0 => cells(case.width),
+        _ => cells(config.case.across()),
+    });
     // Unloaded at rho0 while gravity ramps in (the paper's start), or in PID's equilibrium
     // under full gravity (`eos.start = equilibrium`).
     let loaded = config.eos.start == StartName::Equilibrium;
-    let column_top = ny as f64 * dp;
+    let column_top = counts[up] as f64 * dp;
     let walls_tait = config.eos.walls == WallsName::Tait;
-    let state = |y: f64, tait_law: bool| {
+    let state = |z: f64, tait_law: bool| {
         if loaded {
-            config.initial_state(rho0 * case.gravity * (column_top - y), tait_law)
+            config.initial_state(rho0 * case.gravity * (column_top - z), tait_law)
         } else {
             (rho0, 0.0)
         }
     };
-    let mut particles = Particles::default();
-    for j in 0..ny {
-        for i in 0..nx {
-            let y = (j as f64 + 0.5) * dp;
-            push_with_state(
-                &mut particles,
-                (i as f64 + 0.5) * dp,
-                y,
-                state(y, false),
-                true,
-            );
-        }
+    let at = |cell: [usize; D]| cell.map(|i| (i as f64 + 0.5) * dp);
+    let mut particles = Particles::<D>::default();
+    for cell in lattice(counts) {
+        let r = at(cell);
+        push_with_state(&mut particles, r, state(r[up], false), true);
     }
     let mirror = case.bottom == BottomName::Mirror;
     let wall_layers = if mirror { 0 } else { case.wall_layers };
-    for layer in 0..wall_layers {
-        for i in 0..nx {
-            let y = -(layer as f64 + 0.5) * dp;
-            push_with_state(
-                &mut particles,
-                (i as f64 + 0.5) * dp,
-                y,
-                state(y, walls_tait),
-                false,
-            );
-        }
+    let mut floor = counts;
+    floor[up] = wall_layers as usize;
+    for cell in lattice(floor) {
+        let mut r = at(cell);
+        r[up] = -r[up];
+        push_with_state(&mut particles, r, state(r[up], walls_tait), false);
     }
-    let width = nx as f64 * dp;
-    let height = ny as f64 * dp;
+    let extent = counts.map(|n| n as f64 * dp);
+    let height = extent[up];
+    let mut gravity = [0.0; D];
+    gravity[up] = -case.gravity;
+    let (mut min, mut max) = ([f64::NEG_INFINITY; D], [f64::INFINITY; D]);
+    (min[up], max[up]) = (-(wall_layers as f64) * dp, 3.0 * height);
     let params = SimParams {
         h,
-        mass: rho0 * dp * dp,
+        mass: rho0 * dp.powi(D as i32),
         rho0,
         sound_speed: c,
-        gravity: [0.0, -case.gravity],
+        gravity,
         gravity_ramp: case.gravity_ramp,
         cfl: config.numerics.cfl,
         diffusive_cfl: config.numerics.diffusive_cfl,
@@ -97,18 +96,18 @@ pub fn build(config: &Config, case: &HydrostaticCase) -> Result<Setup> {
         diffusion: config.density_diffusion(c, h),
         lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: mirror.then_some(0.0),
+        // Periodic across, closed vertically.
         periodicity: Periodicity {
-            axes: [
-                Some(PeriodicAxis {
+            axes: std::array::from_fn(|d| {
+                (d != up).then_some(PeriodicAxis {
                     origin: 0.0,
-                    length: width,
-                }),
-                None,
-            ],
+                    length: extent[d],
+                })
+            }),
         },
         bounds: Bounds {
-            min: [f64::NEG_INFINITY, -(wall_layers as f64) * dp],
-            max: [f64::INFINITY, 3.0 * height],
+            min,
+            max,
             wall_top: f64::INFINITY,
         },
     };
@@ -138,12 +137,13 @@ impl HydrostaticObserver {
     }
 }
 
-impl CaseObserver for HydrostaticObserver {
-    /// `pressure_error`: RMS of `p - rho0 g (H - y)` over fluid particles at the end, divided
-    /// by `rho0 g H`; and `profile.csv`, the density and pressure along the vertical (Fig. 3).
+impl<const D: usize> CaseObserver<D> for HydrostaticObserver {
+    /// `pressure_error`: RMS of `p - rho0 g (H - z)` over fluid particles at the end, divided
+    /// by `rho0 g H`; and `profile.csv`, the density and pressure along the vertical (Fig. 3;
+    /// its column `y` is the height, the last axis).
     fn finish(
         &mut self,
-        sim: &mut Simulation,
+        sim: &mut Simulation<D>,
         scores: &mut Scores,
         out: Option<&Path>,
     ) -> Result<()> {
@@ -158,10 +158,10 @@ impl CaseObserver for HydrostaticObserver {
             if !p.fluid[i] {
                 continue;
             }
-            let err = p.p[i] - self.analytic_pressure(p.pos[1][i]);
+            let err = p.p[i] - self.analytic_pressure(p.height(i));
             sum_sq += err * err;
             n += 1;
-            let bin = (p.pos[1][i] / self.dp).floor();
+            let bin = (p.height(i) / self.dp).floor();
             if bin >= 0.0 && (bin as usize) < bins {
                 let b = bin as usize;
                 rho_sum[b] += p.rho[i];

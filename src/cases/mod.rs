@@ -12,62 +12,101 @@ use crate::error::Result;
 use crate::scores::Scores;
 use crate::sph::{Particles, SimParams, Simulation};
 
-/// What a case observes beyond the common time series and scores.
-pub trait CaseObserver: Send {
+/// What a case observes beyond the common time series and scores, in `D` dimensions.
+pub trait CaseObserver<const D: usize>: Send {
     /// Extra columns of `timeseries.csv`.
     fn columns(&self) -> Vec<String> {
         Vec::new()
     }
 
     /// Values of the extra columns for the current state, in the order of `columns`.
-    fn sample(&mut self, _sim: &Simulation, _row: &mut Vec<f64>) {}
+    fn sample(&mut self, _sim: &Simulation<D>, _row: &mut Vec<f64>) {}
 
     /// After every step, for measurements at chosen instants (field snapshots).
-    fn after_step(&mut self, _sim: &Simulation, _out: Option<&Path>) -> Result<()> {
+    fn after_step(&mut self, _sim: &Simulation<D>, _out: Option<&Path>) -> Result<()> {
         Ok(())
     }
 
     /// At the end of a run: case scores, and case files into `out` when given.
     fn finish(
         &mut self,
-        sim: &mut Simulation,
+        sim: &mut Simulation<D>,
         scores: &mut Scores,
         out: Option<&Path>,
     ) -> Result<()>;
 }
 
 /// A case ready to run.
-pub struct Setup {
-    pub sim: Simulation,
-    pub observer: Box<dyn CaseObserver>,
+pub struct Setup<const D: usize> {
+    pub sim: Simulation<D>,
+    pub observer: Box<dyn CaseObserver<D>>,
 }
 
-/// Builds the case a configuration names.
-pub fn build(config: &Config) -> Result<Setup> {
+/// Builds the case a configuration names, in `D` dimensions, which must be the
+/// configuration's `case.dimensions` (callers dispatch on [`CaseConfig::dimensions`]).
+pub fn build<const D: usize>(config: &Config) -> Result<Setup<D>> {
+    let asked = config.case.dimensions();
+    if asked != D {
+        return Err(crate::input_error!(
+            "case.dimensions = {asked}, but a {D}D build was asked for (a caller that does not dispatch on the dimension)"
+        ));
+    }
     match &config.case {
         CaseConfig::Hydrostatic(case) => hydrostatic::build(config, case),
         CaseConfig::Dambreak(case) => dambreak::build(config, case),
     }
 }
 
-/// Appends a particle at rest with its initial `(density, integral)`
-/// ([`Config::initial_state`]).
-pub fn push_with_state(particles: &mut Particles, x: f64, y: f64, state: (f64, f64), fluid: bool) {
-    particles.push([x, y], state.0, fluid);
-    if let Some(r) = particles.integral.last_mut() {
-        *r = state.1;
+/// The particles a configuration's case builds and its time step's bounds: eq. 12's `CFL h / c`
+/// and the diffusive branch (s), in whichever dimension it asks for (the case is built).
+pub fn time_step_bounds(config: &Config) -> Result<(usize, f64, f64)> {
+    fn of<const D: usize>(config: &Config) -> Result<(usize, f64, f64)> {
+        let sim = build::<D>(config)?.sim;
+        Ok((sim.particles().len(), sim.dt_cap(), sim.dt_diffusive()))
     }
+    match config.case.dimensions() {
+        3 => of::<3>(config),
+        _ => of::<2>(config),
+    }
+}
+
+/// Appends a particle at rest at `r` with its initial `(density, integral)`
+/// ([`Config::initial_state`]).
+pub fn push_with_state<const D: usize>(
+    particles: &mut Particles<D>,
+    r: [f64; D],
+    state: (f64, f64),
+    fluid: bool,
+) {
+    particles.push(r, state.0, fluid);
+    if let Some(integral) = particles.integral.last_mut() {
+        *integral = state.1;
+    }
+}
+
+/// The points of a lattice of `counts` points along the axes (the first axis fastest), each as
+/// its index along every axis.
+pub fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
+    let total: usize = counts.iter().product();
+    (0..total).map(move |k| {
+        let mut rest = k;
+        counts.map(|n| {
+            let c = rest % n;
+            rest /= n;
+            c
+        })
+    })
 }
 
 /// The simulation of a case's particles and parameters (their integrator from
 /// [`Config::integrator`]) with the configured EOS and viscosity.
-pub fn simulation(
+pub fn simulation<const D: usize>(
     config: &Config,
-    params: SimParams,
-    particles: Particles,
+    params: SimParams<D>,
+    particles: Particles<D>,
     c: f64,
     h: f64,
-) -> Simulation {
+) -> Simulation<D> {
     let eos = config.equation_of_state(c, h);
     let viscosity = config.viscosity(c, h);
     Simulation::new(params, particles, eos, viscosity)
@@ -87,7 +126,7 @@ mod tests {
     fn auto_takes_the_kick_drift_kick_only_with_a_derivative_term_and_while_cheaper() {
         let resolved = |settings: &[Setting]| {
             let config = Config::resolve("dambreak", settings).unwrap();
-            super::build(&config).unwrap().sim.params.integrator
+            super::build::<2>(&config).unwrap().sim.params.integrator
         };
         let set = Setting::new;
         assert_eq!(

@@ -126,7 +126,11 @@ const COMMON: &[ParamDoc] = &[
         "our extension of eq. 12: dt <= diffusive_cfl z h^2 / ((G_max h)^2 (K_d + nu_eff)), the derived grid-scale stability bound of the derivative term and viscosity (docs/stability.md); in [0, 1], 0 = off (the paper's eq. 12)",
     ),
     doc("numerics.end_time", "s", "simulated time"),
-    doc("numerics.coefh", "-", "smoothing length h = coefh sqrt(2) dp, in (0, 4]"),
+    doc(
+        "numerics.coefh",
+        "-",
+        "smoothing length h = coefh sqrt(D) dp (sqrt(2) dp in 2D, the paper's; sqrt(3) dp in 3D, DualSPHysics'), in (0, 4]",
+    ),
     doc(
         "numerics.neighbour_skin",
         "h",
@@ -192,7 +196,17 @@ const COMMON: &[ParamDoc] = &[
 
 const HYDROSTATIC: &[ParamDoc] = &[
     doc("case.height", "m", "fluid height H"),
-    doc("case.width", "m", "periodic width of the column"),
+    doc("case.width", "m", "periodic width of the column (along x)"),
+    doc(
+        "case.dimensions",
+        "-",
+        "2 (the paper's column: x across, y up) or 3 (x and y across, both periodic, z up; core/src/vector.rs: the vertical axis is the last)",
+    ),
+    doc(
+        "case.depth",
+        "m",
+        "3D only: periodic depth of the column along y; 0 means case.width (a square section). Must stay 0 in 2D",
+    ),
     doc("case.dp", "m", "particle spacing dp"),
     doc(
         "case.c_factor",
@@ -229,6 +243,16 @@ const HYDROSTATIC: &[ParamDoc] = &[
 const DAMBREAK: &[ParamDoc] = &[
     doc("case.tank_length", "m", "inner length of the tank (open top)"),
     doc("case.tank_height", "m", "height of the tank walls"),
+    doc(
+        "case.dimensions",
+        "-",
+        "2 (the paper's dam break: x along the tank, y up) or 3 (x along, y across between side walls, z up); the probes then lie on the middle plane y = tank_width / 2",
+    ),
+    doc(
+        "case.tank_width",
+        "m",
+        "3D only: inner width of the tank across the flow (along y), the water column spanning it; must be set in 3D and stay 0 in 2D",
+    ),
     doc("case.column_width", "m", "width a of the water column against the left wall"),
     doc("case.column_height", "m", "height of the water column"),
     doc("case.dp", "m", "particle spacing dp"),

@@ -60,8 +60,14 @@ pub enum CaseConfig {
 
 /// Keys added since results were first committed, with their default: `(section, key,
 /// default)`; [`Config::run_id`] leaves them out at their default.
-const ADDED_KEYS: &[(&str, &str, &str)] =
-    &[("eos", "start", "tait"), ("output", "vtk_format", "binary")];
+/// The default is the key's TOML text (`"tait"` with its quotes, `2`, `0.0`).
+const ADDED_KEYS: &[(&str, &str, &str)] = &[
+    ("eos", "start", "\"tait\""),
+    ("output", "vtk_format", "\"binary\""),
+    ("case", "dimensions", "2"),
+    ("case", "depth", "0.0"),
+    ("case", "tank_width", "0.0"),
+];
 
 /// The names of all cases, for messages and `pidsph list`: the two cases and the shipped
 /// configurations of them (`lobovsky`, the dam break in the tank of Lobovsky et al. 2014).
@@ -112,26 +118,70 @@ impl CaseConfig {
         }
     }
 
+    /// Dimensions of the run (`case.dimensions`: 2 or 3; validation refuses any other).
+    pub fn dimensions(&self) -> usize {
+        let d = match self {
+            CaseConfig::Hydrostatic(c) => c.dimensions,
+            CaseConfig::Dambreak(c) => c.dimensions,
+        };
+        if d == 3 {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// The extent across (along y) of a 3D run (m): the column's depth (its width when 0), the
+    /// tank's width; 0 in 2D.
+    pub fn across(&self) -> f64 {
+        match self {
+            _ if self.dimensions() == 2 => 0.0,
+            CaseConfig::Hydrostatic(c) if c.depth > 0.0 => c.depth,
+            CaseConfig::Hydrostatic(c) => c.width,
+            CaseConfig::Dambreak(c) => c.tank_width,
+        }
+    }
+
     /// The number of particles (fluid and wall) the case's builder makes, from its geometry
     /// alone, in floating point (so an absurd size cannot overflow): the lattice counts of
     /// `cases::hydrostatic::build` and `cases::dambreak::build`.
     pub fn estimated_particles(&self) -> f64 {
         let cells = |length: f64, dp: f64| (length / dp).round().max(1.0);
+        let three = self.dimensions() == 3;
         match self {
             CaseConfig::Hydrostatic(c) => {
-                let nx = cells(c.width, c.dp);
+                // Periodic across: the section is a row (2D) or a rectangle (3D) of cells.
+                let section = cells(c.width, c.dp)
+                    * if three {
+                        cells(self.across(), c.dp)
+                    } else {
+                        1.0
+                    };
                 let layers = match c.bottom {
                     BottomName::Walls => c.wall_layers as f64,
                     BottomName::Mirror => 0.0,
                 };
-                nx * cells(c.height, c.dp) + layers * nx
+                section * (cells(c.height, c.dp) + layers)
             }
             CaseConfig::Dambreak(c) => {
                 let layers = c.wall_layers as f64;
+                let (nx, nz) = (
+                    (c.tank_length / c.dp).round(),
+                    (c.tank_height / c.dp).round(),
+                );
                 let fluid = cells(c.column_width, c.dp) * cells(c.column_height, c.dp);
-                let bottom = layers * ((c.tank_length / c.dp).round() + 2.0 * layers);
-                let sides = 2.0 * layers * (c.tank_height / c.dp).round();
-                fluid + bottom + sides
+                if three {
+                    // The tank closed by walls on all four sides; the column spans the width.
+                    let ny = cells(c.tank_width, c.dp);
+                    let (outer_x, outer_y) = (nx + 2.0 * layers, ny + 2.0 * layers);
+                    let bottom = layers * outer_x * outer_y;
+                    let sides = layers * nz * (2.0 * outer_x + 2.0 * ny);
+                    fluid * ny + bottom + sides
+                } else {
+                    let bottom = layers * (nx + 2.0 * layers);
+                    let sides = 2.0 * layers * nz;
+                    fluid + bottom + sides
+                }
             }
         }
     }
@@ -160,7 +210,12 @@ pub struct DambreakCase {
     pub gravity: f64,
     /// Layers of wall particles.
     pub wall_layers: i64,
-    /// Pressure probes, kernel-interpolated from the fluid.
+    /// Dimensions of the run: 2 (the paper's) or 3.
+    pub dimensions: i64,
+    /// Inner width of the tank across the flow in 3D (m), the column spanning it; 0 in 2D.
+    pub tank_width: f64,
+    /// Pressure probes, kernel-interpolated from the fluid (in 3D on the tank's middle plane
+    /// across, `y = tank_width / 2`).
     pub probes: Vec<Probe>,
     /// Times at which particle fields are written (s).
     pub field_times: Vec<f64>,
@@ -197,6 +252,11 @@ pub struct HydrostaticCase {
     pub wall_layers: i64,
     /// What the column stands on.
     pub bottom: BottomName,
+    /// Dimensions of the run: 2 (the paper's) or 3.
+    pub dimensions: i64,
+    /// Periodic depth of the column in 3D (m, along y); 0: the width (a square section) in 3D,
+    /// and 0 in 2D.
+    pub depth: f64,
 }
 
 /// `case.bottom` of the hydrostatic column.
@@ -417,7 +477,7 @@ pub struct NumericsConfig {
     pub diffusive_cfl: f64,
     /// Simulated time (s).
     pub end_time: f64,
-    /// `h = coefh sqrt(2) dp`.
+    /// `h = coefh sqrt(D) dp`.
     pub coefh: f64,
     /// Smallest Verlet-list skin of a pair of fluid particles in units of h (each particle's
     /// share is half of it at least).
@@ -635,6 +695,8 @@ impl Config {
                     gravity_ramp: 0.5,
                     wall_layers: 3,
                     bottom: BottomName::Walls,
+                    dimensions: 2,
+                    depth: 0.0,
                 }),
                 // A steady load: the walls' integral removes the DBC layering next to the
                 // bottom (docs/eos.md, "Walls").
@@ -662,6 +724,8 @@ impl Config {
                     sound_speed: 0.0,
                     gravity: 9.81,
                     wall_layers: 3,
+                    dimensions: 2,
+                    tank_width: 0.0,
                     probes: vec![Probe {
                         name: "p1".into(),
                         x: 3.979,
@@ -755,7 +819,7 @@ impl Config {
         // was, so those results stay reusable (a resumed study, a reference run).
         for (section, key, default) in ADDED_KEYS {
             if let Some(toml::Value::Table(t)) = table.get_mut(*section) {
-                if t.get(*key).and_then(toml::Value::as_str) == Some(default) {
+                if t.get(*key).map(toml::Value::to_string).as_deref() == Some(*default) {
                     t.remove(*key);
                 }
             }
@@ -763,8 +827,9 @@ impl Config {
         fnv_hex(&toml::to_string(&table).unwrap_or_default())
     }
 
-    /// Smoothing length `h = coefh sqrt(2) dp` (m).
+    /// Smoothing length `h = coefh sqrt(D) dp` (m): `sqrt(2) dp` in 2D (the paper's),
+    /// `sqrt(3) dp` in 3D (DualSPHysics' `h = coefh sqrt(3 dp^2)`).
     pub fn h(&self) -> f64 {
-        self.numerics.coefh * std::f64::consts::SQRT_2 * self.case.dp()
+        self.numerics.coefh * (self.case.dimensions() as f64).sqrt() * self.case.dp()
     }
 }

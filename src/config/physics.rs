@@ -195,6 +195,7 @@ impl Config {
     pub fn run_numerics(&self) -> RunNumerics {
         let (c, h) = (self.case.sound_speed(), self.h());
         RunNumerics {
+            dimensions: self.case.dimensions(),
             h,
             dp: self.case.dp(),
             c,

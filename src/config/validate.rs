@@ -118,7 +118,7 @@ impl Config {
             "numerics.coefh",
             n.coefh,
             n.coefh > 0.0 && n.coefh <= 4.0,
-            "in (0, 4] (h = coefh sqrt(2) dp; 1 is the paper's)",
+            "in (0, 4] (h = coefh sqrt(D) dp; 1 is the paper's)",
         )?;
         check(
             "numerics.neighbour_skin",
@@ -153,6 +153,7 @@ impl Config {
         non_negative("scoring.noise_floor", self.scoring.noise_floor)?;
         positive("output.interval", self.output.interval)?;
         non_negative("output.vtk_interval", self.output.vtk_interval)?;
+        self.check_dimensions()?;
         match &self.case {
             CaseConfig::Hydrostatic(c) => {
                 positive("case.dp", c.dp)?;
@@ -181,11 +182,23 @@ impl Config {
                     c.width,
                     width >= 3.0 * cutoff,
                     &format!(
-                        "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid (h = numerics.coefh sqrt(2) dp, numerics.coefh = {})",
+                        "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid (h = numerics.coefh sqrt(D) dp, numerics.coefh = {})",
                         3.0 * cutoff,
                         n.coefh
                     ),
                 )?;
+                if self.case.dimensions() == 3 {
+                    let depth = (self.case.across() / c.dp).round() * c.dp;
+                    check(
+                        "case.depth",
+                        c.depth,
+                        depth >= 3.0 * cutoff,
+                        &format!(
+                            "0 (the width) or at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid",
+                            3.0 * cutoff
+                        ),
+                    )?;
+                }
                 wall_layers(c.wall_layers, c.dp, self.h())?;
             }
             CaseConfig::Dambreak(c) => {
@@ -219,6 +232,17 @@ impl Config {
                     c.column_height <= c.tank_height && c.column_height >= 2.0 * c.dp,
                     &format!("between 2 dp and case.tank_height = {} m", c.tank_height),
                 )?;
+                if self.case.dimensions() == 3 {
+                    check(
+                        "case.tank_width",
+                        c.tank_width,
+                        c.tank_width >= 2.0 * c.dp,
+                        &format!(
+                            "the tank's width across the flow in 3D, at least 2 dp = {} m",
+                            2.0 * c.dp
+                        ),
+                    )?;
+                }
                 wall_layers(c.wall_layers, c.dp, self.h())?;
                 let mut names = std::collections::HashSet::new();
                 for (k, probe) in c.probes.iter().enumerate() {
@@ -250,7 +274,7 @@ impl Config {
         }
         let particles = self.case.estimated_particles();
         if particles > n.max_particles as f64 {
-            let sizes: Vec<(&str, f64)> = match &self.case {
+            let mut sizes: Vec<(&str, f64)> = match &self.case {
                 CaseConfig::Hydrostatic(c) => {
                     vec![("dp", c.dp), ("width", c.width), ("height", c.height)]
                 }
@@ -262,6 +286,13 @@ impl Config {
                     ("tank_height", c.tank_height),
                 ],
             };
+            if self.case.dimensions() == 3 {
+                sizes.push(match &self.case {
+                    CaseConfig::Hydrostatic(_) => ("depth", self.case.across()),
+                    CaseConfig::Dambreak(_) => ("tank_width", self.case.across()),
+                });
+                sizes.push(("dimensions", 3.0));
+            }
             let sizes: Vec<String> = sizes
                 .iter()
                 .map(|(k, v)| format!("case.{k} = {}", short(*v)))
@@ -273,6 +304,29 @@ impl Config {
             ));
         }
         Ok(())
+    }
+}
+
+impl Config {
+    /// `case.dimensions` is 2 or 3, and the keys of one dimension are not set on a case of the
+    /// other: the across extent (`case.depth`, `case.tank_width`) only in 3D.
+    fn check_dimensions(&self) -> Result<()> {
+        let (dimensions, key, across) = match &self.case {
+            CaseConfig::Hydrostatic(c) => (c.dimensions, "case.depth", c.depth),
+            CaseConfig::Dambreak(c) => (c.dimensions, "case.tank_width", c.tank_width),
+        };
+        check(
+            "case.dimensions",
+            dimensions as f64,
+            dimensions == 2 || dimensions == 3,
+            "2 (the paper's) or 3",
+        )?;
+        if dimensions == 2 && across != 0.0 {
+            return Err(input_error!(
+                "parameter `{key}` = {across} is a 3D key (the extent across the flow), but case.dimensions = 2: set case.dimensions = 3, or leave {key} at 0"
+            ));
+        }
+        non_negative(key, across)
     }
 }
 

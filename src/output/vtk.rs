@@ -33,7 +33,7 @@ impl VtkSeries {
     }
 
     /// Writes the current state as the next snapshot.
-    pub fn write(&mut self, sim: &Simulation) -> Result<()> {
+    pub fn write<const D: usize>(&mut self, sim: &Simulation<D>) -> Result<()> {
         let name = format!("vtk/particles_{:05}.vtu", self.entries.len());
         write_bytes_atomic(&self.dir.join(&name), &vtu(sim, self.format))?;
         self.entries.push((sim.time, name));
@@ -95,11 +95,16 @@ impl Values {
 }
 
 /// The arrays of the current state, point data first, then the points and the cells (one
-/// vertex a particle). The core is 2D: vectors get a zero third component.
-fn arrays(sim: &Simulation) -> (Vec<Array>, Vec<Array>, Vec<Array>) {
+/// vertex a particle). In 2D, vectors get a zero third component (x, y up, 0): ParaView's
+/// points are three-dimensional.
+fn arrays<const D: usize>(sim: &Simulation<D>) -> (Vec<Array>, Vec<Array>, Vec<Array>) {
     let p = &sim.particles();
     let n = p.len();
-    let xyz = |a: &[f64], b: &[f64]| (0..n).flat_map(|i| [a[i], b[i], 0.0]).collect();
+    let xyz = |v: &[Vec<f64>; D]| {
+        (0..n)
+            .flat_map(|i| std::array::from_fn::<f64, 3, _>(|d| if d < D { v[d][i] } else { 0.0 }))
+            .collect()
+    };
     let array = |name, components, values| Array {
         name,
         components,
@@ -112,17 +117,13 @@ fn arrays(sim: &Simulation) -> (Vec<Array>, Vec<Array>, Vec<Array>) {
             1,
             Values::UInt8(p.fluid.iter().map(|&f| f as u8).collect()),
         ),
-        array("velocity", 3, Values::Float64(xyz(&p.vel[0], &p.vel[1]))),
+        array("velocity", 3, Values::Float64(xyz(&p.vel))),
         array("density", 1, Values::Float64(p.rho.clone())),
         array("pressure", 1, Values::Float64(p.p.clone())),
         array("div", 1, Values::Float64(p.div.clone())),
         array("integral", 1, Values::Float64(p.integral.clone())),
     ];
-    let points = vec![array(
-        "Points",
-        3,
-        Values::Float64(xyz(&p.pos[0], &p.pos[1])),
-    )];
+    let points = vec![array("Points", 3, Values::Float64(xyz(&p.pos)))];
     let cells = vec![
         array("connectivity", 1, Values::Int32((0..n as i32).collect())),
         array("offsets", 1, Values::Int32((1..=n as i32).collect())),
@@ -132,7 +133,7 @@ fn arrays(sim: &Simulation) -> (Vec<Array>, Vec<Array>, Vec<Array>) {
 }
 
 /// The `.vtu` file of the current state in `format`.
-pub fn vtu(sim: &Simulation, format: VtkFormat) -> Vec<u8> {
+pub fn vtu<const D: usize>(sim: &Simulation<D>, format: VtkFormat) -> Vec<u8> {
     let n = sim.particles().len();
     let (point_data, points, cells) = arrays(sim);
     let mut xml = String::with_capacity(match format {

@@ -206,15 +206,36 @@ fn percentiles(values: &[f64], lo: f64, hi: f64) -> (f64, f64) {
 /// the walls drawn in grey.
 /// Colour limits are the 1st and 99th percentiles (symmetric for the divergence), so a few
 /// impact spikes do not wash the picture out.
+///
+/// A 3D snapshot (with a `z` column, z up) is drawn as its middle slice across: the particles
+/// within half a spacing of the middle of the fluid's `y` range, in the x-z plane.
 pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, Figure)>> {
     let table = Csv::read(path)?;
-    let (Some(fluid), Some(x), Some(y)) =
+    let (Some(fluid), Some(x), Some(across)) =
         (table.column("fluid"), table.column("x"), table.column("y"))
     else {
         return Ok(Vec::new());
     };
+    // In 3D the height is z, and only the middle slice across is drawn.
+    let (y, in_slice): (Vec<f64>, Vec<bool>) = match table.column("z") {
+        Some(z) => {
+            let fluid_y = (0..fluid.len())
+                .filter(|&k| fluid[k] == 1.0)
+                .map(|k| across[k]);
+            let (lo, hi) = fluid_y.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            });
+            let middle = 0.5 * (lo + hi);
+            let slice = across
+                .iter()
+                .map(|&v| (v - middle).abs() <= 0.5 * dp)
+                .collect();
+            (z, slice)
+        }
+        None => (across, vec![true; fluid.len()]),
+    };
     let walls: Vec<(f64, f64)> = (0..fluid.len())
-        .filter(|&k| fluid[k] == 0.0)
+        .filter(|&k| fluid[k] == 0.0 && in_slice[k])
         .map(|k| (x[k], y[k]))
         .collect();
     let mut figures = Vec::new();
@@ -227,7 +248,7 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
             continue;
         };
         let points: Vec<(f64, f64, f64)> = (0..values.len())
-            .filter(|&k| fluid[k] == 1.0)
+            .filter(|&k| fluid[k] == 1.0 && in_slice[k])
             .map(|k| (x[k], y[k], values[k]))
             .collect();
         let field: Vec<f64> = points.iter().map(|p| p.2).collect();

@@ -146,7 +146,11 @@ impl WindowStats {
 /// the tank over its walls are not a failure (the core removes them); particles through a wall,
 /// non-finite values, speeds past the speed of sound, a density error past the bound and a
 /// collapsing step are.
-pub fn instability(config: &Config, sim: &Simulation, s: &StepStats) -> Option<String> {
+pub fn instability<const D: usize>(
+    config: &Config,
+    sim: &Simulation<D>,
+    s: &StepStats,
+) -> Option<String> {
     let n = &config.numerics;
     if s.non_finite {
         return Some("non-finite position, velocity or density (NaN or infinity)".into());

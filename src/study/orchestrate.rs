@@ -467,15 +467,14 @@ pub(crate) fn scores_from_cells(header: &[String], cells: &[String]) -> Scores {
 /// on the steps).
 /// Also tells whether that bound is the diffusive branch's.
 fn estimate(spec: &RunSpec) -> Result<(usize, f64, bool)> {
-    let setup = crate::cases::build(&spec.config)?;
-    let (cap, diffusive) = (setup.sim.dt_cap(), setup.sim.dt_diffusive());
+    let (particles, cap, diffusive) = crate::cases::time_step_bounds(&spec.config)?;
     let steps = spec.config.numerics.end_time / cap.min(diffusive);
     let steps = if spec.config.numerics.max_steps > 0 {
         steps.min(spec.config.numerics.max_steps as f64)
     } else {
         steps
     };
-    Ok((setup.sim.particles().len(), steps, diffusive < cap))
+    Ok((particles, steps, diffusive < cap))
 }
 
 /// Runs (or with `dry_run`, lists) the study in `path`.
