@@ -233,6 +233,8 @@ pub struct FieldChart {
     pub value_label: String,
     /// Colour scale limits.
     pub range: (f64, f64),
+    /// The vertical axis' name: `y` in 2D, `z` for a 3D run's slice.
+    pub vertical: &'static str,
 }
 
 pub fn draw_field<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &FieldChart) -> DrawResult {
@@ -271,7 +273,7 @@ pub fn draw_field<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, f: &FieldCh
     chart
         .configure_mesh()
         .x_desc("x (m)")
-        .y_desc("y (m)")
+        .y_desc(format!("{} (m)", f.vertical))
         .label_style((FONT, 16))
         .axis_desc_style((FONT, 18))
         .disable_mesh()

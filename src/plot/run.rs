@@ -208,7 +208,7 @@ fn percentiles(values: &[f64], lo: f64, hi: f64) -> (f64, f64) {
 /// impact spikes do not wash the picture out.
 ///
 /// A 3D snapshot (with a `z` column, z up) is drawn as its middle slice across: the particles
-/// within half a spacing of the middle of the fluid's `y` range, in the x-z plane.
+/// within 3/4 of a spacing of the middle of the fluid's `y` range, in the x-z plane.
 pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, Figure)>> {
     let table = Csv::read(path)?;
     let (Some(fluid), Some(x), Some(across)) =
@@ -217,6 +217,11 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
         return Ok(Vec::new());
     };
     // In 3D the height is z, and only the middle slice across is drawn.
+    let vertical = if table.column("z").is_some() {
+        "z"
+    } else {
+        "y"
+    };
     let (y, in_slice): (Vec<f64>, Vec<bool>) = match table.column("z") {
         Some(z) => {
             let fluid_y = (0..fluid.len())
@@ -226,9 +231,11 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
                 (lo.min(v), hi.max(v))
             });
             let middle = 0.5 * (lo + hi);
+            // Within 3/4 of a spacing of the middle: the lattice plane at it (an odd count
+            // across) or the two either side (an even count).
             let slice = across
                 .iter()
-                .map(|&v| (v - middle).abs() <= 0.5 * dp)
+                .map(|&v| (v - middle).abs() < 0.75 * dp)
                 .collect();
             (z, slice)
         }
@@ -262,15 +269,21 @@ pub fn field_figures(path: &Path, dp: f64, title: &str) -> Result<Vec<(String, F
         } else {
             percentiles(&field, 0.01, 0.99)
         };
+        let slice = if vertical == "z" {
+            ", middle slice across"
+        } else {
+            ""
+        };
         figures.push((
             column.to_string(),
             Figure::Field(FieldChart {
-                title: format!("{name}, {title}"),
+                title: format!("{name}, {title}{slice}"),
                 points,
                 walls: walls.clone(),
                 dp,
                 value_label: label(column),
                 range,
+                vertical,
             }),
         ));
     }
@@ -431,5 +444,47 @@ mod tests {
         for s in references {
             assert!(s.points.iter().all(|&(t, x)| t <= 0.8 && x <= 1.02 * 4.0));
         }
+    }
+
+    /// A 3D snapshot (an `x, y, z` file) is drawn as its middle slice across, in the x-z plane:
+    /// of five planes of particles across (y = 0.01 to 0.09 m), only the middle one (within a
+    /// spacing of y = 0.05) is drawn, at its height z; a 2D snapshot draws every particle.
+    #[test]
+    fn a_3d_snapshot_is_drawn_as_its_middle_slice() {
+        let dir = std::env::temp_dir().join(format!("pidsph-slice-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let dp = 0.02;
+        let write = |name: &str, three: bool| {
+            let mut text = String::from(if three {
+                "id,fluid,x,y,z,vx,vy,vz,density,pressure,div\n"
+            } else {
+                "id,fluid,x,y,vx,vy,density,pressure,div\n"
+            });
+            for k in 0..25 {
+                let (x, across, up) = (0.01 + dp * (k % 5) as f64, 0.01 + dp * (k / 5) as f64, 0.3);
+                text += &if three {
+                    format!("{k},1,{x},{across},{up},0,0,0,1000,{k},0\n")
+                } else {
+                    format!("{k},1,{x},{across},0,0,1000,{k},0\n")
+                };
+            }
+            let path = dir.join(name);
+            std::fs::write(&path, text).unwrap();
+            field_figures(&path, dp, "t").unwrap()
+        };
+        // The second figure is the pressure's.
+        let points = |figures: &[(String, Figure)]| match &figures[1].1 {
+            Figure::Field(f) => (f.points.clone(), f.vertical),
+            _ => panic!("a field figure"),
+        };
+        let (slice, vertical) = points(&write("fields3.csv", true));
+        assert_eq!(vertical, "z");
+        assert_eq!(slice.len(), 5, "{slice:?}");
+        assert!(slice
+            .iter()
+            .all(|&(_, z, p)| z == 0.3 && (10.0..15.0).contains(&p)));
+        let (all, vertical) = points(&write("fields2.csv", false));
+        assert_eq!((all.len(), vertical), (25, "y"));
+        std::fs::remove_dir_all(&dir).ok();
     }
 }
