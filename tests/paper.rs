@@ -157,16 +157,22 @@ fn assert_runs_are_the_studys(study: &pidsph::study::Study, text: &str, table: &
 /// A committed verification study starts as a rerun of it does: every run's first `steps`
 /// steps give its committed time series' first `rows` rows to 1e-9. The runs are matched by
 /// their values of the `varied` parameters (the step limit changes the run ids).
-fn assert_verification_starts_as_a_rerun(study: &str, varied: [&str; 2], steps: u64, rows: usize) {
+fn assert_verification_starts_as_a_rerun(study: &str, varied: &[&str], steps: u64, rows: usize) {
     let committed = Path::new("results").join(study);
     let out = rerun_short(study, steps);
     let runs = |dir: &Path| {
         let table = Csv::read(&dir.join("runs.csv")).unwrap();
-        let varied = varied.map(|name| table.index(name).unwrap());
+        let varied: Vec<usize> = varied
+            .iter()
+            .map(|name| table.index(name).unwrap())
+            .collect();
         table
             .rows
             .iter()
-            .map(|r| (format!("{} {}", r[varied[0]], r[varied[1]]), r[0].clone()))
+            .map(|r| {
+                let values: Vec<&str> = varied.iter().map(|&k| r[k].as_str()).collect();
+                (values.join(" "), r[0].clone())
+            })
             .collect::<BTreeMap<_, _>>()
     };
     let (new, old) = (runs(&out), runs(&committed));
@@ -190,7 +196,7 @@ fn assert_verification_starts_as_a_rerun(study: &str, varied: [&str; 2], steps: 
 fn committed_lobovsky_verification_starts_as_a_rerun_does() {
     assert_verification_starts_as_a_rerun(
         "cheapest-dambreak-verification",
-        ["case.dp", "case.c_factor"],
+        &["case.dp", "case.c_factor"],
         300,
         10,
     );
@@ -407,7 +413,53 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
 fn committed_experiment_verification_starts_as_a_rerun_does() {
     assert_verification_starts_as_a_rerun(
         "pid-at-dfsph-error-verification",
-        ["case.dp", "eos.start"],
+        &["case.dp", "eos.start"],
+        300,
+        5,
+    );
+}
+
+/// The committed 2D-against-3D gains study (results/gains-transfer-3d, `pidsph run
+/// studies/gains-transfer-3d.toml`): its runs are the study's, every one `ok`, and each run's
+/// first 300 steps, 3D ones included, give its committed time series' rows to 1e-9; and the
+/// claim docs/three-d.md makes of it holds in the table: each gain pair's 3D offset within 3%
+/// of its 2D one (30% for the pair whose offsets are 2e-7 of `rho0`, where the sloshing left,
+/// 4e-6 in 2D, sets the window's mean: 22% measured).
+#[test]
+fn committed_gains_transfer_study_starts_as_a_rerun_and_its_offsets_agree() {
+    let study = "gains-transfer-3d";
+    let path = Path::new("studies").join(format!("{study}.toml"));
+    let text = std::fs::read_to_string(&path).unwrap();
+    let parsed = pidsph::study::load(&path).unwrap();
+    let table = Csv::read(&Path::new("results").join(study).join("runs.csv")).unwrap();
+    assert_runs_are_the_studys(&parsed, &text, &table, study);
+    let column = |name: &str| table.index(name).unwrap();
+    let (status, offset) = (column("status"), column("mean_density_offset"));
+    let key = ["eos.model", "eos.ki_factor", "eos.kd_factor"].map(column);
+    let dimension = column("case.dimensions");
+    let mut pairs: BTreeMap<String, [f64; 2]> = BTreeMap::new();
+    for row in &table.rows {
+        assert_eq!(row[status], "ok", "{row:?}");
+        let name = key.map(|k| row[k].as_str()).join(" ");
+        let d: usize = row[dimension].parse().unwrap();
+        pairs.entry(name).or_default()[d - 2] = row[offset].parse().unwrap();
+    }
+    assert_eq!(pairs.len(), 5);
+    for (name, [two, three]) in &pairs {
+        let tolerance = if two.abs() < 1e-6 { 0.3 } else { 0.03 };
+        assert!(
+            (three / two - 1.0).abs() < tolerance,
+            "{name}: offset 2D {two:e}, 3D {three:e}"
+        );
+    }
+    assert_verification_starts_as_a_rerun(
+        study,
+        &[
+            "case.dimensions",
+            "eos.model",
+            "eos.ki_factor",
+            "eos.kd_factor",
+        ],
         300,
         5,
     );

@@ -29,6 +29,33 @@ fn moved_dambreak() -> Simulation {
     setup.sim
 }
 
+/// A 3D snapshot carries the three real components of every position and velocity (the
+/// height in z), in both formats: a coarse 3D dam break some steps in.
+#[test]
+fn three_dimensional_snapshots_carry_all_three_components() {
+    let settings = [
+        Setting::new("case.dimensions", 3),
+        Setting::new("case.dp", 0.1),
+        Setting::new("case.tank_width", 0.5),
+    ];
+    let config = Config::resolve("dambreak", &settings).unwrap();
+    let mut sim = pidsph::cases::build::<3>(&config).unwrap().sim;
+    for _ in 0..20 {
+        sim.step();
+    }
+    let p = sim.particles();
+    assert!(p.vel[2].iter().any(|&v| v != 0.0), "the column must fall");
+    for format in [VtkFormat::Binary, VtkFormat::Ascii] {
+        let arrays = read_vtu_arrays(&vtu(&sim, format)).unwrap();
+        let (points, velocity) = (array(&arrays, "Points"), array(&arrays, "velocity"));
+        assert_eq!(points.len(), 3 * p.len());
+        for i in 0..p.len() {
+            assert_eq!(points[3 * i..3 * i + 3], p.position(i), "{format:?}");
+            assert_eq!(velocity[3 * i..3 * i + 3], p.velocity(i), "{format:?}");
+        }
+    }
+}
+
 fn array<'a>(arrays: &'a [(String, Vec<f64>)], name: &str) -> &'a [f64] {
     &arrays
         .iter()
