@@ -231,33 +231,12 @@ fn a_run_past_its_wall_clock_limit_ends_as_timeout_and_sizes_are_estimated_exact
             ],
         ),
     ] {
-        let config = Config::resolve(case, &settings).unwrap();
-        let built = pidsph::cases::build::<2>(&config)
-            .unwrap()
-            .sim
-            .particles()
-            .len();
-        assert_eq!(
-            config.case.estimated_particles(),
-            built as f64,
-            "{case} {settings:?}"
-        );
+        built_as_estimated::<2>(case, &settings);
     }
     let three = |case: &str, settings: &[Setting]| {
         let mut all = vec![Setting::new("case.dimensions", 3)];
         all.extend_from_slice(settings);
-        let config = Config::resolve(case, &all).unwrap();
-        let built = pidsph::cases::build::<3>(&config)
-            .unwrap()
-            .sim
-            .particles()
-            .len();
-        assert_eq!(
-            config.case.estimated_particles(),
-            built as f64,
-            "{case} {all:?}"
-        );
-        built
+        built_as_estimated::<3>(case, &all)
     };
     let column = three(
         "hydrostatic",
@@ -434,6 +413,23 @@ fn pid_started_in_its_equilibrium_keeps_the_column_at_rho0() {
     let max = |s: &Scores| s.density_error_max.expect("scored");
     assert!(max(&equilibrium) < max(&paper) / 3.0);
     assert!(equilibrium.pressure_error.unwrap() < paper.pressure_error.unwrap());
+}
+
+/// The particles the case builds in `D` dimensions, asserted equal to the count
+/// `estimated_particles` gives from the geometry alone.
+fn built_as_estimated<const D: usize>(case: &str, settings: &[Setting]) -> usize {
+    let config = Config::resolve(case, settings).unwrap();
+    let built = pidsph::cases::build::<D>(&config)
+        .unwrap()
+        .sim
+        .particles()
+        .len();
+    assert_eq!(
+        config.case.estimated_particles(),
+        built as f64,
+        "{case} {settings:?}"
+    );
+    built
 }
 
 /// The column in three dimensions (`case.dimensions = 3`: periodic in x and y, z up), on the

@@ -16,6 +16,20 @@ pub fn offsets<const D: usize>(reach: i64) -> impl Iterator<Item = [i64; D]> {
     })
 }
 
+/// The points of a block of `counts` lattice points along the axes, each as its index along
+/// every axis, the first axis fastest (the order in which the cases build their particles).
+pub fn block<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
+    let total: usize = counts.iter().product();
+    (0..total).map(move |k| {
+        let mut rest = k;
+        counts.map(|n| {
+            let c = rest % n;
+            rest /= n;
+            c
+        })
+    })
+}
+
 /// The lattice points `n dp` closer to the origin than `radius` (m), the origin left out: the
 /// neighbours of a particle within a kernel's support, as `(position, distance)`.
 pub fn neighbours<const D: usize>(dp: f64, radius: f64) -> Vec<([f64; D], f64)> {

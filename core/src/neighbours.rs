@@ -988,14 +988,7 @@ mod tests {
         let mut t = Tiling::<D>::default();
         t.update(counts);
         let mut seen = std::collections::HashSet::new();
-        let cells: usize = counts.iter().product();
-        for k in 0..cells {
-            let mut rest = k;
-            let cell = counts.map(|n| {
-                let c = rest % n;
-                rest /= n;
-                c
-            });
+        for cell in crate::lattice::block(counts) {
             let key = t.key(cell);
             assert!(key < t.keys());
             assert_eq!(t.coords(key), cell);

@@ -2,6 +2,7 @@
 //! pair pass against brute force, in two dimensions and, where marked, three.
 
 use pidsph_core::eos::{pid, Pid, Tait};
+use pidsph_core::lattice;
 use pidsph_core::viscosity::Artificial;
 use pidsph_core::{
     Bounds, DensityDiffusion, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity,
@@ -131,13 +132,43 @@ fn periodic_in_x_params(nx: usize, dp: f64, c: f64) -> SimParams {
     )
 }
 
-fn momentum(sim: &Simulation) -> [f64; 2] {
-    let p = &sim.particles();
+fn momentum<const D: usize>(sim: &Simulation<D>) -> [f64; D] {
     let m = sim.params.mass;
-    [
-        p.vel[0].iter().map(|v| m * v).sum(),
-        p.vel[1].iter().map(|v| m * v).sum(),
-    ]
+    std::array::from_fn(|d| sim.particles().vel[d].iter().map(|v| m * v).sum())
+}
+
+/// Runs `steps` steps of `sim` and asserts the total momentum conserved to 1e-12 of `sum m |v|`,
+/// at least `rebuilds` list rebuilds (re-sorts) on the way, and every particle kept once.
+fn assert_momentum_and_particles_kept<const D: usize>(
+    sim: &mut Simulation<D>,
+    steps: usize,
+    rebuilds: u64,
+    what: &str,
+) {
+    let p0 = momentum(sim);
+    let p = sim.particles();
+    let scale: f64 = (0..p.len())
+        .map(|i| sim.params.mass * p.velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt())
+        .sum();
+    let n = p.len();
+    for _ in 0..steps {
+        sim.step();
+    }
+    assert!(
+        sim.rebuilds > rebuilds,
+        "{what}: the test must exercise re-sorting"
+    );
+    let p1 = momentum(sim);
+    for d in 0..D {
+        assert!(
+            (p1[d] - p0[d]).abs() < 1e-12 * scale,
+            "{what}: momentum {p0:?} -> {p1:?}"
+        );
+    }
+    let mut ids = sim.particles().id.clone();
+    ids.sort_unstable();
+    assert_eq!(ids, (0..n as u32).collect::<Vec<_>>(), "{what}");
+    assert_eq!(sim.particles().fluid_count(), n, "{what}");
 }
 
 /// Pseudo-random but reproducible velocities.
@@ -177,28 +208,8 @@ fn momentum_and_mass_are_conserved() {
             Viscosity::Artificial(Artificial::new(0.1, c, h)),
             |_, _, k| [0.3 + 0.5 * noise(k, 1), -0.2 + 0.5 * noise(k, 2)],
         );
-        let p0 = momentum(&sim);
-        let scale: f64 = sim.particles().vel[0]
-            .iter()
-            .zip(&sim.particles().vel[1])
-            .map(|(a, b)| sim.params.mass * (a * a + b * b).sqrt())
-            .sum();
-        let n = sim.particles().len();
-        for _ in 0..400 {
-            sim.step();
-        }
-        assert!(sim.rebuilds > 5, "the test must exercise re-sorting");
-        let p1 = momentum(&sim);
-        for k in 0..2 {
-            assert!(
-                (p1[k] - p0[k]).abs() < 1e-12 * scale,
-                "pid={use_pid}: momentum {p0:?} -> {p1:?}"
-            );
-        }
-        let mut ids = sim.particles().id.clone();
-        ids.sort_unstable();
-        assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
-        assert_eq!(sim.particles().fluid_count(), n);
+        let what = format!("{integrator:?}, pid={use_pid}");
+        assert_momentum_and_particles_kept(&mut sim, 400, 5, &what);
     }
 }
 
@@ -220,7 +231,7 @@ fn momentum_and_mass_are_conserved_in_3d() {
         let params = box_params(dp, c, integrator, Periodicity { axes: [axis; 3] });
         let h = params.h;
         let mut particles = Particles::<3>::default();
-        for (k, cell) in lattice([n_side; 3]).enumerate() {
+        for (k, cell) in lattice::block([n_side; 3]).enumerate() {
             particles.push(cell.map(|i| (i as f64 + 0.5) * dp), RHO0, true);
             for d in 0..3 {
                 particles.vel[d][k] = [0.3, -0.2, 0.1][d] + 0.5 * noise(k, 1 + d as u64);
@@ -234,30 +245,8 @@ fn momentum_and_mass_are_conserved_in_3d() {
         };
         let viscosity = Viscosity::Artificial(Artificial::new(0.1, c, h));
         let mut sim = Simulation::new(params, particles, eos, viscosity);
-        let momentum = |sim: &Simulation<3>| -> [f64; 3] {
-            let m = sim.params.mass;
-            std::array::from_fn(|d| sim.particles().vel[d].iter().map(|v| m * v).sum())
-        };
-        let p0 = momentum(&sim);
-        let p = sim.particles();
-        let scale: f64 = (0..p.len())
-            .map(|i| sim.params.mass * p.velocity(i).iter().map(|v| v * v).sum::<f64>().sqrt())
-            .sum();
-        let n = p.len();
-        for _ in 0..150 {
-            sim.step();
-        }
-        assert!(sim.rebuilds > 3, "the test must exercise re-sorting");
-        let p1 = momentum(&sim);
-        for d in 0..3 {
-            assert!(
-                (p1[d] - p0[d]).abs() < 1e-12 * scale,
-                "{integrator:?}, pid={use_pid}: momentum {p0:?} -> {p1:?}"
-            );
-        }
-        let mut ids = sim.particles().id.clone();
-        ids.sort_unstable();
-        assert_eq!(ids, (0..n as u32).collect::<Vec<_>>());
+        let what = format!("3D {integrator:?}, pid={use_pid}");
+        assert_momentum_and_particles_kept(&mut sim, 150, 3, &what);
         let stats = sim.stats();
         assert!(
             stats.density_error_max < 0.05 && !stats.non_finite,
@@ -754,7 +743,7 @@ fn noise_grows_in<const D: usize>(
     params.lagged_density_rate = lagged;
     let h = params.h;
     let mut particles = Particles::<D>::default();
-    for (k, cell) in lattice(cells).enumerate() {
+    for (k, cell) in lattice::block(cells).enumerate() {
         particles.push(cell.map(|i| (i as f64 + 0.5) * dp), RHO0, true);
         for d in 0..D {
             particles.vel[d][k] = 1e-4 * c * noise(k, 5 + d as u64);
@@ -1334,19 +1323,6 @@ fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
     }
 }
 
-/// The points of a lattice of `counts` points along the axes, the first axis fastest.
-fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
-    let total: usize = counts.iter().product();
-    (0..total).map(move |k| {
-        let mut rest = k;
-        counts.map(|n| {
-            let c = rest % n;
-            rest /= n;
-            c
-        })
-    })
-}
-
 /// The pair pass (SIMD lanes over packed records, the kernel's constant applied to the sums,
 /// walls' density-only sums) against a scalar brute-force sum over all pairs of eq. 7-8, with
 /// fluid and wall particles (some walls dry), gravity, artificial viscosity and Molteni's
@@ -1370,7 +1346,7 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
     let up = D - 1;
     let mut particles = Particles::<D>::default();
     let mut k = 0;
-    for cell in lattice(fluid) {
+    for cell in lattice::block(fluid) {
         let r = std::array::from_fn(|d| (cell[d] as f64 + 0.5 + 0.3 * noise(k, 1 + d as u64)) * dp);
         particles.push(r, RHO0 * (1.0 + 0.01 * noise(k, 4)), true);
         let n = particles.len() - 1;
@@ -1388,7 +1364,7 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
             *cells += 4;
         }
         floor[up] = 1;
-        for cell in lattice(floor) {
+        for cell in lattice::block(floor) {
             let r = std::array::from_fn(|d| {
                 if d == up {
                     depth
@@ -1402,7 +1378,7 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
         // The side at x = 0, as high as the block.
         let mut side = fluid;
         side[0] = 1;
-        for cell in lattice(side) {
+        for cell in lattice::block(side) {
             let r = std::array::from_fn(|d| {
                 if d == 0 {
                     depth

@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use super::{lattice, push_with_state, simulation, CaseObserver, Setup};
+use super::{push_with_state, simulation, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
 use crate::config::{Config, DambreakCase, DensityRateName, WallsName};
@@ -17,6 +17,7 @@ use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::{against_band, front_error, Band};
 use crate::scores::Scores;
+use crate::sph::lattice;
 use crate::sph::vector::norm2;
 use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation, WendlandC2};
 
@@ -169,7 +170,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     let n_height = (case.tank_height / dp).round() as usize;
     let at = |cell: [usize; D]| cell.map(|i| (i as f64 + 0.5) * dp);
     let mut particles = Particles::<D>::default();
-    for cell in lattice(column) {
+    for cell in lattice::block(column) {
         let r = at(cell);
         push_with_state(&mut particles, r, fluid_state(r[up]), true);
     }
@@ -202,7 +203,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             _ => widen(across),
         });
         floor[up] = 1;
-        for cell in lattice(floor) {
+        for cell in lattice::block(floor) {
             let mut r = cell.map(shifted);
             r[up] = outside(k, true, 0);
             push_with_state(&mut particles, r, wall(r), false);
@@ -210,7 +211,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
         // The upstream and downstream walls, across the width and the side walls' corners.
         let mut end: [usize; D] = std::array::from_fn(|_| widen(across));
         (end[0], end[up]) = (1, n_height);
-        for cell in lattice(end) {
+        for cell in lattice::block(end) {
             for downstream in [false, true] {
                 let r: [f64; D] = std::array::from_fn(|d| match d {
                     0 => outside(k, !downstream, n_len),
@@ -226,7 +227,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
         }
         // In 3D the side walls along the tank, between the end walls.
         if D == 3 {
-            for cell in lattice([n_len, 1, n_height]) {
+            for cell in lattice::block([n_len, 1, n_height]) {
                 for far in [false, true] {
                     let r: [f64; D] = std::array::from_fn(|d| match d {
                         0 => (cell[0] as f64 + 0.5) * dp,

@@ -23,11 +23,12 @@
 
 use std::path::Path;
 
-use super::{lattice, push_with_state, simulation, CaseObserver, Setup};
+use super::{push_with_state, simulation, CaseObserver, Setup};
 use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase, StartName, WallsName};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
+use crate::sph::lattice;
 use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
 
 /// Builds the column: `round(W/dp)` (by `round(depth/dp)` in 3D) by `round(H/dp)` fluid
@@ -61,7 +62,7 @@ pub fn build<const D: usize>(config: &Config, case: &HydrostaticCase) -> Result<
     };
     let at = |cell: [usize; D]| cell.map(|i| (i as f64 + 0.5) * dp);
     let mut particles = Particles::<D>::default();
-    for cell in lattice(counts) {
+    for cell in lattice::block(counts) {
         let r = at(cell);
         push_with_state(&mut particles, r, state(r[up], false), true);
     }
@@ -69,7 +70,7 @@ pub fn build<const D: usize>(config: &Config, case: &HydrostaticCase) -> Result<
     let wall_layers = if mirror { 0 } else { case.wall_layers };
     let mut floor = counts;
     floor[up] = wall_layers as usize;
-    for cell in lattice(floor) {
+    for cell in lattice::block(floor) {
         let mut r = at(cell);
         r[up] = -r[up];
         push_with_state(&mut particles, r, state(r[up], walls_tait), false);

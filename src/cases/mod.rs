@@ -84,20 +84,6 @@ pub fn push_with_state<const D: usize>(
     }
 }
 
-/// The points of a lattice of `counts` points along the axes (the first axis fastest), each as
-/// its index along every axis.
-pub fn lattice<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {
-    let total: usize = counts.iter().product();
-    (0..total).map(move |k| {
-        let mut rest = k;
-        counts.map(|n| {
-            let c = rest % n;
-            rest /= n;
-            c
-        })
-    })
-}
-
 /// The simulation of a case's particles and parameters (their integrator from
 /// [`Config::integrator`]) with the configured EOS and viscosity.
 pub fn simulation<const D: usize>(
