@@ -240,12 +240,8 @@ impl<const D: usize> Tiling<D> {
         let count: usize = tiles.iter().product();
         self.tile_at.clear();
         self.tile_at.extend(0..count as u32);
-        let this = Self {
-            tiles,
-            ..Self::default()
-        };
         self.tile_at
-            .sort_unstable_by_key(|&t| morton(this.tile_coords(t as usize)));
+            .sort_unstable_by_key(|&t| morton(Self::tile_coords(tiles, t as usize)));
         self.rank.clear();
         self.rank.resize(self.tile_at.len(), 0);
         for (position, &tile) in self.tile_at.iter().enumerate() {
@@ -253,10 +249,10 @@ impl<const D: usize> Tiling<D> {
         }
     }
 
-    /// The coordinates of the tile at row-major index `tile`.
-    fn tile_coords(&self, tile: usize) -> [usize; D] {
+    /// The coordinates of the tile at row-major index `tile` among `tiles` tiles an axis.
+    fn tile_coords(tiles: [usize; D], tile: usize) -> [usize; D] {
         let mut rest = tile;
-        self.tiles.map(|n| {
+        tiles.map(|n| {
             let c = rest % n;
             rest /= n;
             c
