@@ -999,12 +999,15 @@ mod tests {
     }
 
     /// The 2D order is the one the 2D-only core had: tiles of 8 x 8 along the Morton curve of
-    /// `x` in the even bits and `y` in the odd ones.
+    /// `x` in the even bits and `y` in the odd ones; in 3D the curve interleaves three ways.
     #[test]
     fn the_2d_tiling_is_the_morton_order_of_8_by_8_tiles() {
         let mut t = Tiling::<2>::default();
         t.update([40, 20]);
         assert_eq!(morton([0b101, 0b011]), 0b01_10_11);
+        // In 3D bit `b` of axis `d` goes to bit `3 b + d`, to the 21 bits an axis a u64 holds.
+        assert_eq!(morton([0b11, 0, 0b10]), 0b101_001);
+        assert_eq!(morton([0, 1 << 20, 0]), 1 << 61);
         assert_eq!(t.key([0, 0]), 0);
         assert_eq!(t.key([7, 0]), 7);
         assert_eq!(t.key([0, 1]), 8);
