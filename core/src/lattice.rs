@@ -16,6 +16,16 @@ pub fn offsets<const D: usize>(reach: i64) -> impl Iterator<Item = [i64; D]> {
     })
 }
 
+/// The spacing of the lattice whose cells hold `volume` (m^D) each: its square root in 2D, its
+/// cube root in 3D (m).
+pub fn spacing<const D: usize>(volume: f64) -> f64 {
+    match D {
+        2 => volume.sqrt(),
+        3 => volume.cbrt(),
+        _ => volume.powf(1.0 / D as f64),
+    }
+}
+
 /// The points of a block of `counts` lattice points along the axes, each as its index along
 /// every axis, the first axis fastest (the order in which the cases build their particles).
 pub fn block<const D: usize>(counts: [usize; D]) -> impl Iterator<Item = [usize; D]> {

@@ -514,7 +514,7 @@ fn diffusive_time_step<const D: usize>(
     if params.diffusive_cfl <= 0.0 {
         return f64::INFINITY;
     }
-    let dp = lattice_spacing::<D>(params.mass / params.rho0);
+    let dp = super::lattice::spacing::<D>(params.mass / params.rho0);
     let spectrum = LatticeSpectrum::of(kernel, dp);
     let kd = if eos.uses_density_rate() {
         eos.derivative_gain()
@@ -534,16 +534,6 @@ fn built_of<'a, const D: usize>(
     list: &'a NeighbourList<D>,
 ) -> impl IndexedParallelIterator<Item = Built<'a, D>> {
     built_chunks(build_pos, list.shares(), STEP_CHUNK)
-}
-
-/// The spacing of the lattice whose cells hold `volume` (m^D) each: its square root in 2D, its
-/// cube root in 3D (m).
-pub fn lattice_spacing<const D: usize>(volume: f64) -> f64 {
-    match D {
-        2 => volume.sqrt(),
-        3 => volume.cbrt(),
-        _ => volume.powf(1.0 / D as f64),
-    }
 }
 
 /// Whether an evaluation runs a density pass before the force pass: the pressure needs this
