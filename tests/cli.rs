@@ -210,6 +210,74 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
             ],
             &["case.probes", "outside the tank"],
         ),
+        // Boxes, probes and gauges of SPHERIC test 2's tank (issue 34): a box outside the
+        // tank or over the water column, a 3D box without its extent across, a probe inside
+        // the box, a probe or gauge outside the tank, a gauge over the box, a 3D key on a 2D
+        // probe.
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.boxes=[{ x = [3.0, 3.4], y = [0.0, 0.2], across = [0.3, 0.7] }]",
+            ],
+            &["case.boxes", "box 1", "outside the tank [0, 3.22]"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.boxes=[{ x = [1.0, 1.2], y = [0.0, 0.2], across = [0.3, 0.7] }]",
+            ],
+            &["case.boxes", "overlaps the water column"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.boxes=[{ x = [2.4, 2.6], y = [0.0, 0.2] }]",
+            ],
+            &["case.boxes", "needs `across"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 2.45, y = 0.05, across = 0.5 }]",
+            ],
+            &["case.probes", "probe `p1`", "inside box 1"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 2.3955, y = 0.05, across = 1.5 }]",
+            ],
+            &["case.probes", "across = 1.5", "outside the tank's width"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.gauges=[{ name = \"h2\", x = 2.5, across = 0.5 }]",
+            ],
+            &["case.gauges", "gauge `h2`", "over box 1"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.gauges=[{ name = \"h2\", x = 4.0 }]",
+            ],
+            &["case.gauges", "outside the tank"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 3.9, y = 0.2, across = 0.5 }]",
+            ],
+            &["case.probes", "3D key", "case.dimensions = 2"],
+        ),
     ];
     for (i, (args, words)) in cases.iter().enumerate() {
         let out = scratch(&format!("bad-input-{i}"));

@@ -256,6 +256,18 @@ fn a_run_past_its_wall_clock_limit_ends_as_timeout_and_sizes_are_estimated_exact
             Setting::new("case.wall_layers", 2),
         ],
     );
+    // SPHERIC test 2's tank with its box, and a 2D tank with two boxes.
+    three("spheric2", &[Setting::new("case.dp", 0.04)]);
+    built_as_estimated::<2>(
+        "dambreak",
+        &[
+            Setting::new("case.dp", 0.05),
+            pidsph::config::parse_setting(
+                "case.boxes=[{ x = [2.0, 2.33], y = [0.0, 0.5] }, { x = [3.1, 3.2], y = [1.0, 1.26] }]",
+            )
+            .unwrap(),
+        ],
+    );
 }
 
 /// Density diffusion on Tait's column against the analytic density profile: Molteni &

@@ -9,13 +9,13 @@
 
 use std::path::Path;
 
-use super::{push_with_state, simulation, CaseObserver, Setup};
+use super::{push_with_state, simulation, spheric2, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, WallsName};
+use crate::config::{Config, DambreakCase, DensityRateName, Inward, Obstacle, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
-use crate::scores::series::{against_band, front_error, Band};
+use crate::scores::series::{against_band, against_measurement, front_error, Band};
 use crate::scores::Scores;
 use crate::sph::lattice;
 use crate::sph::vector::norm2;
@@ -27,7 +27,7 @@ const KOSHIZUKA_OKA: &str = include_str!("../../data/reference/koshizuka_oka_199
 const MARTIN_MOYCE: &str = include_str!("../../data/reference/martin_moyce_1952_front.csv");
 
 /// Numeric rows of an embedded reference table (comment lines start with `#`, one header).
-fn reference_rows(text: &str) -> Vec<Vec<f64>> {
+pub(crate) fn reference_rows(text: &str) -> Vec<Vec<f64>> {
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
         .skip(1)
@@ -239,6 +239,9 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             }
         }
     }
+    for obstacle in &case.boxes {
+        push_box(&mut particles, obstacle, dp, rho0);
+    }
     let reach = layers as f64 * dp;
     let mut gravity = [0.0; D];
     gravity[up] = -g;
@@ -274,7 +277,8 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     let sim = simulation(config, params, particles, c, h);
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
-    // The probes on the middle plane across in 3D.
+    // Positions across in 3D: the middle plane unless given.
+    let middle = 0.5 * across as f64 * dp;
     let probes = case
         .probes
         .iter()
@@ -282,11 +286,33 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             let mut r = [0.0; D];
             (r[0], r[up]) = (probe.x, probe.y);
             if D == 3 {
-                r[1] = 0.5 * across as f64 * dp;
+                r[1] = probe.across.unwrap_or(middle);
+            }
+            // On a face: sampled a smoothing length into the fluid.
+            if let Some((axis, sign)) = probe.face.map(Inward::axis_and_sign) {
+                let d = match axis {
+                    0 => 0,
+                    1 => up,
+                    _ => 1.min(up),
+                };
+                r[d] += sign * h;
             }
             r
         })
         .collect();
+    let gauges = case
+        .gauges
+        .iter()
+        .map(|gauge| {
+            let mut r = [0.0; D];
+            r[0] = gauge.x;
+            if D == 3 {
+                r[1] = gauge.across.unwrap_or(middle);
+            }
+            r
+        })
+        .collect();
+    let spheric2 = spheric2::Record::of(case);
     Ok(Setup {
         sim,
         observer: Box::new(DambreakObserver {
@@ -294,6 +320,8 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             tank_length,
             kernel: WendlandC2::<D>::in_dimensions(h),
             probes,
+            gauges,
+            spheric2,
             pressure_scale: config.pressure_scale(),
             experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
                 lobovsky: Lobovsky::load(),
@@ -304,6 +332,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             field_times,
             next_field: 0,
             band: Vec::new(),
+            near: Vec::new(),
         }),
     })
 }
@@ -364,6 +393,80 @@ pub fn probe_pressure<const D: usize>(
     }
 }
 
+/// Fills a box with wall particles at rest on a lattice of spacing `dp` from its lower corner
+/// (its extents rounded to whole spacings, at least one), so that its faces lie where the
+/// configuration puts them, half a spacing outside the outer particles, as the tank's walls'.
+/// The case axes (x along, y up, across) map to the particles' (x, z, y) in 3D.
+fn push_box<const D: usize>(particles: &mut Particles<D>, b: &Obstacle, dp: f64, rho0: f64) {
+    let up = D - 1;
+    let cells = b.cells(dp, D == 3);
+    // The case axis of each of the particles' axes.
+    let axis_of = |d: usize| match d {
+        0 => 0,
+        _ if d == up => 1,
+        _ => 2,
+    };
+    let counts: [usize; D] = std::array::from_fn(|d| cells[axis_of(d)] as usize);
+    for cell in lattice::block(counts) {
+        let r = std::array::from_fn(|d| b.extent(axis_of(d))[0] + (cell[d] as f64 + 0.5) * dp);
+        particles.push(r, rho0, false);
+    }
+}
+
+/// The free surface's height over the vertical line through `at` (its vertical component
+/// ignored), m: the highest point of the line where the fluid's kernel sum
+/// `sum_j V_j W(|r - r_j|)` is at least 1/2 (a point on a flat free surface has half its
+/// support filled), sampled every quarter of `dp` and interpolated linearly between samples;
+/// 0 where the line holds no such point. As DualSPHysics' MeasureTool `-height` (its kclimit
+/// 0.5), what a resistance gauge of the experiment reads: the depth of the water over the
+/// line, the spray above the body not counted.
+pub fn surface_height<const D: usize>(
+    sim: &Simulation<D>,
+    kernel: &WendlandC2<D>,
+    at: [f64; D],
+    dp: f64,
+    near: &mut Vec<(usize, f64)>,
+) -> f64 {
+    let p = &sim.particles();
+    let up = D - 1;
+    let support = kernel.support();
+    // The fluid within the support of the line, and its horizontal distances squared.
+    near.clear();
+    near.extend((0..p.len()).filter(|&i| p.fluid[i]).filter_map(|i| {
+        let across_sq: f64 = (0..up).map(|d| (p.pos[d][i] - at[d]).powi(2)).sum();
+        (across_sq < support * support).then_some((i, across_sq))
+    }));
+    let Some(top) = near.iter().map(|&(i, _)| p.pos[up][i]).reduce(f64::max) else {
+        return 0.0;
+    };
+    let completeness = |z: f64| -> f64 {
+        near.iter()
+            .map(|&(i, across_sq)| {
+                let r2 = across_sq + (p.pos[up][i] - z).powi(2);
+                if r2 < support * support {
+                    sim.params.mass / p.rho[i] * kernel.value(r2.sqrt())
+                } else {
+                    0.0
+                }
+            })
+            .sum()
+    };
+    // From above the highest particle down to the first sample at 1/2.
+    let step = 0.25 * dp;
+    let mut z = top + support;
+    let mut above = completeness(z);
+    while z > 0.0 {
+        let below_z = (z - step).max(0.0);
+        let below = completeness(below_z);
+        if below >= 0.5 {
+            return below_z
+                + (z - below_z) * (below - 0.5) / (below - above).max(f64::MIN_POSITIVE);
+        }
+        (z, above) = (below_z, below);
+    }
+    0.0
+}
+
 /// The experiment a probe is compared with, the probe's index and its history (t, p).
 struct SensorRecord {
     lobovsky: Lobovsky,
@@ -374,8 +477,13 @@ struct SensorRecord {
 struct DambreakObserver<const D: usize> {
     case: DambreakCase,
     tank_length: f64,
-    /// The probes' positions (on the middle plane across in 3D).
+    /// The probes' positions.
     probes: Vec<[f64; D]>,
+    /// The gauges' vertical lines (a point of each, at height 0).
+    gauges: Vec<[f64; D]>,
+    /// SPHERIC test 2's measurement and the histories of its probe and gauge, when the case is
+    /// its tank.
+    spheric2: Option<spheric2::Record>,
     /// `rho0 g H` (Pa).
     pressure_scale: f64,
     /// The Lobovsky experiment and its sensor 1's probe, when the case is its tank.
@@ -386,6 +494,8 @@ struct DambreakObserver<const D: usize> {
     field_times: Vec<f64>,
     next_field: usize,
     band: Vec<f64>,
+    /// Scratch of the gauges: the fluid near a line.
+    near: Vec<(usize, f64)>,
 }
 
 impl<const D: usize> DambreakObserver<D> {
@@ -412,6 +522,14 @@ impl<const D: usize> DambreakObserver<D> {
         );
         scores.exp_arrival_error = band.arrival_error.map(|e| e * time_scale);
         scores.exp_probe_rms = band.rms;
+        scores.exp_peak_error = against_measurement(
+            &pressure,
+            &lobovsky.sensor1.median,
+            EXPERIMENT_WINDOW,
+            ARRIVAL_THRESHOLD,
+            f64::INFINITY,
+        )
+        .peak_error;
         scores.exp_band_share = band.share_in_band;
         let gate = self.case.column_width;
         let front: Vec<_> = self
@@ -428,6 +546,12 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
     fn columns(&self) -> Vec<String> {
         std::iter::once("front_x".to_string())
             .chain(self.case.probes.iter().map(|p| format!("probe_{}", p.name)))
+            .chain(
+                self.case
+                    .gauges
+                    .iter()
+                    .map(|g| format!("height_{}", g.name)),
+            )
             .collect()
     }
 
@@ -439,10 +563,23 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
         for &at in &self.probes {
             row.push(probe_pressure(sim, &self.kernel, at));
         }
+        let first_gauge = row.len();
+        for &at in &self.gauges {
+            row.push(surface_height(
+                sim,
+                &self.kernel,
+                at,
+                self.case.dp,
+                &mut self.near,
+            ));
+        }
         if let Some(sensor) = &mut self.experiment {
             sensor
                 .history
                 .push((sim.time, row[first_probe + sensor.probe]));
+        }
+        if let Some(record) = &mut self.spheric2 {
+            record.sample(sim.time, &row[first_probe..], &row[first_gauge..]);
         }
     }
 
@@ -474,6 +611,9 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
         }
         if let Some(sensor) = &self.experiment {
             self.score_against_lobovsky(&sensor.lobovsky, &sensor.history, scores);
+        }
+        if let Some(record) = &self.spheric2 {
+            record.score(self.pressure_scale, self.case.column_height, scores);
         }
         Ok(())
     }
@@ -586,6 +726,74 @@ mod tests {
         moved.probes[0].y = 0.003;
         moved.column_width = 0.5;
         assert_eq!(Lobovsky::sensor1_probe(&moved), None);
+    }
+
+    /// The shipped SPHERIC test 2 configuration builds the experiment's tank (mirrored: the
+    /// column against x = 0): a column of 31 x 25 x 14 fluid particles at dp = 0.04 m, the box
+    /// of 4 x 10 x 4 wall particles whose faces lie where the configuration puts them (half a
+    /// spacing outside its outer particles); a step after the release, the gauge over the
+    /// column reads its height and H2 reads nothing, the probe on the upstream wall reads the
+    /// hydrostatic pressure there and P1 nothing.
+    #[test]
+    fn spheric2_builds_the_tank_its_box_and_its_instruments() {
+        let mut config =
+            Config::resolve("spheric2", &[Setting::new("case.dp", 0.04)]).expect("valid");
+        let CaseConfig::Dambreak(case) = &mut config.case else {
+            panic!("a dam break");
+        };
+        case.gauges.push(crate::config::Gauge {
+            name: "column".into(),
+            x: 0.6,
+            across: Some(0.31),
+        });
+        case.probes.push(crate::config::Probe {
+            name: "wall".into(),
+            x: 0.0,
+            y: 0.1,
+            across: None,
+            face: Some(Inward::PlusX),
+        });
+        let case = case.clone();
+        let mut setup = build::<3>(&config, &case).expect("builds");
+        let dp = case.dp;
+        let p = setup.sim.particles();
+        let fluid = (0..p.len()).filter(|&i| p.fluid[i]).count();
+        assert_eq!(fluid, 31 * 25 * 14);
+        let b = &case.boxes[0];
+        let inside = |i: usize| {
+            let r = [p.pos[0][i], p.pos[2][i], p.pos[1][i]];
+            (0..3).all(|a| r[a] > b.extent(a)[0] && r[a] < b.extent(a)[1])
+        };
+        let in_box: Vec<usize> = (0..p.len()).filter(|&i| inside(i)).collect();
+        assert_eq!(in_box.len(), 4 * 10 * 4);
+        assert!(in_box.iter().all(|&i| !p.fluid[i]));
+        for (axis, d) in [(0, 0), (1, 2), (2, 1)] {
+            let lowest = in_box.iter().map(|&i| p.pos[d][i]).fold(f64::MAX, f64::min);
+            assert!(
+                (lowest - 0.5 * dp - b.extent(axis)[0]).abs() < 1e-12,
+                "axis {axis}"
+            );
+        }
+        // One step sets the pressures (the first evaluation's); the fluid has hardly moved.
+        setup.sim.step();
+        let mut row = Vec::new();
+        setup.observer.sample(&setup.sim, &mut row);
+        let columns = setup.observer.columns();
+        let value = |name: &str| row[columns.iter().position(|c| c == name).expect(name)];
+        let height = 14.0 * dp;
+        let column = value("height_column");
+        assert!(
+            (column - height).abs() < 0.25 * dp,
+            "{column} against {height}"
+        );
+        assert_eq!(value("height_h2"), 0.0);
+        assert_eq!(value("probe_p1"), 0.0);
+        let hydrostatic = 1000.0 * 9.81 * (height - 0.1);
+        let wall = value("probe_wall");
+        assert!(
+            (wall / hydrostatic - 1.0).abs() < 0.1,
+            "{wall} against {hydrostatic}"
+        );
     }
 
     /// The shipped Lobovsky et al. (2014) configuration builds the experiment's 2D tank: a

@@ -4,6 +4,7 @@
 
 pub mod dambreak;
 pub mod hydrostatic;
+pub mod spheric2;
 
 use std::path::Path;
 

@@ -246,7 +246,7 @@ const DAMBREAK: &[ParamDoc] = &[
     doc(
         "case.dimensions",
         "-",
-        "2 (the paper's dam break: x along the tank, y up) or 3 (x along, y across between side walls, z up); the probes then lie on the middle plane y = tank_width / 2",
+        "2 (the paper's dam break: x along the tank, y up) or 3 (x along, y across between side walls, z up); positions in the case's keys stay x along and y up, with `across` for the third axis (probes and gauges on the middle plane when it is absent)",
     ),
     doc(
         "case.tank_width",
@@ -271,7 +271,17 @@ const DAMBREAK: &[ParamDoc] = &[
     doc(
         "case.probes",
         "m",
-        "pressure probes [{ name, x, y }], kernel-interpolated fluid pressure (0 where no fluid is near); p1 sits 1.5 h off the right wall, 0.2 m up (move it with the tank)",
+        "pressure probes [{ name, x, y, across, face }] (across in 3D only, default the middle plane): the Shepard-normalised kernel interpolation of the fluid's pressure at the point (0 where no fluid is near), as DualSPHysics' MeasureTool; a probe on a wall's or box's face names the direction into the fluid (face = \"-x\", \"+x\", \"+y\", \"-y\", \"-across\" or \"+across\") and is sampled a smoothing length h that way, in the fluid the DBC wall holds about 1.5 dp off its face: the pressure the fluid exerts there (docs/spheric2.md); p1 sits 1.5 h off the right wall, 0.2 m up (move it with the tank); a probe outside the tank or inside a box is refused",
+    ),
+    doc(
+        "case.gauges",
+        "m",
+        "water-height gauges [{ name, x, across }] (across in 3D only, default the middle plane): the free surface's height over the vertical line there, the highest point where the fluid's kernel sum sum_j V_j W_ij is at least 1/2 (column height_<name>; docs/spheric2.md); refused outside the tank or over a box",
+    ),
+    doc(
+        "case.boxes",
+        "m",
+        "obstacles of wall particles [{ x = [from, to], y = [from, to], across = [from, to] }] (across required in 3D, absent in 2D), filled on a lattice of spacing dp from their lower corner; inside the tank (the top may rise above its walls), at least dp thick, clear of the water column",
     ),
     doc(
         "case.field_times",
@@ -284,7 +294,7 @@ const DAMBREAK: &[ParamDoc] = &[
 pub fn param_docs(case: &str) -> Vec<ParamDoc> {
     let own: &[ParamDoc] = match case {
         "hydrostatic" => HYDROSTATIC,
-        "dambreak" | "lobovsky" => DAMBREAK,
+        "dambreak" | "lobovsky" | "spheric2" => DAMBREAK,
         _ => &[],
     };
     own.iter().chain(COMMON).copied().collect()

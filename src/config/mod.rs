@@ -67,11 +67,14 @@ const ADDED_KEYS: &[(&str, &str, &str)] = &[
     ("case", "dimensions", "2"),
     ("case", "depth", "0.0"),
     ("case", "tank_width", "0.0"),
+    ("case", "boxes", "[]"),
+    ("case", "gauges", "[]"),
 ];
 
 /// The names of all cases, for messages and `pidsph list`: the two cases and the shipped
-/// configurations of them (`lobovsky`, the dam break in the tank of Lobovsky et al. 2014).
-pub const CASE_NAMES: &[&str] = &["hydrostatic", "dambreak", "lobovsky"];
+/// configurations of them (`lobovsky`, the dam break in the tank of Lobovsky et al. 2014;
+/// `spheric2`, SPHERIC validation test 2, the 3D dam break on a box of Kleefsman et al. 2005).
+pub const CASE_NAMES: &[&str] = &["hydrostatic", "dambreak", "lobovsky", "spheric2"];
 
 /// The dam break of Lobovsky et al. (2014, J. Fluids Struct. 48, 407-434) in 2D: tank 1.61 m
 /// long (walls 0.8 m high), water column 0.6 m wide and 0.3 m high (H = 300 mm), 20,000 fluid
@@ -93,11 +96,59 @@ fn lobovsky(mut config: Config) -> Config {
                 name: name.into(),
                 x: 1.61,
                 y,
+                across: None,
+                face: None,
             })
             .collect();
         case.field_times = vec![0.3];
     }
     config.numerics.end_time = 0.6;
+    config.output.interval = 0.001;
+    config
+}
+
+/// SPHERIC validation test 2 (Kleefsman et al. 2005, J. Comput. Phys. 206, 363-393; the
+/// SPHERIC test-case document of Issa and Violeau, 2006): the MARIN dam break in 3D, a tank
+/// 3.22 m long, 1.0 m wide and 1.0 m high, a water column 1.228 m long and 0.55 m high across
+/// its width, a box 0.161 x 0.403 x 0.161 m on the floor downstream, dp = 0.02 m (85,400 fluid
+/// particles), c = 10 sqrt(g H) = 23.2 m/s, 6 s, sampled every millisecond. Positions are the
+/// experiment's mirrored so that the column stands against the upstream wall: `x` here is
+/// 3.22 m less the experiment's. The probe `p1` on the box's front face 0.021 m up, on its
+/// centre line across (the drawing puts it 0.176 m from a side, 0.025 m off the centre),
+/// sampled `h` off the face in the fluid (`face = "-x"`), and
+/// the gauge `h2` 0.992 m from the wall behind the box, on the tank's centre line.
+fn spheric2(mut config: Config) -> Config {
+    // The experiment's x of a point, mirrored onto this tank's (3.22 m long).
+    let mirrored = |x: f64| 3.22 - x;
+    if let CaseConfig::Dambreak(case) = &mut config.case {
+        case.dimensions = 3;
+        case.tank_length = 3.22;
+        case.tank_width = 1.0;
+        case.tank_height = 1.0;
+        case.column_width = 1.228;
+        case.column_height = 0.55;
+        case.dp = 0.02;
+        case.c_factor = 10.0;
+        case.boxes = vec![Obstacle {
+            x: [mirrored(0.8245), mirrored(0.6635)],
+            y: [0.0, 0.161],
+            across: Some([0.295, 0.698]),
+        }];
+        case.probes = vec![Probe {
+            name: "p1".into(),
+            x: mirrored(0.8245),
+            y: 0.021,
+            across: Some(0.5 * (0.295 + 0.698)),
+            face: Some(Inward::MinusX),
+        }];
+        case.gauges = vec![Gauge {
+            name: "h2".into(),
+            x: mirrored(0.992),
+            across: Some(0.5),
+        }];
+        case.field_times = vec![0.5];
+    }
+    config.numerics.end_time = 6.0;
     config.output.interval = 0.001;
     config
 }
@@ -170,18 +221,24 @@ impl CaseConfig {
                     (c.tank_height / c.dp).round(),
                 );
                 let fluid = cells(c.column_width, c.dp) * cells(c.column_height, c.dp);
-                if three {
-                    // The tank closed by walls on all four sides; the column spans the width.
-                    let ny = cells(c.tank_width, c.dp);
-                    let (outer_x, outer_y) = (nx + 2.0 * layers, ny + 2.0 * layers);
-                    let bottom = layers * outer_x * outer_y;
-                    let sides = layers * nz * (2.0 * outer_x + 2.0 * ny);
-                    fluid * ny + bottom + sides
-                } else {
-                    let bottom = layers * (nx + 2.0 * layers);
-                    let sides = 2.0 * layers * nz;
-                    fluid + bottom + sides
-                }
+                let boxes: f64 = c
+                    .boxes
+                    .iter()
+                    .map(|b| b.cells(c.dp, three).iter().product::<f64>())
+                    .sum();
+                boxes
+                    + if three {
+                        // The tank closed by walls on all four sides; the column spans the width.
+                        let ny = cells(c.tank_width, c.dp);
+                        let (outer_x, outer_y) = (nx + 2.0 * layers, ny + 2.0 * layers);
+                        let bottom = layers * outer_x * outer_y;
+                        let sides = layers * nz * (2.0 * outer_x + 2.0 * ny);
+                        fluid * ny + bottom + sides
+                    } else {
+                        let bottom = layers * (nx + 2.0 * layers);
+                        let sides = 2.0 * layers * nz;
+                        fluid + bottom + sides
+                    }
             }
         }
     }
@@ -214,20 +271,123 @@ pub struct DambreakCase {
     pub dimensions: i64,
     /// Inner width of the tank across the flow in 3D (m), the column spanning it; 0 in 2D.
     pub tank_width: f64,
-    /// Pressure probes, kernel-interpolated from the fluid (in 3D on the tank's middle plane
-    /// across, `y = tank_width / 2`).
+    /// Pressure probes, kernel-interpolated from the fluid (in 3D at `across`, by default on
+    /// the tank's middle plane).
     pub probes: Vec<Probe>,
+    /// Water-height gauges: the free surface's height over a vertical line.
+    #[serde(default)]
+    pub gauges: Vec<Gauge>,
+    /// Obstacles of wall particles standing in the tank.
+    #[serde(default)]
+    pub boxes: Vec<Obstacle>,
     /// Times at which particle fields are written (s).
     pub field_times: Vec<f64>,
 }
 
-/// A pressure probe at a point (m).
+/// A pressure probe at a point (m): `x` along the tank, `y` up, and in 3D `across` (the
+/// particles' y; the tank's middle plane when absent).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Probe {
     pub name: String,
     pub x: f64,
     pub y: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub across: Option<f64>,
+    /// A probe on a face of a wall or box: the direction from the face into the fluid. The
+    /// pressure is then sampled a smoothing length `h` that way, in the first layers of fluid
+    /// (a DBC wall holds the fluid about 1.5 dp off its face, where a point on the face sees
+    /// too little fluid in a corner).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub face: Option<Inward>,
+}
+
+/// The direction from a face into the fluid, along a case axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Inward {
+    #[serde(rename = "-x")]
+    MinusX,
+    #[serde(rename = "+x")]
+    PlusX,
+    #[serde(rename = "+y")]
+    PlusY,
+    #[serde(rename = "-y")]
+    MinusY,
+    #[serde(rename = "-across")]
+    MinusAcross,
+    #[serde(rename = "+across")]
+    PlusAcross,
+}
+
+impl Inward {
+    /// The case axis (0: x, 1: y up, 2: across) and the sign of the direction.
+    pub fn axis_and_sign(self) -> (usize, f64) {
+        match self {
+            Inward::MinusX => (0, -1.0),
+            Inward::PlusX => (0, 1.0),
+            Inward::PlusY => (1, 1.0),
+            Inward::MinusY => (1, -1.0),
+            Inward::MinusAcross => (2, -1.0),
+            Inward::PlusAcross => (2, 1.0),
+        }
+    }
+}
+
+/// A water-height gauge over the vertical line at `x` along the tank and, in 3D, `across`
+/// (the middle plane when absent), m.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Gauge {
+    pub name: String,
+    pub x: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub across: Option<f64>,
+}
+
+/// A box of wall particles, its extents `[from, to]` (m): `x` along the tank, `y` up, and in
+/// 3D `across` (required there).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Obstacle {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub across: Option<[f64; 2]>,
+}
+
+impl Obstacle {
+    /// The box's extent along the case axis `axis` (0: x, 1: y up, 2: across; `[0, 0]` across
+    /// in 2D).
+    pub fn extent(&self, axis: usize) -> [f64; 2] {
+        match axis {
+            0 => self.x,
+            1 => self.y,
+            _ => self.across.unwrap_or([0.0, 0.0]),
+        }
+    }
+
+    /// Whether the point `(x, y, across)` lies strictly inside the box (in 2D `across` is
+    /// ignored).
+    pub fn contains(&self, x: f64, y: f64, across: Option<f64>) -> bool {
+        let within = |[lo, hi]: [f64; 2], v: f64| v > lo && v < hi;
+        within(self.x, x)
+            && within(self.y, y)
+            && match (self.across, across) {
+                (Some(range), Some(v)) => within(range, v),
+                _ => true,
+            }
+    }
+
+    /// The number of particles of its lattice along each case axis: the extent over dp,
+    /// rounded, at least one.
+    pub fn cells(&self, dp: f64, three: bool) -> [f64; 3] {
+        let n = |[lo, hi]: [f64; 2]| ((hi - lo) / dp).round().max(1.0);
+        [
+            n(self.x),
+            n(self.y),
+            if three { n(self.extent(2)) } else { 1.0 },
+        ]
+    }
 }
 
 /// Hydrostatic column: periodic sides, solid bottom (paper section 4.1, Fig. 1-3).
@@ -730,7 +890,11 @@ impl Config {
                         name: "p1".into(),
                         x: 3.979,
                         y: 0.2,
+                        across: None,
+                        face: None,
                     }],
+                    gauges: Vec::new(),
+                    boxes: Vec::new(),
                     field_times: vec![0.8],
                 }),
                 eos,
@@ -747,6 +911,7 @@ impl Config {
                 },
             }),
             "lobovsky" => Ok(lobovsky(Config::defaults("dambreak")?)),
+            "spheric2" => Ok(spheric2(Config::defaults("dambreak")?)),
             other => Err(crate::input_error!(
                 "unknown case `{other}`; valid cases: {}",
                 CASE_NAMES.join(", ")

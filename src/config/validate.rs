@@ -244,29 +244,10 @@ impl Config {
                     )?;
                 }
                 wall_layers(c.wall_layers, c.dp, self.h())?;
-                let mut names = std::collections::HashSet::new();
-                for (k, probe) in c.probes.iter().enumerate() {
-                    let valid_name = !probe.name.is_empty()
-                        && probe
-                            .name
-                            .chars()
-                            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_');
-                    if !valid_name || !names.insert(probe.name.as_str()) {
-                        return Err(input_error!(
-                            "parameter `case.probes`: probe {} has name `{}`; names must be unique, non-empty, letters, digits or _",
-                            k + 1,
-                            probe.name
-                        ));
-                    }
-                    let inside = (0.0..=c.tank_length).contains(&probe.x)
-                        && (0.0..=c.tank_height).contains(&probe.y);
-                    if !inside {
-                        return Err(input_error!(
-                            "parameter `case.probes`: probe `{}` at ({}, {}) is outside the tank [0, {}] x [0, {}] m",
-                            probe.name, probe.x, probe.y, c.tank_length, c.tank_height
-                        ));
-                    }
-                }
+                let width = (self.case.dimensions() == 3).then_some(c.tank_width);
+                check_boxes(c, width)?;
+                check_probes(c, width)?;
+                check_gauges(c, width)?;
                 for &t in &c.field_times {
                     check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
                 }
@@ -328,6 +309,152 @@ impl Config {
         }
         non_negative(key, across)
     }
+}
+
+/// A probe's or gauge's name: non-empty, letters, digits or `_`, unique in its list (it names
+/// a column of `timeseries.csv`).
+fn check_name<'a>(
+    key: &str,
+    what: &str,
+    k: usize,
+    name: &'a str,
+    names: &mut std::collections::HashSet<&'a str>,
+) -> Result<()> {
+    let valid = !name.is_empty()
+        && name
+            .chars()
+            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_');
+    if valid && names.insert(name) {
+        return Ok(());
+    }
+    Err(input_error!(
+        "parameter `{key}`: {what} {} has name `{name}`; names must be unique, non-empty, letters, digits or _",
+        k + 1
+    ))
+}
+
+/// A position across the tank (`across`): only in 3D (`width` the tank's), within `[0, width]`;
+/// `None` when absent (the middle plane).
+fn check_across(key: &str, label: &str, across: Option<f64>, width: Option<f64>) -> Result<()> {
+    match (across, width) {
+        (None, _) => Ok(()),
+        (Some(a), None) => Err(input_error!(
+            "parameter `{key}`: {label} has `across = {a}`, a 3D key, but case.dimensions = 2: leave it out"
+        )),
+        (Some(a), Some(w)) if (0.0..=w).contains(&a) => Ok(()),
+        (Some(a), Some(w)) => Err(input_error!(
+            "parameter `{key}`: {label} has `across = {a}` m, outside the tank's width [0, {w}] m"
+        )),
+    }
+}
+
+/// Boxes lie in the tank (their tops may rise above its walls), each at least one spacing
+/// thick, clear of the water column, with `across` given in 3D and absent in 2D.
+fn check_boxes(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
+    for (k, b) in c.boxes.iter().enumerate() {
+        let label = format!("box {}", k + 1);
+        let range = |axis: &str, [lo, hi]: [f64; 2], max: f64| {
+            if lo.is_finite() && hi.is_finite() && lo >= 0.0 && hi <= max && hi - lo >= c.dp {
+                Ok(())
+            } else {
+                Err(input_error!(
+                    "parameter `case.boxes`: {label} has {axis} = [{lo}, {hi}] m, outside the tank [0, {max}] m or thinner than case.dp = {} m",
+                    c.dp
+                ))
+            }
+        };
+        range("x", b.x, c.tank_length)?;
+        range("y", b.y, f64::INFINITY)?;
+        match (b.across, width) {
+            (Some(across), Some(w)) => range("across", across, w)?,
+            (None, Some(_)) => {
+                return Err(input_error!(
+                    "parameter `case.boxes`: {label} needs `across = [from, to]` (m) in 3D"
+                ))
+            }
+            (Some(_), None) => {
+                return Err(input_error!(
+                    "parameter `case.boxes`: {label} has `across`, a 3D key, but case.dimensions = 2: leave it out"
+                ))
+            }
+            (None, None) => {}
+        }
+        if b.x[0] < c.column_width && b.y[0] < c.column_height {
+            return Err(input_error!(
+                "parameter `case.boxes`: {label} at x = [{}, {}], y = [{}, {}] m overlaps the water column [0, {}] x [0, {}] m: move it past x = {} m",
+                b.x[0], b.x[1], b.y[0], b.y[1], c.column_width, c.column_height, c.column_width
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Probes lie in the tank and outside every box (a probe on a box's face is outside).
+fn check_probes(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
+    let mut names = std::collections::HashSet::new();
+    for (k, probe) in c.probes.iter().enumerate() {
+        check_name("case.probes", "probe", k, &probe.name, &mut names)?;
+        let label = format!("probe `{}`", probe.name);
+        let inside =
+            (0.0..=c.tank_length).contains(&probe.x) && (0.0..=c.tank_height).contains(&probe.y);
+        if !inside {
+            return Err(input_error!(
+                "parameter `case.probes`: {label} at ({}, {}) is outside the tank [0, {}] x [0, {}] m",
+                probe.x, probe.y, c.tank_length, c.tank_height
+            ));
+        }
+        check_across("case.probes", &label, probe.across, width)?;
+        let across_face = matches!(
+            probe.face,
+            Some(super::Inward::MinusAcross | super::Inward::PlusAcross)
+        );
+        if across_face && width.is_none() {
+            return Err(input_error!(
+                "parameter `case.probes`: {label} has a face across (`-across` or `+across`), a 3D key, but case.dimensions = 2: use -x, +x, -y or +y"
+            ));
+        }
+        let across = width.map(|w| probe.across.unwrap_or(0.5 * w));
+        if let Some(b) = c
+            .boxes
+            .iter()
+            .position(|b| b.contains(probe.x, probe.y, across))
+        {
+            return Err(input_error!(
+                "parameter `case.probes`: {label} at ({}, {}) m lies inside box {}: put it on a face or in the fluid",
+                probe.x, probe.y, b + 1
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Gauges stand in the tank and not over a box (their vertical line would cross it).
+fn check_gauges(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
+    let mut names = std::collections::HashSet::new();
+    for (k, gauge) in c.gauges.iter().enumerate() {
+        check_name("case.gauges", "gauge", k, &gauge.name, &mut names)?;
+        let label = format!("gauge `{}`", gauge.name);
+        if !(0.0..=c.tank_length).contains(&gauge.x) {
+            return Err(input_error!(
+                "parameter `case.gauges`: {label} at x = {} m is outside the tank [0, {}] m",
+                gauge.x,
+                c.tank_length
+            ));
+        }
+        check_across("case.gauges", &label, gauge.across, width)?;
+        let across = width.map(|w| gauge.across.unwrap_or(0.5 * w));
+        let over = |b: &super::Obstacle| {
+            let within = |[lo, hi]: [f64; 2], v: f64| v > lo && v < hi;
+            within(b.x, gauge.x) && across.is_none_or(|a| within(b.extent(2), a))
+        };
+        if let Some(b) = c.boxes.iter().position(over) {
+            return Err(input_error!(
+                "parameter `case.gauges`: {label} at x = {} m stands over box {}: its vertical line would cross the box",
+                gauge.x, b + 1
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// At least one wall layer, and at most as many as the kernel support can see (more would only

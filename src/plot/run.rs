@@ -6,6 +6,7 @@ use super::{label, save, Csv, FieldChart, Figure, LineChart, Series};
 use crate::cases::dambreak::{
     koshizuka_oka_front, martin_moyce_front, Lobovsky, EXPERIMENT_WINDOW,
 };
+use crate::cases::spheric2;
 use crate::config::{CaseConfig, DambreakCase};
 use crate::error::Result;
 use crate::input_error;
@@ -77,12 +78,43 @@ fn froude_scales(case: &DambreakCase) -> (f64, f64) {
     (height, (height / case.gravity).sqrt())
 }
 
-/// The measured band of sensor 1 when `column` is its probe in the Lobovsky tank (t in s, p in
-/// Pa at `rho0` = 1000 kg/m^3), moving-meaned over `window` (s) when given.
+/// What was measured where `column` measures, in SI units, moving-meaned over `window` (s)
+/// when given: the band of sensor 1 when `column` is its probe in the Lobovsky tank (p in Pa at
+/// `rho0` = 1000 kg/m^3), SPHERIC test 2's P1 or H2 when it is their probe or gauge there.
 pub fn sensor_band(case: &CaseConfig, column: &str, window: Option<f64>) -> Vec<Series> {
     let CaseConfig::Dambreak(case) = case else {
         return Vec::new();
     };
+    let smoothed = |points: Vec<(f64, f64)>| match window {
+        Some(w) => moving_mean(&points, w),
+        None => points,
+    };
+    if let Some(at) = spheric2::instruments(case) {
+        let measured = |label: &str, points| {
+            vec![Series {
+                label: label.into(),
+                points: smoothed(points),
+                dashed: true,
+                marks: false,
+            }]
+        };
+        let is = |prefix: &str, name: Option<&String>| {
+            name.is_some_and(|n| column == format!("{prefix}_{n}"))
+        };
+        if is("probe", at.p1.map(|k| &case.probes[k].name)) {
+            return measured(
+                "Kleefsman et al. (2005), P1",
+                spheric2::Measurement::load().pressure,
+            );
+        }
+        if is("height", at.h2.map(|k| &case.gauges[k].name)) {
+            return measured(
+                "Kleefsman et al. (2005), H2",
+                spheric2::Measurement::load().height,
+            );
+        }
+        return Vec::new();
+    }
     let Some(k) = Lobovsky::sensor1_probe(case) else {
         return Vec::new();
     };
@@ -103,13 +135,9 @@ pub fn sensor_band(case: &CaseConfig, column: &str, window: Option<f64>) -> Vec<
             .into_iter()
             .map(|(t, p)| (t * time_scale, p * pressure_scale))
             .collect();
-        let points = match window {
-            Some(w) => moving_mean(&si, w),
-            None => si,
-        };
         Series {
             label: label.into(),
-            points,
+            points: smoothed(si),
             dashed: true,
             marks: false,
         }
@@ -341,13 +369,18 @@ pub fn figures(run: &Path, fields: bool) -> Result<Vec<(String, Figure)>> {
             let Some(points) = table.pairs("t", &column) else {
                 continue;
             };
-            // Sensor 1 of the Lobovsky tank: also its moving mean over the experiment scores'
-            // window against the measured band's, the comparison `exp_probe_rms` makes.
+            // Where an experiment measured (sensor 1 of the Lobovsky tank, SPHERIC's P1 and
+            // H2): also the moving mean over the experiment scores' window against the
+            // measured one's, the comparison the `exp_*` scores make.
             let window = match config.as_ref() {
                 Some(case @ CaseConfig::Dambreak(c))
                     if !sensor_band(case, &column, None).is_empty() =>
                 {
-                    Some(EXPERIMENT_WINDOW * froude_scales(c).1)
+                    Some(if spheric2::instruments(c).is_some() {
+                        spheric2::WINDOW
+                    } else {
+                        EXPERIMENT_WINDOW * froude_scales(c).1
+                    })
                 }
                 _ => None,
             };

@@ -228,19 +228,33 @@ score_columns! {
     front_error: Option<f64> => (Run, "a", Exp),
     /// The same against Martin & Moyce (1952).
     front_error_mm: Option<f64> => (Run, "a", Exp),
-    /// Against Lobovsky et al. (2014), for a dam break in its tank with a probe at its sensor
-    /// 1: the run's arrival there minus the measured median's (each's first sample at 0.05
-    /// `rho g H`).
+    /// Against the case's experiment, Lobovsky et al. (2014) in its tank with a probe at its
+    /// sensor 1, or SPHERIC test 2 (Kleefsman et al. 2005) with a probe at P1: the run's
+    /// arrival there minus the measured (median's) (each's first sample at 0.05 `rho g H`).
     exp_arrival_error: Option<f64> => (Run, "s", Exp),
-    /// Against Lobovsky et al.: the RMS of sensor 1's moving mean over 0.0229 `sqrt(H/g)` (4
-    /// ms in its tank) against the measured median's, from the measured arrival to the end.
+    /// Against the experiment: the RMS of the probe's moving mean against the measured
+    /// (median's) one, from the measured arrival to the end; over 0.0229 `sqrt(H/g)` (4 ms)
+    /// in the Lobovsky tank, 20 ms at SPHERIC's P1 (docs/spheric2.md).
     exp_probe_rms: Option<f64> => (Run, "rho0 g H", Exp),
+    /// Against the experiment: the probe's first peak over the measured (median's) one, less
+    /// 1: the largest moving mean, over the whole run (Lobovsky's impact) or before 1 s
+    /// (SPHERIC's P1, the impact on the box).
+    exp_peak_error: Option<f64> => (Run, "-", Exp),
     /// Against Lobovsky et al.: the share of that time sensor 1's moving mean lies within the
     /// measured 2.5-97.5% band's.
     exp_band_share: Option<f64> => (Run, "-", Exp),
     /// Against Lobovsky et al.: the RMS distance of the surge front from the measured one (on
     /// the pressure's clock) until the front reaches the downstream wall.
     exp_front_rms: Option<f64> => (Run, "H", Exp),
+    /// Against SPHERIC test 2, with a gauge at H2: the run's arrival there minus the
+    /// measured (each's first water height at 0.1 H).
+    exp_height_arrival_error: Option<f64> => (Run, "s", Exp),
+    /// Against SPHERIC test 2: H2's first crest over the measured one, less 1 (the largest
+    /// 20 ms moving mean before 2 s: the wave back from the box and the wall behind it).
+    exp_height_peak_error: Option<f64> => (Run, "-", Exp),
+    /// Against SPHERIC test 2: the RMS of H2's 20 ms moving mean against the measured one's,
+    /// from the measured arrival to the end.
+    exp_height_rms: Option<f64> => (Run, "H", Exp),
     /// Particles of the run (fluid and wall) at the start.
     particles: u64 => (Run, "-", Plain),
     /// Fluid particles that left the tank over its walls (removed, not scored).

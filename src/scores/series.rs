@@ -158,6 +158,73 @@ pub fn against_band(run: &[(f64, f64)], band: &Band, window: f64, threshold: f64
     }
 }
 
+/// A probe's history against one measured history (see [`against_measurement`]).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct MeasuredScores {
+    /// Simulated minus measured arrival (time units of the series): the first sample at or
+    /// above the threshold in each.
+    pub arrival_error: Option<f64>,
+    /// The run's first peak over the measured one, less 1: the largest moving mean up to the
+    /// peak's horizon, in each.
+    pub peak_error: Option<f64>,
+    /// RMS of the run's moving mean against the measured one's, from the measured arrival to
+    /// the end of the shorter history.
+    pub rms: Option<f64>,
+}
+
+/// Scores a history against a measured one, both moving-meaned over the same `window`: the
+/// arrival error (first samples at or above `threshold`), the first peak (the largest moving
+/// mean at or before `peak_until`) relative to the measured one, and the RMS difference of the
+/// moving means at the run's samples from the measured arrival to the end of the shorter
+/// history. A run that never arrives gets no arrival error; nothing is scored where the
+/// measurement has no arrival or no peak.
+pub fn against_measurement(
+    run: &[(f64, f64)],
+    measured: &[(f64, f64)],
+    window: f64,
+    threshold: f64,
+    peak_until: f64,
+) -> MeasuredScores {
+    let half = 0.5 * window;
+    let measured_arrival = arrival(measured, threshold);
+    let arrival_error = match (arrival(run, threshold), measured_arrival) {
+        (Some(a), Some(b)) => Some(a - b),
+        _ => None,
+    };
+    let peak = |series: &[(f64, f64)]| {
+        series
+            .iter()
+            .filter(|(t, _)| *t <= peak_until)
+            .filter_map(|&(t, _)| window_mean(series, t, half))
+            .reduce(f64::max)
+    };
+    let peak_error = match (peak(run), peak(measured)) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b - 1.0),
+        _ => None,
+    };
+    let rms = match (measured_arrival, run.last(), measured.last()) {
+        (Some(start), Some(run_end), Some(measured_end)) => {
+            let end = run_end.0.min(measured_end.0);
+            let (mut sum_sq, mut n) = (0.0, 0usize);
+            for &(t, _) in run.iter().filter(|(t, _)| *t >= start && *t <= end) {
+                if let (Some(a), Some(b)) =
+                    (window_mean(run, t, half), window_mean(measured, t, half))
+                {
+                    sum_sq += (a - b).powi(2);
+                    n += 1;
+                }
+            }
+            (n > 0).then(|| (sum_sq / n as f64).sqrt())
+        }
+        _ => None,
+    };
+    MeasuredScores {
+        arrival_error,
+        peak_error,
+        rms,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -184,6 +251,39 @@ mod tests {
                 (t, v)
             })
             .collect()
+    }
+
+    /// A history against one measurement: itself scores zero; a copy late by `d` and scaled
+    /// by `k` scores an arrival error of `d`, a peak error of `k - 1` and an RMS of the scaled
+    /// difference where the pulse is flat; the peak's horizon excludes a later, higher peak.
+    #[test]
+    fn a_late_and_high_copy_scores_its_lateness_and_height() {
+        let measured = pulse(0.4, 0.0, 1e-3);
+        let same = against_measurement(&measured, &measured, 0.004, 0.5, 2.0);
+        assert_eq!(same.arrival_error, Some(0.0));
+        assert_eq!(same.peak_error, Some(0.0));
+        assert_eq!(same.rms, Some(0.0));
+        let late: Vec<_> = pulse(0.45, 0.0, 1e-3)
+            .into_iter()
+            .map(|(t, v)| (t, 1.25 * v))
+            .collect();
+        let s = against_measurement(&late, &measured, 0.004, 0.5, 2.0);
+        assert!((s.arrival_error.unwrap() - 0.05).abs() < 1.5e-3, "{s:?}");
+        assert!((s.peak_error.unwrap() - 0.25).abs() < 1e-12, "{s:?}");
+        // 0.05 s of the 0.6 s scored the pulse is missing (1 against 0), the rest 0.25 high.
+        let expected = ((0.05 * 1.0 + 0.55 * 0.0625) / 0.6f64).sqrt();
+        assert!(
+            (s.rms.unwrap() - expected).abs() < 0.02,
+            "{s:?} against {expected}"
+        );
+        let mut later_peak = measured.clone();
+        later_peak.push((1.5, 10.0));
+        let horizon = against_measurement(&later_peak, &measured, 0.004, 0.5, 1.2);
+        assert_eq!(horizon.peak_error, Some(0.0));
+        let never: Vec<_> = measured.iter().map(|&(t, _)| (t, 0.0)).collect();
+        let none = against_measurement(&never, &measured, 0.004, 0.5, 2.0);
+        assert_eq!(none.arrival_error, None);
+        assert_eq!(none.peak_error, Some(-1.0));
     }
 
     /// The measured curve scored against itself, sampled coarser: no arrival error beyond the
