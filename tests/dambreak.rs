@@ -200,3 +200,32 @@ fn a_wet_walls_integral_never_decreases_under_every_scheme() {
         );
     }
 }
+
+/// SPHERIC test 2 (issue 34) at a CI-sized resolution (dp = 0.04 m, 35,901 particles, 0.7 s,
+/// the impact on the box): the flow reaches the gauge H2 and the probe P1 when the experiment
+/// did (Kleefsman et al. 2005: H2 rises at 0.1 H at about 0.40 s, P1 at 270 Pa at 0.38 s),
+/// within 0.03 s at H2 (measured +0.008 s) and 0.08 s at P1 (+0.056 s: a coarse front is slow),
+/// and the impact's 20 ms peak at P1 within 50% of the measured 9.9 kPa (+12%); nothing leaves
+/// the tank and the run is `ok`.
+#[test]
+fn spheric2_reaches_its_gauge_and_its_box_when_the_experiment_did() {
+    let config = Config::resolve(
+        "spheric2",
+        &[
+            Setting::new("case.dp", 0.04),
+            Setting::new("numerics.end_time", 0.7),
+            pidsph::config::parse_setting("case.field_times=[]").unwrap(),
+        ],
+    )
+    .unwrap();
+    let scores = run(&config, None, None).unwrap();
+    assert_eq!(scores.status, Status::Ok, "{}", scores.status_reason);
+    assert_eq!(scores.particles, 35_901);
+    assert_eq!(scores.particles_left, 0);
+    let at_gauge = scores.exp_height_arrival_error.expect("H2 wets");
+    assert!(at_gauge.abs() < 0.03, "H2 arrival error {at_gauge} s");
+    let at_box = scores.exp_arrival_error.expect("P1 wets");
+    assert!(at_box.abs() < 0.08, "P1 arrival error {at_box} s");
+    let peak = scores.exp_peak_error.expect("P1 peaks");
+    assert!(peak.abs() < 0.5, "P1 peak error {peak}");
+}

@@ -464,3 +464,51 @@ fn committed_gains_transfer_study_starts_as_a_rerun_and_its_offsets_agree() {
         5,
     );
 }
+
+/// The committed SPHERIC test 2 runs (issue 34: results/spheric2-validation and
+/// results/spheric2-gains) are their studies' and start as a rerun does (every run's first 60
+/// steps to 1e-9); the validation's verdicts are as docs/spheric2.md states them (PID `ok` to
+/// 6 s, Tait `unstable` at 5.82 s with a particle through a wall) and PID's scores against
+/// Kleefsman et al. within the bounds it quotes: P1 and H2 reached within 0.05 s of the
+/// measured arrival, H2's crest within 10%, the impact at P1 within 50%.
+#[test]
+fn committed_spheric2_runs_are_the_studies_and_start_as_a_rerun_does() {
+    for study in ["spheric2-validation", "spheric2-gains"] {
+        let path = Path::new("studies").join(format!("{study}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let parsed = pidsph::study::load(&path).unwrap();
+        let table = Csv::read(&Path::new("results").join(study).join("runs.csv")).unwrap();
+        assert_runs_are_the_studys(&parsed, &text, &table, study);
+    }
+    let table = Csv::read(Path::new("results/spheric2-validation/runs.csv")).unwrap();
+    let column = |name: &str| table.index(name).unwrap();
+    let (model, status, reason) = (
+        column("eos.model"),
+        column("status"),
+        column("status_reason"),
+    );
+    for row in &table.rows {
+        let number = |name: &str| row[column(name)].parse::<f64>().unwrap();
+        match row[model].as_str() {
+            "pid" => {
+                assert_eq!(row[status], "ok", "{row:?}");
+                assert!(number("exp_arrival_error").abs() < 0.05);
+                assert!(number("exp_height_arrival_error").abs() < 0.05);
+                assert!(number("exp_height_peak_error").abs() < 0.1);
+                assert!(number("exp_peak_error").abs() < 0.5);
+            }
+            _ => {
+                assert_eq!(row[status], "unstable", "{row:?}");
+                assert!(row[reason].contains("through a wall"), "{row:?}");
+                assert!((number("sim_time") - 5.82).abs() < 0.01);
+            }
+        }
+    }
+    assert_verification_starts_as_a_rerun("spheric2-validation", &["eos.model"], 60, 10);
+    assert_verification_starts_as_a_rerun(
+        "spheric2-gains",
+        &["eos.model", "case.c_factor", "numerics.cfl"],
+        60,
+        10,
+    );
+}

@@ -72,6 +72,17 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
     ]
 }
 
+/// The moving mean's width (s) the experiment scores of a dam break's probes use: 20 ms at
+/// SPHERIC test 2's instruments, `EXPERIMENT_WINDOW sqrt(H / g)` elsewhere (4 ms in the
+/// Lobovsky tank).
+pub fn experiment_window(case: &DambreakCase) -> f64 {
+    if spheric2::instruments(case).is_some() {
+        spheric2::WINDOW
+    } else {
+        EXPERIMENT_WINDOW * froude_scales(case).1
+    }
+}
+
 /// A dam break's column height H (m) and time scale `sqrt(H / g)` (s).
 fn froude_scales(case: &DambreakCase) -> (f64, f64) {
     let height = case.column_height;
@@ -376,11 +387,7 @@ pub fn figures(run: &Path, fields: bool) -> Result<Vec<(String, Figure)>> {
                 Some(case @ CaseConfig::Dambreak(c))
                     if !sensor_band(case, &column, None).is_empty() =>
                 {
-                    Some(if spheric2::instruments(c).is_some() {
-                        spheric2::WINDOW
-                    } else {
-                        EXPERIMENT_WINDOW * froude_scales(c).1
-                    })
+                    Some(experiment_window(c))
                 }
                 _ => None,
             };

@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::run::{
-    config, field_figures, field_files, profile_chart, profile_series, series_columns,
-    time_series_chart, Profile,
+    config, experiment_window, field_figures, field_files, profile_chart, profile_series,
+    sensor_band, series_columns, time_series_chart, Profile,
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
 use crate::config::CaseConfig;
@@ -14,7 +14,6 @@ use crate::error::Result;
 use crate::input_error;
 use crate::plot::charts::format_tick;
 use crate::scores::series::moving_mean;
-use crate::study::reference::PROBE_WINDOW;
 
 /// Score columns drawn as heatmaps (log colour scale unless noted).
 const HEATMAP_SCORES: &[(&str, bool)] = &[
@@ -237,11 +236,14 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             );
             written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
             // A probe's pressure rings at the acoustic period: also its moving mean, the
-            // quantity `probe_deviation` compares (crate::study::reference).
-            if let (true, Some(CaseConfig::Dambreak(c))) =
-                (column.starts_with("probe_"), case_config.as_ref())
-            {
-                let window = PROBE_WINDOW * (c.column_height / c.gravity).sqrt();
+            // quantity `probe_deviation` and the experiment scores compare
+            // (crate::study::reference, cases::spheric2), and so a gauge's where SPHERIC's H2
+            // is scored.
+            let measured = |case: &CaseConfig| !sensor_band(case, &column, None).is_empty();
+            let averaged = column.starts_with("probe_")
+                || (column.starts_with("height_") && case_config.as_ref().is_some_and(measured));
+            if let (true, Some(CaseConfig::Dambreak(c))) = (averaged, case_config.as_ref()) {
+                let window = experiment_window(c);
                 let series: Vec<Series> = tables
                     .iter()
                     .zip(&names)
