@@ -110,18 +110,20 @@ fn run_in<const D: usize>(
                          observer: &mut dyn cases::CaseObserver<D>,
                          series: &mut Option<Table>|
      -> Result<()> {
+        // The case samples its histories (fronts, probes, gauges) at every row whether or not
+        // the rows are written: its scores come from them.
+        row.clear();
+        row.extend([
+            sim.time,
+            stats.mean_density,
+            stats.density_error_mean,
+            stats.density_error_max,
+            stats.div_rms,
+            stats.kinetic_energy,
+            sim.eos().gain_scale(),
+        ]);
+        observer.sample(sim, &mut row);
         if let Some(table) = series {
-            row.clear();
-            row.extend([
-                sim.time,
-                stats.mean_density,
-                stats.density_error_mean,
-                stats.density_error_max,
-                stats.div_rms,
-                stats.kinetic_energy,
-                sim.eos().gain_scale(),
-            ]);
-            observer.sample(sim, &mut row);
             table.write_row(row.iter().map(|&v| num(v)))?;
         }
         Ok(())

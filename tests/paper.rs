@@ -75,12 +75,21 @@ fn committed_hydrostatic_results_are_reproduced() {
     assert_committed_runs_are_clean(&old);
     for (model, (header, row)) in &new {
         let (old_header, old_row) = &old[model];
-        assert_eq!(header, old_header, "{model}: the committed table's columns");
-        for ((column, a), b) in header.iter().zip(row).zip(old_row) {
-            if column != "wall_s" {
-                assert_close(a, b, &format!("{model} {column}"));
+        // Every committed column is reproduced; a score column added since (the SPHERIC
+        // scores of issue 34) is empty for the column, as the committed table implies.
+        for (column, a) in header.iter().zip(row) {
+            match old_header.iter().position(|c| c == column) {
+                Some(k) if column != "wall_s" => {
+                    assert_close(a, &old_row[k], &format!("{model} {column}"))
+                }
+                Some(_) => {}
+                None => assert!(a.is_empty(), "{model}: new column {column} = {a}"),
             }
         }
+        assert!(
+            old_header.iter().all(|c| header.contains(c)),
+            "{model}: a committed column is gone: {old_header:?} against {header:?}"
+        );
         let series = |dir: &Path| std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
         assert_eq!(
             series(&run_dir(&out, row)),
