@@ -181,6 +181,68 @@ fn a_killed_study_resumes_to_the_uninterrupted_table() {
     assert_eq!(table_without_wall(&out), expected);
 }
 
+/// A study whose table an earlier version wrote, before score columns were added (the SPHERIC
+/// scores of issue 34), resumes every completed run instead of refusing the folder: the table
+/// is rewritten with this version's header, the old runs' new cells empty and their other cells
+/// kept, and nothing is rerun. A table whose parameter columns differ is still refused.
+#[test]
+fn a_table_of_an_earlier_version_resumes_with_the_added_columns_empty() {
+    let dir = scratch("study-upgrade");
+    let study = small_study(&dir, 2, 0.05);
+    let out = dir.join("out");
+    let run_study = || {
+        pidsph(&[
+            "run",
+            study.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--no-plots",
+        ])
+    };
+    let (code, _, stderr) = run_study();
+    assert_eq!(code, 0, "{stderr}");
+    let table = out.join("runs.csv");
+    let current = std::fs::read_to_string(&table).unwrap();
+    let header: Vec<&str> = current.lines().next().unwrap().split(',').collect();
+    let added = ["exp_peak_error", "exp_height_rms"];
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&k| !added.contains(&header[k]))
+        .collect();
+    let older: String = current
+        .lines()
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&k| cells[k]).collect::<Vec<_>>().join(",") + "\n"
+        })
+        .collect();
+    std::fs::write(&table, &older).unwrap();
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stdout.contains("(4 resumed)"), "{stdout}");
+    let upgraded = std::fs::read_to_string(&table).unwrap();
+    assert_eq!(upgraded.lines().next(), current.lines().next());
+    for (new, old) in upgraded.lines().zip(current.lines()).skip(1) {
+        let (new, old): (Vec<&str>, Vec<&str>) =
+            (new.split(',').collect(), old.split(',').collect());
+        for (k, name) in header.iter().enumerate() {
+            let expected = if added.contains(name) { "" } else { old[k] };
+            assert_eq!(new[k], expected, "{name}");
+        }
+    }
+    // Another parameter column is another study.
+    std::fs::write(&table, older.replacen("eos.kd_factor", "eos.gamma", 1)).unwrap();
+    let (code, _, stderr) = run_study();
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("other columns"), "{stderr}");
+}
+
 #[test]
 fn a_folder_is_guarded_against_other_studies_and_other_processes() {
     let dir = scratch("study-guard");

@@ -284,8 +284,33 @@ pub(crate) fn prepare_folder(
     Ok(lock)
 }
 
+/// How the columns of a table written by an earlier version map onto this version's `header`:
+/// for each column of `header`, its index in `old` (`None`: a score column added since, left
+/// empty). Only when the tables differ in score columns alone (the same run id and parameter
+/// columns in the same order, no column of `old` unknown now); `None` otherwise.
+fn added_score_columns(old: &[String], header: &[String]) -> Option<Vec<Option<usize>>> {
+    let is_score = |c: &String| columns::column(c).is_some();
+    let parameters = |h: &[String]| {
+        h.iter()
+            .filter(|c| !is_score(c))
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    if parameters(old) != parameters(header) || !old.iter().all(|c| header.contains(c)) {
+        return None;
+    }
+    Some(
+        header
+            .iter()
+            .map(|c| old.iter().position(|o| o == c))
+            .collect(),
+    )
+}
+
 /// Reads the rows of an existing `runs.csv`, dropping a torn last line (a killed process) by
-/// truncating the file to its last complete row. Refuses a table with another header.
+/// truncating the file to its last complete row. A table an earlier version wrote, which lacks
+/// score columns added since, is rewritten with this header (the new cells empty), so an
+/// upgrade never strands a study's completed runs; a table with any other header is refused.
 pub(crate) fn read_existing(
     path: &Path,
     header: &[String],
@@ -294,6 +319,10 @@ pub(crate) fn read_existing(
     let Ok(bytes) = fs::read(path) else {
         return Ok(rows);
     };
+    // Set when the table is an earlier version's: the new header's columns in the old rows.
+    let mut remap: Option<Vec<Option<usize>>> = None;
+    let mut width = header.len();
+    let mut in_order: Vec<String> = Vec::new();
     let mut good_end = 0usize;
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
@@ -312,13 +341,25 @@ pub(crate) fn read_existing(
         let cells: Vec<String> = record.iter().map(str::to_string).collect();
         if first {
             if cells != header {
-                return Err(input_error!(
-                    "{}: the table has other columns than this study writes; it belongs to another study definition",
-                    path.display()
-                ));
+                remap = added_score_columns(&cells, header);
+                if remap.is_none() {
+                    return Err(input_error!(
+                        "{}: the table has other columns than this study writes; it belongs to another study definition",
+                        path.display()
+                    ));
+                }
+                width = cells.len();
             }
             first = false;
-        } else if cells.len() == header.len() {
+        } else if cells.len() == width {
+            let cells = match &remap {
+                Some(map) => map
+                    .iter()
+                    .map(|k| k.map(|k| cells[k].clone()).unwrap_or_default())
+                    .collect(),
+                None => cells,
+            };
+            in_order.push(cells[0].clone());
             rows.insert(cells[0].clone(), cells);
         } else {
             break;
@@ -338,6 +379,18 @@ pub(crate) fn read_existing(
             "{}:{line}: a damaged row in the middle of the table ({complete_after} more lines after it); repair or remove that line, then resume",
             path.display()
         ));
+    }
+    if remap.is_some() {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(header).map_err(|e| Error::csv(path, e))?;
+        for id in &in_order {
+            w.write_record(&rows[id]).map_err(|e| Error::csv(path, e))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::io(path, e.into_error()))?;
+        write_text_atomic(path, &String::from_utf8_lossy(&bytes))?;
+        return Ok(rows);
     }
     if good_end < bytes.len() {
         let f = OpenOptions::new()
