@@ -12,7 +12,7 @@ use std::path::Path;
 use super::{push_with_state, simulation, spheric2, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, Inward, Obstacle, WallsName};
+use crate::config::{Config, DambreakCase, DensityRateName, Inward, Obstacle, Probe, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::{against_band, against_measurement, front_error, Band};
@@ -282,23 +282,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     let probes = case
         .probes
         .iter()
-        .map(|probe| {
-            let mut r = [0.0; D];
-            (r[0], r[up]) = (probe.x, probe.y);
-            if D == 3 {
-                r[1] = probe.across.unwrap_or(middle);
-            }
-            // On a face: sampled a smoothing length into the fluid.
-            if let Some((axis, sign)) = probe.face.map(Inward::axis_and_sign) {
-                let d = match axis {
-                    0 => 0,
-                    1 => up,
-                    _ => 1.min(up),
-                };
-                r[d] += sign * h;
-            }
-            r
-        })
+        .map(|probe| sampling_point::<D>(probe, middle, h))
         .collect();
     let gauges = case
         .gauges
@@ -393,22 +377,44 @@ pub fn probe_pressure<const D: usize>(
     }
 }
 
+/// The case's axis (0: x along, 1: y up, 2: across, as the keys of probes, gauges and boxes
+/// name them) of the particles' axis `d`: the particles' are (x, y) in 2D and (x, y across,
+/// z up) in 3D.
+fn case_axis<const D: usize>(d: usize) -> usize {
+    match d {
+        0 => 0,
+        _ if d == D - 1 => 1,
+        _ => 2,
+    }
+}
+
+/// Where a probe samples (m, the particles' axes): its point, across at `middle` unless given
+/// (3D), and on a face a smoothing length `h` into the fluid, where the fluid a dynamic
+/// boundary holds about 1.5 dp off its face is.
+pub fn sampling_point<const D: usize>(probe: &Probe, middle: f64, h: f64) -> [f64; D] {
+    let up = D - 1;
+    let mut r = [0.0; D];
+    (r[0], r[up]) = (probe.x, probe.y);
+    if D == 3 {
+        r[1] = probe.across.unwrap_or(middle);
+    }
+    if let Some((axis, sign)) = probe.face.map(Inward::axis_and_sign) {
+        if let Some(d) = (0..D).find(|&d| case_axis::<D>(d) == axis) {
+            r[d] += sign * h;
+        }
+    }
+    r
+}
+
 /// Fills a box with wall particles at rest on a lattice of spacing `dp` from its lower corner
 /// (its extents rounded to whole spacings, at least one), so that its faces lie where the
 /// configuration puts them, half a spacing outside the outer particles, as the tank's walls'.
-/// The case axes (x along, y up, across) map to the particles' (x, z, y) in 3D.
 fn push_box<const D: usize>(particles: &mut Particles<D>, b: &Obstacle, dp: f64, rho0: f64) {
-    let up = D - 1;
     let cells = b.cells(dp, D == 3);
-    // The case axis of each of the particles' axes.
-    let axis_of = |d: usize| match d {
-        0 => 0,
-        _ if d == up => 1,
-        _ => 2,
-    };
-    let counts: [usize; D] = std::array::from_fn(|d| cells[axis_of(d)] as usize);
+    let counts: [usize; D] = std::array::from_fn(|d| cells[case_axis::<D>(d)] as usize);
     for cell in lattice::block(counts) {
-        let r = std::array::from_fn(|d| b.extent(axis_of(d))[0] + (cell[d] as f64 + 0.5) * dp);
+        let r =
+            std::array::from_fn(|d| b.extent(case_axis::<D>(d))[0] + (cell[d] as f64 + 0.5) * dp);
         particles.push(r, rho0, false);
     }
 }
@@ -419,7 +425,8 @@ fn push_box<const D: usize>(particles: &mut Particles<D>, b: &Obstacle, dp: f64,
 /// support filled), sampled every quarter of `dp` and interpolated linearly between samples;
 /// 0 where the line holds no such point. As DualSPHysics' MeasureTool `-height` (its kclimit
 /// 0.5), what a resistance gauge of the experiment reads: the depth of the water over the
-/// line, the spray above the body not counted.
+/// line. Spray above the body counts only where it fills half a support; a splash sheet over
+/// the line does (docs/spheric2.md).
 pub fn surface_height<const D: usize>(
     sim: &Simulation<D>,
     kernel: &WendlandC2<D>,
@@ -726,6 +733,40 @@ mod tests {
         moved.probes[0].y = 0.003;
         moved.column_width = 0.5;
         assert_eq!(Lobovsky::sensor1_probe(&moved), None);
+    }
+
+    /// A probe on a face samples a smoothing length into the fluid along the face's case axis
+    /// (x along, y up, across), mapped to the particles' axes (in 3D y across, z up); a probe
+    /// off any face samples at its point, across on the middle plane unless given.
+    #[test]
+    fn a_probe_on_a_face_samples_h_into_the_fluid() {
+        let probe = |face| Probe {
+            name: "p".into(),
+            x: 2.0,
+            y: 0.1,
+            across: Some(0.3),
+            face,
+        };
+        let h = 0.05;
+        let at = |face| sampling_point::<3>(&probe(face), 0.5, h);
+        assert_eq!(at(None), [2.0, 0.3, 0.1]);
+        assert_eq!(at(Some(Inward::MinusX)), [2.0 - h, 0.3, 0.1]);
+        assert_eq!(at(Some(Inward::PlusY)), [2.0, 0.3, 0.1 + h]);
+        assert_eq!(at(Some(Inward::PlusAcross)), [2.0, 0.3 + h, 0.1]);
+        assert_eq!(at(Some(Inward::MinusAcross)), [2.0, 0.3 - h, 0.1]);
+        let middle = Probe {
+            across: None,
+            ..probe(None)
+        };
+        assert_eq!(sampling_point::<3>(&middle, 0.5, h), [2.0, 0.5, 0.1]);
+        assert_eq!(
+            sampling_point::<2>(&probe(Some(Inward::MinusY)), 0.0, h),
+            [2.0, 0.1 - h]
+        );
+        assert_eq!(
+            sampling_point::<2>(&probe(Some(Inward::PlusX)), 0.0, h),
+            [2.0 + h, 0.1]
+        );
     }
 
     /// The shipped SPHERIC test 2 configuration builds the experiment's tank (mirrored: the
