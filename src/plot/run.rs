@@ -92,7 +92,7 @@ fn froude_scales(case: &DambreakCase) -> (f64, f64) {
 /// What was measured where `column` measures, in SI units, moving-meaned over `window` (s)
 /// when given: the band of sensor 1 when `column` is its probe in the Lobovsky tank (p in Pa at
 /// `rho0` = 1000 kg/m^3), SPHERIC test 2's P1 or H2 when it is their probe or gauge there.
-pub fn sensor_band(case: &CaseConfig, column: &str, window: Option<f64>) -> Vec<Series> {
+pub fn measured_series(case: &CaseConfig, column: &str, window: Option<f64>) -> Vec<Series> {
     let CaseConfig::Dambreak(case) = case else {
         return Vec::new();
     };
@@ -180,7 +180,7 @@ pub fn time_series_chart(
                 })
                 .collect()
         } else {
-            sensor_band(c, column, window)
+            measured_series(c, column, window)
                 .into_iter()
                 .map(|mut r| {
                     r.points.retain(|&(t, _)| t <= t_max);
@@ -385,7 +385,7 @@ pub fn figures(run: &Path, fields: bool) -> Result<Vec<(String, Figure)>> {
             // measured one's, the comparison the `exp_*` scores make.
             let window = match config.as_ref() {
                 Some(case @ CaseConfig::Dambreak(c))
-                    if !sensor_band(case, &column, None).is_empty() =>
+                    if !measured_series(case, &column, None).is_empty() =>
                 {
                     Some(experiment_window(c))
                 }

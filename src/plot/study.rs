@@ -5,8 +5,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use super::run::{
-    config, experiment_window, field_figures, field_files, profile_chart, profile_series,
-    sensor_band, series_columns, time_series_chart, Profile,
+    config, experiment_window, field_figures, field_files, measured_series, profile_chart,
+    profile_series, series_columns, time_series_chart, Profile,
 };
 use super::{label, save, Cell, Csv, Figure, Heatmap, LineChart, Series, OVERLAY_MAX_RUNS};
 use crate::config::CaseConfig;
@@ -239,7 +239,7 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             // quantity `probe_deviation` and the experiment scores compare
             // (crate::study::reference, cases::spheric2), and so a gauge's where SPHERIC's H2
             // is scored.
-            let measured = |case: &CaseConfig| !sensor_band(case, &column, None).is_empty();
+            let measured = |case: &CaseConfig| !measured_series(case, &column, None).is_empty();
             let averaged = column.starts_with("probe_")
                 || (column.starts_with("height_") && case_config.as_ref().is_some_and(measured));
             if let (true, Some(CaseConfig::Dambreak(c))) = (averaged, case_config.as_ref()) {
