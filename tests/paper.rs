@@ -521,3 +521,78 @@ fn committed_spheric2_runs_are_the_studies_and_start_as_a_rerun_does() {
         10,
     );
 }
+
+/// The committed cheapest-column searches (issue 33: results/cheapest-column-2d and -3d,
+/// docs/three-d.md): `best.toml` names the table's lowest objective under the study's scoring;
+/// the optimum sits where docs/three-d.md puts it (c 3.48 and 3.74 sqrt(g H), `ki_factor` at
+/// the bound 10, `kd_factor` 1.29 and 1.50) at 0.35 and 0.37 of the paper's setting's
+/// objective; and the command `best.toml` prints for the optimum starts as the committed run
+/// did (its first 0.04 s to 1e-9).
+#[test]
+fn committed_cheapest_columns_rank_as_stated_and_their_optimum_reruns() {
+    use pidsph::scores::columns::from_row;
+    for (name, c, kd, ratio) in [
+        ("cheapest-column-2d", 3.48, 1.29, 0.35),
+        ("cheapest-column-3d", 3.74, 1.50, 0.37),
+    ] {
+        let study =
+            pidsph::study::load(&Path::new("studies").join(format!("{name}.toml"))).unwrap();
+        let committed = Path::new("results").join(name);
+        let table = Csv::read(&committed.join("runs.csv")).unwrap();
+        let ranked: Vec<(f64, &Vec<String>)> = table
+            .rows
+            .iter()
+            .filter_map(|r| Some((study.scoring.objective(&from_row(&table.header, r))?, r)))
+            .collect();
+        let best = ranked.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
+        let value = |row: &[String], column: &str| -> f64 {
+            row[table.index(column).unwrap()].parse().unwrap()
+        };
+        let paper = ranked
+            .iter()
+            .find(|(_, r)| {
+                ["case.c_factor", "eos.ki_factor", "eos.kd_factor"]
+                    .iter()
+                    .zip([10.0, 1.0, 1.0])
+                    .all(|(column, v)| value(r, column) == v)
+            })
+            .expect("the paper's setting is the search's base");
+        assert!((value(best.1, "case.c_factor") - c).abs() < 0.005, "{name}");
+        assert_eq!(value(best.1, "eos.ki_factor"), 10.0, "{name}");
+        assert!(
+            (value(best.1, "eos.kd_factor") - kd).abs() < 0.005,
+            "{name}"
+        );
+        assert!(
+            (best.0 / paper.0 - ratio).abs() < 0.005,
+            "{name}: {}",
+            best.0 / paper.0
+        );
+        let best_toml = std::fs::read_to_string(committed.join("best.toml")).unwrap();
+        let command = best_toml
+            .lines()
+            .find_map(|l| l.split_once(&format!("(run {}): pidsph ", best.1[0])))
+            .map(|(_, command)| command.to_string())
+            .unwrap_or_else(|| panic!("{name}: best.toml names another run: {best_toml}"));
+        let mut args: Vec<String> = command
+            .split_whitespace()
+            .map(|word| word.trim_matches('\'').to_string())
+            .collect();
+        let out = fresh(&format!("{name}-optimum"));
+        args.extend(
+            [
+                "--set",
+                "numerics.end_time=0.04",
+                "--out",
+                out.to_str().unwrap(),
+            ]
+            .map(String::from),
+        );
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = pidsph(&args);
+        assert_eq!(code, 0, "{name}: {args:?}: {err}");
+        let series = |dir: &Path| Csv::read(&dir.join("timeseries.csv")).unwrap();
+        let full = series(&committed.join("runs").join(&best.1[0]));
+        assert_series_start(&series(&out), &full, 4, name);
+    }
+}
