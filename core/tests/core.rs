@@ -1522,3 +1522,54 @@ fn equations_of_state_report_their_derivative_gain_and_scale() {
         assert_eq!(sim.dt_diffusive().is_finite(), kd > 0.0, "K_d = {kd}");
     }
 }
+
+/// A lone particle falls under the ramped gravity `g (1 - cos(pi t / T)) / 2` as the ramp's
+/// integrals say, `v = -g (t/2 - T/(2 pi) sin(pi t/T))` and
+/// `y = -g (t^2/4 + T^2/(2 pi^2) (cos(pi t/T) - 1))`, under every scheme: each evaluates its
+/// forces at the times it names (the symplectic corrector's at the half step, the others' at
+/// the step's end), so the fall is second order in the step (within 1e-3 of it at dt = T /
+/// 177; measured 1.1e-4 at most), where forces taken a half step early are off by about 2 dt / T
+/// (1.1e-2).
+#[test]
+fn a_lone_particle_falls_as_the_gravity_ramp_integrates() {
+    let (dp, c, ramp, g) = (0.02, 10.0, 0.1, 9.81);
+    let pi = std::f64::consts::PI;
+    for integrator in [
+        Integrator::Symplectic,
+        Integrator::KickDriftKick,
+        Integrator::PaperVerlet,
+    ] {
+        let mut particles = Particles::default();
+        particles.push([0.0, 0.0], RHO0, true);
+        let mut params = box_params(dp, c, integrator, Periodicity::default());
+        params.gravity = [0.0, -g];
+        params.gravity_ramp = ramp;
+        let mut sim = Simulation::new(
+            params,
+            particles,
+            Box::new(Tait::new(RHO0, c, 7.0)),
+            Viscosity::None,
+        );
+        while sim.time < 1.5 * ramp {
+            sim.step();
+            if sim.time > 0.5 * ramp && sim.time < ramp {
+                let t = sim.time;
+                let v = -g * (t / 2.0 - ramp / (2.0 * pi) * (pi * t / ramp).sin());
+                let y = -g
+                    * (t * t / 4.0 + ramp * ramp / (2.0 * pi * pi) * ((pi * t / ramp).cos() - 1.0));
+                let p = sim.particles();
+                assert!(
+                    (p.vel[1][0] / v - 1.0).abs() < 1e-3,
+                    "{integrator:?} t {t}: v {} against {v}",
+                    p.vel[1][0]
+                );
+                assert!(
+                    (p.pos[1][0] / y - 1.0).abs() < 1e-3,
+                    "{integrator:?} t {t}: y {} against {y}",
+                    p.pos[1][0]
+                );
+            }
+        }
+        assert!(sim.dt < ramp / 100.0, "{integrator:?}: dt {}", sim.dt);
+    }
+}

@@ -265,3 +265,23 @@ impl IntegratorName {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The name a core scheme reports (in the summary's `integrator` column and the messages)
+    /// is the spelling `numerics.integrator` takes for it, and lists it in `pidsph list`.
+    #[test]
+    fn a_schemes_name_is_its_configuration_spelling() {
+        for integrator in [
+            Integrator::Symplectic,
+            Integrator::KickDriftKick,
+            Integrator::PaperVerlet,
+        ] {
+            let spelled = toml::Value::try_from(IntegratorName::of(integrator)).unwrap();
+            assert_eq!(spelled.as_str(), Some(integrator.name()));
+            assert!(super::super::INTEGRATOR_NAMES.contains(&integrator.name()));
+        }
+    }
+}

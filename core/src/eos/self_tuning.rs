@@ -132,6 +132,32 @@ mod tests {
         assert_eq!(off.gain_scale(), 1.0);
     }
 
+    /// Under a steady offset the filters settle (`E -> e`, `O -> 0`) and the gain grows at the
+    /// law's rate `d ln g / dt = a tanh(e / e_ref)`, at any step: measured between 0.5 and 1 s
+    /// (ten and twenty filter times), inside the gain's bounds.
+    #[test]
+    fn a_steady_offset_grows_the_gain_at_the_laws_rate() {
+        let (rate, error) = (2.0, 5e-5);
+        let expected = rate * (error / 1e-4_f64).tanh();
+        for dt in [1e-4_f64, 1e-3] {
+            let mut eos = tuning(rate);
+            let steps = (0.5 / dt).round() as usize;
+            let mut ln_gain_after_half_a_second = || {
+                for _ in 0..steps {
+                    eos.adapt(&stats(1.0 + error), dt);
+                }
+                eos.gain_scale().ln()
+            };
+            let (early, late) = (ln_gain_after_half_a_second(), ln_gain_after_half_a_second());
+            let measured = (late - early) / 0.5;
+            assert!(late < 10f64.ln(), "clamped: {late}");
+            assert!(
+                (measured / expected - 1.0).abs() < 1e-3,
+                "dt {dt}: {measured} against {expected}"
+            );
+        }
+    }
+
     /// The integral's law scaled by the run-wide multiplier: `dR/dt = scale (rho - rho0)`, the
     /// multiplier being what adaptation has made it.
     #[test]

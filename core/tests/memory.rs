@@ -1,0 +1,158 @@
+//! The heap a run reports (`Simulation::heap_bytes`, the memory per particle of `pidsph bench`
+//! and the README) against the bytes the allocator actually holds for it, counted by a global
+//! allocator. One test in its own binary, so that no other test allocates while it counts.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicIsize, Ordering};
+
+use pidsph_core::eos::Tait;
+use pidsph_core::neighbours::CHUNK;
+use pidsph_core::viscosity::Artificial;
+use pidsph_core::{
+    Bounds, DensityDiffusion, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
+    Simulation, Viscosity,
+};
+
+/// The system allocator, counting the bytes live on the heap.
+struct Counting;
+
+static LIVE: AtomicIsize = AtomicIsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        LIVE.fetch_add(layout.size() as isize, Ordering::SeqCst);
+        System.alloc(layout)
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        LIVE.fetch_sub(layout.size() as isize, Ordering::SeqCst);
+        System.dealloc(ptr, layout)
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        LIVE.fetch_add(new_size as isize - layout.size() as isize, Ordering::SeqCst);
+        System.realloc(ptr, layout, new_size)
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+const RHO0: f64 = 1000.0;
+
+/// What the allocator holds for a run, beside what the run reports.
+struct Heap {
+    /// `Simulation::heap_bytes` at the end.
+    reported: usize,
+    /// Bytes freed when the run is dropped: what it owned.
+    owned: usize,
+    /// Bytes the run left allocated after it was dropped: the workers' list-building buffers.
+    left: usize,
+    particles: usize,
+    pairs: usize,
+}
+
+/// A periodic box of `n^D` particles at spacing `dp` in a slow shear flow, `steps` steps of
+/// `integrator` (Tait, artificial viscosity), then dropped.
+fn measured<const D: usize>(n: usize, integrator: Integrator, steps: usize) -> Heap {
+    let dp = 0.01;
+    let c = 10.0;
+    let h = (D as f64).sqrt() * dp;
+    let live = || LIVE.load(Ordering::SeqCst);
+    let before = live();
+    let mut particles = Particles::<D>::default();
+    let cells: usize = n.pow(D as u32);
+    for k in 0..cells {
+        let mut x = [0.0; D];
+        let mut rest = k;
+        for x in x.iter_mut() {
+            *x = ((rest % n) as f64 + 0.5) * dp;
+            rest /= n;
+        }
+        particles.push(x, RHO0, true);
+        let phase = 2.0 * std::f64::consts::PI * x[D - 1] / (n as f64 * dp);
+        particles.vel[0][k] = 0.01 * c * phase.sin();
+    }
+    let axis = Some(PeriodicAxis {
+        origin: 0.0,
+        length: n as f64 * dp,
+    });
+    let params = SimParams {
+        h,
+        mass: RHO0 * dp.powi(D as i32),
+        rho0: RHO0,
+        sound_speed: c,
+        gravity: [0.0; D],
+        gravity_ramp: 0.0,
+        cfl: 0.2,
+        diffusive_cfl: 0.0,
+        skin: 0.1 * h,
+        max_skin: 0.5 * h,
+        integrator,
+        walls: pidsph_core::WallPressure::Tait,
+        diffusion: DensityDiffusion::None,
+        lagged_density_rate: false,
+        mirror_floor: None,
+        periodicity: Periodicity { axes: [axis; D] },
+        bounds: Bounds {
+            min: [f64::NEG_INFINITY; D],
+            max: [f64::INFINITY; D],
+            wall_top: f64::INFINITY,
+        },
+    };
+    let viscosity = Viscosity::Artificial(Artificial::new(0.02, c, h));
+    let eos = Box::new(Tait::new(RHO0, c, 7.0));
+    let mut sim = Simulation::new(params, particles, eos, viscosity);
+    for _ in 0..steps {
+        sim.step();
+    }
+    let (reported, pairs) = (sim.heap_bytes(), sim.pair_count());
+    let held = live();
+    drop(sim);
+    let after = live();
+    Heap {
+        reported,
+        owned: (held - after) as usize,
+        left: (after - before) as usize,
+        particles: cells,
+        pairs,
+    }
+}
+
+/// A run reports the heap it owns within 0.1% under each scheme (each keeps another start
+/// state) and in both dimensions. Besides, each worker thread keeps one buffer for building a
+/// chunk of the list (of `CHUNK` particles), reused by every run on it: at most one chunk's
+/// share of the pairs with an eighth of room, on each of the pool's threads and this one.
+#[test]
+fn the_reported_heap_is_what_the_allocator_holds() {
+    // Rayon's pool allocates its registry on first use; start it before counting.
+    rayon::broadcast(|_| ());
+    let threads = rayon::current_num_threads() + 1;
+    for integrator in [
+        Integrator::Symplectic,
+        Integrator::KickDriftKick,
+        Integrator::PaperVerlet,
+    ] {
+        let runs = [
+            measured::<2>(48, integrator, 5),
+            measured::<3>(14, integrator, 3),
+        ];
+        for (dimensions, run) in [2, 3].into_iter().zip(runs) {
+            let what = format!("{integrator:?} {dimensions}D");
+            let ratio = run.reported as f64 / run.owned as f64;
+            assert!(
+                (ratio - 1.0).abs() < 1e-3,
+                "{what}: reported {} B against {} B owned",
+                run.reported,
+                run.owned
+            );
+            let per_particle = run.pairs as f64 / run.particles as f64;
+            let buffer = (CHUNK as f64 * 1.125 * per_particle + CHUNK as f64 + 1.0) * 4.0;
+            assert!(
+                run.left as f64 <= threads as f64 * buffer,
+                "{what}: {} B left, {threads} buffers of {buffer:.0} B",
+                run.left
+            );
+        }
+    }
+}
