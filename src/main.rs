@@ -584,6 +584,7 @@ fn stability(
 }
 
 fn list(case: Option<&str>) -> anyhow::Result<()> {
+    use std::fmt::Write as _;
     let cases: Vec<&str> = match case {
         Some(c) => {
             Config::defaults(c)?;
@@ -591,26 +592,41 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
         }
         None => CASE_NAMES.to_vec(),
     };
-    println!("cases:              {}", CASE_NAMES.join(", "));
-    println!("equations of state: {}", EOS_NAMES.join(", "));
-    println!("viscosity models:   {}", VISCOSITY_NAMES.join(", "));
-    println!("integrators:        {}", INTEGRATOR_NAMES.join(", "));
+    let mut text = String::new();
+    writeln!(text, "cases:              {}", CASE_NAMES.join(", "))?;
+    writeln!(text, "equations of state: {}", EOS_NAMES.join(", "))?;
+    writeln!(text, "viscosity models:   {}", VISCOSITY_NAMES.join(", "))?;
+    writeln!(text, "integrators:        {}", INTEGRATOR_NAMES.join(", "))?;
     for case in cases {
         let defaults = leaf_paths(&Config::defaults(case)?.to_table());
-        println!("\nparameters of `{case}` (path = default [unit]: meaning):");
+        writeln!(
+            text,
+            "\nparameters of `{case}` (path = default [unit]: meaning):"
+        )?;
         for doc in param_docs(case) {
             let default = defaults
                 .iter()
                 .find(|(p, _)| p == doc.path)
                 .map(|(_, v)| v.to_string())
                 .unwrap_or_default();
-            println!(
+            writeln!(
+                text,
                 "  {:<28} = {:<12} [{}] {}",
                 doc.path, default, doc.unit, doc.meaning
-            );
+            )?;
         }
     }
-    Ok(())
+    print_to_pipe(&text)
+}
+
+/// Writes `text` to standard output; a reader that closed the pipe (`pidsph list | head`) has
+/// taken what it wanted, so a broken pipe is not an error.
+fn print_to_pipe(text: &str) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e.into()),
+        _ => Ok(()),
+    }
 }
 
 fn bench(

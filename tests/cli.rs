@@ -419,6 +419,22 @@ fn list_shows_every_parameter_with_default_and_unit() {
     assert_eq!(pidsph(&["list", "nocase"]).0, 2);
 }
 
+/// `pidsph list | head`: a reader that closes the pipe early is not an error (no panic, exit 0).
+#[test]
+fn list_into_a_closed_pipe_ends_quietly() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_pidsph"))
+        .arg("list")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("the binary starts");
+    drop(child.stdout.take());
+    let out = child.wait_with_output().expect("it ends");
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}
+
 /// A job script never carries what a shell or sbatch would read as another line: an `--out` with
 /// a newline is refused (exit 2) and no script is written.
 #[test]

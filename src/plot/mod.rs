@@ -124,6 +124,7 @@ pub fn label(column: &str) -> String {
         "t" | "status_time" | "sim_time" | "mean_dt" | "wall_s" => "s",
         "mean_density" => "rho / rho0",
         "div_rms" => "1/s",
+        // Per metre of depth in 2D; a 3D run's time series says J (`time_series_chart`).
         "kinetic_energy" => "J/m",
         "front_x" | "y" | "x" => "m",
         "density" => "kg/m^3",

@@ -190,10 +190,16 @@ pub fn time_series_chart(
         };
         series.extend(references);
     }
+    let y_label = match case {
+        Some(c) if c.dimensions() == 3 && column == "kinetic_energy" => {
+            "kinetic_energy (J)".to_string()
+        }
+        _ => label(column),
+    };
     Figure::Lines(LineChart {
         title,
         x_label: label("t"),
-        y_label: label(column),
+        y_label,
         series,
         log_y: false,
     })
@@ -484,6 +490,35 @@ mod tests {
         for s in references {
             assert!(s.points.iter().all(|&(t, x)| t <= 0.8 && x <= 1.02 * 4.0));
         }
+    }
+
+    /// A 2D run's kinetic energy is per metre of depth, a 3D run's is the whole.
+    #[test]
+    fn kinetic_energy_is_labelled_in_the_runs_units() {
+        let unit = |dimensions: i64| {
+            use crate::config::Setting;
+            let mut settings = vec![Setting::new("case.dimensions", dimensions)];
+            if dimensions == 3 {
+                settings.extend([
+                    Setting::new("case.dp", 0.1),
+                    Setting::new("case.tank_width", 0.5),
+                ]);
+            }
+            let config = Config::resolve("dambreak", &settings).unwrap();
+            let run = Series::line("run", vec![(0.0, 1.0), (0.5, 3.0)]);
+            match time_series_chart(
+                "e".into(),
+                "kinetic_energy",
+                vec![run],
+                Some(&config.case),
+                None,
+            ) {
+                Figure::Lines(chart) => chart.y_label,
+                _ => panic!("a line chart"),
+            }
+        };
+        assert!(unit(2).ends_with("(J/m)"), "{}", unit(2));
+        assert!(unit(3).ends_with("(J)"), "{}", unit(3));
     }
 
     /// A 3D snapshot (an `x, y, z` file) is drawn as its middle slice across, in the x-z plane:
