@@ -370,9 +370,10 @@ fn acoustic_standing_wave_does_not_grow_with_the_default_integrator() {
         last_kdk <= first_kdk * (1.0 + 1.25 * (predicted - 1.0)),
         "kick-drift-kick: kinetic-energy peaks grew from {first_kdk:e} to {last_kdk:e}"
     );
+    // Nor less: the growth is the scheme's own, which a changed stage would move.
     assert!(
-        last_kdk >= 0.95 * first_kdk,
-        "kick-drift-kick: wave decayed {first_kdk:e} -> {last_kdk:e}"
+        last_kdk >= first_kdk * (1.0 + 0.75 * (predicted - 1.0)),
+        "kick-drift-kick: kinetic-energy peaks grew less than predicted, {first_kdk:e} to {last_kdk:e}"
     );
 
     let paper = standing_wave_peaks(Integrator::PaperVerlet, 100);
@@ -1571,5 +1572,54 @@ fn a_lone_particle_falls_as_the_gravity_ramp_integrates() {
             }
         }
         assert!(sim.dt < ramp / 100.0, "{integrator:?}: dt {}", sim.dt);
+    }
+}
+
+/// Two particles meet head on and push apart (Tait, the density integrated from rho0, no
+/// viscosity): the schemes' order of accuracy, measured as the ratio of the positions' errors
+/// at steps dt and dt / 2 against dt / 4 (5 for a second-order scheme, 3 for a first-order one).
+/// The symplectic scheme and the kick-drift-kick are second order; the paper's scheme, whose
+/// density is forward Euler (eq. 11), is first order.
+#[test]
+fn the_schemes_converge_at_their_order_on_a_head_on_meeting() {
+    let (dp, c, speed) = (0.01, 50.0, 1.0);
+    let h = std::f64::consts::SQRT_2 * dp;
+    let end = 0.4 * h / speed;
+    let separation = |integrator: Integrator, cfl: f64| -> f64 {
+        let mut particles = Particles::default();
+        particles.push([-0.9 * h, 0.0], RHO0, true);
+        particles.push([0.9 * h, 0.1 * h], RHO0, true);
+        particles.vel[0][0] = speed;
+        particles.vel[0][1] = -speed;
+        let mut params = box_params(dp, c, integrator, Periodicity::default());
+        params.cfl = cfl;
+        let eos = Box::new(Tait::new(RHO0, c, 7.0));
+        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+        let steps = (end / (cfl * h / c)).round() as usize;
+        for _ in 0..steps {
+            sim.step();
+        }
+        assert!(
+            (sim.time / end - 1.0).abs() < 1e-9,
+            "{integrator:?}: the step is not the acoustic one (t = {} after {steps} steps)",
+            sim.time
+        );
+        let p = sim.particles();
+        let (i, j) = if p.id[0] == 0 { (0, 1) } else { (1, 0) };
+        p.pos[0][j] - p.pos[0][i]
+    };
+    for (integrator, order) in [
+        (Integrator::Symplectic, 2),
+        (Integrator::KickDriftKick, 2),
+        (Integrator::PaperVerlet, 1),
+    ] {
+        let [coarse, middle, fine] = [0.2, 0.1, 0.05].map(|cfl| separation(integrator, cfl));
+        let ratio = (coarse - fine) / (middle - fine);
+        eprintln!("{integrator:?}: separation {coarse} {middle} {fine}, error ratio {ratio}");
+        let expected = if order == 2 { 5.0 } else { 3.0 };
+        assert!(
+            (ratio - expected).abs() < 0.5,
+            "{integrator:?}: error ratio {ratio}, expected {expected} for order {order}"
+        );
     }
 }
