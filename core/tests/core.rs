@@ -1623,3 +1623,35 @@ fn the_schemes_converge_at_their_order_on_a_head_on_meeting() {
         );
     }
 }
+
+/// Under a gravity strong enough that `CFL sqrt(h / g)` is below `CFL h / c` (eq. 12), every
+/// step of every scheme is the force branch's, from the first step on: a lone particle, whose
+/// only acceleration is gravity, takes `dt = CFL sqrt(h / g)` each step.
+#[test]
+fn a_strong_gravity_sets_every_step_from_the_first() {
+    let (dp, c, g) = (0.01, 10.0, 1e4);
+    for integrator in [
+        Integrator::Symplectic,
+        Integrator::KickDriftKick,
+        Integrator::PaperVerlet,
+    ] {
+        let mut particles = Particles::default();
+        particles.push([0.0, 0.0], RHO0, true);
+        let mut params = box_params(dp, c, integrator, Periodicity::default());
+        params.gravity = [0.0, -g];
+        let (cfl, h) = (params.cfl, params.h);
+        let expected = cfl * (h / g).sqrt();
+        assert!(expected < cfl * h / c);
+        let eos = Box::new(Tait::new(RHO0, c, 7.0));
+        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+        for step in 0..5 {
+            sim.step();
+            assert!(
+                (sim.dt / expected - 1.0).abs() < 1e-12,
+                "{integrator:?} step {step}: dt {} against {expected}",
+                sim.dt
+            );
+        }
+        assert_eq!(sim.dt_branches.0, [0, 5, 0], "{integrator:?}");
+    }
+}
