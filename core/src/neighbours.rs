@@ -168,7 +168,7 @@ impl AxisCells {
 }
 
 /// Consecutive particles whose lists are built and stored together (one buffer each).
-pub const CHUNK: usize = 1024;
+const CHUNK: usize = 1024;
 
 /// Neighbours a particle's list has room for from the start: a lattice at `h = sqrt(2) dp`
 /// lists 24 within `2.1 h`, and each particle's share of the skin follows its own speed. The

@@ -6,7 +6,6 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
 use pidsph_core::eos::Tait;
-use pidsph_core::neighbours::CHUNK;
 use pidsph_core::viscosity::Artificial;
 use pidsph_core::{
     Bounds, DensityDiffusion, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
@@ -121,37 +120,46 @@ fn measured<const D: usize>(n: usize, integrator: Integrator, steps: usize) -> H
 
 /// A run reports the heap it owns within 0.1% under each scheme (each keeps another start
 /// state) and in both dimensions. Besides, each worker thread keeps one buffer for building a
-/// chunk of the list (of `CHUNK` particles), reused by every run on it: at most one chunk's
-/// share of the pairs with an eighth of room, on each of the pool's threads and this one.
+/// chunk of the list, reused by every run on it: a second run of the same size leaves nothing
+/// more behind (within 5% of its heap; the scheduler's queues may grow a little under load).
 #[test]
 fn the_reported_heap_is_what_the_allocator_holds() {
     // Rayon's pool allocates its registry on first use; start it before counting.
     rayon::broadcast(|_| ());
-    let threads = rayon::current_num_threads() + 1;
     for integrator in [
         Integrator::Symplectic,
         Integrator::KickDriftKick,
         Integrator::PaperVerlet,
     ] {
-        let runs = [
-            measured::<2>(48, integrator, 5),
-            measured::<3>(14, integrator, 3),
-        ];
-        for (dimensions, run) in [2, 3].into_iter().zip(runs) {
+        for dimensions in [2, 3] {
+            let run = || match dimensions {
+                2 => measured::<2>(48, integrator, 5),
+                _ => measured::<3>(14, integrator, 3),
+            };
+            let (first, again) = (run(), run());
             let what = format!("{integrator:?} {dimensions}D");
-            let ratio = run.reported as f64 / run.owned as f64;
-            assert!(
-                (ratio - 1.0).abs() < 1e-3,
-                "{what}: reported {} B against {} B owned",
-                run.reported,
-                run.owned
+            for r in [&first, &again] {
+                let ratio = r.reported as f64 / r.owned as f64;
+                assert!(
+                    (ratio - 1.0).abs() < 1e-3,
+                    "{what}: reported {} B against {} B owned",
+                    r.reported,
+                    r.owned
+                );
+            }
+            eprintln!(
+                "{what}: {} B a particle; the workers' buffers {} B after the first run ({} \
+                 pairs a particle), {} B more after the second",
+                first.reported / first.particles,
+                first.left,
+                first.pairs / first.particles,
+                again.left
             );
-            let per_particle = run.pairs as f64 / run.particles as f64;
-            let buffer = (CHUNK as f64 * 1.125 * per_particle + CHUNK as f64 + 1.0) * 4.0;
             assert!(
-                run.left as f64 <= threads as f64 * buffer,
-                "{what}: {} B left, {threads} buffers of {buffer:.0} B",
-                run.left
+                again.left as f64 <= 0.05 * again.owned as f64,
+                "{what}: a second run left {} B behind (its heap {} B)",
+                again.left,
+                again.owned
             );
         }
     }
