@@ -163,6 +163,19 @@ fn assert_runs_are_the_studys(study: &pidsph::study::Study, text: &str, table: &
     assert_eq!(got, expected, "{name}: the committed runs are the study's");
 }
 
+/// The runs of a study's table that its scoring ranks, with their objectives.
+fn ranked_by_objective<'a>(
+    study: &pidsph::study::Study,
+    table: &'a Csv,
+) -> Vec<(f64, &'a Vec<String>)> {
+    use pidsph::scores::columns::from_row;
+    table
+        .rows
+        .iter()
+        .filter_map(|r| Some((study.scoring.objective(&from_row(&table.header, r))?, r)))
+        .collect()
+}
+
 /// A committed verification study starts as a rerun of it does: every run's first `steps`
 /// steps give its committed time series' first `rows` rows to 1e-9. The runs are matched by
 /// their values of the `varied` parameters (the step limit changes the run ids).
@@ -340,7 +353,6 @@ fn committed_lobovsky_results_are_the_studies_and_keep_their_bounds() {
 /// equilibrium run being the search's best.
 #[test]
 fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
-    use pidsph::scores::columns::from_row;
     use pidsph::study::{load, reference};
     let mut optimum: Option<(f64, String)> = None;
     for name in [
@@ -357,11 +369,7 @@ fn committed_experiment_search_is_the_study_and_ranks_as_stated() {
         let summary = Csv::read(&committed.join("reference").join("summary.csv")).unwrap();
         assert_eq!(summary.rows[0][0], config.run_id(), "{name}: reference");
         let table = Csv::read(&committed.join("runs.csv")).unwrap();
-        let ranked: Vec<(f64, &Vec<String>)> = table
-            .rows
-            .iter()
-            .filter_map(|r| Some((study.scoring.objective(&from_row(&table.header, r))?, r)))
-            .collect();
+        let ranked = ranked_by_objective(&study, &table);
         let kept: Vec<_> = ranked
             .iter()
             .filter(|(o, _)| *o < pidsph::study::definition::CONSTRAINT_PENALTY)
@@ -530,7 +538,6 @@ fn committed_spheric2_runs_are_the_studies_and_start_as_a_rerun_does() {
 /// did (its first 0.04 s to 1e-9).
 #[test]
 fn committed_cheapest_columns_rank_as_stated_and_their_optimum_reruns() {
-    use pidsph::scores::columns::from_row;
     for (name, c, kd, ratio) in [
         ("cheapest-column-2d", 3.48, 1.29, 0.35),
         ("cheapest-column-3d", 3.74, 1.50, 0.37),
@@ -539,11 +546,7 @@ fn committed_cheapest_columns_rank_as_stated_and_their_optimum_reruns() {
             pidsph::study::load(&Path::new("studies").join(format!("{name}.toml"))).unwrap();
         let committed = Path::new("results").join(name);
         let table = Csv::read(&committed.join("runs.csv")).unwrap();
-        let ranked: Vec<(f64, &Vec<String>)> = table
-            .rows
-            .iter()
-            .filter_map(|r| Some((study.scoring.objective(&from_row(&table.header, r))?, r)))
-            .collect();
+        let ranked = ranked_by_objective(&study, &table);
         let best = ranked.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap();
         let value = |row: &[String], column: &str| -> f64 {
             row[table.index(column).unwrap()].parse().unwrap()

@@ -1524,6 +1524,22 @@ fn equations_of_state_report_their_derivative_gain_and_scale() {
     }
 }
 
+/// One fluid particle at the origin of an open plane (the parameters of [`box_params`]) under
+/// gravity `g` downwards, ramped up over `ramp` seconds.
+fn lone_particle(dp: f64, c: f64, integrator: Integrator, g: f64, ramp: f64) -> Simulation {
+    let mut particles = Particles::default();
+    particles.push([0.0, 0.0], RHO0, true);
+    let mut params = box_params(dp, c, integrator, Periodicity::default());
+    params.gravity = [0.0, -g];
+    params.gravity_ramp = ramp;
+    Simulation::new(
+        params,
+        particles,
+        Box::new(Tait::new(RHO0, c, 7.0)),
+        Viscosity::None,
+    )
+}
+
 /// A lone particle falls under the ramped gravity `g (1 - cos(pi t / T)) / 2` as the ramp's
 /// integrals say, `v = -g (t/2 - T/(2 pi) sin(pi t/T))` and
 /// `y = -g (t^2/4 + T^2/(2 pi^2) (cos(pi t/T) - 1))`, under every scheme: each evaluates its
@@ -1540,17 +1556,7 @@ fn a_lone_particle_falls_as_the_gravity_ramp_integrates() {
         Integrator::KickDriftKick,
         Integrator::PaperVerlet,
     ] {
-        let mut particles = Particles::default();
-        particles.push([0.0, 0.0], RHO0, true);
-        let mut params = box_params(dp, c, integrator, Periodicity::default());
-        params.gravity = [0.0, -g];
-        params.gravity_ramp = ramp;
-        let mut sim = Simulation::new(
-            params,
-            particles,
-            Box::new(Tait::new(RHO0, c, 7.0)),
-            Viscosity::None,
-        );
+        let mut sim = lone_particle(dp, c, integrator, g, ramp);
         while sim.time < 1.5 * ramp {
             sim.step();
             if sim.time > 0.5 * ramp && sim.time < ramp {
@@ -1635,15 +1641,10 @@ fn a_strong_gravity_sets_every_step_from_the_first() {
         Integrator::KickDriftKick,
         Integrator::PaperVerlet,
     ] {
-        let mut particles = Particles::default();
-        particles.push([0.0, 0.0], RHO0, true);
-        let mut params = box_params(dp, c, integrator, Periodicity::default());
-        params.gravity = [0.0, -g];
-        let (cfl, h) = (params.cfl, params.h);
+        let mut sim = lone_particle(dp, c, integrator, g, 0.0);
+        let (cfl, h) = (sim.params.cfl, sim.params.h);
         let expected = cfl * (h / g).sqrt();
         assert!(expected < cfl * h / c);
-        let eos = Box::new(Tait::new(RHO0, c, 7.0));
-        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
         for step in 0..5 {
             sim.step();
             assert!(
