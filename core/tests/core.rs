@@ -5,11 +5,13 @@ use pidsph_core::eos::{pid, Pid, Tait};
 use pidsph_core::lattice;
 use pidsph_core::viscosity::Artificial;
 use pidsph_core::{
-    Bounds, DensityDiffusion, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity,
-    SimParams, Simulation, Viscosity,
+    DensityDiffusion, EquationOfState, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
+    Simulation, Viscosity,
 };
 
-const RHO0: f64 = 1000.0;
+mod common;
+
+use common::{box_params, RHO0};
 
 /// A fully periodic box of `nx` by `ny` particles at spacing `dp`, with velocities from `velocity`.
 fn periodic_box(
@@ -81,40 +83,6 @@ fn periodic_box_tuned(
     );
     tune(&mut params, &mut particles);
     Simulation::new(params, particles, eos, viscosity)
-}
-
-/// The parameters of the boxes of these tests: spacing `dp`, `h = sqrt(D) dp`, sound speed `c`,
-/// CFL 0.2 with the diffusive branch off, no gravity, no density diffusion, no mirror, no bounds.
-fn box_params<const D: usize>(
-    dp: f64,
-    c: f64,
-    integrator: Integrator,
-    periodicity: Periodicity<D>,
-) -> SimParams<D> {
-    let h = (D as f64).sqrt() * dp;
-    SimParams {
-        h,
-        mass: RHO0 * dp.powi(D as i32),
-        rho0: RHO0,
-        sound_speed: c,
-        gravity: [0.0; D],
-        gravity_ramp: 0.0,
-        cfl: 0.2,
-        diffusive_cfl: 0.0,
-        skin: 0.1 * h,
-        max_skin: 0.5 * h,
-        integrator,
-        walls: pidsph_core::WallPressure::Tait,
-        diffusion: DensityDiffusion::None,
-        lagged_density_rate: false,
-        mirror_floor: None,
-        periodicity,
-        bounds: Bounds {
-            min: [f64::NEG_INFINITY; D],
-            max: [f64::INFINITY; D],
-            wall_top: f64::INFINITY,
-        },
-    }
 }
 
 /// [`box_params`] for a block `nx` particles wide, periodic in x only, under the symplectic

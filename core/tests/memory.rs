@@ -5,11 +5,13 @@
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicIsize, Ordering};
 
+mod common;
+
+use common::{box_params, RHO0};
 use pidsph_core::eos::Tait;
 use pidsph_core::viscosity::Artificial;
 use pidsph_core::{
-    Bounds, DensityDiffusion, Integrator, Particles, PeriodicAxis, Periodicity, SimParams,
-    Simulation, Viscosity,
+    Integrator, Particles, PeriodicAxis, Periodicity, SimParams, Simulation, Viscosity,
 };
 
 /// The system allocator, counting the bytes live on the heap.
@@ -36,8 +38,6 @@ unsafe impl GlobalAlloc for Counting {
 
 #[global_allocator]
 static ALLOCATOR: Counting = Counting;
-
-const RHO0: f64 = 1000.0;
 
 /// What the allocator holds for a run, beside what the run reports.
 struct Heap {
@@ -77,27 +77,8 @@ fn measured<const D: usize>(n: usize, integrator: Integrator, steps: usize) -> H
         length: n as f64 * dp,
     });
     let params = SimParams {
-        h,
-        mass: RHO0 * dp.powi(D as i32),
-        rho0: RHO0,
-        sound_speed: c,
-        gravity: [0.0; D],
-        gravity_ramp: 0.0,
-        cfl: 0.2,
-        diffusive_cfl: 0.0,
-        skin: 0.1 * h,
-        max_skin: 0.5 * h,
-        integrator,
-        walls: pidsph_core::WallPressure::Tait,
-        diffusion: DensityDiffusion::None,
-        lagged_density_rate: false,
-        mirror_floor: None,
         periodicity: Periodicity { axes: [axis; D] },
-        bounds: Bounds {
-            min: [f64::NEG_INFINITY; D],
-            max: [f64::INFINITY; D],
-            wall_top: f64::INFINITY,
-        },
+        ..box_params(dp, c, integrator, Periodicity::default())
     };
     let viscosity = Viscosity::Artificial(Artificial::new(0.02, c, h));
     let eos = Box::new(Tait::new(RHO0, c, 7.0));
