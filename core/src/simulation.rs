@@ -554,7 +554,7 @@ mod tests {
     use super::{Bounds, Integrator, Place, SimParams, Simulation};
     use crate::eos::Tait;
     use crate::viscosity::Artificial;
-    use crate::{DensityDiffusion, Particles, Periodicity, Viscosity, WallPressure};
+    use crate::{DensityDiffusion, Particles, PeriodicAxis, Periodicity, Viscosity, WallPressure};
 
     /// The paper's dam break at spacing `dp`, built here so the core's tests need no case files:
     /// a 1 m by 2 m column in hydrostatic balance in a 4 m tank with 3 m walls of three layers,
@@ -615,29 +615,104 @@ mod tests {
         Simulation::new(params, particles, Box::new(tait), viscosity)
     }
 
-    /// The pair loops read 16-bit and 32-bit neighbour storage alike: a moving dam break gives
+    /// A column `0.48` m wide (periodic across) and high on a mirror floor at height 0 (no wall
+    /// particles: the floor's ghosts hold it up), Tait with Monaghan's viscosity, set sloshing by
+    /// a horizontal velocity `0.2 sin(2 pi x / L)` m/s.
+    fn sloshing_column_on_a_mirror(dp: f64) -> Simulation {
+        let (rho0, g, side) = (1000.0, 9.81_f64, 0.48);
+        let (h, c) = (std::f64::consts::SQRT_2 * dp, 10.0 * (g * side).sqrt());
+        let tait = Tait::new(rho0, c, 7.0);
+        let cells = (side / dp).round() as usize;
+        let mut particles = Particles::default();
+        for j in 0..cells {
+            for i in 0..cells {
+                let (x, y) = ((i as f64 + 0.5) * dp, (j as f64 + 0.5) * dp);
+                particles.push([x, y], tait.density_of(rho0 * g * (side - y)), true);
+                let k = particles.len() - 1;
+                particles.vel[0][k] = 0.2 * (std::f64::consts::TAU * x / side).sin();
+            }
+        }
+        let x = PeriodicAxis {
+            origin: 0.0,
+            length: side,
+        };
+        let params = SimParams {
+            h,
+            mass: rho0 * dp * dp,
+            rho0,
+            sound_speed: c,
+            gravity: [0.0, -g],
+            gravity_ramp: 0.0,
+            cfl: 0.2,
+            diffusive_cfl: 0.5,
+            skin: 0.1 * h,
+            max_skin: 0.5 * h,
+            integrator: Integrator::Symplectic,
+            walls: WallPressure::Tait,
+            diffusion: DensityDiffusion::None,
+            lagged_density_rate: false,
+            mirror_floor: Some(0.0),
+            periodicity: Periodicity {
+                axes: [Some(x), None],
+            },
+            bounds: Bounds {
+                min: [f64::NEG_INFINITY, 0.0],
+                max: [f64::INFINITY, 3.0 * side],
+                wall_top: f64::INFINITY,
+            },
+        };
+        let viscosity = Viscosity::Artificial(Artificial::new(0.01, c, h));
+        Simulation::new(params, particles, Box::new(tait), viscosity)
+    }
+
+    /// The pair loops read 16-bit and 32-bit neighbour storage alike: a moving dam break (closed
+    /// walls) and a sloshing column on a mirror floor (periodic, the ghosts' sums) give
     /// bit-identical states with every list chunk stored either way.
     #[test]
     fn wide_and_narrow_neighbour_storage_give_identical_runs() {
-        let mut narrow = dam_break(0.04);
-        let mut wide = dam_break(0.04);
-        wide.neighbours.store_wide_indices();
-        wide.rebuild_neighbours();
-        for _ in 0..300 {
-            narrow.step();
-            wide.step();
+        let cases: [(&str, fn() -> Simulation); 2] = [
+            ("dam break", || dam_break(0.04)),
+            ("mirror floor", || sloshing_column_on_a_mirror(0.02)),
+        ];
+        for (name, case) in cases {
+            let mut narrow = case();
+            let mut wide = case();
+            wide.neighbours.store_wide_indices();
+            wide.rebuild_neighbours();
+            for _ in 0..300 {
+                narrow.step();
+                wide.step();
+            }
+            assert!(
+                wide.rebuilds > 2,
+                "{name}: the lists must be rebuilt in the test"
+            );
+            let (wide_chunks, chunks) = wide.neighbours.wide_chunks();
+            assert_eq!(
+                wide_chunks, chunks,
+                "{name}: every chunk must be stored wide"
+            );
+            assert_eq!(narrow.neighbours.wide_chunks().0, 0, "{name}");
+            let (a, b) = (narrow.particles(), wide.particles());
+            assert!(
+                a.vel[0].iter().any(|&v| v != 0.0),
+                "{name}: the flow must move"
+            );
+            let fields = [
+                ("x", &a.pos[0], &b.pos[0]),
+                ("y", &a.pos[1], &b.pos[1]),
+                ("vx", &a.vel[0], &b.vel[0]),
+                ("rho", &a.rho, &b.rho),
+                ("ax", &a.acc[0], &b.acc[0]),
+            ];
+            for (field, a, b) in fields {
+                let first = a.iter().zip(b.iter()).position(|(x, y)| x != y);
+                assert!(
+                    first.is_none() && a.len() == b.len(),
+                    "{name}: {field} differs first at particle {first:?}"
+                );
+            }
         }
-        assert!(wide.rebuilds > 2, "the lists must be rebuilt in the test");
-        let (wide_chunks, chunks) = wide.neighbours.wide_chunks();
-        assert_eq!(wide_chunks, chunks, "every chunk must be stored wide");
-        assert_eq!(narrow.neighbours.wide_chunks().0, 0);
-        let (a, b) = (narrow.particles(), wide.particles());
-        assert!(a.vel[0].iter().any(|&v| v != 0.0), "the flow must move");
-        assert_eq!(a.pos[0], b.pos[0]);
-        assert_eq!(a.pos[1], b.pos[1]);
-        assert_eq!(a.vel[0], b.vel[0]);
-        assert_eq!(a.rho, b.rho);
-        assert_eq!(a.acc[0], b.acc[0]);
     }
 
     /// Fluid thrown over a wall leaves the run, counted; fluid through a wall is a breach. The

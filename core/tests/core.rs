@@ -1119,16 +1119,19 @@ fn fourtakas_leaves_the_column_alone(mirror: bool) {
     );
 }
 
-/// The forces and density rates of `nx` by `ny` jittered fluid particles with random
-/// velocities and densities above the floor y = 0 (periodic in x), by particle id: with the
-/// floor a mirror (`mirror`), or with every particle's ghost stored as a fluid particle
-/// (`explicit_ghosts`: at `(x, -y)`, velocity `(vx, -vy)`, the same density), or neither.
+/// The forces, density rates and kernel completeness `[ax, ay, drho, completeness]` of `nx` by
+/// `ny` jittered fluid particles with random velocities and densities above the floor y = 0
+/// (periodic in x), by particle id: with the floor a mirror (`mirror`), or with every
+/// particle's ghost stored as a fluid particle (`explicit_ghosts`: at `(x, -y)`, velocity
+/// `(vx, -vy)`, the same density), or neither. Under Tait (the fused pass), or with
+/// `completeness_eos` a PID variant that reads the completeness (the separate density pass).
 fn forces_above_the_floor(
     mirror: bool,
     explicit_ghosts: bool,
     diffusion: DensityDiffusion,
     floor: f64,
-) -> Vec<[f64; 3]> {
+    completeness_eos: bool,
+) -> Vec<[f64; 4]> {
     let (nx, ny, dp, c) = (20, 8, 0.01, 10.0);
     let h = std::f64::consts::SQRT_2 * dp;
     let mut particles = Particles::default();
@@ -1156,19 +1159,27 @@ fn forces_above_the_floor(
     params.diffusion = diffusion;
     params.gravity = [0.0, -9.81];
     params.mirror_floor = mirror.then_some(floor);
+    let tait = Tait::new(RHO0, c, 7.0);
+    let eos: Box<dyn EquationOfState> = if completeness_eos {
+        let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
+        Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
+    } else {
+        Box::new(tait)
+    };
+    assert_eq!(eos.uses_completeness(), completeness_eos);
     let mut sim = Simulation::new(
         params,
         particles,
-        Box::new(Tait::new(RHO0, c, 7.0)),
+        eos,
         Viscosity::Artificial(Artificial::new(0.1, c, h)),
     );
     sim.refresh_forces();
     let p = sim.particles();
-    let mut by_id = vec![[0.0; 3]; n];
+    let mut by_id = vec![[0.0; 4]; n];
     for k in 0..p.len() {
         let id = p.id[k] as usize;
         if id < n {
-            by_id[id] = [p.acc[0][k], p.acc[1][k], p.drho[k]];
+            by_id[id] = [p.acc[0][k], p.acc[1][k], p.drho[k], p.completeness[k]];
         }
     }
     by_id
@@ -1179,7 +1190,9 @@ fn forces_above_the_floor(
 /// diffusion) of the particles above it equal those with every ghost stored as a particle, to
 /// round-off, with the floor at height 0 and raised to 0.37 m (the ghosts are mirrored in the
 /// floor, not in 0); and the ghosts matter (without them the bottom rows' forces differ by far
-/// more).
+/// more). Under Tait (one fused pass) and under a PID variant that reads the kernel
+/// completeness (a density pass, then a force pass), whose completeness must count the ghosts
+/// too.
 /// (Fourtakas' hydrostatic term reads a ghost's source's height, not its own, as its density is
 /// the source's: no stored particle does that; `fourtakas_diffusion_leaves_the_hydrostatic_
 /// column_alone` tests it.)
@@ -1190,18 +1203,27 @@ fn mirror_floor_matches_explicitly_stored_ghosts() {
         delta_h_c: 0.1 * h * c,
     };
     for floor in [0.0, 0.37] {
-        check_mirror_floor_at(floor, diffusion);
+        for completeness_eos in [false, true] {
+            check_mirror_floor_at(floor, diffusion, completeness_eos);
+        }
     }
 }
 
 /// [`mirror_floor_matches_explicitly_stored_ghosts`] with the floor at height `floor`.
-fn check_mirror_floor_at(floor: f64, diffusion: DensityDiffusion) {
-    let mirrored = forces_above_the_floor(true, false, diffusion, floor);
-    let explicit = forces_above_the_floor(false, true, diffusion, floor);
-    let bare = forces_above_the_floor(false, false, diffusion, floor);
-    for q in 0..3 {
+fn check_mirror_floor_at(floor: f64, diffusion: DensityDiffusion, completeness_eos: bool) {
+    let forces = |mirror, explicit| {
+        forces_above_the_floor(mirror, explicit, diffusion, floor, completeness_eos)
+    };
+    let (mirrored, explicit, bare) = (
+        forces(true, false),
+        forces(false, true),
+        forces(false, false),
+    );
+    // The completeness is computed only for an EOS that reads it.
+    let quantities = if completeness_eos { 4 } else { 3 };
+    for q in 0..quantities {
         let scale = explicit.iter().map(|f| f[q].abs()).fold(0.0, f64::max);
-        let worst = |other: &[[f64; 3]]| {
+        let worst = |other: &[[f64; 4]]| {
             other
                 .iter()
                 .zip(&explicit)
@@ -1210,7 +1232,8 @@ fn check_mirror_floor_at(floor: f64, diffusion: DensityDiffusion) {
         };
         assert!(
             worst(&mirrored) <= 1e-10 * scale,
-            "{diffusion:?}, floor {floor}, quantity {q}: mirror differs by {:e} (scale {scale:e})",
+            "{diffusion:?}, floor {floor}, completeness EOS {completeness_eos}, quantity {q}: \
+             mirror differs by {:e} (scale {scale:e})",
             worst(&mirrored)
         );
         assert!(
