@@ -28,8 +28,9 @@ pub struct Particles<const D: usize = 2> {
     /// Integral of the density error `R_i` (kg s/m^3), eq. 20-21; zero for EOS without one.
     pub integral: Vec<f64>,
     /// Kernel completeness (Shepard sum) `sum_j V_j W_ij` including `j = i` (-): about 1 inside
-    /// the fluid, less at a free surface or in a splash; from the last force evaluation, and only
-    /// computed when the EOS asks for it (1 otherwise, and always 1 for walls).
+    /// the fluid, less at a free surface or in a splash; from the last force evaluation, and for
+    /// fluid only computed when the EOS asks for it (1 otherwise). A wall's is 1 when wet (fluid
+    /// inside its support), 0 when dry, at every evaluation with a density pass.
     pub completeness: Vec<f64>,
 }
 

@@ -1461,6 +1461,8 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
         ];
         for (q, (expected, got)) in others.into_iter().enumerate() {
             if q == 2 && p.fluid[i] && !completeness_eos {
+                // Not computed for an EOS that does not read it: left at 1 (particles.rs).
+                assert_eq!(got, 1.0, "{D}D: fluid completeness computed unasked");
                 continue;
             }
             worst[q + 1] = worst[q + 1].max((got - expected).abs());
