@@ -1317,23 +1317,30 @@ fn density_diffusion_threshold_matches_the_derived_time_step_limit() {
 
 /// The pair pass (SIMD lanes over packed records, the kernel's constant applied to the sums,
 /// walls' density-only sums) against a scalar brute-force sum over all pairs of eq. 7-8, with
-/// fluid and wall particles (some walls dry), gravity, artificial viscosity and Molteni's
-/// density diffusion:
+/// fluid and wall particles (some walls dry), gravity, artificial viscosity and density
+/// diffusion (Molteni's, and Fourtakas' with its hydrostatic term):
 /// for the fused pass (Tait, lagged density rate) and for the separate density pass with the
 /// kernel completeness (a PID variant that uses it), in two and three dimensions.
 /// Accelerations, divergences, density rates and completeness agree to round-off.
 #[test]
 fn pair_pass_equals_the_brute_force_sums() {
     for completeness_eos in [false, true] {
-        check_pair_pass::<2>([16, 12], [0.3, -9.81], completeness_eos);
-        check_pair_pass::<3>([8, 7, 6], [0.3, -0.2, -9.81], completeness_eos);
+        for fourtakas in [false, true] {
+            check_pair_pass::<2>([16, 12], [0.3, -9.81], completeness_eos, fourtakas);
+            check_pair_pass::<3>([8, 7, 6], [0.3, -0.2, -9.81], completeness_eos, fourtakas);
+        }
     }
 }
 
 /// [`pair_pass_equals_the_brute_force_sums`] for a jittered block of `fluid` particles standing
 /// on two layers of wall (a floor and the side at x = 0), with a patch of wall far from any
-/// fluid (dry), under `gravity`.
-fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], completeness_eos: bool) {
+/// fluid (dry), under `gravity`, with Molteni's diffusion or (`fourtakas`) Fourtakas'.
+fn check_pair_pass<const D: usize>(
+    fluid: [usize; D],
+    gravity: [f64; D],
+    completeness_eos: bool,
+    fourtakas: bool,
+) {
     let (dp, c) = (0.01, 10.0);
     let up = D - 1;
     let mut particles = Particles::<D>::default();
@@ -1389,8 +1396,20 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
     let mut params = box_params(dp, c, Integrator::Symplectic, Periodicity::default());
     let h = params.h;
     params.gravity = gravity;
-    params.diffusion = DensityDiffusion::Molteni {
-        delta_h_c: 0.1 * h * c,
+    let delta_h_c = 0.1 * h * c;
+    params.diffusion = if fourtakas {
+        DensityDiffusion::Fourtakas {
+            delta_h_c,
+            rho0_over_c2: RHO0 / (c * c),
+        }
+    } else {
+        DensityDiffusion::Molteni { delta_h_c }
+    };
+    // `rho^H_j - rho^H_i = gradient (y_i - y_j)`, the hydrostatic part Fourtakas' discounts.
+    let gradient = if fourtakas {
+        RHO0 / (c * c) * gravity[up].abs()
+    } else {
+        0.0
     };
     params.lagged_density_rate = !completeness_eos;
     let tait = Tait::new(RHO0, c, 7.0);
@@ -1432,7 +1451,8 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
             div -= vj * dot(dv, dr) * f;
             w += vj * kernel.value(r);
             if p.fluid[i] && p.fluid[j] {
-                diff += vj * -2.0 * (p.rho[j] - p.rho[i]) * r2 * f / (r2 + eta2);
+                let hydrostatic = gradient * dr[up];
+                diff += vj * -2.0 * (p.rho[j] - p.rho[i] - hydrostatic) * r2 * f / (r2 + eta2);
             }
             let vr = dot(dv, dr).min(0.0);
             let pi = -alpha_c_h * vr / (r2 + eta2) / (0.5 * (p.rho[i] + p.rho[j]));
@@ -1472,7 +1492,8 @@ fn check_pair_pass<const D: usize>(fluid: [usize; D], gravity: [f64; D], complet
     for q in 0..4 {
         assert!(
             worst[q] <= 1e-10 * scale[q] && scale[q] > 0.0,
-            "{D}D, completeness EOS {completeness_eos}, quantity {q}: differs by {:e} (scale {:e})",
+            "{D}D, completeness EOS {completeness_eos}, Fourtakas {fourtakas}, quantity {q}: \
+             differs by {:e} (scale {:e})",
             worst[q],
             scale[q]
         );
