@@ -588,10 +588,25 @@ mod tests {
             }
         }
         let reach = layers as f64 * dp;
-        let params = SimParams {
+        let bounds = Bounds {
+            min: [-reach, -reach],
+            max: [tank_l + reach, 10.0 * wall_h],
+            wall_top: cells(wall_h) as f64 * dp,
+        };
+        let params = symplectic_params(dp, c, g, bounds);
+        let viscosity = Viscosity::Artificial(Artificial::new(0.01, c, h));
+        Simulation::new(params, particles, Box::new(tait), viscosity)
+    }
+
+    /// The tests' parameters at spacing `dp` (`h = sqrt 2 dp`, water), sound speed `c` and
+    /// gravity `g` down: the symplectic scheme at CFL 0.2, Tait walls, no density diffusion,
+    /// closed axes, no mirror floor.
+    fn symplectic_params(dp: f64, c: f64, g: f64, bounds: Bounds) -> SimParams {
+        let h = std::f64::consts::SQRT_2 * dp;
+        SimParams {
             h,
-            mass: rho0 * dp * dp,
-            rho0,
+            mass: 1000.0 * dp * dp,
+            rho0: 1000.0,
             sound_speed: c,
             gravity: [0.0, -g],
             gravity_ramp: 0.0,
@@ -605,14 +620,8 @@ mod tests {
             lagged_density_rate: false,
             mirror_floor: None,
             periodicity: Periodicity::default(),
-            bounds: Bounds {
-                min: [-reach, -reach],
-                max: [tank_l + reach, 10.0 * wall_h],
-                wall_top: cells(wall_h) as f64 * dp,
-            },
-        };
-        let viscosity = Viscosity::Artificial(Artificial::new(0.01, c, h));
-        Simulation::new(params, particles, Box::new(tait), viscosity)
+            bounds,
+        }
     }
 
     /// A column `0.48` m wide (periodic across) and high on a mirror floor at height 0 (no wall
@@ -632,34 +641,23 @@ mod tests {
                 particles.vel[0][k] = 0.2 * (std::f64::consts::TAU * x / side).sin();
             }
         }
-        let x = PeriodicAxis {
-            origin: 0.0,
-            length: side,
-        };
-        let params = SimParams {
-            h,
-            mass: rho0 * dp * dp,
-            rho0,
-            sound_speed: c,
-            gravity: [0.0, -g],
-            gravity_ramp: 0.0,
-            cfl: 0.2,
-            diffusive_cfl: 0.5,
-            skin: 0.1 * h,
-            max_skin: 0.5 * h,
-            integrator: Integrator::Symplectic,
-            walls: WallPressure::Tait,
-            diffusion: DensityDiffusion::None,
-            lagged_density_rate: false,
-            mirror_floor: Some(0.0),
-            periodicity: Periodicity {
-                axes: [Some(x), None],
-            },
-            bounds: Bounds {
+        let mut params = symplectic_params(
+            dp,
+            c,
+            g,
+            Bounds {
                 min: [f64::NEG_INFINITY, 0.0],
                 max: [f64::INFINITY, 3.0 * side],
                 wall_top: f64::INFINITY,
             },
+        );
+        params.mirror_floor = Some(0.0);
+        let x = PeriodicAxis {
+            origin: 0.0,
+            length: side,
+        };
+        params.periodicity = Periodicity {
+            axes: [Some(x), None],
         };
         let viscosity = Viscosity::Artificial(Artificial::new(0.01, c, h));
         Simulation::new(params, particles, Box::new(tait), viscosity)
@@ -670,48 +668,48 @@ mod tests {
     /// bit-identical states with every list chunk stored either way.
     #[test]
     fn wide_and_narrow_neighbour_storage_give_identical_runs() {
-        let cases: [(&str, fn() -> Simulation); 2] = [
-            ("dam break", || dam_break(0.04)),
-            ("mirror floor", || sloshing_column_on_a_mirror(0.02)),
+        assert_storages_agree("dam break", || dam_break(0.04));
+        assert_storages_agree("mirror floor", || sloshing_column_on_a_mirror(0.02));
+    }
+
+    /// [`wide_and_narrow_neighbour_storage_give_identical_runs`] for the run `case` makes.
+    fn assert_storages_agree(name: &str, case: impl Fn() -> Simulation) {
+        let mut narrow = case();
+        let mut wide = case();
+        wide.neighbours.store_wide_indices();
+        wide.rebuild_neighbours();
+        for _ in 0..300 {
+            narrow.step();
+            wide.step();
+        }
+        assert!(
+            wide.rebuilds > 2,
+            "{name}: the lists must be rebuilt in the test"
+        );
+        let (wide_chunks, chunks) = wide.neighbours.wide_chunks();
+        assert_eq!(
+            wide_chunks, chunks,
+            "{name}: every chunk must be stored wide"
+        );
+        assert_eq!(narrow.neighbours.wide_chunks().0, 0, "{name}");
+        let (a, b) = (narrow.particles(), wide.particles());
+        assert!(
+            a.vel[0].iter().any(|&v| v != 0.0),
+            "{name}: the flow must move"
+        );
+        let fields = [
+            ("x", &a.pos[0], &b.pos[0]),
+            ("y", &a.pos[1], &b.pos[1]),
+            ("vx", &a.vel[0], &b.vel[0]),
+            ("rho", &a.rho, &b.rho),
+            ("ax", &a.acc[0], &b.acc[0]),
         ];
-        for (name, case) in cases {
-            let mut narrow = case();
-            let mut wide = case();
-            wide.neighbours.store_wide_indices();
-            wide.rebuild_neighbours();
-            for _ in 0..300 {
-                narrow.step();
-                wide.step();
-            }
+        for (field, a, b) in fields {
+            let first = a.iter().zip(b.iter()).position(|(x, y)| x != y);
             assert!(
-                wide.rebuilds > 2,
-                "{name}: the lists must be rebuilt in the test"
+                first.is_none() && a.len() == b.len(),
+                "{name}: {field} differs first at particle {first:?}"
             );
-            let (wide_chunks, chunks) = wide.neighbours.wide_chunks();
-            assert_eq!(
-                wide_chunks, chunks,
-                "{name}: every chunk must be stored wide"
-            );
-            assert_eq!(narrow.neighbours.wide_chunks().0, 0, "{name}");
-            let (a, b) = (narrow.particles(), wide.particles());
-            assert!(
-                a.vel[0].iter().any(|&v| v != 0.0),
-                "{name}: the flow must move"
-            );
-            let fields = [
-                ("x", &a.pos[0], &b.pos[0]),
-                ("y", &a.pos[1], &b.pos[1]),
-                ("vx", &a.vel[0], &b.vel[0]),
-                ("rho", &a.rho, &b.rho),
-                ("ax", &a.acc[0], &b.acc[0]),
-            ];
-            for (field, a, b) in fields {
-                let first = a.iter().zip(b.iter()).position(|(x, y)| x != y);
-                assert!(
-                    first.is_none() && a.len() == b.len(),
-                    "{name}: {field} differs first at particle {first:?}"
-                );
-            }
         }
     }
 

@@ -1159,14 +1159,7 @@ fn forces_above_the_floor(
     params.diffusion = diffusion;
     params.gravity = [0.0, -9.81];
     params.mirror_floor = mirror.then_some(floor);
-    let tait = Tait::new(RHO0, c, 7.0);
-    let eos: Box<dyn EquationOfState> = if completeness_eos {
-        let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
-        Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
-    } else {
-        Box::new(tait)
-    };
-    assert_eq!(eos.uses_completeness(), completeness_eos);
+    let eos = tait_or_completeness_pid(c, h, completeness_eos);
     let mut sim = Simulation::new(
         params,
         particles,
@@ -1332,6 +1325,20 @@ fn pair_pass_equals_the_brute_force_sums() {
     }
 }
 
+/// Tait (the fused pass), or with `completeness_eos` a PID variant at the paper's gains that
+/// reads the kernel completeness (the separate density pass).
+fn tait_or_completeness_pid(c: f64, h: f64, completeness_eos: bool) -> Box<dyn EquationOfState> {
+    let tait = Tait::new(RHO0, c, 7.0);
+    let eos: Box<dyn EquationOfState> = if completeness_eos {
+        let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
+        Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
+    } else {
+        Box::new(tait)
+    };
+    assert_eq!(eos.uses_completeness(), completeness_eos);
+    eos
+}
+
 /// [`pair_pass_equals_the_brute_force_sums`] for a jittered block of `fluid` particles standing
 /// on two layers of wall (a floor and the side at x = 0), with a patch of wall far from any
 /// fluid (dry), under `gravity`, with Molteni's diffusion or (`fourtakas`) Fourtakas'.
@@ -1412,14 +1419,7 @@ fn check_pair_pass<const D: usize>(
         0.0
     };
     params.lagged_density_rate = !completeness_eos;
-    let tait = Tait::new(RHO0, c, 7.0);
-    let eos: Box<dyn EquationOfState> = if completeness_eos {
-        let pid = Pid::new(tait, pid::default_ki(c, h), pid::default_kd(c, h));
-        Box::new(pidsph_core::eos::Scheduled::new(pid, 1.0))
-    } else {
-        Box::new(tait)
-    };
-    assert_eq!(eos.uses_completeness(), completeness_eos);
+    let eos = tait_or_completeness_pid(c, h, completeness_eos);
     let alpha_c_h = 0.1 * c * h;
     let mut sim = Simulation::new(
         params.clone(),
