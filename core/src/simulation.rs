@@ -556,11 +556,14 @@ mod tests {
     use crate::viscosity::Artificial;
     use crate::{DensityDiffusion, Particles, PeriodicAxis, Periodicity, Viscosity, WallPressure};
 
+    /// The tests' water density (kg/m^3).
+    const RHO0: f64 = 1000.0;
+
     /// The paper's dam break at spacing `dp`, built here so the core's tests need no case files:
     /// a 1 m by 2 m column in hydrostatic balance in a 4 m tank with 3 m walls of three layers,
     /// `c = 10 sqrt(2 g H)`, Tait with Monaghan's viscosity (alpha 0.01), symplectic.
     fn dam_break(dp: f64) -> Simulation {
-        let (rho0, g, column_h, tank_l, wall_h, layers) = (1000.0, 9.81_f64, 2.0, 4.0, 3.0, 3);
+        let (rho0, g, column_h, tank_l, wall_h, layers) = (RHO0, 9.81_f64, 2.0, 4.0, 3.0, 3);
         let (h, c) = (
             std::f64::consts::SQRT_2 * dp,
             10.0 * (2.0 * g * column_h).sqrt(),
@@ -605,8 +608,8 @@ mod tests {
         let h = std::f64::consts::SQRT_2 * dp;
         SimParams {
             h,
-            mass: 1000.0 * dp * dp,
-            rho0: 1000.0,
+            mass: RHO0 * dp * dp,
+            rho0: RHO0,
             sound_speed: c,
             gravity: [0.0, -g],
             gravity_ramp: 0.0,
@@ -628,7 +631,7 @@ mod tests {
     /// particles: the floor's ghosts hold it up), Tait with Monaghan's viscosity, set sloshing by
     /// a horizontal velocity `0.2 sin(2 pi x / L)` m/s.
     fn sloshing_column_on_a_mirror(dp: f64) -> Simulation {
-        let (rho0, g, side) = (1000.0, 9.81_f64, 0.48);
+        let (rho0, g, side) = (RHO0, 9.81_f64, 0.48);
         let (h, c) = (std::f64::consts::SQRT_2 * dp, 10.0 * (g * side).sqrt());
         let tait = Tait::new(rho0, c, 7.0);
         let cells = (side / dp).round() as usize;
