@@ -145,12 +145,9 @@ impl AxisCells {
 
     #[inline]
     fn cell(&self, c: f64) -> usize {
-        let k = ((c - self.origin) * self.inv_size).floor();
-        if k.is_nan() || k < 0.0 {
-            0
-        } else {
-            (k as usize).min(self.count - 1)
-        }
+        // The cast truncates and saturates: below the grid and NaN give cell 0.
+        let k = ((c - self.origin) * self.inv_size) as usize;
+        k.min(self.count - 1)
     }
 
     /// The cell `offset` (-1, 0, 1) away from `k`, wrapped or `None` outside the grid.
@@ -922,9 +919,59 @@ mod tests {
             pairs_found += got.len();
         }
         assert!(pairs_found > 10 * p.len(), "too few pairs to be a test");
+        assert_eq!(list.pair_count(), pairs_found);
         let mut ids = p.id.clone();
         ids.sort_unstable();
         assert!(ids.iter().enumerate().all(|(k, &id)| id as usize == k));
+        assert_cells_are_local(&list, &p, &periodicity);
+    }
+
+    /// The grid is what keeps the search linear: a list over cells too wide still equals the
+    /// brute force, only slower. Each particle must sit in its cell's range of the sorted store,
+    /// and every candidate of its cell lie within two cells' widths along each axis, a cell
+    /// being the cutoff wide (closed axes) or the period split into as many cells as fit at
+    /// least a cutoff wide (periodic).
+    fn assert_cells_are_local<const D: usize>(
+        list: &NeighbourList<D>,
+        p: &Particles<D>,
+        periodicity: &Periodicity<D>,
+    ) {
+        let cutoff = list.cutoff();
+        let grid: [AxisCells; D] =
+            std::array::from_fn(|d| AxisCells::new(periodicity.axes[d], &p.pos[d], cutoff));
+        let width = grid.map(|g| 1.0 / g.inv_size);
+        for (d, axis) in periodicity.axes.iter().enumerate() {
+            // `L / floor(L / cutoff)` is below `cutoff L / (L - cutoff)`.
+            let most = match axis {
+                Some(a) => cutoff * a.length / (a.length - cutoff),
+                None => cutoff,
+            };
+            assert!(
+                width[d] >= cutoff && width[d] <= most * (1.0 + 1e-12),
+                "axis {d}: cells {} wide for a cutoff of {cutoff}",
+                width[d]
+            );
+        }
+        let min_image = periodicity.min_images();
+        let cell_start = &list.cell_start;
+        for i in 0..p.len() {
+            let key = list
+                .tiling
+                .key(std::array::from_fn(|d| grid[d].cell(p.pos[d][i])));
+            assert!((cell_start[key] as usize..cell_start[key + 1] as usize).contains(&i));
+            let around = CellRanges::around(key, &list.tiling, &grid, cell_start);
+            for &(a, b) in around.ranges() {
+                for j in a..b {
+                    for d in 0..D {
+                        let gap = min_image[d].wrap(p.pos[d][i] - p.pos[d][j]).abs();
+                        assert!(
+                            gap < 2.0 * width[d] * (1.0 + 1e-12),
+                            "candidate {j} of particle {i} {gap} away along axis {d}"
+                        );
+                    }
+                }
+            }
+        }
     }
 
     /// [`check_against_brute_force`] in 2D: 1,500 particles in 2 m by 1.3 m, support 0.08 m.
@@ -980,9 +1027,85 @@ mod tests {
         assert!(pairs_found > 5 * p.len() / 97, "too few pairs to be a test");
     }
 
+    /// Positions wrap into the half-open period `[origin, origin + length)`: one period or more
+    /// outside on either side, and just below the origin, where `rem_euclid` rounds to the
+    /// length itself.
+    #[test]
+    fn positions_wrap_into_the_half_open_period() {
+        let axis = PeriodicAxis {
+            origin: 0.5,
+            length: 2.0,
+        };
+        let below = 0.5 - f64::EPSILON / 4.0;
+        assert!(below < 0.5);
+        let mut coords = vec![below, 0.5, 2.5, 3.0, 5.25, 0.0, -3.75, 2.4375];
+        wrap_positions(&mut coords, Some(axis));
+        // Dyadic values, so each wrap is exact.
+        assert_eq!(coords, [0.5, 0.5, 0.5, 1.0, 1.25, 2.0, 2.25, 2.4375]);
+        let mut closed = vec![-7.0, 9.0];
+        wrap_positions(&mut closed, None);
+        assert_eq!(closed, [-7.0, 9.0]);
+    }
+
+    /// A list for no particles is empty; of three, two within the support list each other and
+    /// the third, far off, lists none.
+    #[test]
+    fn an_isolated_particle_lists_no_neighbours() {
+        let mut list = NeighbourList::<2>::new(0.1);
+        assert!(list.is_empty());
+        let mut p = Particles::default();
+        for x in [0.0, 0.05, 1.0] {
+            p.push([x, 0.0], 1000.0, true);
+        }
+        let mut scratch: [Vec<f64>; 4] = Default::default();
+        let [a, b, c, d] = &mut scratch;
+        let no_skin = SkinRule::uniform(0.0);
+        list.rebuild(&mut p, &Periodicity::default(), &no_skin, [a, b, c, d]);
+        assert_eq!(list.len(), 3);
+        assert!(!list.is_empty());
+        for i in 0..3 {
+            let isolated = p.pos[0][i] == 1.0;
+            assert_eq!(
+                list.of(i).is_empty(),
+                isolated,
+                "particle at {}",
+                p.pos[0][i]
+            );
+            assert_eq!(list.of(i).len(), usize::from(!isolated));
+        }
+    }
+
+    /// A coordinate falls in the cell that holds it; one outside the grid, NaN, or one a period
+    /// rounds up to the period's end, in the nearest edge cell.
+    #[test]
+    fn coordinates_outside_the_grid_fall_in_its_edge_cells() {
+        // Cells a quarter wide from 0: [0, 0.25), ..., [1, 1.25).
+        let closed = AxisCells::new(None, &[0.5, 0.0, 1.0], 0.25);
+        assert_eq!(closed.count, 5);
+        for (c, cell) in [
+            (0.3, 1),
+            (0.0, 0),
+            (1.0, 4),
+            (-0.1, 0),
+            (f64::NAN, 0),
+            (7.0, 4),
+        ] {
+            assert_eq!(closed.cell(c), cell, "coordinate {c}");
+        }
+        // Four cells in a period of 0.9; the last coordinate below 0.9 times 4 / 0.9 is 4.0.
+        let axis = PeriodicAxis {
+            origin: 0.0,
+            length: 0.9,
+        };
+        let periodic = AxisCells::new(Some(axis), &[], 0.2);
+        assert_eq!(periodic.count, 4);
+        let last = f64::from_bits(0.9f64.to_bits() - 1);
+        assert_eq!(periodic.cell(last), 3);
+        assert_eq!(periodic.cell(0.5), 2);
+    }
+
     /// Every cell of a grid has one key, and the key gives the cell back.
-    fn check_tiling<const D: usize>(counts: [usize; D]) {
-        let mut t = Tiling::<D>::default();
+    fn check_tiling<const D: usize>(t: &mut Tiling<D>, counts: [usize; D]) {
         t.update(counts);
         let mut seen = std::collections::HashSet::new();
         for cell in crate::lattice::block(counts) {
@@ -993,10 +1116,17 @@ mod tests {
         }
     }
 
+    /// Also for a tiling reused as the grid changes shape (each rebuild updates the list's).
     #[test]
     fn tiling_is_a_bijection() {
-        check_tiling([19, 11]);
-        check_tiling([9, 13, 6]);
+        let mut t = Tiling::default();
+        for counts in [[19, 11], [19, 11], [40, 3], [5, 26]] {
+            check_tiling(&mut t, counts);
+        }
+        let mut t = Tiling::default();
+        for counts in [[9, 13, 6], [30, 2, 5], [4, 4, 17]] {
+            check_tiling(&mut t, counts);
+        }
     }
 
     /// The 2D order is the one the 2D-only core had: tiles of 8 x 8 along the Morton curve of

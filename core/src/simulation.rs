@@ -695,6 +695,16 @@ mod tests {
             "{name}: every chunk must be stored wide"
         );
         assert_eq!(narrow.neighbours.wide_chunks().0, 0, "{name}");
+        // Two identical runs hold buffers of the same sizes but for the indices, two bytes
+        // wider each in 32 bits, and each stored index has its room beside it (at most about
+        // 32 a particle and an eighth more).
+        let (pairs, particles) = (narrow.pair_count(), narrow.particles().len());
+        assert_eq!(wide.pair_count(), pairs, "{name}");
+        let extra = (wide.neighbours.heap_bytes()).checked_sub(narrow.neighbours.heap_bytes());
+        assert!(
+            extra.is_some_and(|e| e >= 2 * pairs && e < 4 * (pairs + 33 * particles)),
+            "{name}: 32-bit indices reported {extra:?} B more than 16-bit ones for {pairs} pairs"
+        );
         let (a, b) = (narrow.particles(), wide.particles());
         assert!(
             a.vel[0].iter().any(|&v| v != 0.0),
