@@ -99,14 +99,22 @@ fn measured<const D: usize>(n: usize, integrator: Integrator, steps: usize) -> H
     }
 }
 
-/// A run reports the heap it owns within 0.1% under each scheme (each keeps another start
-/// state) and in both dimensions. Besides, each worker thread keeps one buffer for building a
-/// chunk of the list, reused by every run on it: a second run of the same size leaves nothing
-/// more behind (within 5% of its heap; the scheduler's queues may grow a little under load).
+/// A run reports the heap it owns, to the byte but for its equation of state's box, under each
+/// scheme (each keeps another start state) and in both dimensions, on every worker and on one. Besides, each worker thread keeps
+/// one buffer for building a chunk of the list, reused by every run on it: a second run of the
+/// same size on the same worker leaves nothing more behind (within 5% of its heap; the
+/// scheduler's queues may grow a little). On a shared pool that check would depend on which
+/// workers happened to build chunks in each run: under load a second run built on a worker the
+/// first had left idle, and so left that worker's new buffer behind.
 #[test]
 fn the_reported_heap_is_what_the_allocator_holds() {
-    // Rayon's pool allocates its registry on first use; start it before counting.
+    // Rayon's pools allocate their registries on first use; start them before counting.
     rayon::broadcast(|_| ());
+    let one_worker = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .expect("a pool of one worker");
+    one_worker.broadcast(|_| ());
     for integrator in [
         Integrator::Symplectic,
         Integrator::KickDriftKick,
@@ -117,21 +125,27 @@ fn the_reported_heap_is_what_the_allocator_holds() {
                 2 => measured::<2>(48, integrator, 5),
                 _ => measured::<3>(14, integrator, 3),
             };
-            let (first, again) = (run(), run());
+            let pooled = run();
+            let (first, again) = one_worker.install(|| (run(), run()));
             let what = format!("{integrator:?} {dimensions}D");
-            for r in [&first, &again] {
-                let ratio = r.reported as f64 / r.owned as f64;
-                assert!(
-                    (ratio - 1.0).abs() < 1e-3,
+            // The report leaves out only the equation of state's box (its few parameters): a
+            // relative tolerance would pass a buffer of a few hundred bytes left out or counted
+            // twice, such as the tiling's (mutation testing found three).
+            let unreported = std::mem::size_of::<Tait>();
+            for r in [&pooled, &first, &again] {
+                assert_eq!(
+                    r.owned,
+                    r.reported + unreported,
                     "{what}: reported {} B against {} B owned",
                     r.reported,
                     r.owned
                 );
             }
             eprintln!(
-                "{what}: {} B a particle; the workers' buffers {} B after the first run ({} \
-                 pairs a particle), {} B more after the second",
+                "{what}: {} B a particle; the workers' buffers {} B after a run on every worker, \
+                 {} B after a run on one ({} pairs a particle), {} B more after a second",
                 first.reported / first.particles,
+                pooled.left,
                 first.left,
                 first.pairs / first.particles,
                 again.left
