@@ -700,7 +700,10 @@ mod tests {
         // 32 a particle and an eighth more).
         let (pairs, particles) = (narrow.pair_count(), narrow.particles().len());
         assert_eq!(wide.pair_count(), pairs, "{name}");
-        let extra = (wide.neighbours.heap_bytes()).checked_sub(narrow.neighbours.heap_bytes());
+        let extra = wide
+            .neighbours
+            .heap_bytes()
+            .checked_sub(narrow.neighbours.heap_bytes());
         assert!(
             extra.is_some_and(|e| e >= 2 * pairs && e < 4 * (pairs + 33 * particles)),
             "{name}: 32-bit indices reported {extra:?} B more than 16-bit ones for {pairs} pairs"
