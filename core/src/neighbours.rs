@@ -858,6 +858,18 @@ mod tests {
         (z ^ (z >> 31)) as f64 / u64::MAX as f64
     }
 
+    /// [`NeighbourList::rebuild`] with scratch buffers of its own.
+    fn rebuild_with_fresh_scratch<const D: usize>(
+        list: &mut NeighbourList<D>,
+        p: &mut Particles<D>,
+        periodicity: &Periodicity<D>,
+        skin: &SkinRule,
+    ) {
+        let mut scratch: [Vec<f64>; 4] = Default::default();
+        let [a, b, c, d] = &mut scratch;
+        list.rebuild(p, periodicity, skin, [a, b, c, d]);
+    }
+
     /// Each row of the append table lists the lanes of its mask's set bits, lowest first.
     #[test]
     fn accepted_lanes_list_each_masks_bits_in_order() {
@@ -892,9 +904,7 @@ mod tests {
         let widest = 0.015;
         let skin = SkinRule::by_speed(0.03, 0.0, widest, 0.005);
         let mut list = NeighbourList::new(support);
-        let mut scratch: [Vec<f64>; 4] = Default::default();
-        let [a, b, c, d] = &mut scratch;
-        list.rebuild(&mut p, &periodicity, &skin, [a, b, c, d]);
+        rebuild_with_fresh_scratch(&mut list, &mut p, &periodicity, &skin);
         let w = f64::from(widest as f32);
         assert_eq!(list.cutoff(), (support + w) + w);
         let shares = list.shares();
@@ -1000,10 +1010,8 @@ mod tests {
         }
         let cutoff = 0.03;
         let mut list = NeighbourList::new(cutoff);
-        let mut scratch: [Vec<f64>; 4] = Default::default();
-        let [a, b, c, d] = &mut scratch;
         let no_skin = SkinRule::uniform(0.0);
-        list.rebuild(&mut p, &Periodicity::default(), &no_skin, [a, b, c, d]);
+        rebuild_with_fresh_scratch(&mut list, &mut p, &Periodicity::default(), &no_skin);
         let (wide, all) = list.wide_chunks();
         assert!(
             wide > 0 && wide < all,
@@ -1057,10 +1065,8 @@ mod tests {
         for x in [0.0, 0.05, 1.0] {
             p.push([x, 0.0], 1000.0, true);
         }
-        let mut scratch: [Vec<f64>; 4] = Default::default();
-        let [a, b, c, d] = &mut scratch;
         let no_skin = SkinRule::uniform(0.0);
-        list.rebuild(&mut p, &Periodicity::default(), &no_skin, [a, b, c, d]);
+        rebuild_with_fresh_scratch(&mut list, &mut p, &Periodicity::default(), &no_skin);
         assert_eq!(list.len(), 3);
         assert!(!list.is_empty());
         for i in 0..3 {
