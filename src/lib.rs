@@ -31,5 +31,6 @@ pub mod scores;
 pub use pidsph_core as sph;
 pub mod stability;
 pub mod study;
+pub mod trace;
 
 pub use error::{Error, Result};

@@ -156,6 +156,37 @@ enum Command {
         #[arg(long)]
         no_plots: bool,
     },
+    /// Follow the fluid particles that pass a point through a run's VTK snapshots (written with
+    /// --set output.vtk_interval=...): each one's position, density, pressure and PID integral
+    /// R_i at every snapshot, into <run>/trace-<name>.csv, and a figure of their K_i R_i (eq. 19)
+    /// against time (trace-<name>.png/.svg).
+    Trace {
+        /// A run's folder (config.toml, particles.pvd, vtk/).
+        run: PathBuf,
+        /// The point (m, the particles' axes, z up in 3D), e.g. --at 2.35,0.5,0.021.
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        at: Option<Vec<f64>>,
+        /// Or a probe of the run's case by name: the point it samples (on a face, h into the
+        /// fluid).
+        #[arg(long, conflicts_with = "at")]
+        probe: Option<String>,
+        /// Trace the particles within this distance of the point (m; default the run's h).
+        #[arg(long)]
+        radius: Option<f64>,
+        /// From this time (s)...
+        #[arg(long)]
+        from: f64,
+        /// ...to this one (s): a particle is traced when it is near the point at a snapshot
+        /// in between.
+        #[arg(long)]
+        to: f64,
+        /// The name in the files written (default: the probe's name, or `point`).
+        #[arg(long)]
+        name: Option<String>,
+        /// Trace the wall particles near the point instead of the fluid.
+        #[arg(long)]
+        walls: bool,
+    },
     /// Draw the figures (PNG and SVG, into <folder>/figures) of a study folder or a run folder.
     Plot {
         /// A study's output folder (runs.csv) or one run's folder (timeseries.csv).
@@ -318,6 +349,33 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         } => slurm(&study, out, shards, partition, time, cpus_per_task, submit),
         Command::Merge { folder, no_plots } => merge(&folder, no_plots),
         Command::Plot { folder } => plot(&folder, false),
+        Command::Trace {
+            run,
+            at,
+            probe,
+            radius,
+            from,
+            to,
+            name,
+            walls,
+        } => {
+            let name = name
+                .or_else(|| probe.clone())
+                .unwrap_or_else(|| "point".into());
+            let (trace, written) =
+                pidsph::trace::run(&run, &name, at, probe.as_deref(), radius, (from, to), walls)?;
+            println!(
+                "{} particles traced over {} snapshots: {}",
+                trace.samples.len(),
+                trace.times.len(),
+                written
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            Ok(())
+        }
         Command::Report { folder, quiet } => write_report(&folder, quiet),
         Command::Bench {
             steps,
@@ -1108,6 +1166,23 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
             row.run_id,
             values.join(" ")
         );
+    }
+    if let Some(best) = ranked(&outcome.rows).first() {
+        if let Some(differences) = outcome.against_reference.get(&best.run_id) {
+            let listed: Vec<String> = differences.iter().map(|d| d.to_string()).collect();
+            println!(
+                "best run {} against the reference (run / reference): {}",
+                best.run_id,
+                if listed.is_empty() {
+                    "the same configuration".to_string()
+                } else {
+                    listed.join("; ")
+                }
+            );
+        }
+    }
+    for line in &outcome.confounded {
+        println!("confounded: {line} across this study's runs");
     }
     Ok(Some(outcome.out))
 }

@@ -78,7 +78,7 @@ fn the_runs_table_has_the_contract_layout() {
         "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,integrator,\
 density_error_mean,density_error_max,density_error_compression,density_error_expansion,\
 density_error_run,mean_density_offset,div_rms,density_oscillation,grid_noise,pressure_noise,\
-pressure_error,front_error,front_error_mm,exp_arrival_error,exp_probe_rms,exp_peak_error,exp_band_share,\
+pressure_error,front_error,front_error_mm,exp_arrival_error,exp_probe_rms,exp_peak_error,exp_load_error,exp_band_share,\
 exp_front_rms,exp_height_arrival_error,exp_height_peak_error,exp_height_rms,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
 dt_acoustic_share,dt_force_share,dt_diffusive_share,sim_time,wall_s"
     );
@@ -797,4 +797,106 @@ fn a_full_disk_stops_the_study_and_a_resume_after_freeing_it_finishes() {
             .unwrap();
         assert_eq!(again, at, "run {id} was run again");
     }
+}
+
+/// A comparison shows what it compares (issue 44): a study whose zipped axis changes the EOS
+/// and the diffusion together says so in its dry run, with the integrator that `auto` resolves
+/// differently for each; a crossed study says nothing; a study with a reference names every
+/// parameter in which its best run differs from the reference, on the terminal and in the
+/// report.
+#[test]
+fn comparisons_name_every_parameter_they_change() {
+    let dir = scratch("study-comparisons");
+    let zipped = dir.join("zipped.toml");
+    std::fs::write(
+        &zipped,
+        r#"name = "zipped"
+description = "test"
+case = "hydrostatic"
+
+[base]
+"case.dp" = 0.04
+"case.width" = 0.4
+"numerics.end_time" = 0.05
+
+[[axes]]
+path = "eos.model"
+values = ["tait", "pid"]
+zip = "scheme"
+
+[[axes]]
+path = "density_diffusion.model"
+values = ["fourtakas", "none"]
+zip = "scheme"
+"#,
+    )
+    .unwrap();
+    let (code, stdout, stderr) = pidsph(&["run", zipped.to_str().unwrap(), "--dry-run"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains(
+            "confounded: density_diffusion.model, eos.model, numerics.integrator change together"
+        ),
+        "{stdout}"
+    );
+    let crossed = small_study(&dir, 2, 0.05);
+    let (code, stdout, stderr) = pidsph(&["run", crossed.to_str().unwrap(), "--dry-run"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(!stdout.contains("confounded:"), "{stdout}");
+
+    let referenced = dir.join("referenced.toml");
+    std::fs::write(
+        &referenced,
+        r#"name = "referenced"
+description = "test"
+case = "dambreak"
+
+[base]
+"case.dp" = 0.05
+"numerics.end_time" = 0.05
+
+[[axes]]
+path = "eos.model"
+values = ["pid", "pid-leaky"]
+
+[reference]
+"case.dp" = 0.05
+"numerics.end_time" = 0.05
+"eos.model" = "tait"
+"#,
+    )
+    .unwrap();
+    let out = dir.join("referenced");
+    let (code, stdout, stderr) = pidsph(&[
+        "run",
+        referenced.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--no-plots",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let line = stdout
+        .lines()
+        .find(|l| l.starts_with("best run "))
+        .unwrap_or_else(|| panic!("no comparison with the reference: {stdout}"));
+    assert!(
+        line.ends_with(
+            "against the reference (run / reference): eos.model = \"pid\" / \"tait\"; numerics.integrator = \"kick-drift-kick\" / \"symplectic\""
+        ) || line.contains("eos.model = \"pid-leaky\" / \"tait\""),
+        "{line}"
+    );
+    assert!(!stdout.contains("confounded:"), "{stdout}");
+    let (code, _, stderr) = pidsph(&["report", out.to_str().unwrap(), "--quiet"]);
+    assert_eq!(code, 0, "{stderr}");
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let list = page
+        .split("<ul id=comparisons>")
+        .nth(1)
+        .and_then(|rest| rest.split("</ul>").next())
+        .unwrap_or_else(|| panic!("no comparisons in the report"));
+    assert!(list.contains("against the reference"), "{list}");
+    assert!(
+        list.contains("numerics.integrator = &quot;kick-drift-kick&quot; / &quot;symplectic&quot;"),
+        "{list}"
+    );
 }

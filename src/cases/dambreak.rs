@@ -277,13 +277,8 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     let sim = simulation(config, params, particles, c, h);
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
-    // Positions across in 3D: the middle plane unless given.
-    let middle = 0.5 * across as f64 * dp;
-    let probes = case
-        .probes
-        .iter()
-        .map(|probe| sampling_point::<D>(probe, middle, h))
-        .collect();
+    let middle = middle_across(config, case);
+    let probes = probe_points::<D>(config, case);
     let gauges = case
         .gauges
         .iter()
@@ -386,6 +381,21 @@ fn case_axis<const D: usize>(d: usize) -> usize {
         _ if d == D - 1 => 1,
         _ => 2,
     }
+}
+
+/// The middle plane across the tank (m, 3D), where probes and gauges stand unless given: half
+/// the column's whole cells across.
+pub fn middle_across(config: &Config, case: &DambreakCase) -> f64 {
+    0.5 * (config.case.across() / case.dp).round().max(1.0) * case.dp
+}
+
+/// Where each of the case's probes samples (m, the particles' axes), in `case.probes` order.
+pub fn probe_points<const D: usize>(config: &Config, case: &DambreakCase) -> Vec<[f64; D]> {
+    let middle = middle_across(config, case);
+    case.probes
+        .iter()
+        .map(|probe| sampling_point::<D>(probe, middle, config.h()))
+        .collect()
 }
 
 /// Where a probe samples (m, the particles' axes): its point, across at `middle` unless given

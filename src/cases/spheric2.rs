@@ -7,7 +7,7 @@
 
 use super::dambreak::reference_rows;
 use crate::config::{CaseConfig, Config, DambreakCase};
-use crate::scores::series::{against_measurement, MeasuredScores};
+use crate::scores::series::{against_measurement, span_mean_error, MeasuredScores};
 use crate::scores::Scores;
 
 /// The measured pressure at P1 (t in s, p in Pa).
@@ -117,6 +117,11 @@ pub fn instruments(case: &DambreakCase) -> Option<Instruments> {
     })
 }
 
+/// The span of P1's quasi-static load after the impact (s): from the impact's end to before
+/// the wave back from the far wall, where the measured P1 holds 2.6 to 3.6 kPa (mean 3.02 kPa)
+/// and a controller's integral that wound down in the collapse shows as a load read low.
+pub const LOAD_SPAN: [f64; 2] = [0.7, 1.7];
+
 /// A run's histories at P1 and H2 and the measurement they are scored against.
 pub struct Record {
     instruments: Instruments,
@@ -166,6 +171,12 @@ impl Record {
             scores.exp_arrival_error = arrival_error;
             scores.exp_peak_error = peak_error;
             scores.exp_probe_rms = rms.map(|r| r / pressure_scale);
+            scores.exp_load_error = span_mean_error(
+                &self.pressure,
+                &self.measurement.pressure,
+                LOAD_SPAN[0],
+                LOAD_SPAN[1],
+            );
         }
         if self.instruments.h2.is_some() {
             let s = against_measurement(
@@ -274,6 +285,7 @@ mod tests {
             s.exp_arrival_error,
             s.exp_peak_error,
             s.exp_probe_rms,
+            s.exp_load_error,
             s.exp_height_arrival_error,
             s.exp_height_peak_error,
             s.exp_height_rms,
@@ -292,5 +304,40 @@ mod tests {
         assert!((s.exp_peak_error.expect("peak") - 0.2).abs() < 1e-9);
         assert!((s.exp_height_peak_error.expect("peak") - 0.2).abs() < 1e-9);
         assert!(s.exp_probe_rms.expect("rms") > 0.05);
+        // The load is a mean over a second: a run 20% high reads it 20% high, and one that
+        // ends inside the span has none.
+        let mut record = Record::of(&case).expect("the experiment");
+        for (p, h) in m.pressure.iter().zip(&m.height) {
+            record.sample(p.0, &[1.2 * p.1], &[h.1]);
+        }
+        record.score(scale, 0.55, &mut s);
+        assert!((s.exp_load_error.expect("load") - 0.2).abs() < 1e-9);
+        let mut record = Record::of(&case).expect("the experiment");
+        for (p, h) in m
+            .pressure
+            .iter()
+            .zip(&m.height)
+            .take_while(|(p, _)| p.0 < 1.5)
+        {
+            record.sample(p.0, &[p.1], &[h.1]);
+        }
+        record.score(scale, 0.55, &mut s);
+        assert_eq!(s.exp_load_error, None);
+    }
+
+    /// The measured quasi-static load the score compares with: 3.02 kPa from 0.7 to 1.7 s, as
+    /// docs/spheric2.md quotes it, summed here independently of `span_mean`.
+    #[test]
+    fn the_measured_load_after_the_impact_is_3_kpa() {
+        let m = Measurement::load();
+        let inside: Vec<f64> = m
+            .pressure
+            .iter()
+            .filter(|(t, _)| (LOAD_SPAN[0]..=LOAD_SPAN[1]).contains(t))
+            .map(|(_, p)| *p)
+            .collect();
+        assert!(inside.len() > 900, "{} samples", inside.len());
+        let mean = inside.iter().sum::<f64>() / inside.len() as f64;
+        assert!((mean - 3020.0).abs() < 10.0, "{mean}");
     }
 }

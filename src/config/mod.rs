@@ -6,6 +6,7 @@
 //! deserialisation into the typed structs below (unknown keys refused) and range validation.
 //! Every error names the parameter and what would be valid.
 
+pub mod compare;
 mod docs;
 mod paths;
 mod physics;

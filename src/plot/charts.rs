@@ -39,6 +39,9 @@ pub struct Series {
     pub dashed: bool,
     /// Marks only (experimental points), no line.
     pub marks: bool,
+    /// A thin light line without a legend entry, one of many (particles' histories) drawn
+    /// under the labelled curves; it takes no colour of the palette.
+    pub faint: bool,
 }
 
 impl Series {
@@ -48,6 +51,15 @@ impl Series {
             points,
             dashed: false,
             marks: false,
+            faint: false,
+        }
+    }
+
+    /// A faint line: one of many unlabelled histories.
+    pub fn thin(points: Vec<(f64, f64)>) -> Self {
+        Self {
+            faint: true,
+            ..Self::line(String::new(), points)
         }
     }
 }
@@ -130,7 +142,23 @@ pub fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineCha
         .bold_line_style(RGBColor(225, 225, 225))
         .draw()
         .map_err(err)?;
-    for (k, (s, points)) in c.series.iter().zip(series).enumerate() {
+    let faint: Vec<&Vec<(f64, f64)>> = c
+        .series
+        .iter()
+        .zip(&series)
+        .filter(|(s, _)| s.faint)
+        .map(|(_, p)| p)
+        .collect();
+    for points in faint {
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().copied(),
+                RGBColor(190, 190, 190).stroke_width(1),
+            ))
+            .map_err(err)?;
+    }
+    let labelled = c.series.iter().zip(series).filter(|(s, _)| !s.faint);
+    for (k, (s, points)) in labelled.enumerate() {
         let style = colour(k).stroke_width(2);
         let legend_style = style;
         if s.marks {

@@ -44,6 +44,7 @@ pub fn front_references(case: &CaseConfig) -> Vec<Series> {
         points,
         dashed: false,
         marks: true,
+        faint: false,
     };
     if Lobovsky::sensor1_probe(case).is_some() {
         let (height, time_scale) = froude_scales(case);
@@ -107,6 +108,7 @@ pub fn measured_series(case: &CaseConfig, column: &str, window: Option<f64>) -> 
                 points: smoothed(points),
                 dashed: true,
                 marks: false,
+                faint: false,
             }]
         };
         let is = |prefix: &str, name: Option<&String>| {
@@ -151,6 +153,7 @@ pub fn measured_series(case: &CaseConfig, column: &str, window: Option<f64>) -> 
             points: smoothed(si),
             dashed: true,
             marks: false,
+            faint: false,
         }
     })
     .collect()
@@ -367,6 +370,7 @@ pub fn profile_series(run: &Path) -> Result<Option<Vec<Profile>>> {
                 points: reference,
                 dashed: true,
                 marks: false,
+                faint: false,
             },
         });
     }

@@ -164,6 +164,7 @@ fn convergence(history: &Path, out: &Path) -> Result<Vec<PathBuf>> {
                 points: objective,
                 dashed: false,
                 marks: true,
+                faint: false,
             },
             Series::line("best so far", best),
         ],

@@ -13,6 +13,7 @@ mod page;
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
+use crate::config::compare;
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::Csv;
@@ -135,6 +136,9 @@ pub struct Report {
     pub runs: Vec<RunSection>,
     /// Figures of `figures/`, `(name, svg)`.
     pub figures: Vec<(String, String)>,
+    /// What the runs set against each other differ in, one line each: the parameters that
+    /// change together across the runs, and the best run against the reference.
+    pub comparisons: Vec<String>,
     /// What is missing or damaged.
     pub problems: Vec<String>,
 }
@@ -313,9 +317,53 @@ fn study_report(folder: &Path) -> Report {
         problems.extend(ref_problems);
     }
     report.figures = folder_figures(folder, &mut problems);
+    report.comparisons = comparisons(folder, &report);
     report.table = table;
     report.problems = problems;
     report
+}
+
+/// What the study's comparisons differ in, from the runs' resolved `config.toml` files: the
+/// parameters that change together across the runs (a zipped axis, or a setting resolved
+/// differently with another), and the best run against the reference run.
+fn comparisons(folder: &Path, report: &Report) -> Vec<String> {
+    let config_of = |dir: &Path| -> Option<toml::Table> {
+        std::fs::read_to_string(dir.join("config.toml"))
+            .ok()?
+            .parse()
+            .ok()
+    };
+    let runs = folder.join("runs");
+    let tables: Vec<toml::Table> = report
+        .runs
+        .iter()
+        .filter(|r| r.run_id != "reference")
+        .filter_map(|r| config_of(&runs.join(&r.run_id)))
+        .collect();
+    let mut lines: Vec<String> = compare::confounded_lines(&tables)
+        .into_iter()
+        .map(|l| format!("Confounded: {l} across these runs, so no comparison among them can tell their effects apart."))
+        .collect();
+    let reference = config_of(&folder.join("reference"));
+    let best = report
+        .best
+        .first()
+        .and_then(|(id, _)| Some((id, config_of(&runs.join(id))?)));
+    if let (Some(reference), Some((id, best))) = (reference, best) {
+        let differences: Vec<String> = compare::differences(&best, &reference)
+            .iter()
+            .map(|d| d.to_string())
+            .collect();
+        lines.push(format!(
+            "The best run {id} against the reference (run / reference): {}.",
+            if differences.is_empty() {
+                "the same configuration".to_string()
+            } else {
+                differences.join("; ")
+            }
+        ));
+    }
+    lines
 }
 
 fn run_report(folder: &Path) -> Report {

@@ -249,6 +249,13 @@ fn summary(h: &mut String, report: &Report) {
         }
         h.push_str("</tbody></table>\n");
     }
+    if !report.comparisons.is_empty() {
+        h.push_str("<ul id=comparisons>\n");
+        for line in &report.comparisons {
+            let _ = writeln!(h, "<li>{}</li>", escape(line));
+        }
+        h.push_str("</ul>\n");
+    }
     if let Some((evaluations, best, at)) = report.history {
         let _ = writeln!(
             h,

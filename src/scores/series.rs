@@ -49,6 +49,30 @@ pub fn window_mean(series: &[(f64, f64)], at: f64, half: f64) -> Option<f64> {
     (hi > lo).then(|| series[lo..hi].iter().map(|(_, v)| v).sum::<f64>() / (hi - lo) as f64)
 }
 
+/// The mean of a history's samples with `from <= t <= to`; `None` when the history holds none
+/// there (it ends before `from`, or stops short of `to`: a mean over part of the span would not
+/// be the same quantity).
+pub fn span_mean(series: &[(f64, f64)], from: f64, to: f64) -> Option<f64> {
+    if series.last().is_none_or(|(t, _)| *t < to) {
+        return None;
+    }
+    window_mean(series, 0.5 * (from + to), 0.5 * (to - from))
+}
+
+/// A history's mean over `from..=to` over the measured one's there, less 1 (`None` where either
+/// has no samples over the whole span, or the measured mean is not positive).
+pub fn span_mean_error(
+    run: &[(f64, f64)],
+    measured: &[(f64, f64)],
+    from: f64,
+    to: f64,
+) -> Option<f64> {
+    match (span_mean(run, from, to), span_mean(measured, from, to)) {
+        (Some(a), Some(b)) if b > 0.0 => Some(a / b - 1.0),
+        _ => None,
+    }
+}
+
 /// The moving mean of a history over `window`, at each of its samples.
 pub fn moving_mean(series: &[(f64, f64)], window: f64) -> Vec<(f64, f64)> {
     series

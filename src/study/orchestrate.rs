@@ -19,6 +19,7 @@ use super::expand::{describe, expand, varied_paths, varied_values, RunSpec};
 use super::predict::write_predictions;
 use super::progress::Reporter;
 use super::reference::{self, Reference};
+use crate::config::compare::{config_differences, confounded_lines, Difference};
 use crate::config::{fnv_hex, Config};
 use crate::error::{Error, Result};
 use crate::input_error;
@@ -171,6 +172,12 @@ pub struct Outcome {
     /// The table, in study order.
     pub rows: Vec<Row>,
     pub header: Vec<String>,
+    /// The parameters that change together across the study's runs, one line a group
+    /// (`config::compare::confounded_lines`): comparisons along them are confounded.
+    pub confounded: Vec<String>,
+    /// Each run's resolved configuration against the reference run's, by run id (empty
+    /// without `[reference]`).
+    pub against_reference: BTreeMap<String, Vec<Difference>>,
 }
 
 /// Holds a lock file (`.lock`, or `.lock-<shard>`) in the study folder while alive.
@@ -547,6 +554,11 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         return plan.list();
     }
     let _lock = plan.claim_folder(text, options)?;
+    if !options.quiet {
+        for line in plan.confounded() {
+            eprintln!("confounded: {line} across this study's runs: their effects cannot be told apart here");
+        }
+    }
     write_predictions(&plan.out, &plan.columns, &plan.runs)?;
     let schedule = plan.schedule(options)?;
     let pool = thread_pool(options.threads)?;
@@ -639,11 +651,19 @@ impl<'a> Plan<'a> {
         for warning in &warnings {
             println!("{warning}");
         }
+        for line in self.confounded() {
+            println!(
+                "  confounded: {line} across these runs: their effects cannot be told apart here"
+            );
+        }
         if let Some(config) = &self.reference {
             println!(
                 "  and first the reference run {} ([reference]), compared with every run",
                 config.run_id()
             );
+            for line in self.reference_lines() {
+                println!("  {line}");
+            }
         }
         if diffusive > 0 {
             println!(
@@ -658,11 +678,51 @@ impl<'a> Plan<'a> {
         Ok(Outcome {
             table: self.out.join("runs.csv"),
             total: self.runs.len(),
+            confounded: self.confounded(),
+            against_reference: self.against_reference(),
             out: self.out,
             resumed: 0,
             rows: Vec::new(),
             header: self.header,
         })
+    }
+
+    /// The groups of parameters that change together across the runs (resolved
+    /// configurations, so a setting that resolves differently with another counts).
+    fn confounded(&self) -> Vec<String> {
+        let tables: Vec<toml::Table> = self.runs.iter().map(|r| r.config.to_table()).collect();
+        confounded_lines(&tables)
+    }
+
+    /// Each run's differences from the reference run, by run id.
+    fn against_reference(&self) -> BTreeMap<String, Vec<Difference>> {
+        let Some(reference) = &self.reference else {
+            return BTreeMap::new();
+        };
+        self.runs
+            .iter()
+            .map(|r| (r.run_id.clone(), config_differences(&r.config, reference)))
+            .collect()
+    }
+
+    /// The parameters in which the runs differ from the reference, each with how many runs
+    /// differ there, as lines.
+    fn reference_lines(&self) -> Vec<String> {
+        let mut counts: BTreeMap<String, usize> = BTreeMap::new();
+        for differences in self.against_reference().values() {
+            for d in differences {
+                *counts.entry(d.path.clone()).or_default() += 1;
+            }
+        }
+        counts
+            .into_iter()
+            .map(|(path, n)| {
+                format!(
+                    "{n} of {} runs differ from the reference in {path}",
+                    self.runs.len()
+                )
+            })
+            .collect()
     }
 
     /// Makes the output folder this study's (fingerprint, the study as run, its run ids) and
@@ -862,6 +922,8 @@ impl<'a> Plan<'a> {
             resumed,
             rows,
             header: self.header.clone(),
+            confounded: self.confounded(),
+            against_reference: self.against_reference(),
         })
     }
 }
