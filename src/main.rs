@@ -362,18 +362,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let name = name
                 .or_else(|| probe.clone())
                 .unwrap_or_else(|| "point".into());
-            let (trace, written) =
+            let traced =
                 pidsph::trace::run(&run, &name, at, probe.as_deref(), radius, (from, to), walls)?;
             println!(
                 "{} particles traced over {} snapshots: {}",
-                trace.samples.len(),
-                trace.times.len(),
-                written
+                traced.trace.samples.len(),
+                traced.trace.times.len(),
+                traced
+                    .written
                     .iter()
                     .map(|p| p.display().to_string())
                     .collect::<Vec<_>>()
                     .join(", ")
             );
+            if let Some(a) = traced.at_point {
+                println!(
+                    "at the point from {from} to {to} s ({:.1} particles within the radius): pressure {:.0} Pa, of it K_i R {:.0} Pa; density error {:.3e}",
+                    a.particles, a.pressure, a.integral_pressure, a.density_error
+                );
+            }
             Ok(())
         }
         Command::Report { folder, quiet } => write_report(&folder, quiet),

@@ -14,7 +14,7 @@
 //! under a free surface, `k^2 = (pi / 2W)^2 + (pi / 2H)^2` for the dam break's initial column
 //! (free surface on top and on the right).
 
-use crate::config::{Config, EosModel, ViscosityModel};
+use crate::config::{Config, DensityDiffusionModel, EosModel, ViscosityModel};
 use crate::output::num;
 
 /// The linear prediction for one configuration.
@@ -106,12 +106,52 @@ pub fn predict(config: &Config) -> Prediction {
         }
         ViscosityModel::Laminar => v.nu,
     };
-    let d = kd + nu;
-    let k2 = k * k;
-    let a2 = d * k2 + leak;
-    let a1 = c * c * k2 + leak * d * k2;
-    let a0 = leak * c * c * k2 + ki * k2;
-    let ki_critical = d * c * c * k2 + leak * d * d * k2 + leak * leak * d;
+    // Density diffusion as a Laplacian `D lap rho*` in continuity, `D = delta h c` (Brookshaw's
+    // form of Molteni's and Fourtakas' sums); `rho* = rho + levelled K_i R / c^2`.
+    let diffusion = match config.density_diffusion.model {
+        DensityDiffusionModel::None => 0.0,
+        _ => config.density_diffusion.delta * h * c,
+    };
+    let levelled = if e.model == EosModel::PidLevelled {
+        1.0
+    } else {
+        0.0
+    };
+    let (a2, a1, a0) = coefficients(&Linear {
+        k,
+        c,
+        nu,
+        kd,
+        ki,
+        leak,
+        diffusion,
+        levelled,
+    });
+    let ki_critical = {
+        // a1 and a0 are linear in K_i: a2 a1 = a0 solved for it (no bound when the margin
+        // grows with K_i).
+        let at = |ki| {
+            coefficients(&Linear {
+                k,
+                c,
+                nu,
+                kd,
+                ki,
+                leak,
+                diffusion,
+                levelled,
+            })
+        };
+        let (b2, b1, b0) = at(0.0);
+        let (_, u1, u0) = at(1.0);
+        let (slope1, slope0) = (u1 - b1, u0 - b0);
+        let denominator = slope0 - b2 * slope1;
+        if denominator > 0.0 {
+            (b2 * b1 - b0) / denominator
+        } else {
+            f64::INFINITY
+        }
+    };
     let ki_unit = {
         let mut unit = config.clone();
         unit.eos.ki_factor = 1.0;
@@ -135,6 +175,38 @@ pub fn predict(config: &Config) -> Prediction {
         ki_unit,
         settling_rate: -slowest_real_root(a2, a1, a0),
     }
+}
+
+/// What the lowest mode's linearisation reads of a configuration.
+struct Linear {
+    /// Wave number (1/m), speed of sound (m/s).
+    k: f64,
+    c: f64,
+    /// Viscosity, derivative gain, density diffusion `D` (m^2/s).
+    nu: f64,
+    kd: f64,
+    diffusion: f64,
+    /// Integral gain (m^2/s^3), leak rate (1/s).
+    ki: f64,
+    leak: f64,
+    /// 1 when the diffusion levels `rho + K_i R / c^2` (`pid-levelled`), 0 when `rho`.
+    levelled: f64,
+}
+
+/// `(a2, a1, a0)` of the lowest mode's characteristic cubic `s^3 + a2 s^2 + a1 s + a0`:
+/// continuity `s rho = -rho0 i k v - D k^2 rho*`, momentum `s v = -i k p / rho0 - nu k^2 v`,
+/// `p = c^2 rho + K_i R + K_d s rho`, `s R = rho - lambda R`, `rho* = rho + levelled K_i R /
+/// c^2`; eliminated, `s (s + lambda)(s + nu k^2) + k^2 (c^2 (s + lambda) + K_i + K_d s (s +
+/// lambda)) + D k^2 (s + nu k^2)(s + lambda + levelled K_i / c^2) = 0`.
+fn coefficients(m: &Linear) -> (f64, f64, f64) {
+    let k2 = m.k * m.k;
+    let c2 = m.c * m.c;
+    let d = m.kd + m.nu;
+    let shift = m.leak + m.levelled * m.ki / c2;
+    let a2 = (d + m.diffusion) * k2 + m.leak;
+    let a1 = c2 * k2 + m.leak * d * k2 + m.diffusion * k2 * (m.nu * k2 + shift);
+    let a0 = m.leak * c2 * k2 + m.ki * k2 + m.diffusion * k2 * m.nu * k2 * shift;
+    (a2, a1, a0)
 }
 
 /// The real root of `s^3 + a2 s^2 + a1 s + a0` (positive coefficients) nearest zero: by
@@ -244,6 +316,76 @@ pub fn map(config: &Config, ki: (f64, f64), kd: (f64, f64), points: usize) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The cubic of `coefficients` is `det(s I - M)` of the linear system itself, formed here
+    /// from the equations (state `rho`, `q = i k rho0 v`, `R`): `rho' = -q - D k^2 rho*`,
+    /// `q' = k^2 p - nu k^2 q`, `R' = rho - lambda R`, `p = c^2 rho + K_i R + K_d rho'`,
+    /// `rho* = rho + levelled K_i R / c^2`, with and without each term; and the levelling only
+    /// widens the stable region.
+    #[test]
+    fn the_cubic_is_the_linear_systems_determinant() {
+        let det3 = |m: [[f64; 3]; 3]| {
+            m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+                - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+                + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+        };
+        for (nu, kd, diffusion, leak, levelled) in [
+            (0.0, 0.7, 0.0, 0.0, 0.0),
+            (0.01, 0.7, 0.0, 0.3, 0.0),
+            (0.01, 0.7, 0.12, 0.0, 0.0),
+            (0.01, 0.7, 0.12, 0.3, 1.0),
+            (0.0, 0.0, 0.2, 0.0, 1.0),
+        ] {
+            let m = Linear {
+                k: 2.5,
+                c: 23.0,
+                nu,
+                kd,
+                diffusion,
+                ki: 900.0,
+                leak,
+                levelled,
+            };
+            let (k2, c2) = (m.k * m.k, m.c * m.c);
+            let w = levelled * m.ki / c2;
+            // rho' row, then q' = k^2 (c^2 rho + K_i R + K_d rho') - nu k^2 q.
+            let rho_row = [-diffusion * k2, -1.0, -diffusion * k2 * w];
+            let q_row = [
+                k2 * (c2 + kd * rho_row[0]),
+                k2 * kd * rho_row[1] - nu * k2,
+                k2 * (m.ki + kd * rho_row[2]),
+            ];
+            let r_row = [1.0, 0.0, -leak];
+            let system = [rho_row, q_row, r_row];
+            let (a2, a1, a0) = coefficients(&m);
+            for s in [-3.0, 0.5, 7.0, 40.0] {
+                let mut shifted = system.map(|row| row.map(|v| -v));
+                for (d, row) in shifted.iter_mut().enumerate() {
+                    row[d] += s;
+                }
+                let cubic = s * s * s + a2 * s * s + a1 * s + a0;
+                let det = det3(shifted);
+                assert!(
+                    (cubic - det).abs() < 1e-9 * det.abs().max(1.0),
+                    "{nu} {kd} {diffusion} {leak} {levelled} at s = {s}: {cubic} against {det}"
+                );
+            }
+        }
+        let config = |eos: &str| {
+            let settings = [
+                crate::config::Setting::new("eos.model", eos),
+                crate::config::Setting::new("density_diffusion.model", "fourtakas"),
+            ];
+            Config::resolve("dambreak", &settings).expect("valid")
+        };
+        let (pid, levelled) = (predict(&config("pid")), predict(&config("pid-levelled")));
+        assert!(pid.ki_critical.is_finite());
+        assert!(
+            levelled.ki_critical > pid.ki_critical,
+            "{levelled:?} against {pid:?}"
+        );
+        assert!(levelled.margin > pid.margin);
+    }
     use crate::config::CaseConfig;
 
     /// The real root found satisfies the cubic, and the sign of the growth rate agrees with

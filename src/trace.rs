@@ -41,12 +41,27 @@ pub struct Sample {
 
 /// The traced particles' samples: `samples[id][k]` at `times[k]`, `None` where the particle is
 /// not in that snapshot (it left the tank).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Trace {
     pub times: Vec<f64>,
     pub samples: BTreeMap<u64, Vec<Option<Sample>>>,
     /// The run's integral gain K_i (m^2/s^3), 0 when the run's EOS has no integral.
     pub ki: f64,
+    /// What picked the particles.
+    pub selection: Selection,
+    /// Whether each snapshot is in the selection's span (by its nominal time).
+    pub in_span: Vec<bool>,
+}
+
+/// The particles at the point over the span: means over the snapshots in the span of the
+/// particles then within the radius (Pa, Pa, -).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AtPoint {
+    pub pressure: f64,
+    pub integral_pressure: f64,
+    pub density_error: f64,
+    /// Particles within the radius, on average over the span's snapshots.
+    pub particles: f64,
 }
 
 /// The snapshots a run folder's `particles.pvd` lists, `(time, file)` in time order.
@@ -195,18 +210,35 @@ pub fn trace(run: &Path, selection: &Selection, interval: f64, ki: f64) -> Resul
         times: list.iter().map(|(t, _)| *t).collect(),
         samples,
         ki,
+        selection: selection.clone(),
+        in_span: list.iter().map(|(t, _)| in_span(*t)).collect(),
     })
 }
 
 impl Trace {
-    /// The mean over the traced particles present at each snapshot of `value`.
-    pub fn mean(&self, value: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
+    /// Whether a sample lies within the selection's radius of its point.
+    pub fn is_near(&self, s: &Sample) -> bool {
+        let d2: f64 = self
+            .selection
+            .at
+            .iter()
+            .zip(s.position)
+            .map(|(a, x)| (a - x).powi(2))
+            .sum();
+        d2 <= self.selection.radius * self.selection.radius
+    }
+
+    /// The mean at each snapshot of `value` over the traced particles present there (`near`:
+    /// only those then within the radius of the point).
+    pub fn mean(&self, near: bool, value: impl Fn(&Sample) -> f64) -> Vec<(f64, f64)> {
         (0..self.times.len())
             .filter_map(|k| {
                 let present: Vec<f64> = self
                     .samples
                     .values()
-                    .filter_map(|s| s[k].as_ref().map(&value))
+                    .filter_map(|s| s[k].as_ref())
+                    .filter(|s| !near || self.is_near(s))
+                    .map(&value)
                     .collect();
                 (!present.is_empty()).then(|| {
                     (
@@ -218,12 +250,47 @@ impl Trace {
             .collect()
     }
 
-    /// `t, id, x, y, z, density, pressure, integral, integral_pressure` rows (z up in 3D, 0
+    /// The particles at the point over the span ([`AtPoint`]); `None` when no snapshot in the
+    /// span has one there.
+    pub fn at_point(&self, rho0: f64) -> Option<AtPoint> {
+        let over_span = |series: Vec<(f64, f64)>| {
+            let v: Vec<f64> = series
+                .into_iter()
+                .filter(|(t, _)| {
+                    let k = self.times.iter().position(|u| u == t);
+                    k.is_some_and(|k| self.in_span[k])
+                })
+                .map(|(_, v)| v)
+                .collect();
+            (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+        };
+        let counts: Vec<(f64, f64)> = (0..self.times.len())
+            .map(|k| {
+                let n = self
+                    .samples
+                    .values()
+                    .filter_map(|s| s[k].as_ref())
+                    .filter(|s| self.is_near(s))
+                    .count();
+                (self.times[k], n as f64)
+            })
+            .collect();
+        Some(AtPoint {
+            pressure: over_span(self.mean(true, |s| s.pressure))?,
+            integral_pressure: over_span(self.mean(true, |s| self.ki * s.integral))?,
+            density_error: over_span(self.mean(true, |s| s.density / rho0 - 1.0))?,
+            particles: over_span(counts)?,
+        })
+    }
+
+    /// `t, id, near, x, y, z, density, pressure, integral, integral_pressure` rows (`near` 1
+    /// where the particle is within the radius of the point) (z up in 3D, 0
     /// in 2D's third column), by particle and time.
     pub fn write_csv(&self, path: &Path) -> Result<()> {
         let header: Vec<String> = [
             "t",
             "id",
+            "near",
             "x",
             "y",
             "z",
@@ -245,10 +312,14 @@ impl Trace {
                     self.ki * s.integral,
                 ]);
                 Some(
-                    [format!("{t:e}"), id.to_string()]
-                        .into_iter()
-                        .chain(numbers.map(|v| format!("{v:e}")))
-                        .collect::<Vec<_>>(),
+                    [
+                        format!("{t:e}"),
+                        id.to_string(),
+                        (self.is_near(s) as u8).to_string(),
+                    ]
+                    .into_iter()
+                    .chain(numbers.map(|v| format!("{v:e}")))
+                    .collect::<Vec<_>>(),
                 )
             })
         });
@@ -271,21 +342,32 @@ impl Trace {
             })
             .collect();
         series.push(Series::line(
-            format!("mean of the {} particles", self.samples.len()),
-            self.mean(|s| kpa(self.ki * s.integral)),
+            format!(
+                "K_i R_i, mean of those within {:.3} m",
+                self.selection.radius
+            ),
+            self.mean(true, |s| kpa(self.ki * s.integral)),
         ));
         series.push(Series::line(
-            "their mean pressure",
-            self.mean(|s| kpa(s.pressure)),
+            "pressure, mean of the same",
+            self.mean(true, |s| kpa(s.pressure)),
         ));
         Figure::Lines(LineChart {
             title,
             x_label: "t (s)".into(),
-            y_label: "K_i R_i (kPa)".into(),
+            y_label: "K_i R_i, pressure (kPa)".into(),
             series,
             log_y: false,
         })
     }
+}
+
+/// What `pidsph trace` found and wrote.
+#[derive(Debug, Clone)]
+pub struct Traced {
+    pub trace: Trace,
+    pub at_point: Option<AtPoint>,
+    pub written: Vec<PathBuf>,
 }
 
 /// `pidsph trace`: traces the particles that pass a point (or the named probe's sampling
@@ -299,7 +381,7 @@ pub fn run(
     radius: Option<f64>,
     span: (f64, f64),
     walls: bool,
-) -> Result<(Trace, Vec<PathBuf>)> {
+) -> Result<Traced> {
     let config_path = run.join("config.toml");
     let text = std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
     let config: Config =
@@ -378,5 +460,9 @@ pub fn run(
         span.1
     ));
     let png = save(&figure, run, &format!("trace-{name}"))?;
-    Ok((trace, vec![csv, png]))
+    Ok(Traced {
+        at_point: trace.at_point(config.eos.rho0),
+        trace,
+        written: vec![csv, png],
+    })
 }

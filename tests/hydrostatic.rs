@@ -321,6 +321,44 @@ fn fourtakas_diffusion_keeps_the_column_in_equilibrium_where_molteni_drifts() {
     );
 }
 
+/// Fourtakas' diffusion levels the density towards Tait's hydrostatic profile, which PID's
+/// integral removes: under `pid` the two fight and the column's pressure leaves `rho0 g (H -
+/// y)` (5.7% of `rho0 g H` measured), while `pid-levelled`, whose diffusion levels `rho + K_i R /
+/// c^2`, keeps it as close as Tait's own with that diffusion (0.38% against 0.49%), and the
+/// integral still removes Tait's offset (to 6.7% of it: at this resolution its rate `K_i / c^2`
+/// = 0.55/s leaves e^(-0.55 x 5.5 s) = 5% by the window; issue 44; core/src/eos/levelled.rs).
+/// The coarse column (dp = 0.04 m), all under the kick-drift-kick.
+#[test]
+fn levelled_diffusion_keeps_a_pid_column_hydrostatic_where_fourtakas_fights_the_integral() {
+    let column = |eos: &str| {
+        let scores = hydrostatic(&[
+            Setting::new("eos.model", eos),
+            Setting::new("case.dp", 0.04),
+            Setting::new("case.width", 0.4),
+            Setting::new("numerics.integrator", "kick-drift-kick"),
+            Setting::new("density_diffusion.model", "fourtakas"),
+        ]);
+        assert_eq!(scores.status, Status::Ok, "{eos}: {}", scores.status_reason);
+        scores
+    };
+    let (pid, levelled, tait) = (column("pid"), column("pid-levelled"), column("tait"));
+    let error = |s: &Scores| s.pressure_error.expect("a pressure error");
+    assert!(error(&pid) > 0.03, "pid + Fourtakas: {}", error(&pid));
+    assert!(
+        error(&levelled) < 0.01 && error(&levelled) < 1.2 * error(&tait),
+        "pid-levelled {} against Tait {}",
+        error(&levelled),
+        error(&tait)
+    );
+    let offset = |s: &Scores| s.mean_density_offset.expect("an offset").abs();
+    assert!(
+        offset(&levelled) < 0.1 * offset(&tait),
+        "offsets: pid-levelled {:e}, Tait {:e}",
+        offset(&levelled),
+        offset(&tait)
+    );
+}
+
 /// The paper's symmetric bottom (`case.bottom = "mirror"`): Tait's offset is still
 /// `g H / (2 c^2)` and PID removes it; the bottom layer's pressure stays within 5% of
 /// `rho0 g (H - y)` (a mirror reflects the pressure, so the SPH gradient across the floor is

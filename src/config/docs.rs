@@ -21,7 +21,7 @@ const COMMON: &[ParamDoc] = &[
     doc(
         "eos.model",
         "-",
-        "equation of state: tait (eq. 9), pid (eq. 19-20), or the adaptive-gain variants pid-clamped, pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning (docs/eos.md)",
+        "equation of state: tait (eq. 9), pid (eq. 19-20), or the adaptive-gain variants pid-clamped, pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning, and pid-levelled (pid whose density diffusion levels rho + K_i R / c^2, the density that carries its pressure: issue 44) (docs/eos.md)",
     ),
     doc("eos.rho0", "kg/m^3", "reference density rho0"),
     doc("eos.gamma", "-", "Tait exponent gamma (eq. 9)"),

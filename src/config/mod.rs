@@ -576,6 +576,8 @@ pub enum EosModel {
     PidScheduled,
     /// PID with a run-wide integral gain adapted from the measured error.
     PidSelfTuning,
+    /// PID whose density diffusion levels the density carrying its pressure, `rho + K_i R / c^2`.
+    PidLevelled,
 }
 
 impl EosModel {
@@ -589,6 +591,7 @@ impl EosModel {
             EosModel::PidLeaky => "pid-leaky",
             EosModel::PidScheduled => "pid-scheduled",
             EosModel::PidSelfTuning => "pid-self-tuning",
+            EosModel::PidLevelled => "pid-levelled",
         }
     }
 }
@@ -601,6 +604,7 @@ pub const EOS_NAMES: &[&str] = &[
     "pid-leaky",
     "pid-scheduled",
     "pid-self-tuning",
+    "pid-levelled",
 ];
 
 /// Viscosity model (`viscosity.model`) and its parameters.

@@ -9,7 +9,7 @@ use super::{
 };
 use crate::sph::eos::self_tuning::TuningLaw;
 use crate::sph::eos::{
-    pid, Clamped, Conditional, EquationOfState, Leaky, Pid, Scheduled, SelfTuning, Tait,
+    pid, Clamped, Conditional, EquationOfState, Leaky, Levelled, Pid, Scheduled, SelfTuning, Tait,
 };
 use crate::sph::integrator_choice::{Choice, RunNumerics};
 use crate::sph::viscosity::{Artificial, Laminar};
@@ -150,6 +150,7 @@ impl Config {
                 h,
             )),
             EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
+            EosModel::PidLevelled => Box::new(Levelled::new(pid, c)),
             EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
             EosModel::PidSelfTuning => {
                 let t = &e.tuning;

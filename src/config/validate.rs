@@ -63,9 +63,11 @@ impl Config {
         )?;
         non_negative("eos.schedule.exponent", e.schedule.exponent)?;
         if e.start == StartName::Equilibrium {
-            if e.model != EosModel::Pid {
+            // The integral law of `pid` and `pid-levelled` is eq. 20's alone, so `R = p / K_i`
+            // is their equilibrium.
+            if !matches!(e.model, EosModel::Pid | EosModel::PidLevelled) {
                 return Err(input_error!(
-                    "parameter `eos.start` = \"equilibrium\" holds the hydrostatic pressure in PID's integral; `eos.model` = \"{}\" has none that starts so (valid: eos.model = \"pid\", or eos.start = \"tait\")",
+                    "parameter `eos.start` = \"equilibrium\" holds the hydrostatic pressure in PID's integral; `eos.model` = \"{}\" has none that starts so (valid: eos.model = \"pid\" or \"pid-levelled\", or eos.start = \"tait\")",
                     e.model.name()
                 ));
             }

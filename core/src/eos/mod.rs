@@ -10,7 +10,8 @@
 //! `pid-clamped` (anti-windup by clamping), `pid-conditional` (conditional integration),
 //! `pid-leaky` (leaky integration), `pid-scheduled` (gains scheduled on kernel completeness) and
 //! `pid-self-tuning` (a run-wide integral gain adapted from the measured error). Each reduces to
-//! `pid` exactly when its adaptation is switched off.
+//! `pid` exactly when its adaptation is switched off. `pid-levelled` (issue 44) is `pid` whose
+//! density diffusion levels the density that carries its pressure, integral included.
 
 /// The methods a variant takes unchanged from its `pid: Pid` field: whether it reads the
 /// density rate, and eq. 19's pressure.
@@ -38,6 +39,7 @@ macro_rules! pid_pressure {
 pub mod clamped;
 pub mod conditional;
 pub mod leaky;
+pub mod levelled;
 pub mod pid;
 pub mod scheduled;
 pub mod self_tuning;
@@ -48,6 +50,7 @@ use super::simulation::StepStats;
 pub use clamped::Clamped;
 pub use conditional::Conditional;
 pub use leaky::Leaky;
+pub use levelled::Levelled;
 pub use pid::Pid;
 pub use scheduled::Scheduled;
 pub use self_tuning::SelfTuning;
@@ -95,6 +98,14 @@ pub trait EquationOfState: Send + Sync + std::fmt::Debug {
     /// The integral after an update, where a model bounds it (anti-windup); unchanged otherwise.
     fn bound_integral(&self, integral: f64) -> f64 {
         integral
+    }
+
+    /// The weight `w` of the integral in the density that density diffusion levels, `rho_i +
+    /// w R_i` (kg/m^3 per kg s/m^3, i.e. 1/s): 0, the density itself, but for `pid-levelled`
+    /// (levelled.rs), whose `w = K_i / c^2` makes the diffused density the one Tait's law
+    /// would need for the pressure the density and the integral carry together.
+    fn diffused_integral_weight(&self) -> f64 {
+        0.0
     }
 
     /// Adapts run-wide state after each step from the step's statistics (self-tuning gains).

@@ -20,6 +20,9 @@ pub(super) struct Packing<'a> {
     pub(super) eos: Option<&'a dyn EquationOfState>,
     /// The walls' pressure law.
     pub(super) walls: WallPressure,
+    /// The integral's weight in the density the diffusion levels
+    /// ([`EquationOfState::diffused_integral_weight`]): 0 but for `pid-levelled`.
+    pub(super) levelled: f64,
 }
 
 pub(super) fn packing<'a, const D: usize>(
@@ -29,6 +32,7 @@ pub(super) fn packing<'a, const D: usize>(
     Packing {
         eos: (!separate_density_pass(eos, params)).then_some(eos),
         walls: params.walls,
+        levelled: eos.diffused_integral_weight(),
     }
 }
 
@@ -60,6 +64,7 @@ pub(super) fn pack_pressures<const D: usize>(
     let packing = Packing {
         eos: Some(eos),
         walls,
+        levelled: eos.diffused_integral_weight(),
     };
     stage_chunks(p, packed).for_each(|mut k| k.pack_aux(&packing, None));
 }
@@ -185,12 +190,14 @@ impl<const D: usize> StageChunk<'_, D> {
         if let Some(eos) = eos {
             self.pressures_into(pressure, eos, packing.walls);
         }
-        for (((record, &rho), &p), &fluid) in self
+        let levelled = packing.levelled;
+        for ((((record, &rho), &p), &fluid), &integral) in self
             .packed
             .iter_mut()
             .zip(&*self.rho)
             .zip(&*pressure)
             .zip(self.fluid)
+            .zip(&*self.integral)
         {
             let inv_rho = 1.0 / rho;
             let p_term = if eos.is_some() {
@@ -198,7 +205,14 @@ impl<const D: usize> StageChunk<'_, D> {
             } else {
                 0.0
             };
-            record.set_aux([inv_rho, p_term, rho, if fluid { 1.0 } else { 0.0 }]);
+            // The record's density is what the diffusion levels (and the viscosity's mean):
+            // the density itself but for a fluid particle under `pid-levelled`.
+            let diffused = if levelled != 0.0 && fluid {
+                rho + levelled * integral
+            } else {
+                rho
+            };
+            record.set_aux([inv_rho, p_term, diffused, if fluid { 1.0 } else { 0.0 }]);
         }
         self.pressure = own;
     }
