@@ -79,6 +79,14 @@ fn variants() -> Vec<(&'static str, Vec<Setting>, Vec<Setting>)> {
             vec![Setting::new("eos.tuning.rate", 0.0)],
             vec![Setting::new("eos.tuning.rate", 5.0)],
         ),
+        // Without diffusion there is nothing to level. With it the change here mixes the
+        // diffusion's own; the levelling alone against `pid` with the same diffusion is
+        // tests/hydrostatic.rs' levelled_diffusion_keeps_a_pid_column_hydrostatic_...
+        (
+            "pid-levelled",
+            vec![Setting::new("density_diffusion.model", "none")],
+            vec![Setting::new("density_diffusion.model", "fourtakas")],
+        ),
     ]
 }
 

@@ -150,7 +150,11 @@ impl Config {
                 h,
             )),
             EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
-            EosModel::PidLevelled => Box::new(Levelled::new(pid, c)),
+            EosModel::PidLevelled => Box::new(Levelled::new(
+                pid,
+                c,
+                self.density_diffusion.model != DensityDiffusionModel::None,
+            )),
             EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
             EosModel::PidSelfTuning => {
                 let t = &e.tuning;

@@ -42,11 +42,14 @@ pub struct Levelled {
 }
 
 impl Levelled {
-    /// `c` is the speed of sound (m/s) of the pid's Tait part.
-    pub fn new(pid: Pid, c: f64) -> Self {
+    /// `c` is the speed of sound (m/s) of the pid's Tait part; `diffused`, whether the run has
+    /// density diffusion. Without it there is nothing to level and the weight is 0, so the
+    /// packed density (which the viscosity's mean density reads too) is the density: `pid`
+    /// exactly.
+    pub fn new(pid: Pid, c: f64, diffused: bool) -> Self {
         Self {
             pid,
-            weight: pid.ki / (c * c),
+            weight: if diffused { pid.ki / (c * c) } else { 0.0 },
         }
     }
 }
@@ -75,7 +78,7 @@ mod tests {
     fn the_levelled_density_carries_the_integral_pressure() {
         let (rho0, c) = (1000.0, 23.2);
         let pid = Pid::new(Tait::new(rho0, c, 7.0), 850.0, 1.2);
-        let levelled = Levelled::new(pid, c);
+        let levelled = Levelled::new(pid, c, true);
         let local = Local {
             rho: 1000.4,
             drho: -3.0,
@@ -88,7 +91,8 @@ mod tests {
         assert_eq!(levelled.pressure(local), pid.pressure(local));
         assert_eq!(levelled.integral_rate(local), pid.integral_rate(local));
         assert_eq!(levelled.derivative_gain(), pid.derivative_gain());
-        // Every other model diffuses the density itself.
+        // Without diffusion nothing is levelled; every other model diffuses the density itself.
+        assert_eq!(Levelled::new(pid, c, false).diffused_integral_weight(), 0.0);
         assert_eq!(pid.diffused_integral_weight(), 0.0);
         assert_eq!(Tait::new(rho0, c, 7.0).diffused_integral_weight(), 0.0);
     }
