@@ -117,7 +117,7 @@ pub fn predict(config: &Config) -> Prediction {
     } else {
         0.0
     };
-    let (a2, a1, a0) = coefficients(&Linear {
+    let linear = Linear {
         k,
         c,
         nu,
@@ -126,22 +126,12 @@ pub fn predict(config: &Config) -> Prediction {
         leak,
         diffusion,
         levelled,
-    });
+    };
+    let (a2, a1, a0) = coefficients(&linear);
     let ki_critical = {
         // a1 and a0 are linear in K_i: a2 a1 = a0 solved for it (no bound when the margin
         // grows with K_i).
-        let at = |ki| {
-            coefficients(&Linear {
-                k,
-                c,
-                nu,
-                kd,
-                ki,
-                leak,
-                diffusion,
-                levelled,
-            })
-        };
+        let at = |ki| coefficients(&Linear { ki, ..linear });
         let (b2, b1, b0) = at(0.0);
         let (_, u1, u0) = at(1.0);
         let (slope1, slope0) = (u1 - b1, u0 - b0);
@@ -178,6 +168,7 @@ pub fn predict(config: &Config) -> Prediction {
 }
 
 /// What the lowest mode's linearisation reads of a configuration.
+#[derive(Clone, Copy)]
 struct Linear {
     /// Wave number (1/m), speed of sound (m/s).
     k: f64,

@@ -30,6 +30,19 @@ pub struct Selection {
     pub walls: bool,
 }
 
+impl Selection {
+    /// Whether a sample lies within the radius of the point.
+    pub fn holds(&self, s: &Sample) -> bool {
+        let d2: f64 = self
+            .at
+            .iter()
+            .zip(s.position)
+            .map(|(a, x)| (a - x).powi(2))
+            .sum();
+        d2 <= self.radius * self.radius
+    }
+}
+
 /// One particle at one snapshot.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Sample {
@@ -185,20 +198,16 @@ pub fn trace(run: &Path, selection: &Selection, interval: f64, ki: f64) -> Resul
         .iter()
         .map(|(_, path)| read_snapshot(path).map(|a| samples_of(&a, selection.walls)))
         .collect::<Result<_>>()?;
-    let near = |s: &Sample| {
-        let d2: f64 = selection
-            .at
-            .iter()
-            .zip(s.position)
-            .map(|(a, x)| (a - x).powi(2))
-            .sum();
-        d2 <= selection.radius * selection.radius
-    };
     let mut chosen: Vec<u64> = list
         .iter()
         .zip(&frames)
         .filter(|((t, _), _)| in_span(*t))
-        .flat_map(|(_, frame)| frame.iter().filter(|(_, s)| near(s)).map(|(id, _)| *id))
+        .flat_map(|(_, frame)| {
+            frame
+                .iter()
+                .filter(|(_, s)| selection.holds(s))
+                .map(|(id, _)| *id)
+        })
         .collect();
     chosen.sort_unstable();
     chosen.dedup();
@@ -218,14 +227,7 @@ pub fn trace(run: &Path, selection: &Selection, interval: f64, ki: f64) -> Resul
 impl Trace {
     /// Whether a sample lies within the selection's radius of its point.
     pub fn is_near(&self, s: &Sample) -> bool {
-        let d2: f64 = self
-            .selection
-            .at
-            .iter()
-            .zip(s.position)
-            .map(|(a, x)| (a - x).powi(2))
-            .sum();
-        d2 <= self.selection.radius * self.selection.radius
+        self.selection.holds(s)
     }
 
     /// The mean at each snapshot of `value` over the traced particles present there (`near`:

@@ -6,7 +6,7 @@
 
 use std::collections::BTreeMap;
 
-use super::Config;
+use super::{leaf_paths, Config};
 
 /// One parameter at which two configurations differ: its dotted path and each side's value as
 /// TOML text (`None`: the path is absent on that side).
@@ -33,24 +33,10 @@ impl std::fmt::Display for Difference {
 /// Every leaf of a TOML table by its dotted path, its value as TOML text; arrays (probes, boxes,
 /// field times) are one leaf each, compared whole.
 pub fn flatten(table: &toml::Table) -> BTreeMap<String, String> {
-    fn walk(prefix: &str, table: &toml::Table, out: &mut BTreeMap<String, String>) {
-        for (key, value) in table {
-            let path = if prefix.is_empty() {
-                key.clone()
-            } else {
-                format!("{prefix}.{key}")
-            };
-            match value {
-                toml::Value::Table(t) => walk(&path, t, out),
-                other => {
-                    out.insert(path, other.to_string());
-                }
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk("", table, &mut out);
-    out
+    leaf_paths(table)
+        .into_iter()
+        .map(|(path, value)| (path, value.to_string()))
+        .collect()
 }
 
 /// The parameters at which `left` and `right` differ, in path order.

@@ -241,8 +241,8 @@ score_columns! {
     /// (SPHERIC's P1, the impact on the box).
     exp_peak_error: Option<f64> => (Run, "-", Exp),
     /// Against SPHERIC test 2: P1's mean from 0.7 to 1.7 s over the measured mean there
-    /// (3.02 kPa), less 1: the quasi-static load on the box after the impact, which a
-    /// controller's integral can wind down (docs/spheric2.md).
+    /// (3.02 kPa), less 1: the quasi-static load on the box after the impact
+    /// (docs/spheric2.md).
     exp_load_error: Option<f64> => (Run, "-", Exp),
     /// Against Lobovsky et al.: the share of that time sensor 1's moving mean lies within the
     /// measured 2.5-97.5% band's.
