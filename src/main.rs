@@ -1176,15 +1176,10 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
     }
     if let Some(best) = ranked(&outcome.rows).first() {
         if let Some(differences) = outcome.against_reference.get(&best.run_id) {
-            let listed: Vec<String> = differences.iter().map(|d| d.to_string()).collect();
             println!(
                 "best run {} against the reference (run / reference): {}",
                 best.run_id,
-                if listed.is_empty() {
-                    "the same configuration".to_string()
-                } else {
-                    listed.join("; ")
-                }
+                pidsph::config::compare::describe(differences)
             );
         }
     }
@@ -1230,6 +1225,18 @@ fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> a
             }
         ),
         None => println!("the base configuration's values lie outside the bounds"),
+    }
+    // The best against the study's reference run, when it has one.
+    for id in &best.run_ids {
+        let reference = o.out.join("reference");
+        if let Some(differences) =
+            pidsph::config::compare::folder_differences(&o.out.join("runs").join(id), &reference)
+        {
+            println!(
+                "best run {id} against the reference (run / reference): {}",
+                pidsph::config::compare::describe(&differences)
+            );
+        }
     }
     println!(
         "wrote {} (history.csv, best.toml, runs.csv)",

@@ -328,3 +328,58 @@ fn names_from_data_cannot_write_or_read_outside_the_folder() {
         "{err}"
     );
 }
+
+/// A factorial of named levels (the EOS against the diffusion) gets heatmaps over its levels,
+/// one cell a run, whose tick labels are the levels' names: the committed factorials had no
+/// figure before (more runs than an overlay takes, and no numeric axis).
+#[test]
+fn a_factorial_of_named_levels_gets_heatmaps_of_its_levels() {
+    let dir = fresh("plot-levels");
+    std::fs::create_dir_all(&dir).unwrap();
+    let study = dir.join("levels.toml");
+    std::fs::write(
+        &study,
+        r#"name = "levels"
+description = "test"
+case = "hydrostatic"
+
+[base]
+"case.dp" = 0.04
+"case.width" = 0.4
+"numerics.end_time" = 0.05
+"numerics.integrator" = "kick-drift-kick"
+
+[[axes]]
+path = "eos.model"
+values = ["tait", "pid", "pid-levelled"]
+
+[[axes]]
+path = "density_diffusion.model"
+values = ["none", "fourtakas"]
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        study.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let names = figures(&out);
+    for score in ["density_error_mean", "pressure_error"] {
+        let name = format!("heatmap-{score}.png");
+        assert!(names.contains(&name), "{names:?}");
+        assert_figure(&out.join("figures").join(&name));
+        let svg = std::fs::read_to_string(out.join("figures").join(format!("heatmap-{score}.svg")))
+            .unwrap();
+        for level in ["tait", "pid-levelled", "fourtakas", "none"] {
+            assert!(
+                svg.contains(&format!(">\n{level}\n<")),
+                "{score}: no tick `{level}`"
+            );
+        }
+    }
+}

@@ -157,6 +157,7 @@ fn the_committed_studies_reports_render_in_a_browser() {
         .collect();
     studies.sort();
     assert!(studies.len() >= 8, "{studies:?}");
+    let mut sorted_studies = 0;
     for name in &studies {
         let (name, sort_by) = (name.as_str(), "density_error_mean");
         let folder = copy_of(name, "render");
@@ -224,9 +225,13 @@ fn the_committed_studies_reports_render_in_a_browser() {
         let k = table.index(sort_by);
         let sorted = table_rows(&dom);
         assert_eq!(sorted.len(), ids.len());
-        if let Some(k) = k {
-            let values: Vec<f64> = sorted.iter().filter_map(|r| r[k].parse().ok()).collect();
-            assert!(values.len() >= 2, "{name}: {sort_by} has values");
+        // A study of one run with the score (a confirmation at a finer resolution, or beside
+        // a stopped run) has nothing to order; the others must order theirs.
+        let values: Vec<f64> = k
+            .map(|k| sorted.iter().filter_map(|r| r[k].parse().ok()).collect())
+            .unwrap_or_default();
+        if let (Some(k), true) = (k, values.len() >= 2) {
+            sorted_studies += 1;
             assert!(
                 values.windows(2).all(|w| w[0] <= w[1]),
                 "{name}: {values:?}"
@@ -242,6 +247,12 @@ fn the_committed_studies_reports_render_in_a_browser() {
             );
             assert_ne!(values, reversed);
         }
+    }
+    if Path::new(CHROMIUM).exists() {
+        assert!(
+            sorted_studies >= 8,
+            "{sorted_studies} studies' tables were sorted"
+        );
     }
 }
 

@@ -61,6 +61,33 @@ pub fn config_differences(left: &Config, right: &Config) -> Vec<Difference> {
     differences(&left.to_table(), &right.to_table())
 }
 
+/// [`differences`] of the resolved `config.toml` of two run folders (a study's run against its
+/// reference run); `None` when either is missing or unreadable.
+pub fn folder_differences(
+    left: &std::path::Path,
+    right: &std::path::Path,
+) -> Option<Vec<Difference>> {
+    let read = |dir: &std::path::Path| -> Option<toml::Table> {
+        std::fs::read_to_string(dir.join("config.toml"))
+            .ok()?
+            .parse()
+            .ok()
+    };
+    Some(differences(&read(left)?, &read(right)?))
+}
+
+/// Differences as one line: `a = x / y; b = ...`, or `the same configuration`.
+pub fn describe(differences: &[Difference]) -> String {
+    if differences.is_empty() {
+        return "the same configuration".into();
+    }
+    differences
+        .iter()
+        .map(|d| d.to_string())
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
 /// The parameters that vary across `configs`, grouped by how they split the runs: two paths
 /// fall in one group when every pair of runs that differs in one differs in the other (the same
 /// partition of the runs by value). A group of more than one path is a confounded factor: along

@@ -467,6 +467,107 @@ fn score_lines(runs: &[Run], x: &str, x_group: &[String], out: &Path) -> Result<
 }
 
 /// Heatmaps of the scores over the study's two swept dimensions (one set per value of a third).
+/// The scores a grid of named levels shows: the numeric heatmaps' and, where the runs have
+/// them, the noise, the whole run's density error and the experiment's.
+const LEVEL_SCORES: &[(&str, bool)] = &[
+    ("density_error_mean", true),
+    ("density_error_run", true),
+    ("pressure_noise", true),
+    ("pressure_error", true),
+    ("exp_probe_rms", false),
+    ("exp_load_error", false),
+    ("exp_height_rms", false),
+    ("exp_band_share", false),
+];
+
+/// The distinct values of a column over the runs, in the order they first appear.
+fn levels_of(runs: &[&Run], column: &str) -> Vec<String> {
+    let mut levels: Vec<String> = Vec::new();
+    for r in runs {
+        if let Some(v) = r.cells.get(column) {
+            if !levels.contains(v) {
+                levels.push(v.clone());
+            }
+        }
+    }
+    levels
+}
+
+/// Heatmaps over two swept dimensions whose levels are names (or numbers), one cell a pair of
+/// levels, faceted by a third when there is one: a factorial study's table at a glance.
+fn level_heatmaps(runs: &[Run], dims: &[String], out: &Path) -> Result<Vec<PathBuf>> {
+    let all: Vec<&Run> = runs.iter().collect();
+    let facets: Vec<(String, Vec<&Run>)> = match dims.get(2) {
+        Some(third) => levels_of(&all, third)
+            .into_iter()
+            .map(|v| {
+                let group = all
+                    .iter()
+                    .copied()
+                    .filter(|r| r.cells.get(third) == Some(&v))
+                    .collect();
+                (format!("{third}={v}"), group)
+            })
+            .collect(),
+        None => vec![(String::new(), all.clone())],
+    };
+    let (xd, yd) = (&dims[0], &dims[1]);
+    let mut written = Vec::new();
+    for (facet, group) in &facets {
+        let (xs, ys) = (levels_of(group, xd), levels_of(group, yd));
+        if xs.len() * ys.len() != group.len() {
+            continue; // a cell would hold several runs
+        }
+        let at = |r: &Run, d: &str, levels: &[String]| {
+            let v = r.cells.get(d)?;
+            levels.iter().position(|l| l == v)
+        };
+        for &(score, log) in LEVEL_SCORES {
+            let cells: Vec<Cell> = group
+                .iter()
+                .filter_map(|r| {
+                    Some(Cell {
+                        x: at(r, xd, &xs)?,
+                        y: at(r, yd, &ys)?,
+                        value: r.cells.get(score).and_then(|v| v.parse::<f64>().ok()),
+                        unstable: r.status != "ok",
+                    })
+                })
+                .collect();
+            if cells.iter().all(|c| c.value.is_none_or(|v| !v.is_finite())) {
+                continue;
+            }
+            let title = if facet.is_empty() {
+                score.to_string()
+            } else {
+                format!("{score}, {facet}")
+            };
+            let heat = Heatmap {
+                title,
+                x_label: label(xd),
+                y_label: label(yd),
+                x_ticks: xs.iter().map(|v| v.trim_matches('"').to_string()).collect(),
+                y_ticks: ys.iter().map(|v| v.trim_matches('"').to_string()).collect(),
+                value_label: if log {
+                    format!("{} (log scale)", label(score))
+                } else {
+                    label(score)
+                },
+                cells,
+                log,
+                boundary: None,
+            };
+            let file = if facet.is_empty() {
+                format!("heatmap-{score}")
+            } else {
+                format!("heatmap-{score}-{}", file_safe(facet))
+            };
+            written.push(save(&Figure::Heat(heat), out, &file)?);
+        }
+    }
+    Ok(written)
+}
+
 fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
     let all: Vec<&Run> = runs.iter().collect();
     // Each dimension shown by its last numeric path that tells its values apart (a zip group
@@ -494,8 +595,13 @@ fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             .unwrap_or_default();
         return score_lines(runs, &dims[0], &group, out);
     }
-    // Every swept dimension must be a numeric axis, or cells would hold several runs.
+    // Every swept dimension must be a numeric axis, or cells would hold several runs; a
+    // factorial of named levels (EOS against diffusion) gets a grid of its levels instead.
     if dims.len() != swept || !(2..=3).contains(&dims.len()) {
+        if (2..=3).contains(&swept) {
+            let levels: Vec<String> = varied.iter().map(|(paths, _)| paths[0].clone()).collect();
+            return level_heatmaps(runs, &levels, out);
+        }
         return Ok(Vec::new());
     }
     // K_i on the horizontal axis when swept, so the predicted boundary is a vertical staircase.

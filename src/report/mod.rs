@@ -344,24 +344,15 @@ fn comparisons(folder: &Path, report: &Report) -> Vec<String> {
         .into_iter()
         .map(|l| format!("Confounded: {l} across these runs, so no comparison among them can tell their effects apart."))
         .collect();
-    let reference = config_of(&folder.join("reference"));
-    let best = report
-        .best
-        .first()
-        .and_then(|(id, _)| Some((id, config_of(&runs.join(id))?)));
-    if let (Some(reference), Some((id, best))) = (reference, best) {
-        let differences: Vec<String> = compare::differences(&best, &reference)
-            .iter()
-            .map(|d| d.to_string())
-            .collect();
-        lines.push(format!(
-            "The best run {id} against the reference (run / reference): {}.",
-            if differences.is_empty() {
-                "the same configuration".to_string()
-            } else {
-                differences.join("; ")
-            }
-        ));
+    if let Some((id, _)) = report.best.first() {
+        if let Some(differences) =
+            compare::folder_differences(&runs.join(id), &folder.join("reference"))
+        {
+            lines.push(format!(
+                "The best run {id} against the reference (run / reference): {}.",
+                compare::describe(&differences)
+            ));
+        }
     }
     lines
 }
