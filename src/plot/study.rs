@@ -467,6 +467,78 @@ fn score_lines(runs: &[Run], x: &str, x_group: &[String], out: &Path) -> Result<
 }
 
 /// Heatmaps of the scores over the study's two swept dimensions (one set per value of a third).
+/// One facet of a study's runs laid on a grid of two swept dimensions.
+struct Grid<'a> {
+    xd: &'a str,
+    yd: &'a str,
+    x_ticks: Vec<String>,
+    y_ticks: Vec<String>,
+    /// `path=value` of the third dimension, or empty.
+    facet: &'a str,
+    boundary: Option<(String, Vec<(f64, f64)>)>,
+}
+
+impl Grid<'_> {
+    /// A heatmap a score (`heatmap-<score>[-<facet>]`), each run in the cell `place` gives it;
+    /// a score no run has is left out.
+    fn heatmaps(
+        &self,
+        group: &[&Run],
+        place: impl Fn(&Run) -> Option<(usize, usize)>,
+        scores: &[(&str, bool)],
+        out: &Path,
+    ) -> Result<Vec<PathBuf>> {
+        let mut written = Vec::new();
+        for &(score, log) in scores {
+            let cells: Vec<Cell> = group
+                .iter()
+                .filter_map(|r| {
+                    let (x, y) = place(r)?;
+                    Some(Cell {
+                        x,
+                        y,
+                        value: r.cells.get(score).and_then(|v| v.parse::<f64>().ok()),
+                        unstable: r.status != "ok",
+                    })
+                })
+                .collect();
+            if cells.iter().all(|c| c.value.is_none_or(|v| !v.is_finite())) {
+                continue;
+            }
+            let name = if log && score == "mean_density_offset" {
+                "|mean_density_offset|".to_string()
+            } else {
+                score.to_string()
+            };
+            let (title, file) = if self.facet.is_empty() {
+                (name, format!("heatmap-{score}"))
+            } else {
+                (
+                    format!("{name}, {}", self.facet),
+                    format!("heatmap-{score}-{}", file_safe(self.facet)),
+                )
+            };
+            let heat = Heatmap {
+                title,
+                x_label: label(self.xd),
+                y_label: label(self.yd),
+                x_ticks: self.x_ticks.clone(),
+                y_ticks: self.y_ticks.clone(),
+                value_label: if log {
+                    format!("{} (log scale)", label(score))
+                } else {
+                    label(score)
+                },
+                cells,
+                log,
+                boundary: self.boundary.clone(),
+            };
+            written.push(save(&Figure::Heat(heat), out, &file)?);
+        }
+        Ok(written)
+    }
+}
+
 /// The scores a grid of named levels shows: the numeric heatmaps' and, where the runs have
 /// them, the noise, the whole run's density error and the experiment's.
 const LEVEL_SCORES: &[(&str, bool)] = &[
@@ -522,48 +594,16 @@ fn level_heatmaps(runs: &[Run], dims: &[String], out: &Path) -> Result<Vec<PathB
             let v = r.cells.get(d)?;
             levels.iter().position(|l| l == v)
         };
-        for &(score, log) in LEVEL_SCORES {
-            let cells: Vec<Cell> = group
-                .iter()
-                .filter_map(|r| {
-                    Some(Cell {
-                        x: at(r, xd, &xs)?,
-                        y: at(r, yd, &ys)?,
-                        value: r.cells.get(score).and_then(|v| v.parse::<f64>().ok()),
-                        unstable: r.status != "ok",
-                    })
-                })
-                .collect();
-            if cells.iter().all(|c| c.value.is_none_or(|v| !v.is_finite())) {
-                continue;
-            }
-            let title = if facet.is_empty() {
-                score.to_string()
-            } else {
-                format!("{score}, {facet}")
-            };
-            let heat = Heatmap {
-                title,
-                x_label: label(xd),
-                y_label: label(yd),
-                x_ticks: xs.iter().map(|v| v.trim_matches('"').to_string()).collect(),
-                y_ticks: ys.iter().map(|v| v.trim_matches('"').to_string()).collect(),
-                value_label: if log {
-                    format!("{} (log scale)", label(score))
-                } else {
-                    label(score)
-                },
-                cells,
-                log,
-                boundary: None,
-            };
-            let file = if facet.is_empty() {
-                format!("heatmap-{score}")
-            } else {
-                format!("heatmap-{score}-{}", file_safe(facet))
-            };
-            written.push(save(&Figure::Heat(heat), out, &file)?);
-        }
+        let grid = Grid {
+            xd,
+            yd,
+            x_ticks: xs.iter().map(|v| v.trim_matches('"').to_string()).collect(),
+            y_ticks: ys.iter().map(|v| v.trim_matches('"').to_string()).collect(),
+            facet,
+            boundary: None,
+        };
+        let place = |r: &Run| Some((at(r, xd, &xs)?, at(r, yd, &ys)?));
+        written.extend(grid.heatmaps(group, place, LEVEL_SCORES, out)?);
     }
     Ok(written)
 }
@@ -662,53 +702,16 @@ fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             }
             ("predicted stability limit".to_string(), line)
         });
-        for &(score, log) in HEATMAP_SCORES {
-            let cells: Vec<Cell> = group
-                .iter()
-                .filter_map(|r| {
-                    Some(Cell {
-                        x: at(r, xd, &xs)?,
-                        y: at(r, yd, &ys)?,
-                        value: r.cells.get(score).and_then(|v| v.parse::<f64>().ok()),
-                        unstable: r.status != "ok",
-                    })
-                })
-                .collect();
-            if cells.iter().all(|c| c.value.is_none_or(|v| !v.is_finite())) {
-                continue;
-            }
-            let name = if log && score == "mean_density_offset" {
-                "|mean_density_offset|".to_string()
-            } else {
-                score.to_string()
-            };
-            let title = if facet.is_empty() {
-                name.clone()
-            } else {
-                format!("{name}, {facet}")
-            };
-            let heat = Heatmap {
-                title,
-                x_label: label(xd),
-                y_label: label(yd),
-                x_ticks: xs.iter().map(|&v| format_tick(v)).collect(),
-                y_ticks: ys.iter().map(|&v| format_tick(v)).collect(),
-                value_label: if log {
-                    format!("{} (log scale)", label(score))
-                } else {
-                    label(score)
-                },
-                cells,
-                log,
-                boundary: boundary.clone().filter(|(_, l)| !l.is_empty()),
-            };
-            let file = if facet.is_empty() {
-                format!("heatmap-{score}")
-            } else {
-                format!("heatmap-{score}-{}", file_safe(facet))
-            };
-            written.push(save(&Figure::Heat(heat), out, &file)?);
-        }
+        let grid = Grid {
+            xd,
+            yd,
+            x_ticks: xs.iter().map(|&v| format_tick(v)).collect(),
+            y_ticks: ys.iter().map(|&v| format_tick(v)).collect(),
+            facet,
+            boundary: boundary.clone().filter(|(_, l)| !l.is_empty()),
+        };
+        let place = |r: &Run| Some((at(r, xd, &xs)?, at(r, yd, &ys)?));
+        written.extend(grid.heatmaps(group, place, HEATMAP_SCORES, out)?);
     }
     Ok(written)
 }
