@@ -1175,18 +1175,27 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
         );
     }
     if let Some(best) = ranked(&outcome.rows).first() {
-        if let Some(differences) = outcome.against_reference.get(&best.run_id) {
-            println!(
-                "best run {} against the reference (run / reference): {}",
-                best.run_id,
-                pidsph::config::compare::describe(differences)
-            );
-        }
+        print_against_reference(&outcome.out, &best.run_id);
     }
     for line in &outcome.confounded {
         println!("confounded: {line} across this study's runs");
     }
     Ok(Some(outcome.out))
+}
+
+/// Prints every parameter in which a study's run differs from its reference run (from the two
+/// folders' `config.toml`), when the study has one.
+fn print_against_reference(out: &Path, run_id: &str) {
+    let differences = pidsph::config::compare::folder_differences(
+        &out.join("runs").join(run_id),
+        &out.join("reference"),
+    );
+    if let Some(differences) = differences {
+        println!(
+            "best run {run_id} against the reference (run / reference): {}",
+            pidsph::config::compare::describe(&differences)
+        );
+    }
 }
 
 fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> anyhow::Result<()> {
@@ -1226,17 +1235,8 @@ fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> a
         ),
         None => println!("the base configuration's values lie outside the bounds"),
     }
-    // The best against the study's reference run, when it has one.
     for id in &best.run_ids {
-        let reference = o.out.join("reference");
-        if let Some(differences) =
-            pidsph::config::compare::folder_differences(&o.out.join("runs").join(id), &reference)
-        {
-            println!(
-                "best run {id} against the reference (run / reference): {}",
-                pidsph::config::compare::describe(&differences)
-            );
-        }
+        print_against_reference(&o.out, id);
     }
     println!(
         "wrote {} (history.csv, best.toml, runs.csv)",

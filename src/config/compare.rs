@@ -67,13 +67,15 @@ pub fn folder_differences(
     left: &std::path::Path,
     right: &std::path::Path,
 ) -> Option<Vec<Difference>> {
-    let read = |dir: &std::path::Path| -> Option<toml::Table> {
-        std::fs::read_to_string(dir.join("config.toml"))
-            .ok()?
-            .parse()
-            .ok()
-    };
-    Some(differences(&read(left)?, &read(right)?))
+    Some(differences(&folder_config(left)?, &folder_config(right)?))
+}
+
+/// A run folder's resolved `config.toml` as a table; `None` when missing or unreadable.
+pub fn folder_config(dir: &std::path::Path) -> Option<toml::Table> {
+    std::fs::read_to_string(dir.join("config.toml"))
+        .ok()?
+        .parse()
+        .ok()
 }
 
 /// Differences as one line: `a = x / y; b = ...`, or `the same configuration`.

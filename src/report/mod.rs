@@ -327,18 +327,12 @@ fn study_report(folder: &Path) -> Report {
 /// parameters that change together across the runs (a zipped axis, or a setting resolved
 /// differently with another), and the best run against the reference run.
 fn comparisons(folder: &Path, report: &Report) -> Vec<String> {
-    let config_of = |dir: &Path| -> Option<toml::Table> {
-        std::fs::read_to_string(dir.join("config.toml"))
-            .ok()?
-            .parse()
-            .ok()
-    };
     let runs = folder.join("runs");
     let tables: Vec<toml::Table> = report
         .runs
         .iter()
         .filter(|r| r.run_id != "reference")
-        .filter_map(|r| config_of(&runs.join(&r.run_id)))
+        .filter_map(|r| compare::folder_config(&runs.join(&r.run_id)))
         .collect();
     let mut lines: Vec<String> = compare::confounded_lines(&tables)
         .into_iter()

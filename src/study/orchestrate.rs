@@ -175,9 +175,6 @@ pub struct Outcome {
     /// The parameters that change together across the study's runs, one line a group
     /// (`config::compare::confounded_lines`): comparisons along them are confounded.
     pub confounded: Vec<String>,
-    /// Each run's resolved configuration against the reference run's, by run id (empty
-    /// without `[reference]`).
-    pub against_reference: BTreeMap<String, Vec<Difference>>,
 }
 
 /// Holds a lock file (`.lock`, or `.lock-<shard>`) in the study folder while alive.
@@ -679,7 +676,6 @@ impl<'a> Plan<'a> {
             table: self.out.join("runs.csv"),
             total: self.runs.len(),
             confounded: self.confounded(),
-            against_reference: self.against_reference(),
             out: self.out,
             resumed: 0,
             rows: Vec::new(),
@@ -923,7 +919,6 @@ impl<'a> Plan<'a> {
             rows,
             header: self.header.clone(),
             confounded: self.confounded(),
-            against_reference: self.against_reference(),
         })
     }
 }
