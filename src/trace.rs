@@ -384,6 +384,14 @@ pub fn run(
     span: (f64, f64),
     walls: bool,
 ) -> Result<Traced> {
+    if !crate::config::is_plain_name(name, true) {
+        return Err(input_error!(
+            "--name {:?} ({} characters): must be 1 to {} letters, digits, - or _ (it names trace-<name>.csv and its figures)",
+            crate::config::shown(name),
+            name.chars().count(),
+            crate::config::MAX_NAME_LEN
+        ));
+    }
     let config_path = run.join("config.toml");
     let text = std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
     let config: Config =

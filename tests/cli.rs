@@ -520,3 +520,124 @@ fn output_folders_of_other_files_are_refused_unless_forced() {
     assert_eq!(code, 2, "{stderr}");
     assert_eq!(stderr.matches("is a file").count(), 1, "{stderr}");
 }
+
+/// Issue 48: every entry of a list-valued parameter (`case.probes`, `case.boxes`,
+/// `case.gauges`) is checked as a whole instrument: a probe whose face points out of the fluid,
+/// or a gauge on a wall's face, would read nothing for the whole run; a wrong field inside an
+/// entry is named by the entry's index, its name and the field; names are bounded, since they
+/// name files and columns.
+#[test]
+fn list_entries_are_named_and_instruments_that_cannot_read_are_refused() {
+    let long = format!(
+        "case.probes=[{{ name = \"{}\", x = 1.0, y = 0.1 }}]",
+        "a".repeat(10_000)
+    );
+    let cases: &[(&[&str], &[&str])] = &[
+        // SPHERIC's P1 on the box's front face, its face turned into the box.
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 2.3955, y = 0.021, across = 0.5, face = \"+x\" }]",
+            ],
+            &["case.probes", "probe `p1` on face `+x`", "inside box 1", "-x, +x"],
+        ),
+        // Lobovsky's sensor on the downstream wall, sampled beyond it; a floor probe below it.
+        (
+            &[
+                "lobovsky",
+                "--set",
+                "case.probes=[{ name = \"s1\", x = 1.61, y = 0.003, face = \"+x\" }]",
+            ],
+            &["probe `s1` on face `+x`", "outside the tank, in a wall"],
+        ),
+        (
+            &[
+                "lobovsky",
+                "--set",
+                "case.probes=[{ name = \"floor\", x = 1.0, y = 0.0, face = \"-y\" }]",
+            ],
+            &["probe `floor` on face `-y`", "outside the tank"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.gauges=[{ name = \"h2\", x = 0.0 }]",
+            ],
+            &["case.gauges", "gauge `h2`", "on a wall's face", "0 < x < 3.22"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.gauges=[{ name = \"h2\", x = 1.0, across = 1.0 }]",
+            ],
+            &["gauge `h2`", "side wall's face", "0 < across < 1"],
+        ),
+        // A wrong field inside an entry: index, name and field.
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"p1\", x = 2.0, y = 0.1, face = \"up\" }]",
+            ],
+            &[
+                "parameter `case.probes[0].face` (probe `p1`)",
+                "unknown variant `up`",
+            ],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.boxes=[{ x = \"2.4\", y = [0.0, 0.2], across = [0.3, 0.7] }]",
+            ],
+            &["parameter `case.boxes[0].x` (box 1)"],
+        ),
+        (
+            &[
+                "spheric2",
+                "--set",
+                "case.gauges=[{ name = \"h2\", x = 1.0 }, { name = \"h3\", x = \"far\" }]",
+            ],
+            &["parameter `case.gauges[1].x` (gauge `h3`)"],
+        ),
+        (
+            &[
+                "dambreak",
+                "--set",
+                "case.probes=[{ name = \"a\", x = 1.0, y = 0.1 }, { name = \"b\", x = 1.0 }]",
+            ],
+            &["parameter `case.probes[1]` (probe `b`)", "missing field `y`"],
+        ),
+        (
+            &["dambreak", "--set", "case.probes=[1]"],
+            &["parameter `case.probes[0]`", "expected a table"],
+        ),
+        (
+            &["dambreak", "--set", "case.field_times=[0.1, \"x\"]"],
+            &["parameter `case.field_times[1]`", "expected f64"],
+        ),
+        (
+            &["dambreak", "--set", &long],
+            &["case.probes", "(10000 characters)", "1 to 100 letters"],
+        ),
+    ];
+    for (i, (args, words)) in cases.iter().enumerate() {
+        let out = scratch(&format!("bad-entry-{i}"));
+        let mut full = vec!["simulate"];
+        full.extend_from_slice(args);
+        full.extend(["--out", out.to_str().unwrap()]);
+        let (code, _, stderr) = pidsph(&full);
+        assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
+        for w in *words {
+            assert!(
+                stderr.contains(w),
+                "{args:?}: message lacks `{w}`: {stderr}"
+            );
+        }
+        assert!(stderr.lines().all(|l| l.chars().count() <= 420), "{stderr}");
+        assert!(!out.exists(), "{args:?}: bad input left an output folder");
+    }
+}

@@ -173,12 +173,18 @@ fn the_committed_studies_reports_render_in_a_browser() {
         );
         let page = folder.join("report.html");
         let html = std::fs::read_to_string(&page).unwrap();
-        for attribute in ["src=\"http", "href=\"http", "src=\"//", "<link", "<img"] {
+        for attribute in ["src=\"http", "href=\"http", "src=\"//", "<link"] {
             assert!(
                 !html.contains(attribute),
                 "{name}: {attribute}: not self-contained"
             );
         }
+        // Figures are images of data URIs, and nothing else is an image.
+        assert_eq!(
+            html.matches("<img").count(),
+            html.matches("src=\"data:image/svg+xml;base64,").count(),
+            "{name}: an image from elsewhere"
+        );
         let ids = run_ids(&folder);
         for id in &ids {
             assert!(
@@ -299,6 +305,98 @@ fn a_damaged_study_gets_a_report_that_says_what_is_missing() {
     assert!(files(&neither).is_empty(), "nothing written");
     let (code, _, stderr) = pidsph(&["report", "/nonexistent/folder"]);
     assert_eq!(code, 2, "{stderr}");
+}
+
+/// Issue 48: a report is a page people share and open from results other people wrote, so the
+/// folder it reads is not trusted. An SVG of `figures/` with a script or an `onload` handler
+/// cannot run (figures are images); a run id that climbs out of the folder, a `runs.csv` or a
+/// run folder that is a link out of it, are not read (each said in the problems); NUL bytes in
+/// the table do not reach the page; a `report.html` that is a link is replaced, not written
+/// through.
+#[cfg(unix)]
+#[test]
+fn a_shared_folder_cannot_reach_outside_itself_or_script_the_page() {
+    use std::os::unix::fs::symlink;
+    let folder = copy_of("paper-hydrostatic", "hostile");
+    let outside = fresh("report-hostile-outside");
+    std::fs::create_dir_all(outside.join("run")).unwrap();
+    std::fs::write(outside.join("run/config.toml"), "SECRET_CONFIG = 1\n").unwrap();
+    std::fs::write(outside.join("page.html"), "SECRET_PAGE").unwrap();
+    let ids = run_ids(&folder);
+    // An SVG that would act in the reader's browser if it were inlined.
+    std::fs::write(
+        folder.join("figures/evil.svg"),
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"20\" height=\"20\" onload=\"document.body.setAttribute('data-pwned','onload')\"><script>document.body.setAttribute('data-pwned','script')</script><rect width=\"20\" height=\"20\"/></svg>",
+    )
+    .unwrap();
+    // A row whose run id climbs to the outside run, and a NUL in another row's reason.
+    let table = folder.join("runs.csv");
+    let text = std::fs::read_to_string(&table).unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let climbing = format!(
+        "../../{}/run{}",
+        outside.file_name().unwrap().to_string_lossy(),
+        &lines[1][lines[1].find(',').unwrap()..]
+    );
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let reason = header.iter().position(|h| *h == "status_reason").unwrap();
+    let mut cells: Vec<String> = lines[2].split(',').map(str::to_string).collect();
+    cells[reason] = "bad\0byte".into();
+    lines[2] = cells.join(",");
+    lines.push(climbing);
+    std::fs::write(&table, lines.join("\n") + "\n").unwrap();
+    // A run folder that is a link out of the folder.
+    let linked = folder.join("runs").join(&ids[0]);
+    std::fs::remove_dir_all(&linked).unwrap();
+    symlink(outside.join("run"), &linked).unwrap();
+    // A report.html that is a link to a file outside.
+    symlink(outside.join("page.html"), folder.join("report.html")).unwrap();
+
+    let (code, _, stderr) = pidsph(&["report", folder.to_str().unwrap(), "-q"]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(
+        std::fs::read_to_string(outside.join("page.html")).unwrap(),
+        "SECRET_PAGE",
+        "the link's target is untouched"
+    );
+    let page = folder.join("report.html");
+    assert!(!std::fs::symlink_metadata(&page).unwrap().is_symlink());
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("SECRET_CONFIG"), "read outside the folder");
+    assert!(!html.contains('\0'), "a NUL byte in the page");
+    assert!(
+        !html.contains("data-pwned") && !html.contains("<svg"),
+        "markup inlined"
+    );
+    let problems = &html[html.find("id=problems").expect("a list of problems")..];
+    let problems = &problems[..problems.find("</div>").unwrap()];
+    for words in [
+        "is not a run id",
+        "leads out of the folder",
+        "control characters",
+    ] {
+        assert!(problems.contains(words), "{words}: {problems}");
+    }
+    // A runs.csv that is a link out of the folder is not read either.
+    std::fs::write(outside.join("runs.csv"), "run_id,status\nSECRET_TABLE,ok\n").unwrap();
+    std::fs::remove_file(&table).unwrap();
+    symlink(outside.join("runs.csv"), &table).unwrap();
+    let (code, _, stderr) = pidsph(&["report", folder.to_str().unwrap(), "-q"]);
+    assert_eq!(code, 0, "{stderr}");
+    let html = std::fs::read_to_string(&page).unwrap();
+    assert!(!html.contains("SECRET_TABLE"), "followed runs.csv out");
+    assert!(html.contains("leads out of the folder"));
+
+    // In a browser: the hostile SVG shows as a picture, and nothing of it ran.
+    lines.pop();
+    std::fs::remove_file(&table).unwrap();
+    std::fs::write(&table, lines.join("\n") + "\n").unwrap();
+    let (code, _, stderr) = pidsph(&["report", folder.to_str().unwrap(), "-q"]);
+    assert_eq!(code, 0, "{stderr}");
+    if let Some((dom, console)) = render(&page, "") {
+        assert!(!dom.contains("data-pwned"), "the SVG's script ran");
+        assert!(dom.contains("data-broken-figures=\"0\""), "{console:?}");
+    }
 }
 
 /// A run folder's page: its scores with units, its settings as the command that reruns it,

@@ -153,6 +153,7 @@ fn trace_refuses_what_it_cannot_trace() {
     ]);
     assert_eq!(code, 0, "{stderr}");
     let span = ["--from", "0.1", "--to", "0.2"];
+    let long_name = "n".repeat(300);
     let cases: Vec<(Vec<&str>, &str)> = vec![
         (
             vec![no_vtk.to_str().unwrap(), "--at", "0.1,0.1"],
@@ -165,6 +166,16 @@ fn trace_refuses_what_it_cannot_trace() {
         ),
         (vec![d, "--at", "0.1,0.1", "--radius", "0"], "--radius 0"),
         (vec![d], "give either --at or --probe"),
+        // The name makes the file names: nothing that climbs out of the run folder or is too
+        // long for a file system (issue 48).
+        (
+            vec![d, "--at", "0.1,0.1", "--name", "../../escaped"],
+            "--name \"../../escaped\"",
+        ),
+        (
+            vec![d, "--at", "0.1,0.1", "--name", &long_name],
+            "(300 characters)",
+        ),
     ];
     for (args, message) in cases {
         let args: Vec<&str> = ["trace"].into_iter().chain(args).chain(span).collect();

@@ -12,7 +12,7 @@ use std::path::Path;
 use super::{push_with_state, simulation, spheric2, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, Inward, Obstacle, Probe, WallsName};
+use crate::config::{Config, DambreakCase, DensityRateName, Obstacle, Probe, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::{against_band, against_measurement, front_error, Band};
@@ -383,10 +383,14 @@ fn case_axis<const D: usize>(d: usize) -> usize {
     }
 }
 
-/// The middle plane across the tank (m, 3D), where probes and gauges stand unless given: half
-/// the column's whole cells across.
+/// The middle plane across the tank (m, 3D), where probes and gauges stand unless given
+/// ([`DambreakCase::middle_across`]; 0 in 2D, where nothing is across).
 pub fn middle_across(config: &Config, case: &DambreakCase) -> f64 {
-    0.5 * (config.case.across() / case.dp).round().max(1.0) * case.dp
+    if config.case.dimensions() == 3 {
+        case.middle_across()
+    } else {
+        0.0
+    }
 }
 
 /// Where each of the case's probes samples (m, the particles' axes), in `case.probes` order.
@@ -398,22 +402,10 @@ pub fn probe_points<const D: usize>(config: &Config, case: &DambreakCase) -> Vec
         .collect()
 }
 
-/// Where a probe samples (m, the particles' axes): its point, across at `middle` unless given
-/// (3D), and on a face a smoothing length `h` into the fluid, where the fluid a dynamic
-/// boundary holds about 1.5 dp off its face is.
+/// Where a probe samples (m, the particles' axes): [`Probe::sampled_at`] in the case's axes.
 pub fn sampling_point<const D: usize>(probe: &Probe, middle: f64, h: f64) -> [f64; D] {
-    let up = D - 1;
-    let mut r = [0.0; D];
-    (r[0], r[up]) = (probe.x, probe.y);
-    if D == 3 {
-        r[1] = probe.across.unwrap_or(middle);
-    }
-    if let Some((axis, sign)) = probe.face.map(Inward::axis_and_sign) {
-        if let Some(d) = (0..D).find(|&d| case_axis::<D>(d) == axis) {
-            r[d] += sign * h;
-        }
-    }
-    r
+    let at = probe.sampled_at(middle, h);
+    std::array::from_fn(|d| at[case_axis::<D>(d)])
 }
 
 /// Fills a box with wall particles at rest on a lattice of spacing `dp` from its lower corner
@@ -639,6 +631,7 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::config::Inward;
     use crate::config::Setting;
 
     #[test]

@@ -303,6 +303,19 @@ pub struct Probe {
     pub face: Option<Inward>,
 }
 
+impl Probe {
+    /// Where the probe samples, in the case's axes (x along, y up, across; m): its point, across
+    /// at `middle` unless given, and on a face a smoothing length `h` into the fluid, where the
+    /// fluid a dynamic boundary holds about 1.5 dp off its face is.
+    pub fn sampled_at(&self, middle: f64, h: f64) -> [f64; 3] {
+        let mut r = [self.x, self.y, self.across.unwrap_or(middle)];
+        if let Some((axis, sign)) = self.face.map(Inward::axis_and_sign) {
+            r[axis] += sign * h;
+        }
+        r
+    }
+}
+
 /// The direction from a face into the fluid, along a case axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Inward {
@@ -321,6 +334,28 @@ pub enum Inward {
 }
 
 impl Inward {
+    /// Every face direction, in the order the documentation lists them.
+    pub const ALL: [Inward; 6] = [
+        Inward::MinusX,
+        Inward::PlusX,
+        Inward::MinusY,
+        Inward::PlusY,
+        Inward::MinusAcross,
+        Inward::PlusAcross,
+    ];
+
+    /// The name a configuration gives it (`-x`, `+across`, ...).
+    pub fn name(self) -> &'static str {
+        match self {
+            Inward::MinusX => "-x",
+            Inward::PlusX => "+x",
+            Inward::PlusY => "+y",
+            Inward::MinusY => "-y",
+            Inward::MinusAcross => "-across",
+            Inward::PlusAcross => "+across",
+        }
+    }
+
     /// The case axis (0: x, 1: y up, 2: across) and the sign of the direction.
     pub fn axis_and_sign(self) -> (usize, f64) {
         match self {
@@ -331,6 +366,14 @@ impl Inward {
             Inward::MinusAcross => (2, -1.0),
             Inward::PlusAcross => (2, 1.0),
         }
+    }
+}
+
+impl DambreakCase {
+    /// The middle plane across the tank (m, 3D), where probes and gauges stand unless given:
+    /// half the tank's whole cells across.
+    pub fn middle_across(&self) -> f64 {
+        0.5 * (self.tank_width / self.dp).round().max(1.0) * self.dp
     }
 }
 
@@ -746,44 +789,127 @@ pub fn fnv_hex(text: &str) -> String {
     format!("{hash:016x}")
 }
 
-/// The path of a type error inside the `case` section. serde buffers the section to read its
-/// `name` tag, which loses the spans, so the section is read again as its concrete struct.
-fn case_error_path(table: &toml::Table) -> Option<String> {
+/// Where a type error inside the `case` section is: its parameter path, the entry it is in
+/// when it is inside a list (`probe `p1``, `box 2`), and the entry's own message.
+struct CaseError {
+    path: String,
+    entry: Option<String>,
+    message: Option<String>,
+}
+
+/// Finds a type error inside the `case` section. serde buffers the section to read its `name`
+/// tag, which loses the spans, so the section is read again as its concrete struct; an error
+/// inside an entry of a list (`case.probes`, `case.boxes`, `case.gauges`) is found by reading
+/// each entry alone, and named by its index, its name and the field.
+fn case_error(table: &toml::Table) -> Option<CaseError> {
     let mut case = table.get("case")?.as_table()?.clone();
     let name = case.remove("name")?;
     let text = toml::to_string(&case).ok()?;
     let error = match name.as_str()? {
         "hydrostatic" => toml::from_str::<HydrostaticCase>(&text).err(),
-        "dambreak" => toml::from_str::<DambreakCase>(&text).err(),
+        "dambreak" => {
+            if let Some(found) = list_entry_error(&case) {
+                return Some(found);
+            }
+            toml::from_str::<DambreakCase>(&text).err()
+        }
         _ => None,
     }?;
-    let Some(key) = error
+    let key = error
         .span()
-        .and_then(|span| paths::path_at(&text, span.start))
-    else {
-        return incomplete_probe(&case);
-    };
-    // Inside an array of tables (`[[probes]]`) the innermost key is reported; keep the array, and
-    // name the probe that lacks a key.
-    let key = key.split('.').next().unwrap_or(&key).to_string();
-    if key == "probes" {
-        if let Some(probe) = incomplete_probe(&case) {
-            return Some(probe);
-        }
-    }
-    Some(format!("case.{key}"))
+        .and_then(|span| paths::path_at(&text, span.start))?;
+    // In a list of numbers (`case.field_times`), the first entry that is not one.
+    let not_a_number = case
+        .get(&key)
+        .and_then(toml::Value::as_array)
+        .and_then(|list| {
+            list.iter()
+                .position(|v| !matches!(v, toml::Value::Float(_) | toml::Value::Integer(_)))
+        });
+    Some(CaseError {
+        path: match not_a_number {
+            Some(i) => format!("case.{key}[{i}]"),
+            None => format!("case.{key}"),
+        },
+        entry: None,
+        message: None,
+    })
 }
 
-/// `case.probes[i]` for the first probe that lacks one of its keys (a missing field has no span).
-fn incomplete_probe(case: &toml::Table) -> Option<String> {
-    let probes = case.get("probes")?.as_array()?;
-    probes.iter().enumerate().find_map(|(i, p)| {
-        let p = p.as_table()?;
-        ["name", "x", "y"]
-            .iter()
-            .any(|k| !p.contains_key(*k))
-            .then(|| format!("case.probes[{i}]"))
-    })
+/// The first entry of a dam break's lists that does not read as its type.
+fn list_entry_error(case: &toml::Table) -> Option<CaseError> {
+    /// The field at fault (`None`: a missing field or not a table) and the message.
+    fn entry_error<T: serde::de::DeserializeOwned>(
+        entry: &toml::Value,
+    ) -> Option<(Option<String>, String)> {
+        let Some(table) = entry.as_table() else {
+            return Some((
+                None,
+                format!("expected a table of the entry's keys ({{ x = ..., ... }}), got {entry}"),
+            ));
+        };
+        let text = toml::to_string(table).ok()?;
+        let error = toml::from_str::<T>(&text).err()?;
+        let message = error.message().trim().to_string();
+        // A missing field's span is the whole entry's, not a field's.
+        let field = error
+            .span()
+            .filter(|_| !message.starts_with("missing field"))
+            .and_then(|span| paths::path_at(&text, span.start));
+        Some((field, message))
+    }
+    for (key, what) in [("probes", "probe"), ("boxes", "box"), ("gauges", "gauge")] {
+        let Some(entries) = case.get(key).and_then(toml::Value::as_array) else {
+            continue;
+        };
+        for (i, entry) in entries.iter().enumerate() {
+            let error = match key {
+                "probes" => entry_error::<Probe>(entry),
+                "boxes" => entry_error::<Obstacle>(entry),
+                _ => entry_error::<Gauge>(entry),
+            };
+            let Some((field, message)) = error else {
+                continue;
+            };
+            let label = match entry.get("name").and_then(toml::Value::as_str) {
+                Some(name) => format!("{what} `{}`", shown(name)),
+                None => format!("{what} {}", i + 1),
+            };
+            let path = match field {
+                Some(field) => format!("case.{key}[{i}].{field}"),
+                None => format!("case.{key}[{i}]"),
+            };
+            return Some(CaseError {
+                path,
+                entry: Some(label),
+                message: Some(message),
+            });
+        }
+    }
+    None
+}
+
+/// The longest name of a study, a probe, a gauge or a trace: each names a file or a folder (file
+/// systems allow 255 bytes, and the names get prefixes and suffixes) and a study's, a column.
+pub const MAX_NAME_LEN: usize = 100;
+
+/// Whether `name` can name a file, a folder and a CSV column as it is: 1 to [`MAX_NAME_LEN`]
+/// ASCII letters, digits, `_` and, where `dash`, `-`.
+pub fn is_plain_name(name: &str, dash: bool) -> bool {
+    !name.is_empty()
+        && name.len() <= MAX_NAME_LEN
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || (dash && c == '-'))
+}
+
+/// A name as an error message shows it: its first 40 characters, then `...` if there are more.
+pub(crate) fn shown(name: &str) -> String {
+    let mut shown: String = name.chars().take(40).collect();
+    if name.chars().count() > 40 {
+        shown.push_str("...");
+    }
+    shown
 }
 
 impl Config {
@@ -957,12 +1083,25 @@ impl Config {
         let text = toml::to_string(table).unwrap_or_default();
         toml::from_str::<Config>(&text).map_err(|e| {
             let message = e.message().trim().to_string();
-            let path = e
+            let located = e
                 .span()
                 .and_then(|span| paths::path_at(&text, span.start))
-                .or_else(|| case_error_path(table));
-            match path {
-                Some(path) => crate::input_error!("parameter `{path}`: {message}"),
+                .map(|path| CaseError {
+                    path,
+                    entry: None,
+                    message: None,
+                })
+                .or_else(|| case_error(table));
+            match located {
+                Some(CaseError {
+                    path,
+                    entry,
+                    message: own,
+                }) => {
+                    let entry = entry.map_or(String::new(), |e| format!(" ({e})"));
+                    let message = own.unwrap_or(message);
+                    crate::input_error!("parameter `{path}`{entry}: {message}")
+                }
                 None => crate::input_error!("{message}"),
             }
         })

@@ -248,7 +248,7 @@ impl Config {
                 wall_layers(c.wall_layers, c.dp, self.h())?;
                 let width = (self.case.dimensions() == 3).then_some(c.tank_width);
                 check_boxes(c, width)?;
-                check_probes(c, width)?;
+                check_probes(c, width, self.h())?;
                 check_gauges(c, width)?;
                 for &t in &c.field_times {
                     check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
@@ -313,8 +313,8 @@ impl Config {
     }
 }
 
-/// A probe's or gauge's name: non-empty, letters, digits or `_`, unique in its list (it names
-/// a column of `timeseries.csv`).
+/// A probe's or gauge's name: 1 to [`super::MAX_NAME_LEN`] letters, digits or `_`, unique in
+/// its list (it names a column of `timeseries.csv` and the files of its figures).
 fn check_name<'a>(
     key: &str,
     what: &str,
@@ -322,16 +322,15 @@ fn check_name<'a>(
     name: &'a str,
     names: &mut std::collections::HashSet<&'a str>,
 ) -> Result<()> {
-    let valid = !name.is_empty()
-        && name
-            .chars()
-            .all(|ch| ch.is_ascii_alphanumeric() || ch == '_');
-    if valid && names.insert(name) {
+    if super::is_plain_name(name, false) && names.insert(name) {
         return Ok(());
     }
     Err(input_error!(
-        "parameter `{key}`: {what} {} has name `{name}`; names must be unique, non-empty, letters, digits or _",
-        k + 1
+        "parameter `{key}`: {what} {} has name `{}` ({} characters); names must be unique, 1 to {} letters, digits or _",
+        k + 1,
+        super::shown(name),
+        name.chars().count(),
+        super::MAX_NAME_LEN
     ))
 }
 
@@ -391,8 +390,10 @@ fn check_boxes(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
     Ok(())
 }
 
-/// Probes lie in the tank and outside every box (a probe on a box's face is outside).
-fn check_probes(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
+/// Probes lie in the tank and outside every box (a probe on a box's face is outside), and so
+/// does the point each samples (a smoothing length `h` off its face, along `face`): a face that
+/// points out of the fluid would sample inside a wall or a box, where no fluid ever is.
+fn check_probes(c: &super::DambreakCase, width: Option<f64>, h: f64) -> Result<()> {
     let mut names = std::collections::HashSet::new();
     for (k, probe) in c.probes.iter().enumerate() {
         check_name("case.probes", "probe", k, &probe.name, &mut names)?;
@@ -426,8 +427,48 @@ fn check_probes(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
                 probe.x, probe.y, b + 1
             ));
         }
+        if let Some(face) = probe.face {
+            check_sampled_in_fluid(c, width, h, &label, face, probe)?;
+        }
     }
     Ok(())
+}
+
+/// The point a probe on a face samples lies in the tank and outside every box.
+fn check_sampled_in_fluid(
+    c: &super::DambreakCase,
+    width: Option<f64>,
+    h: f64,
+    label: &str,
+    face: super::Inward,
+    probe: &super::Probe,
+) -> Result<()> {
+    let [x, y, across] = probe.sampled_at(c.middle_across(), h);
+    let extents = [c.tank_length, c.tank_height, width.unwrap_or(f64::INFINITY)];
+    let in_tank = [x, y, across]
+        .iter()
+        .zip(extents)
+        .take(if width.is_some() { 3 } else { 2 })
+        .all(|(&v, max)| (0.0..=max).contains(&v));
+    let in_box = c
+        .boxes
+        .iter()
+        .position(|b| b.contains(x, y, width.map(|_| across)));
+    let place = match (in_tank, in_box) {
+        (false, _) => "outside the tank, in a wall".to_string(),
+        (true, Some(b)) => format!("inside box {}", b + 1),
+        (true, None) => return Ok(()),
+    };
+    let at = if width.is_some() {
+        format!("({x:.4}, {y:.4}, across {across:.4})")
+    } else {
+        format!("({x:.4}, {y:.4})")
+    };
+    Err(input_error!(
+        "parameter `case.probes`: {label} on face `{}` samples h = {h:.4} m off its face, at {at} m, {place}, where it would read 0 for the whole run: `face` names the direction from the face into the fluid ({})",
+        face.name(),
+        super::Inward::ALL.map(super::Inward::name).join(", ")
+    ))
 }
 
 /// Gauges stand in the tank and not over a box (their vertical line would cross it).
@@ -443,7 +484,21 @@ fn check_gauges(c: &super::DambreakCase, width: Option<f64>) -> Result<()> {
                 c.tank_length
             ));
         }
+        if gauge.x <= 0.0 || gauge.x >= c.tank_length {
+            return Err(input_error!(
+                "parameter `case.gauges`: {label} at x = {} m lies on a wall's face, where half its kernel is in the wall: put it inside the tank, 0 < x < {} m",
+                gauge.x,
+                c.tank_length
+            ));
+        }
         check_across("case.gauges", &label, gauge.across, width)?;
+        if let (Some(a), Some(w)) = (gauge.across, width) {
+            if a <= 0.0 || a >= w {
+                return Err(input_error!(
+                    "parameter `case.gauges`: {label} at across = {a} m lies on a side wall's face: put it inside the tank, 0 < across < {w} m"
+                ));
+            }
+        }
         let across = width.map(|w| gauge.across.unwrap_or(0.5 * w));
         let over = |b: &super::Obstacle| {
             let within = |[lo, hi]: [f64; 2], v: f64| v > lo && v < hi;
@@ -471,4 +526,18 @@ fn wall_layers(layers: i64, dp: f64, h: f64) -> Result<()> {
         l >= 1.0 && l <= most,
         &format!("a whole number from 1 to {most} (3 fill the kernel support at coefh = 1)"),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Inward;
+
+    /// The face names the messages list are the ones a configuration writes.
+    #[test]
+    fn face_names_are_the_configurations() {
+        for face in Inward::ALL {
+            let written = toml::Value::try_from(face).unwrap();
+            assert_eq!(written.as_str(), Some(face.name()));
+        }
+    }
 }

@@ -2,22 +2,23 @@
 //! to open offline in a browser: the definition and the command that reruns it, a summary (runs
 //! by status, the best runs, the optimiser's progress, the stability prediction against the
 //! verdicts), the runs table (sortable by any column), a section per run (settings, scores,
-//! status reason, time-series figures) and every figure of `figures/`, inline as SVG.
+//! status reason, time-series figures) and every figure of `figures/`, as images.
 //!
 //! The report reads what is there and says what is missing: a torn `runs.csv` keeps its
 //! readable rows and lists the others, a run without `summary.csv` or `timeseries.csv` is
 //! named. It writes `report.html` in the folder and nothing else, anywhere.
 
+mod folder;
 mod page;
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 
 use crate::config::compare;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::input_error;
-use crate::output::Csv;
 use crate::scores::columns;
+use folder::Folder;
 
 /// Time-series columns a run's section draws in a study report (when the run has them), besides
 /// the first probe (and its moving mean against the experiment's band): the density error and
@@ -48,14 +49,9 @@ impl Table {
 
 /// Reads a CSV table keeping what can be read; `problems` gets a line for each row or part
 /// that cannot (a torn last line, a ragged row, bytes that are not UTF-8).
-fn read_table(path: &Path, problems: &mut Vec<String>) -> Option<Table> {
-    let bytes = match std::fs::read(path) {
-        Ok(b) => b,
-        Err(e) => {
-            problems.push(format!("{}: cannot be read: {e}", path.display()));
-            return None;
-        }
-    };
+fn read_table(folder: &mut Folder, path: &Path) -> Option<Table> {
+    let bytes = folder.read(path)?;
+    let problems = &mut folder.problems;
     let mut reader = csv::ReaderBuilder::new()
         .flexible(true)
         .from_reader(bytes.as_slice());
@@ -87,6 +83,18 @@ fn read_table(path: &Path, problems: &mut Vec<String>) -> Option<Table> {
                 path.display()
             )),
         }
+    }
+    let controls = table
+        .rows
+        .iter()
+        .flatten()
+        .filter(|cell| cell.chars().any(page::is_hidden_control))
+        .count();
+    if controls > 0 {
+        problems.push(format!(
+            "{}: {controls} cell(s) hold control characters (NUL, ...), shown as U+FFFD",
+            path.display()
+        ));
     }
     Some(table)
 }
@@ -147,9 +155,9 @@ pub struct Report {
 /// (`summary.csv` or `timeseries.csv`); returns its path. Exit 2 (input error) when the folder is
 /// neither.
 pub fn write(folder: &Path) -> Result<PathBuf> {
-    if !folder.is_dir() {
+    let Some(mut reader) = folder.is_dir().then(|| Folder::open(folder)).flatten() else {
         return Err(input_error!("{}: no such folder", folder.display()));
-    }
+    };
     let is_study = ["runs.csv", "study.toml", "history.csv"]
         .iter()
         .any(|f| folder.join(f).is_file());
@@ -157,33 +165,39 @@ pub fn write(folder: &Path) -> Result<PathBuf> {
         .iter()
         .any(|f| folder.join(f).is_file());
     let report = if is_study {
-        study_report(folder)
+        study_report(&mut reader)
     } else if is_run {
-        run_report(folder)
+        run_report(&mut reader)
     } else {
         return Err(input_error!(
             "{}: neither a study folder (runs.csv, study.toml) nor a run folder (summary.csv, timeseries.csv)",
             folder.display()
         ));
     };
+    // Written beside and renamed into place: a `report.html` that is a link is replaced, not
+    // followed to overwrite what it points at.
     let path = folder.join("report.html");
-    std::fs::write(&path, page::render(&report)).map_err(|e| Error::io(&path, e))?;
+    crate::output::write_text_atomic(&path, &page::render(&report))?;
     Ok(path)
 }
 
-fn study_report(folder: &Path) -> Report {
-    let mut problems = Vec::new();
+fn study_report(reader: &mut Folder) -> Report {
+    let root = reader.root.clone();
+    let folder = root.as_path();
     let definition_path = folder.join("study.toml");
-    let definition = std::fs::read_to_string(&definition_path).ok();
-    if definition.is_none() {
-        problems.push(format!(
+    let definition = definition_path
+        .is_file()
+        .then(|| reader.read_text(&definition_path))
+        .flatten();
+    if definition.is_none() && !definition_path.is_file() {
+        reader.problems.push(format!(
             "{}: missing: the study's definition is not known",
             definition_path.display()
         ));
     }
     let study = definition.as_ref().and_then(|text| {
         crate::study::definition::parse(&definition_path, text)
-            .map_err(|e| problems.push(format!("{e}")))
+            .map_err(|e| reader.problems.push(format!("{e}")))
             .ok()
     });
     let title = study
@@ -192,15 +206,18 @@ fn study_report(folder: &Path) -> Report {
         .or_else(|| folder.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| "study".into());
     let table_path = folder.join("runs.csv");
-    let table = if table_path.is_file() {
-        read_table(&table_path, &mut problems)
+    let mut table = if table_path.is_file() {
+        read_table(reader, &table_path)
     } else {
-        problems.push(format!(
+        reader.problems.push(format!(
             "{}: missing: no run has finished yet, or the study ran as shards not yet merged (`pidsph merge`)",
             table_path.display()
         ));
         None
     };
+    if let Some(t) = &mut table {
+        keep_run_ids(t, &table_path, &mut reader.problems);
+    }
     let parameters = table
         .as_ref()
         .map(|t| {
@@ -278,8 +295,8 @@ fn study_report(folder: &Path) -> Report {
         report.ranking_columns = ranking_columns;
         report.best = ranked;
     }
-    report.history = history(folder, &mut problems);
-    report.stability = stability(folder, table.as_ref());
+    report.history = history(reader);
+    report.stability = stability(reader, table.as_ref());
     if let Some(table) = &table {
         for row in &table.rows {
             let run_id = row[0].clone();
@@ -291,15 +308,14 @@ fn study_report(folder: &Path) -> Report {
                 row,
                 &report.parameters,
                 Some(STUDY_RUN_SERIES),
-                &mut problems,
+                reader,
             ));
         }
-        unlisted_runs(folder, table, &mut problems);
+        unlisted_runs(reader, table);
     }
     let reference = folder.join("reference");
     if reference.join("summary.csv").is_file() {
-        let mut ref_problems = Vec::new();
-        if let Some(t) = read_table(&reference.join("summary.csv"), &mut ref_problems) {
+        if let Some(t) = read_table(reader, &reference.join("summary.csv")) {
             if let Some(row) = t.rows.first() {
                 let mut section = run_section(
                     &reference,
@@ -308,40 +324,41 @@ fn study_report(folder: &Path) -> Report {
                     row,
                     &[],
                     Some(STUDY_RUN_SERIES),
-                    &mut ref_problems,
+                    reader,
                 );
                 section.run_id = "reference".into();
                 report.runs.push(section);
             }
         }
-        problems.extend(ref_problems);
     }
-    report.figures = folder_figures(folder, &mut problems);
-    report.comparisons = comparisons(folder, &report);
+    report.figures = folder_figures(reader);
+    report.comparisons = comparisons(reader, &report);
     report.table = table;
-    report.problems = problems;
+    report.problems = std::mem::take(&mut reader.problems);
     report
 }
 
 /// What the study's comparisons differ in, from the runs' resolved `config.toml` files: the
 /// parameters that change together across the runs (a zipped axis, or a setting resolved
 /// differently with another), and the best run against the reference run.
-fn comparisons(folder: &Path, report: &Report) -> Vec<String> {
+fn comparisons(reader: &mut Folder, report: &Report) -> Vec<String> {
+    let folder = reader.root.clone();
     let runs = folder.join("runs");
     let tables: Vec<toml::Table> = report
         .runs
         .iter()
         .filter(|r| r.run_id != "reference")
-        .filter_map(|r| compare::folder_config(&runs.join(&r.run_id)))
+        .filter_map(|r| folder_config(reader, &runs.join(&r.run_id)))
         .collect();
     let mut lines: Vec<String> = compare::confounded_lines(&tables)
         .into_iter()
         .map(|l| format!("Confounded: {l} across these runs, so no comparison among them can tell their effects apart."))
         .collect();
     if let Some((id, _)) = report.best.first() {
-        if let Some(differences) =
-            compare::folder_differences(&runs.join(id), &folder.join("reference"))
-        {
+        let best = folder_config(reader, &runs.join(id));
+        let reference = folder_config(reader, &folder.join("reference"));
+        if let (Some(best), Some(reference)) = (best, reference) {
+            let differences = compare::differences(&best, &reference);
             lines.push(format!(
                 "The best run {id} against the reference (run / reference): {}.",
                 compare::describe(&differences)
@@ -351,13 +368,14 @@ fn comparisons(folder: &Path, report: &Report) -> Vec<String> {
     lines
 }
 
-fn run_report(folder: &Path) -> Report {
-    let mut problems = Vec::new();
+fn run_report(reader: &mut Folder) -> Report {
+    let root = reader.root.clone();
+    let folder = root.as_path();
     let summary_path = folder.join("summary.csv");
     let table = if summary_path.is_file() {
-        read_table(&summary_path, &mut problems)
+        read_table(reader, &summary_path)
     } else {
-        problems.push(format!(
+        reader.problems.push(format!(
             "{}: missing: the run did not finish (its scores are not known)",
             summary_path.display()
         ));
@@ -373,14 +391,14 @@ fn run_report(folder: &Path) -> Report {
         Some(t) if !t.rows.is_empty() => (t, t.rows[0].clone()),
         _ => (&empty, Vec::new()),
     };
-    let section = run_section(folder, &run_id, t, &row, &[], None, &mut problems);
+    let section = run_section(folder, &run_id, t, &row, &[], None, reader);
     let definition = section.config.clone();
     let rerun = section
         .config
         .as_deref()
         .and_then(rerun_command)
         .unwrap_or_else(|| {
-            problems.push(format!(
+            reader.problems.push(format!(
                 "{}: missing or unreadable, so the command that reruns the run is not known",
                 folder.join("config.toml").display()
             ));
@@ -393,8 +411,8 @@ fn run_report(folder: &Path) -> Report {
         definition,
         table,
         runs: vec![section],
-        figures: folder_figures(folder, &mut problems),
-        problems,
+        figures: folder_figures(reader),
+        problems: std::mem::take(&mut reader.problems),
         ..Report::default()
     }
 }
@@ -455,7 +473,7 @@ fn run_section(
     row: &[String],
     parameters: &[String],
     series: Option<&[&str]>,
-    problems: &mut Vec<String>,
+    reader: &mut Folder,
 ) -> RunSection {
     let cell = |c: &str| table.cell(row, c).unwrap_or("").to_string();
     let settings = parameters.iter().map(|p| (p.clone(), cell(p))).collect();
@@ -470,26 +488,36 @@ fn run_section(
         })
         .map(|(h, v)| (h.clone(), v.clone()))
         .collect();
-    let config = std::fs::read_to_string(dir.join("config.toml")).ok();
+    let readable = |reader: &mut Folder, file: &str| {
+        let path = dir.join(file);
+        path.is_file() && reader.may_read(&path)
+    };
+    let config = if readable(reader, "config.toml") {
+        reader.read_text(&dir.join("config.toml"))
+    } else {
+        None
+    };
     if !dir.is_dir() {
-        problems.push(format!(
+        reader.problems.push(format!(
             "run {run_id}: its folder {} is missing",
             dir.display()
         ));
     } else if !dir.join("summary.csv").is_file() {
-        problems.push(format!(
+        reader.problems.push(format!(
             "run {run_id}: {} is missing (the run was interrupted?)",
             dir.join("summary.csv").display()
         ));
     }
-    let figures = if dir.join("timeseries.csv").is_file() {
+    // The figures read the run's config.toml too: only when it is absent or could be read.
+    let config_readable = config.is_some() || !dir.join("config.toml").exists();
+    let figures = if readable(reader, "timeseries.csv") && config_readable {
         run_figures(dir, series).unwrap_or_else(|e| {
-            problems.push(format!("run {run_id}: {e}"));
+            reader.problems.push(format!("run {run_id}: {e}"));
             Vec::new()
         })
     } else {
-        if dir.is_dir() {
-            problems.push(format!(
+        if dir.is_dir() && !dir.join("timeseries.csv").is_file() {
+            reader.problems.push(format!(
                 "run {run_id}: no timeseries.csv, so no time-series figures"
             ));
         }
@@ -544,8 +572,8 @@ fn thin(points: &mut Vec<(f64, f64)>, max: usize) {
 
 /// Run folders under `runs/` that the table does not list (a run that finished after the table
 /// was torn, or a shard's).
-fn unlisted_runs(folder: &Path, table: &Table, problems: &mut Vec<String>) {
-    let Ok(entries) = std::fs::read_dir(folder.join("runs")) else {
+fn unlisted_runs(reader: &mut Folder, table: &Table) {
+    let Ok(entries) = std::fs::read_dir(reader.path(&["runs"])) else {
         return;
     };
     let listed: std::collections::HashSet<&str> =
@@ -558,19 +586,46 @@ fn unlisted_runs(folder: &Path, table: &Table, problems: &mut Vec<String>) {
         .collect();
     unlisted.sort();
     for name in unlisted {
-        problems.push(format!(
+        reader.problems.push(format!(
             "runs/{name}: a run folder that runs.csv does not list (rerun the study to record it)"
         ));
     }
 }
 
-/// `history.csv`: evaluations, the best objective and the evaluation that reached it.
-fn history(folder: &Path, problems: &mut Vec<String>) -> Option<(usize, f64, usize)> {
-    let path = folder.join("history.csv");
+/// Leaves out of the runs table the rows whose run id is not one (16 hexadecimal digits): a
+/// run id names a folder under `runs/`, and one such as `../..` would make the report read
+/// outside the folder.
+fn keep_run_ids(table: &mut Table, path: &Path, problems: &mut Vec<String>) {
+    table.rows.retain(|row| {
+        let id = row.first().map_or("", String::as_str);
+        let valid = crate::config::is_run_id(id);
+        if !valid {
+            problems.push(format!(
+                "{}: `{}` is not a run id (16 hexadecimal digits); its row is left out",
+                path.display(),
+                crate::config::shown(id)
+            ));
+        }
+        valid
+    });
+}
+
+/// A run folder's resolved `config.toml` as a table, when it may be read and parses.
+fn folder_config(reader: &mut Folder, dir: &Path) -> Option<toml::Table> {
+    let path = dir.join("config.toml");
     if !path.is_file() {
         return None;
     }
-    let table = read_table(&path, problems)?;
+    reader.read_text(&path)?.parse().ok()
+}
+
+/// `history.csv`: evaluations, the best objective and the evaluation that reached it.
+fn history(reader: &mut Folder) -> Option<(usize, f64, usize)> {
+    let path = reader.path(&["history.csv"]);
+    if !path.is_file() {
+        return None;
+    }
+    let table = read_table(reader, &path)?;
     let k = table.index("objective")?;
     let objectives: Vec<f64> = table
         .rows
@@ -586,8 +641,12 @@ fn history(folder: &Path, problems: &mut Vec<String>) -> Option<(usize, f64, usi
 
 /// The stability prediction (`stability.csv`) against the verdicts: how many runs of each
 /// (predicted, status) pair.
-fn stability(folder: &Path, table: Option<&Table>) -> Vec<(String, String, usize)> {
-    let (Some(table), Ok(prediction)) = (table, Csv::read(&folder.join("stability.csv"))) else {
+fn stability(reader: &mut Folder, table: Option<&Table>) -> Vec<(String, String, usize)> {
+    let path = reader.path(&["stability.csv"]);
+    let Some(table) = table.filter(|_| path.is_file()) else {
+        return Vec::new();
+    };
+    let Some(prediction) = read_table(reader, &path) else {
         return Vec::new();
     };
     let (Some(id), Some(stable)) = (
@@ -608,32 +667,28 @@ fn stability(folder: &Path, table: Option<&Table>) -> Vec<(String, String, usize
     counts.into_iter().map(|((p, s), n)| (p, s, n)).collect()
 }
 
-/// Every `figures/*.svg`, by name.
-fn folder_figures(folder: &Path, problems: &mut Vec<String>) -> Vec<(String, String)> {
-    let dir = folder.join("figures");
+/// Every `figures/*.svg`, by name (the page shows them as images, which run no script).
+fn folder_figures(reader: &mut Folder) -> Vec<(String, String)> {
+    let dir = reader.path(&["figures"]);
     let Ok(entries) = std::fs::read_dir(&dir) else {
-        problems.push(format!(
+        reader.problems.push(format!(
             "{}: missing: no study figures (draw them with `pidsph plot {}`)",
             dir.display(),
-            folder.display()
+            reader.root.display()
         ));
         return Vec::new();
     };
-    let mut figures: Vec<(String, String)> = entries
+    let mut paths: Vec<PathBuf> = entries
         .flatten()
         .map(|e| e.path())
         .filter(|p| p.extension().is_some_and(|e| e == "svg"))
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
         .filter_map(|p| {
             let name = p.file_stem()?.to_string_lossy().into_owned();
-            match std::fs::read_to_string(&p) {
-                Ok(svg) => Some((name, svg)),
-                Err(e) => {
-                    problems.push(format!("{}: cannot be read: {e}", p.display()));
-                    None
-                }
-            }
+            Some((name, reader.read_text(&p)?))
         })
-        .collect();
-    figures.sort();
-    figures
+        .collect()
 }

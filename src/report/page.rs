@@ -1,14 +1,29 @@
-//! The report as one HTML page: inline CSS, inline SVG figures and a small inline script that
-//! sorts the runs table (click a column's head; `#sort=<column>` or `#sort=-<column>` in the
+//! The report as one HTML page: inline CSS, the figures as images and a small inline script
+//! that sorts the runs table (click a column's head; `#sort=<column>` or `#sort=-<column>` in the
 //! address sorts on load, so a sorted view can be linked) and counts the figures that failed to
 //! render into `<body data-broken-figures>`. No network, no external file.
+//!
+//! Every figure, the study's from `figures/` and the runs' drawn here, goes into the page as an
+//! `<img>` of a `data:image/svg+xml` URI, never as inline markup: a browser runs no script of an
+//! SVG shown as an image and loads nothing it names, so an SVG someone put in a shared folder
+//! (with a `<script>` or an `onload` handler) cannot act in the reader's browser. All text is
+//! escaped, control characters (NUL, ...) shown as U+FFFD.
 
 use std::fmt::Write;
+
+use base64::Engine;
 
 use super::{Report, RunSection};
 use crate::scores::columns;
 
-/// `text` with `& < > " '` escaped, for element content and attribute values alike.
+/// Whether `c` is a control character that a page must not carry as it is (every C0 control
+/// but tab, line feed and carriage return, DEL, the C1 controls).
+pub fn is_hidden_control(c: char) -> bool {
+    c.is_control() && !matches!(c, '\t' | '\n' | '\r')
+}
+
+/// `text` with `& < > " '` escaped, for element content and attribute values alike, and control
+/// characters replaced by U+FFFD.
 pub fn escape(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
     for c in text.chars() {
@@ -18,15 +33,20 @@ pub fn escape(text: &str) -> String {
             '>' => out.push_str("&gt;"),
             '"' => out.push_str("&quot;"),
             '\'' => out.push_str("&#39;"),
+            c if is_hidden_control(c) => out.push('\u{FFFD}'),
             c => out.push(c),
         }
     }
     out
 }
 
-/// An SVG document as an inline `<svg>` element: the XML declaration and doctype dropped.
-fn inline_svg(svg: &str) -> &str {
-    svg.find("<svg").map_or("", |k| &svg[k..])
+/// An SVG document as an image's source: a base64 `data:` URI, which a browser shows without
+/// running its scripts.
+fn svg_image_source(svg: &str) -> String {
+    format!(
+        "data:image/svg+xml;base64,{}",
+        base64::engine::general_purpose::STANDARD.encode(svg)
+    )
 }
 
 /// The anchor of a run's section.
@@ -105,7 +125,7 @@ th{background:#eee;cursor:pointer;position:sticky;top:0}td.t,th.t{text-align:lef
 .ok{background:#2a7a2a}.noisy{background:#c07a00}.unstable{background:#b02020}.timeout{background:#6040a0}.failed{background:#555}\
 .problems{background:#fff3f3;border:1px solid #e0a0a0;padding:.4em 1em}\
 .figures{display:flex;flex-wrap:wrap;gap:.5em}.figures figure{margin:0;width:480px}\
-.figures svg{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.8em;color:#555}\
+.figures img{width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.8em;color:#555}\
 .scroll{overflow:auto;max-height:40em}";
 
 const SCRIPT: &str = r#"(function(){
@@ -123,10 +143,10 @@ if(table){var heads=table.tHead.rows[0].cells;for(var i=0;i<heads.length;i++){(f
 h.addEventListener('click',function(){var col=h.getAttribute('data-col');
 sortBy(col,table.getAttribute('data-sorted')===col);});})(heads[i]);}}
 var m=/sort=(-?)([^&]+)/.exec(location.hash);if(m)sortBy(decodeURIComponent(m[2]),m[1]==='-');
-var broken=0,figs=document.querySelectorAll('figure svg');
-for(var j=0;j<figs.length;j++){var f=figs[j];if(f.childElementCount===0||!(parseFloat(f.getAttribute('width'))>0))broken++;}
+window.addEventListener('load',function(){var broken=0,figs=document.querySelectorAll('figure img');
+for(var j=0;j<figs.length;j++){var f=figs[j];if(!f.complete||!(f.naturalWidth>0))broken++;}
 document.body.setAttribute('data-figures',figs.length);
-document.body.setAttribute('data-broken-figures',broken);
+document.body.setAttribute('data-broken-figures',broken);});
 })();"#;
 
 /// The whole page.
@@ -176,8 +196,9 @@ pub fn render(report: &Report) -> String {
 fn figure(h: &mut String, name: &str, svg: &str) {
     let _ = writeln!(
         h,
-        "<figure>{}<figcaption>{}</figcaption></figure>",
-        inline_svg(svg),
+        "<figure><img alt=\"{}\" src=\"{}\"><figcaption>{}</figcaption></figure>",
+        escape(name),
+        svg_image_source(svg),
         escape(name)
     );
 }
@@ -392,14 +413,27 @@ mod tests {
     use super::*;
 
     #[test]
-    fn text_is_escaped_and_svg_is_inlined() {
+    fn text_is_escaped_and_figures_are_images() {
         assert_eq!(
             escape("a<b & \"c\" 'd'>"),
             "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;"
         );
-        let svg = "<?xml version=\"1.0\"?>\n<svg width=\"1\"></svg>";
-        assert_eq!(inline_svg(svg), "<svg width=\"1\"></svg>");
+        assert_eq!(escape("a\0b\u{7}c\td\ne"), "a\u{FFFD}b\u{FFFD}c\td\ne");
         assert_eq!(anchor("ab/../c"), "run-ab----c");
+        // The SVG's markup never reaches the page: only its base64, which decodes to it.
+        let svg = "<svg width=\"1\" onload=\"alert(1)\"><script>alert(2)</script></svg>";
+        let mut h = String::new();
+        figure(&mut h, "f", svg);
+        assert!(!h.contains("<svg") && !h.contains("<script") && !h.contains("onload"));
+        let encoded = h
+            .split("base64,")
+            .nth(1)
+            .and_then(|rest| rest.split('"').next())
+            .unwrap();
+        let decoded = base64::engine::general_purpose::STANDARD
+            .decode(encoded)
+            .unwrap();
+        assert_eq!(decoded, svg.as_bytes());
     }
 
     /// Four significant digits shown, the full value kept; integers, text and values already

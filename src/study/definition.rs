@@ -76,9 +76,7 @@ pub struct StudyFile {
     pub max_runs: Option<usize>,
 }
 
-/// The longest study name (it names a folder; file systems allow 255 bytes, and the folder gets
-/// file names of its own inside and beside it).
-pub const MAX_NAME_LEN: usize = 100;
+pub use crate::config::MAX_NAME_LEN;
 
 /// The most runs a study may ask for unless it sets `max_runs`.
 pub const DEFAULT_MAX_RUNS: usize = 100_000;
@@ -256,17 +254,11 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
     })?;
     let at = |offset: usize| location(path, text, offset);
     let name = file.name.get_ref();
-    let name_ok = !name.is_empty()
-        && name.len() <= MAX_NAME_LEN
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_');
-    if !name_ok {
-        let shown: String = name.chars().take(40).collect();
+    if !crate::config::is_plain_name(name, true) {
         return Err(input_error!(
-            "{}: `name` = {shown:?}{} ({} characters): must be 1 to {MAX_NAME_LEN} letters, digits, - or _ (it names the output folder)",
+            "{}: `name` = {:?} ({} characters): must be 1 to {MAX_NAME_LEN} letters, digits, - or _ (it names the output folder)",
             at(file.name.span().start),
-            if name.chars().count() > 40 { "..." } else { "" },
+            crate::config::shown(name),
             name.chars().count()
         ));
     }
