@@ -7,7 +7,6 @@ use rayon::prelude::*;
 use super::diffusion;
 use super::kernel::WendlandC2;
 use super::lanes::{lane_sum, transpose4, Lanes, LANES};
-use super::mirror::ghosts;
 use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours};
 use super::particles::{axis_chunks_mut, Particles};
 use super::vector::{dot_lanes, norm2, vertical};
@@ -102,7 +101,7 @@ pub(super) struct PairContext<V, const D: usize> {
     pub(super) delta_h_c: f64,
     pub(super) hydrostatic_gradient: f64,
     pub(super) eta2: f64,
-    /// Height of a symmetric (mirror) floor ([`super::mirror`]), if the case has one (m).
+    /// Height of a symmetric (mirror) floor ([`ghosts`], the mirror floor), if the case has one (m).
     pub(super) mirror_floor: Option<f64>,
 }
 
@@ -331,7 +330,7 @@ impl<const D: usize> Own<D> {
 
 /// The [`Sums`] of particle `i` (`own`) over its `neighbours`, in either storage of the
 /// list; with `MIRROR`, over their ghosts and its own in the mirror floor at height `floor`
-/// ([`super::mirror`]).
+/// ([`ghosts`], the mirror floor).
 #[inline(always)]
 fn neighbour_sums<
     V: PairViscosity,
@@ -475,7 +474,7 @@ fn accumulate<
 
 /// [`accumulate`] of the neighbours' records `nb` (the minimum image only with `PERIODIC`, which
 /// must be set when any axis is periodic), or with `MIRROR` of their ghosts in the mirror floor
-/// at height `floor` ([`super::mirror`]): the height `2 floor - z_j`, the vertical velocity
+/// at height `floor` ([`ghosts`], the mirror floor): the height `2 floor - z_j`, the vertical velocity
 /// reversed, the rest the neighbour's.
 #[inline(always)]
 pub(super) fn accumulate_records<
@@ -570,4 +569,68 @@ pub(super) fn accumulate_records<
             }
         }
     }
+}
+
+// The mirror floor.
+// The symmetric (mirror) floor of the paper's hydrostatic column (section 4.1, Fig. 1: "periodic
+// at the vertical and symmetric at the bottom boundaries"), `case.bottom = "mirror"`.
+//
+// Each fluid particle `j` within the kernel's support of the floor plane `z = z_f` (`z` the
+// vertical axis: y in 2D) has a ghost `j'` at the height `2 z_f - z_j` with the velocity
+// reflected, its vertical component reversed and the horizontal ones kept (a free-slip floor),
+// and `j`'s mass, density and pressure.
+// Ghosts are not stored. A fluid particle `i` near the floor adds the pairs `(i, j')` for the
+// `j` of its own neighbour list and its own ghost `i'`: both above the floor, `|r_i - r_j'| >=
+// |r_i - r_j|`, so every ghost within reach is the image of a listed neighbour and the Verlet
+// list's skin covers ghosts as it covers their sources.
+//
+// Ghost pairs enter every sum of the pair pass: the divergence and continuity (eq. 7-8), the
+// pressure and viscous force, the kernel completeness, and density diffusion, whose
+// hydrostatic part (Fourtakas') is the source's: a ghost carries `j`'s density, the density at
+// `j`'s depth. A mirror has no wall particles; wall particles get no ghosts.
+//
+// What the mirror gets wrong, and the reason DBC walls exist: the ghosts' pressure is the
+// fluid's reflected, so the pressure gradient across the floor is zero in the SPH sum where
+// the hydrostatic one is `rho g`; the bottom layer carries less than its weight and settles
+// until the density jump makes up for it (measured in `results/paper-hydrostatic`).
+
+/// The [`Sums`] (as `forces::neighbour_sums`, which calls this with `MIRROR`) of fluid
+/// particle `i` (`own`) over the ghosts in the floor at height `floor` of its neighbours
+/// `base + neighbours[k]` and of itself.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(super) fn ghosts<
+    V: PairViscosity,
+    const DENSITY: bool,
+    const FORCE: bool,
+    const SHEPARD: bool,
+    const DIFFUSION: u8,
+    const D: usize,
+    N: NeighbourIndex,
+>(
+    ctx: &PairContext<V, D>,
+    own: &Own<D>,
+    packed: &[Packed<D>],
+    i: usize,
+    base: u32,
+    neighbours: &[N],
+    floor: f64,
+) -> Sums<D> {
+    let base = base as usize;
+    let mut sums = Sums::ZERO;
+    let far = Packed::far_below();
+    let record = |j: usize| -> &Packed<D> { &packed[j] };
+    for group in neighbours.chunks(LANES) {
+        let nb: [&Packed<D>; LANES] =
+            std::array::from_fn(|l| group.get(l).map_or(&far, |j| record(base + j.get())));
+        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
+            ctx, own, nb, floor, &mut sums,
+        );
+    }
+    // Its own ghost, at 2 (z_i - floor) below it.
+    let nb = [record(i), &far, &far, &far];
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
+        ctx, own, nb, floor, &mut sums,
+    );
+    sums
 }

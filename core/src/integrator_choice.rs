@@ -15,7 +15,7 @@
 //! docs/stability.md), which the linearised lattice does not show. When no scheme is stable it
 //! takes the least growing and says so.
 
-use super::simulation::Integrator;
+use super::params::Integrator;
 use super::time_step::{damping_limit, diffusive_dt, grid_damping_rate, LatticeSpectrum};
 use super::{linear_step, Viscosity, WendlandC2};
 use linear_step::{LatticeRates, Scheme, MODES, STABLE_AMPLIFICATION};

@@ -53,6 +53,18 @@ pub fn neighbours<const D: usize>(dp: f64, radius: f64) -> Vec<([f64; D], f64)> 
         .collect()
 }
 
+/// The largest eigenvalues, times `h^2`, of the discrete operators of the pair pass for the
+/// modes `exp(i k.x)` of a square (2D) or cubic (3D) lattice of spacing `dp` (the grid-scale
+/// modes are the fastest): the grad-div operator of the pressure and continuity terms
+/// (`(G_max h)^2`), and the damping operators of the viscosity models (per `alpha c h` for
+/// Monaghan's, linearised as if every pair approached, and per `nu` for the laminar one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LatticeSpectrum {
+    pub grad_div: f64,
+    pub artificial: f64,
+    pub laminar: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

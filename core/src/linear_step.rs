@@ -11,7 +11,7 @@
 //! step of a scheme is a 4 by 4 matrix on `[r, u, stored rate, stored acceleration]`; the mode
 //! is stable when its spectral radius is at most 1.
 
-use super::simulation::Integrator;
+use super::params::Integrator;
 use super::time_step::LatticeSpectrum;
 
 /// Amplifications below this count as stable: the spectral radius by repeated squaring is

@@ -4,192 +4,32 @@
 //! (`simulation/stages.rs`) have files of their own. No globals: a `Simulation` is `Send`, so
 //! a study can run many of them on a thread pool.
 
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::boundary::WallPressure;
-use super::diffusion::{self, DensityDiffusion};
+use super::diffusion;
 use super::eos::EquationOfState;
-use super::forces::{interact, interact_density, Packed, PairContext};
+use super::forces::{interact, interact_density, PairContext};
 use super::kernel::WendlandC2;
-use super::neighbours::{NeighbourList, Periodicity};
+use super::neighbours::NeighbourList;
 use super::particles::{heap_bytes, Particles};
 use super::skin::SkinRule;
 pub use super::step_stats::StepStats;
-use super::step_stats::{built_chunks, Built, PartialStats, StatsContext};
+use super::step_stats::{PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::vector::vertical;
 use super::viscosity::{Inviscid, PairViscosity, Viscosity};
 
 mod integrators;
 mod stages;
+mod state;
 
-pub use integrators::Integrator;
-use integrators::SavedState;
-use stages::{pack, pack_pressures, packing, stage_chunks, STEP_CHUNK};
-
-/// The domain of the fluid (non-periodic axes only), in `D` dimensions, the last vertical. Where
-/// the walls have a finite top, a fluid particle outside the box above `wall_top`, or above the
-/// box's top, has left the tank over its walls (a splash): physics, and removed from the run,
-/// as DualSPHysics excludes its out-of-domain particles. Any other particle outside the box
-/// went through a wall: a numerical failure.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Bounds<const D: usize = 2> {
-    /// The box's lowest corner (m).
-    pub min: [f64; D],
-    /// The box's highest corner (m).
-    pub max: [f64; D],
-    /// Height of the walls' top (m); infinite where nothing can leave over a wall.
-    pub wall_top: f64,
-}
-
-/// Where a fluid particle is with respect to the domain.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Place {
-    Inside,
-    /// Left over a wall's top or out of the top of the domain.
-    Escaped,
-    /// Through a wall or the bottom.
-    Breached,
-}
-
-impl<const D: usize> Bounds<D> {
-    /// Where a fluid particle at `r` is; `periodic` axes have no bounds.
-    pub(super) fn place(&self, r: [f64; D], periodic: [bool; D]) -> Place {
-        let inside = |d: usize| periodic[d] || (r[d] >= self.min[d] && r[d] <= self.max[d]);
-        let up = vertical(D);
-        let inside_horizontally = (0..up).all(inside);
-        if inside_horizontally && inside(up) {
-            Place::Inside
-        } else if self.wall_top.is_finite()
-            && !periodic[up]
-            && (r[up] > self.max[up] || (!inside_horizontally && r[up] > self.wall_top))
-        {
-            Place::Escaped
-        } else {
-            Place::Breached
-        }
-    }
-}
-
-/// Physical and numerical parameters of one simulation, fully resolved (SI units).
-#[derive(Debug, Clone)]
-pub struct SimParams<const D: usize = 2> {
-    /// Smoothing length h (m).
-    pub h: f64,
-    /// Mass of every particle (kg).
-    pub mass: f64,
-    /// Reference density rho0 (kg/m^3).
-    pub rho0: f64,
-    /// Speed of sound c (m/s).
-    pub sound_speed: f64,
-    /// Gravitational acceleration vector at full strength (m/s^2).
-    pub gravity: [f64; D],
-    /// Gravity ramps in smoothly, `g (1 - cos(pi t / T)) / 2`, over this time T (s); 0 = none.
-    pub gravity_ramp: f64,
-    /// CFL number of eq. 12.
-    pub cfl: f64,
-    /// Fraction of the derivative term's and viscosity's stability bound that the time step's
-    /// diffusive branch allows ([`time_step`]); 0 switches the branch off (the paper's eq. 12).
-    pub diffusive_cfl: f64,
-    /// Smallest Verlet-list skin of a pair of fluid particles (m): each has half of it at least
-    /// ([`super::skin`]; the list holds pairs closer than `2h + s_i + s_j`).
-    pub skin: f64,
-    /// Largest skin of a pair (m), lowered where a periodic axis is too short for it. At each
-    /// rebuild each fluid particle's share is chosen from its own speed so that it lasts about
-    /// [`super::skin::REBUILD_INTERVAL`] steps, within `[skin / 2, max_skin / 2]`: a still
-    /// column keeps the thinnest list, and a fast particle widens only its own pairs.
-    pub max_skin: f64,
-    pub integrator: Integrator,
-    /// The pressure law of wall particles.
-    pub walls: WallPressure,
-    /// Density diffusion in the continuity equation.
-    pub diffusion: DensityDiffusion,
-    /// The EOS reads `drho/dt` of the previous force evaluation instead of the current one,
-    /// so density and forces fuse into one pass.
-    pub lagged_density_rate: bool,
-    /// Height of a symmetric (mirror) floor, if any (m): fluid particles near it see their
-    /// ghosts ([`super::mirror`]).
-    pub mirror_floor: Option<f64>,
-    pub periodicity: Periodicity<D>,
-    /// Box that fluid must not leave.
-    pub bounds: Bounds<D>,
-}
-
-impl<const D: usize> SimParams<D> {
-    /// The largest time step eq. 12 can ever give, `CFL h / c` (s).
-    pub fn dt_cap(&self) -> f64 {
-        self.cfl * self.h / self.sound_speed
-    }
-}
-
-/// Wall-clock time spent in each phase of the step loop, for profiles and benchmarks.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct PhaseTimes {
-    /// Re-sorting and Verlet-list builds.
-    pub neighbours: Duration,
-    /// Density (continuity) passes, on their own or fused with the force pass.
-    pub density_pass: Duration,
-    /// Force passes (with the EOS evaluation before them).
-    pub force_pass: Duration,
-    /// Everything else inside `step`: integrator updates, statistics.
-    pub integration: Duration,
-}
-
-/// The owned state of one run, in `D` dimensions (2 or 3).
-pub struct Simulation<const D: usize = 2> {
-    pub params: SimParams<D>,
-    /// Read through [`Simulation::particles`]: the step keeps copies of the state (the packed
-    /// pair-loop records, the start of a step) that outside writes would bypass.
-    particles: Particles<D>,
-    pub kernel: WendlandC2<D>,
-    eos: Box<dyn EquationOfState>,
-    viscosity: Viscosity,
-    neighbours: NeighbourList<D>,
-    /// Simulated time (s).
-    pub time: f64,
-    /// Steps taken.
-    pub steps: u64,
-    /// Last time step (s).
-    pub dt: f64,
-    /// Neighbour-list rebuilds so far.
-    pub rebuilds: u64,
-    /// Force evaluations (pair passes of eq. 7-8, with the EOS) so far.
-    pub evaluations: u64,
-    /// Steps whose `dt` each branch of the time step set.
-    pub dt_branches: DtBranchCounts,
-    /// Fluid particles removed so far because they left the tank over its walls.
-    pub escaped: usize,
-    /// When the first of them left (s).
-    pub first_escape_time: Option<f64>,
-    /// The diffusive branch of the time step (s), constant for a run; infinite when off.
-    dt_diffusive: f64,
-    /// Whether `particles.acc` and `drho` hold the rates a step starts from (the schemes of one
-    /// evaluation a step: of the current state, or of the state the last step predicted).
-    forces_current: bool,
-    /// The largest fluid acceleration of those rates (m/s^2), while `forces_current`.
-    max_accel: f64,
-    /// Positions at the last neighbour-list build.
-    build_pos: [Vec<f64>; D],
-    /// The largest overrun of a fluid particle's share of the skin (m, [`SkinRule::overrun`]),
-    /// measured after each step; 0 when none overran: the list is rebuilt when positive.
-    skin_overrun: f64,
-    /// The largest shortfall of a share below its particle's reach right after a build (m,
-    /// [`SkinRule::uncovered`]); positive means a pair may have been missed.
-    uncovered_reach: f64,
-    last_stats: StepStats,
-    saved: SavedState<D>,
-    /// What the pair loops read of each neighbour, packed into one cache line per particle
-    /// (two in 3D) by the stage that produced the state (see [`Packed`]).
-    packed: Vec<Packed<D>>,
-    /// Whether `packed` (and `particles.p`, where pressures are packed) describe the current
-    /// state; a rebuild re-sorts the store and clears it.
-    packed_current: bool,
-    /// Time spent per phase since the start.
-    pub times: PhaseTimes,
-    partial_stats: Vec<PartialStats>,
-}
+use super::params::Place;
+pub use super::params::{Bounds, Integrator, SimParams};
+use stages::{pack, pack_pressures, packing, separate_density_pass, stage_chunks};
+use state::{built_of, SavedState};
+pub use state::{PhaseTimes, Simulation};
 
 impl<const D: usize> Simulation<D> {
     /// A simulation of `particles` (at rest or not) with the given models.
@@ -525,21 +365,6 @@ fn diffusive_time_step<const D: usize>(
     let mu_max = time_step::grid_damping_rate(&spectrum, params.h, kd, viscosity, delta_h_c);
     let limit = time_step::damping_limit(params.integrator, params.lagged_density_rate);
     time_step::diffusive_dt(params.diffusive_cfl, limit, mu_max)
-}
-
-/// The last neighbour build's positions and skin shares in the chunks of [`stage_chunks`], for
-/// the statistics' displacement and overrun.
-fn built_of<'a, const D: usize>(
-    build_pos: &'a [Vec<f64>; D],
-    list: &'a NeighbourList<D>,
-) -> impl IndexedParallelIterator<Item = Built<'a, D>> {
-    built_chunks(build_pos, list.shares(), STEP_CHUNK)
-}
-
-/// Whether an evaluation runs a density pass before the force pass: the pressure needs this
-/// evaluation's `drho/dt`.
-fn separate_density_pass<const D: usize>(eos: &dyn EquationOfState, params: &SimParams<D>) -> bool {
-    eos.uses_density_rate() && !params.lagged_density_rate
 }
 
 /// Compile-time check that a simulation can move to a worker thread.

@@ -9,8 +9,8 @@
 //! break (at t = 0.8 s a jet at 11.9 m/s against a median speed of 2.6 m/s: 31.6 listed
 //! neighbours a particle, 20.4 inside the support, measured).
 
+use super::params::{Integrator, SimParams};
 use super::particles::Particles;
-use super::simulation::{Integrator, SimParams};
 use super::vector::norm2;
 
 /// Steps a neighbour list should last at a particle's current speed, when its share of the skin

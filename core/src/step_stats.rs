@@ -6,8 +6,8 @@
 use rayon::prelude::*;
 
 use super::neighbours::MinImage;
+use super::params::{Bounds, Place, SimParams};
 use super::particles::axis_chunks;
-use super::simulation::{Bounds, Place, SimParams};
 use super::skin::SkinRule;
 use super::vector::norm2;
 

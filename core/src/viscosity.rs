@@ -141,7 +141,7 @@ impl Viscosity {
     /// The largest damping rate (1/s) of a lattice mode under this model times `h^2` (m^2/s),
     /// from the lattice's spectrum: Monaghan's term linearised as if every pair approached (an
     /// upper bound: it acts on approaching pairs only).
-    pub fn grid_damping(&self, spectrum: &super::time_step::LatticeSpectrum) -> f64 {
+    pub fn grid_damping(&self, spectrum: &super::lattice::LatticeSpectrum) -> f64 {
         match self {
             Viscosity::None => 0.0,
             Viscosity::Artificial(a) => a.alpha_c_h * spectrum.artificial,

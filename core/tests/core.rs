@@ -1178,7 +1178,7 @@ fn forces_above_the_floor(
     by_id
 }
 
-/// The mirror floor (`case.bottom = "mirror"`, core/src/mirror.rs) against brute force: the
+/// The mirror floor (`case.bottom = "mirror"`, core/src/forces.rs, `ghosts`) against brute force: the
 /// accelerations and density rates (pressure, artificial viscosity, gravity, Molteni's
 /// diffusion) of the particles above it equal those with every ghost stored as a particle, to
 /// round-off, with the floor at height 0 and raised to 0.37 m (the ghosts are mirrored in the

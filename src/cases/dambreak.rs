@@ -9,133 +9,19 @@
 
 use std::path::Path;
 
+use super::lobovsky::Lobovsky;
+use super::measured::{koshizuka_oka_front, martin_moyce_front};
 use super::{push_with_state, simulation, spheric2, CaseObserver, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
 use crate::config::{Config, DambreakCase, DensityRateName, Obstacle, Probe, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
-use crate::scores::series::{against_band, against_measurement, front_error, Band};
+use crate::scores::series::front_error;
 use crate::scores::Scores;
 use crate::sph::lattice;
 use crate::sph::vector::norm2;
 use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation, WendlandC2};
-
-/// Koshizuka & Oka (1996) surge front, Froude-scaled to a 1 m column: (t in s, x in m).
-const KOSHIZUKA_OKA: &str = include_str!("../../data/reference/koshizuka_oka_1996_front.csv");
-/// Martin & Moyce (1952) surge front, dimensionless: (a in inches, T = t sqrt(2g/a), Z = x/a).
-const MARTIN_MOYCE: &str = include_str!("../../data/reference/martin_moyce_1952_front.csv");
-
-/// Numeric rows of an embedded reference table (comment lines start with `#`, one header).
-pub(crate) fn reference_rows(text: &str) -> Vec<Vec<f64>> {
-    text.lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .skip(1)
-        .map(|l| l.split(',').filter_map(|v| v.trim().parse().ok()).collect())
-        .collect()
-}
-
-/// The Koshizuka & Oka front for a column of width `a` (m): (t in s, x in m).
-pub fn koshizuka_oka_front(a: f64) -> Vec<(f64, f64)> {
-    reference_rows(KOSHIZUKA_OKA)
-        .into_iter()
-        .map(|r| (r[0] * a.sqrt(), r[1] * a))
-        .collect()
-}
-
-/// The Martin & Moyce front for a column of width `a` (m) under gravity `g`: (t in s, x in m).
-pub fn martin_moyce_front(a: f64, g: f64) -> Vec<(f64, f64)> {
-    let time_scale = (2.0 * g / a).sqrt();
-    reference_rows(MARTIN_MOYCE)
-        .into_iter()
-        .map(|r| (r[1] / time_scale, r[2] * a))
-        .collect()
-}
-
-/// Lobovsky et al. (2014), H = 0.3 m: sensor 1's percentile curves over the repeated runs,
-/// `t_star, p_star` at 2.5 %, median and 97.5 % (data/reference/lobovsky2014/).
-const LOBOVSKY_SENSOR1: &str = include_str!("../../data/reference/lobovsky2014/sensor1.csv");
-/// Lobovsky et al. (2014): the surge front, `t_star, x / H` from the gate, on its own clock.
-const LOBOVSKY_FRONT: &str = include_str!("../../data/reference/lobovsky2014/front.csv");
-
-/// The pressure (in `rho g H`) at which the flow counts as arrived at a sensor, in the
-/// measurement and in a run alike: above the measured curves' scatter before the impact
-/// (|p_star| < 0.01) and far below the impact's rise (the median reaches 2.66).
-pub const ARRIVAL_THRESHOLD: f64 = 0.05;
-
-/// The moving mean's width (in `sqrt(H / g)`) of the scores against the Lobovsky experiment:
-/// 4 ms in its tank. The widest of 1, 2, 4, 8, 16 and 40 ms that blurs the measured median less
-/// than a third of the experiment's own scatter over the 50 ms after the impact (the median
-/// against its own moving mean: 0.12 `rho g H` RMS at 4 ms, 0.20 at 8 ms, 0.50 at 40 ms,
-/// against a mean half-band of 0.38; docs/validation.md), and four samples of a run's 1 ms
-/// history, enough to average its grid-scale spikes.
-pub const EXPERIMENT_WINDOW: f64 = 0.0229;
-
-/// The dam break of Lobovsky et al. (2014) as measured, Froude-scaled: time in `sqrt(H / g)`,
-/// lengths in H, pressure in `rho g H`.
-#[derive(Debug, Clone)]
-pub struct Lobovsky {
-    /// Sensor 1's pressure band.
-    pub sensor1: Band,
-    /// The surge front `(t, x)` from the gate, on the pressure's clock ([`Lobovsky::front_clock_lead`]).
-    pub front: Vec<(f64, f64)>,
-}
-
-impl Lobovsky {
-    /// The tank's length from the upstream wall to the downstream one, 1.61 m, over H = 0.3 m.
-    pub const TANK_LENGTH: f64 = 1.61 / 0.3;
-    /// The column's width, 0.6 m, over H.
-    pub const COLUMN_WIDTH: f64 = 2.0;
-    /// Sensor 1's centre above the floor on the downstream wall, 3 mm, over H.
-    pub const SENSOR1_HEIGHT: f64 = 0.01;
-
-    /// The measured series, the front moved onto the pressure's clock.
-    pub fn load() -> Self {
-        let rows = reference_rows(LOBOVSKY_SENSOR1);
-        let curve = |k: usize| rows.iter().map(|r| (r[0], r[k])).collect::<Vec<_>>();
-        let sensor1 = Band {
-            low: curve(1),
-            median: curve(2),
-            high: curve(3),
-        };
-        let lead = Self::front_clock_lead(&sensor1);
-        let front = reference_rows(LOBOVSKY_FRONT)
-            .into_iter()
-            .map(|r| (r[0] - lead, r[1]))
-            .filter(|(t, _)| *t >= 0.0)
-            .collect();
-        Self { sensor1, front }
-    }
-
-    /// How far the front's clock runs ahead of the pressure's (in `sqrt(H / g)`): the measured
-    /// front reaches the downstream wall (within 0.01 H) 0.127 after the median pressure at
-    /// sensor 1, 3 mm up that wall, reaches [`ARRIVAL_THRESHOLD`]. The two files come from
-    /// different records; the flow wets the sensor as its front reaches the wall, so the two
-    /// events are one (docs/validation.md).
-    pub fn front_clock_lead(sensor1: &Band) -> f64 {
-        let wall = Self::TANK_LENGTH - Self::COLUMN_WIDTH - 0.01;
-        let front = reference_rows(LOBOVSKY_FRONT);
-        let at_wall = front.iter().find(|r| r[1] >= wall).map_or(0.0, |r| r[0]);
-        let arrival = crate::scores::series::arrival(&sensor1.median, ARRIVAL_THRESHOLD);
-        at_wall - arrival.unwrap_or(at_wall)
-    }
-
-    /// Whether a dam break is this experiment's tank (lengths over the column height within
-    /// 1%), and if so which of its probes is sensor 1 (within `dp` of the sensor's centre).
-    pub fn sensor1_probe(case: &DambreakCase) -> Option<usize> {
-        let h = case.column_height;
-        let near = |a: f64, b: f64| (a - b).abs() <= 0.01 * b;
-        if !(near(case.tank_length / h, Self::TANK_LENGTH)
-            && near(case.column_width / h, Self::COLUMN_WIDTH))
-        {
-            return None;
-        }
-        case.probes.iter().position(|p| {
-            (p.x - case.tank_length).abs() <= case.dp
-                && (p.y - Self::SENSOR1_HEIGHT * h).abs() <= case.dp
-        })
-    }
-}
 
 /// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
 pub fn inner_length(case: &DambreakCase) -> f64 {
@@ -507,50 +393,6 @@ struct DambreakObserver<const D: usize> {
     near: Vec<(usize, f64)>,
 }
 
-impl<const D: usize> DambreakObserver<D> {
-    /// The scores against the Lobovsky experiment (`exp_*`), Froude-scaled: sensor 1 against
-    /// its band over [`EXPERIMENT_WINDOW`], the front against the measured one until the run's
-    /// front reaches the downstream wall (within `dp`, where a front parks).
-    fn score_against_lobovsky(
-        &self,
-        lobovsky: &Lobovsky,
-        sensor1: &[(f64, f64)],
-        scores: &mut Scores,
-    ) {
-        let height = self.case.column_height;
-        let time_scale = (height / self.case.gravity).sqrt();
-        let pressure: Vec<_> = sensor1
-            .iter()
-            .map(|(t, p)| (t / time_scale, p / self.pressure_scale))
-            .collect();
-        let band = against_band(
-            &pressure,
-            &lobovsky.sensor1,
-            EXPERIMENT_WINDOW,
-            ARRIVAL_THRESHOLD,
-        );
-        scores.exp_arrival_error = band.arrival_error.map(|e| e * time_scale);
-        scores.exp_probe_rms = band.rms;
-        scores.exp_peak_error = against_measurement(
-            &pressure,
-            &lobovsky.sensor1.median,
-            EXPERIMENT_WINDOW,
-            ARRIVAL_THRESHOLD,
-            f64::INFINITY,
-        )
-        .peak_error;
-        scores.exp_band_share = band.share_in_band;
-        let gate = self.case.column_width;
-        let front: Vec<_> = self
-            .front
-            .iter()
-            .map(|(t, x)| (t / time_scale, (x - gate) / height))
-            .collect();
-        let wall = (self.tank_length - gate - self.case.dp) / height;
-        scores.exp_front_rms = front_error(&front, &lobovsky.front, 1.0, wall);
-    }
-}
-
 impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
     fn columns(&self) -> Vec<String> {
         std::iter::once("front_x".to_string())
@@ -619,7 +461,14 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
             scores.front_error_mm = front_error(&self.front, &mm, a, self.tank_length);
         }
         if let Some(sensor) = &self.experiment {
-            self.score_against_lobovsky(&sensor.lobovsky, &sensor.history, scores);
+            sensor.lobovsky.score(
+                &self.case,
+                self.pressure_scale,
+                self.tank_length,
+                &sensor.history,
+                &self.front,
+                scores,
+            );
         }
         if let Some(record) = &self.spheric2 {
             record.score(self.pressure_scale, self.case.column_height, scores);
@@ -633,110 +482,6 @@ mod tests {
     use super::*;
     use crate::config::Inward;
     use crate::config::Setting;
-
-    #[test]
-    fn references_load_and_scale() {
-        let ko = koshizuka_oka_front(1.0);
-        assert!(ko.len() >= 10);
-        assert!((ko[0].0 - 0.092031603).abs() < 1e-12 && (ko[0].1 - 1.128).abs() < 1e-12);
-        let mm = martin_moyce_front(1.0, 9.81);
-        assert_eq!(mm.len(), 25);
-        // T = t sqrt(2 g / a): the first point T = 0.849 is t = 0.1917 s for a = 1 m.
-        assert!((mm[0].0 - 0.849 / (2.0f64 * 9.81).sqrt()).abs() < 1e-12);
-        // Both experiments stay below Ritter's inviscid bound x <= a + 2 sqrt(g H) t.
-        for (t, x) in ko.iter().chain(&mm) {
-            assert!(*x <= 1.0 + 2.0 * (9.81f64 * 2.0).sqrt() * t, "({t}, {x})");
-        }
-    }
-
-    #[test]
-    fn front_error_of_the_experiment_itself_is_zero() {
-        let ko = koshizuka_oka_front(1.0);
-        assert_eq!(front_error(&ko, &ko, 1.0, 4.0), Some(0.0));
-        // A front 0.1 a ahead everywhere scores 0.1.
-        let ahead: Vec<_> = ko.iter().map(|(t, x)| (*t, x + 0.1)).collect();
-        let e = front_error(&ahead, &ko, 1.0, 10.0).unwrap();
-        assert!((e - 0.1).abs() < 1e-12);
-    }
-
-    /// The shipped copies of the reference data equal `shared/reference/` where it is present.
-    #[test]
-    fn embedded_references_equal_the_shared_ones() {
-        let shared = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/reference");
-        for (name, embedded) in [
-            ("koshizuka_oka_1996_front.csv", KOSHIZUKA_OKA),
-            ("martin_moyce_1952_front.csv", MARTIN_MOYCE),
-        ] {
-            if let Ok(text) = std::fs::read_to_string(shared.join(name)) {
-                assert_eq!(text, embedded, "{name} differs from shared/reference");
-            }
-        }
-        // The Lobovsky copies carry a header of their source; their numbers are the shared ones.
-        for (name, embedded) in [
-            ("lobovsky2014/sensor1.csv", LOBOVSKY_SENSOR1),
-            ("lobovsky2014/front.csv", LOBOVSKY_FRONT),
-        ] {
-            if let Ok(text) = std::fs::read_to_string(shared.join(name)) {
-                let data: Vec<&str> = embedded.lines().filter(|l| !l.starts_with('#')).collect();
-                assert_eq!(data, text.lines().collect::<Vec<_>>(), "{name}");
-            }
-        }
-    }
-
-    /// The Lobovsky series load Froude-scaled: 25,001 pressure samples to t = 1.25 s
-    /// (7.15 sqrt(H/g)), the median's impact peak 2.66 rho g H between its percentiles, and the
-    /// front moved onto the pressure's clock by the 0.1275 between the front's wall arrival
-    /// (2.573) and the median's (2.446), so the moved front reaches the wall as the pressure
-    /// rises.
-    #[test]
-    fn the_lobovsky_series_share_one_clock() {
-        let lobovsky = Lobovsky::load();
-        let band = &lobovsky.sensor1;
-        assert_eq!(band.median.len(), 25_001);
-        let end = band.median.last().expect("samples").0;
-        assert!((end * (0.3f64 / 9.81).sqrt() - 1.25).abs() < 1e-3, "{end}");
-        let peak = band.median.iter().map(|s| s.1).fold(f64::MIN, f64::max);
-        assert!((peak - 2.66).abs() < 0.01, "{peak}");
-        for ((lo, m), hi) in band.low.iter().zip(&band.median).zip(&band.high) {
-            assert!(lo.1 <= m.1 && m.1 <= hi.1, "at t* {}", m.0);
-        }
-        let lead = Lobovsky::front_clock_lead(band);
-        assert!((lead - 0.1275).abs() < 1e-3, "{lead}");
-        let wall = Lobovsky::TANK_LENGTH - Lobovsky::COLUMN_WIDTH - 0.01;
-        let at_wall = lobovsky
-            .front
-            .iter()
-            .find(|p| p.1 >= wall)
-            .expect("reaches")
-            .0;
-        let arrival = crate::scores::series::arrival(&band.median, ARRIVAL_THRESHOLD).unwrap();
-        assert!((at_wall - arrival).abs() < 1e-9);
-    }
-
-    /// The scores against the experiment apply to its tank alone, and find sensor 1 among the
-    /// probes by position: the shipped configuration's `s1` at any resolution; none in the
-    /// paper's tank or with the probe moved up.
-    #[test]
-    fn sensor_one_is_found_by_position_in_the_experiments_tank_only() {
-        let case_of = |name: &str, settings: &[Setting]| match Config::resolve(name, settings)
-            .expect("valid")
-            .case
-        {
-            CaseConfig::Dambreak(c) => c,
-            CaseConfig::Hydrostatic(_) => unreachable!(),
-        };
-        for dp in [0.002, 0.003, 0.004] {
-            let case = case_of("lobovsky", &[Setting::new("case.dp", dp)]);
-            assert_eq!(Lobovsky::sensor1_probe(&case), Some(0), "dp {dp}");
-        }
-        assert_eq!(Lobovsky::sensor1_probe(&case_of("dambreak", &[])), None);
-        let mut moved = case_of("lobovsky", &[]);
-        moved.probes[0].y = 0.01;
-        assert_eq!(Lobovsky::sensor1_probe(&moved), None);
-        moved.probes[0].y = 0.003;
-        moved.column_width = 0.5;
-        assert_eq!(Lobovsky::sensor1_probe(&moved), None);
-    }
 
     /// A probe on a face samples a smoothing length into the fluid along the face's case axis
     /// (x along, y up, across), mapped to the particles' axes (in 3D y across, z up); a probe

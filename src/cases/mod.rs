@@ -4,6 +4,8 @@
 
 pub mod dambreak;
 pub mod hydrostatic;
+pub mod lobovsky;
+pub mod measured;
 pub mod spheric2;
 
 use std::path::Path;

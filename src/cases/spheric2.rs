@@ -5,7 +5,7 @@
 //! measurement, recognises a case as this experiment, and scores a run's P1 and H2 against it
 //! (docs/spheric2.md).
 
-use super::dambreak::reference_rows;
+use super::measured::reference_rows;
 use crate::config::{CaseConfig, Config, DambreakCase};
 use crate::scores::series::{against_measurement, span_mean_error, MeasuredScores};
 use crate::scores::Scores;

@@ -236,7 +236,7 @@ const HYDROSTATIC: &[ParamDoc] = &[
     doc(
         "case.bottom",
         "-",
-        "what the column stands on: walls (case.wall_layers rows of dynamic boundary particles) or mirror (the paper's symmetric boundary: mirrored ghosts of the fluid, normal velocity reflected; core/src/mirror.rs)",
+        "what the column stands on: walls (case.wall_layers rows of dynamic boundary particles) or mirror (the paper's symmetric boundary: mirrored ghosts of the fluid, normal velocity reflected; core/src/forces.rs, `ghosts`)",
     ),
 ];
 

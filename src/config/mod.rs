@@ -84,18 +84,19 @@ pub const CASE_NAMES: &[&str] = &["hydrostatic", "dambreak", "lobovsky", "spheri
 /// downstream wall, 3, 15, 30 and 80 mm above the floor (as used by tinySPH,
 /// github.com/tomashalada/tinySPH, cases/dambreak2D_withBI/geometryLR/parameters.hpp).
 fn lobovsky(mut config: Config) -> Config {
+    use lobovsky_tank as tank;
     if let CaseConfig::Dambreak(case) = &mut config.case {
-        case.tank_length = 1.61;
-        case.tank_height = 0.8;
-        case.column_width = 0.6;
-        case.column_height = 0.3;
+        case.tank_length = tank::LENGTH;
+        case.tank_height = tank::WALL_HEIGHT;
+        case.column_width = tank::COLUMN_WIDTH;
+        case.column_height = tank::COLUMN_HEIGHT;
         case.dp = 0.003;
         case.c_factor = 14.57;
-        case.probes = [("s1", 0.003), ("s2", 0.015), ("s3", 0.03), ("s4", 0.08)]
+        case.probes = tank::SENSORS
             .into_iter()
             .map(|(name, y)| Probe {
                 name: name.into(),
-                x: 1.61,
+                x: tank::LENGTH,
                 y,
                 across: None,
                 face: None,
@@ -106,6 +107,21 @@ fn lobovsky(mut config: Config) -> Config {
     config.numerics.end_time = 0.6;
     config.output.interval = 0.001;
     config
+}
+
+/// The tank of Lobovsky et al. (2014) (m), in one place: the shipped configuration builds it,
+/// and `cases::lobovsky` recognises a dam break as this experiment by its proportions.
+pub mod lobovsky_tank {
+    /// From the upstream wall to the downstream one.
+    pub const LENGTH: f64 = 1.61;
+    /// The walls' height.
+    pub const WALL_HEIGHT: f64 = 0.8;
+    /// The water column's width and height (H).
+    pub const COLUMN_WIDTH: f64 = 0.6;
+    pub const COLUMN_HEIGHT: f64 = 0.3;
+    /// The centres of sensors 1-4 on the downstream wall, above the floor.
+    pub const SENSORS: [(&str, f64); 4] =
+        [("s1", 0.003), ("s2", 0.015), ("s3", 0.03), ("s4", 0.08)];
 }
 
 /// SPHERIC validation test 2 (Kleefsman et al. 2005, J. Comput. Phys. 206, 363-393; the
@@ -469,7 +485,7 @@ pub struct HydrostaticCase {
 pub enum BottomName {
     /// `case.wall_layers` rows of dynamic boundary particles (core/src/boundary.rs).
     Walls,
-    /// The paper's symmetric boundary: mirrored ghosts of the fluid (core/src/mirror.rs).
+    /// The paper's symmetric boundary: mirrored ghosts of the fluid (core/src/forces.rs, `ghosts`).
     Mirror,
 }
 

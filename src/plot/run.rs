@@ -3,9 +3,8 @@
 use std::path::{Path, PathBuf};
 
 use super::{label, save, Csv, FieldChart, Figure, LineChart, Series};
-use crate::cases::dambreak::{
-    koshizuka_oka_front, martin_moyce_front, Lobovsky, EXPERIMENT_WINDOW,
-};
+use crate::cases::lobovsky::{Lobovsky, EXPERIMENT_WINDOW};
+use crate::cases::measured::{koshizuka_oka_front, martin_moyce_front};
 use crate::cases::spheric2;
 use crate::config::{CaseConfig, DambreakCase};
 use crate::error::Result;

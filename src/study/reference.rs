@@ -22,7 +22,7 @@ use crate::scores::{Scores, Status};
 /// `sqrt(H / g)`: the experiment scores' window, 4 ms in the Lobovsky tank. (It was 40 ms
 /// until 2026-12-21, which smoothed the impact away: a history clipped to its post-impact
 /// plateau scored 0.45 against the 0.6 bound of the search.)
-pub const PROBE_WINDOW: f64 = crate::cases::dambreak::EXPERIMENT_WINDOW;
+pub const PROBE_WINDOW: f64 = crate::cases::lobovsky::EXPERIMENT_WINDOW;
 
 /// The reference run's histories.
 #[derive(Debug, Clone)]

@@ -45,7 +45,7 @@ pub mod scheduled;
 pub mod self_tuning;
 pub mod tait;
 
-use super::simulation::StepStats;
+use super::step_stats::StepStats;
 
 pub use clamped::Clamped;
 pub use conditional::Conditional;

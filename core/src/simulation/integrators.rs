@@ -4,58 +4,11 @@
 
 use rayon::prelude::*;
 
-use super::super::particles::{axis_chunks, axis_chunks_mut, heap_bytes, Particles};
+use super::super::particles::{axis_chunks, axis_chunks_mut};
 use super::super::step_stats::StatsContext;
 use super::super::MIN_LEN;
 use super::stages::{packing, stage_chunks, STEP_CHUNK};
-use super::{built_of, Simulation};
-
-/// Time integration scheme (`numerics.integrator`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Symplectic position-Verlet predictor-corrector (as DualSPHysics' "Symplectic"): a half
-    /// step, forces at the half step, a full step; density closed with
-    /// `rho^{n+1} = rho^n (2 - e) / (2 + e)`, `e = -(drho/dt)^{n+1/2} dt / rho^{n+1/2}`.
-    /// Two force evaluations per step. Without damping its grid-scale acoustic amplification is
-    /// 1.0003 per step at CFL 0.2 (docs/stability.md); any viscosity or `K_d` makes it stable,
-    /// within the time step's diffusive branch.
-    Symplectic,
-    /// The paper's scheme, eq. 10-11: velocity Verlet for position and velocity, forward Euler for
-    /// density and for the integral (eq. 20). One force evaluation per step; the density rate and
-    /// viscosity at the new positions use the predicted velocity `v^n + dt a^n`. Kept for
-    /// reproduction: undamped acoustic modes grow under it (NOTES.md).
-    PaperVerlet,
-    /// Kick-drift-kick leapfrog (velocity Verlet) for velocity, density and position, one force
-    /// evaluation per step: half a kick `v + dt/2 a^n`, `rho + dt/2 drho^n`, a drift
-    /// `x^{n+1} = x^n + dt v^{n+1/2}`, the evaluation at the end of the step with velocity and
-    /// density predicted by the rest of the old kick (`v^n + dt a^n`, `rho^n + dt drho^n`), and
-    /// the second half kick with its rates; the integral (eq. 20) by the midpoint rule. Unlike
-    /// the paper's scheme (eq. 10-11) the density is kicked like the velocity, so an undamped
-    /// grid-scale acoustic mode is amplified by 1.0007 per step at CFL 0.2 (the paper's scheme
-    /// 1.013, the symplectic 1.0003); on the lattice the cases' viscosity keeps it stable to
-    /// CFL 0.35, but Tait's dam break grows its divergence in a wall jet at CFL 0.2, so `auto`
-    /// takes it only with a derivative term (docs/stability.md).
-    KickDriftKick,
-}
-
-impl Integrator {
-    /// The name `numerics.integrator` gives it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::Symplectic => "symplectic",
-            Integrator::PaperVerlet => "paper-verlet",
-            Integrator::KickDriftKick => "kick-drift-kick",
-        }
-    }
-
-    /// Force evaluations a step takes.
-    pub fn evaluations_per_step(self) -> u32 {
-        match self {
-            Integrator::Symplectic => 2,
-            Integrator::PaperVerlet | Integrator::KickDriftKick => 1,
-        }
-    }
-}
+use super::state::{built_of, Simulation};
 
 /// Where an explicit integrator stage puts the positions, velocities and pressures it
 /// produces.
@@ -67,89 +20,6 @@ pub(super) enum StageTarget {
     /// the corrector recomputes the store's from the start state). Saves writing four arrays
     /// and the pressures a step (and reading them in first).
     PackedOnly,
-}
-
-/// The state at the start of a step, kept by the integrators.
-#[derive(Debug, Clone)]
-pub(super) struct SavedState<const D: usize> {
-    pub(super) pos: [Vec<f64>; D],
-    pub(super) vel: [Vec<f64>; D],
-    pub(super) acc: [Vec<f64>; D],
-    pub(super) rho: Vec<f64>,
-    pub(super) integral: Vec<f64>,
-}
-
-impl<const D: usize> Default for SavedState<D> {
-    fn default() -> Self {
-        Self {
-            pos: std::array::from_fn(|_| Vec::new()),
-            vel: std::array::from_fn(|_| Vec::new()),
-            acc: std::array::from_fn(|_| Vec::new()),
-            rho: Vec::new(),
-            integral: Vec::new(),
-        }
-    }
-}
-
-/// One chunk of the start state: `(integral, rho, pos, vel)`.
-pub(super) type StartChunk<'a, const D: usize> =
-    (&'a [f64], &'a [f64], [&'a [f64]; D], [&'a [f64]; D]);
-
-impl<const D: usize> SavedState<D> {
-    /// The start state in chunks of [`STEP_CHUNK`], matching [`stage_chunks`].
-    pub(super) fn chunks(&self) -> impl IndexedParallelIterator<Item = StartChunk<'_, D>> {
-        let c = STEP_CHUNK;
-        (
-            self.integral.par_chunks(c),
-            self.rho.par_chunks(c),
-            axis_chunks(&self.pos, c),
-            axis_chunks(&self.vel, c),
-        )
-            .into_par_iter()
-    }
-
-    /// Four buffers that hold nothing between steps, for a neighbour rebuild's scratch.
-    pub(super) fn scratch(&mut self) -> [&mut Vec<f64>; 4] {
-        let mut buffers = self.pos.iter_mut().chain(&mut self.vel);
-        std::array::from_fn(|_| buffers.next().expect("2 D >= 4 buffers"))
-    }
-
-    /// Heap memory the state holds (bytes).
-    pub(super) fn heap_bytes(&self) -> usize {
-        self.pos
-            .iter()
-            .chain(&self.vel)
-            .chain(&self.acc)
-            .chain([&self.rho, &self.integral])
-            .map(heap_bytes)
-            .sum()
-    }
-
-    /// Makes the store's state the start state without copying it: the store's buffers and
-    /// these trade places, and the stage that follows writes every particle of the store's.
-    /// The accelerations are copied (`with_accel`), as the evaluation overwrites them.
-    pub(super) fn take_from(&mut self, p: &mut Particles<D>, with_accel: bool) {
-        let n = p.len();
-        let mine = self
-            .pos
-            .iter_mut()
-            .chain(&mut self.vel)
-            .chain([&mut self.rho, &mut self.integral]);
-        let store = p
-            .pos
-            .iter_mut()
-            .chain(&mut p.vel)
-            .chain([&mut p.rho, &mut p.integral]);
-        for (mine, store) in mine.zip(store) {
-            mine.resize(n, 0.0);
-            std::mem::swap(mine, store);
-        }
-        if with_accel {
-            for (mine, store) in self.acc.iter_mut().zip(&p.acc) {
-                mine.clone_from(store);
-            }
-        }
-    }
 }
 
 impl<const D: usize> Simulation<D> {

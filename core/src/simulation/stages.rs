@@ -8,10 +8,10 @@ use rayon::prelude::*;
 use super::super::boundary::{self, WallPressure};
 use super::super::eos::EquationOfState;
 use super::super::forces::Packed;
+use super::super::params::SimParams;
 use super::super::particles::{axis_chunks, axis_chunks_mut, Particles};
 use super::super::step_stats::ChunkState;
 use super::super::MIN_LEN;
-use super::{separate_density_pass, SimParams};
 
 /// How a stage computes the pressures it packs.
 pub(super) struct Packing<'a> {
@@ -23,6 +23,15 @@ pub(super) struct Packing<'a> {
     /// The integral's weight in the density the diffusion levels
     /// ([`EquationOfState::diffused_integral_weight`]): 0 but for `pid-levelled`.
     pub(super) levelled: f64,
+}
+
+/// Whether an evaluation runs a density pass before the force pass: the pressure needs this
+/// evaluation's `drho/dt`.
+pub(super) fn separate_density_pass<const D: usize>(
+    eos: &dyn EquationOfState,
+    params: &SimParams<D>,
+) -> bool {
+    eos.uses_density_rate() && !params.lagged_density_rate
 }
 
 pub(super) fn packing<'a, const D: usize>(
