@@ -30,10 +30,15 @@ struct Cli {
 enum Command {
     /// Run one simulation of a case and write its summary, time series and case files.
     Simulate {
-        /// The case: hydrostatic, dambreak, or lobovsky (the dam break in the tank of Lobovsky
-        /// et al. 2014).
+        /// The case: hydrostatic (the paper's column), dambreak (the paper's 2D dam break),
+        /// lobovsky (the dam break in the tank of Lobovsky et al. 2014) or spheric2 (SPHERIC
+        /// test 2, the 3D dam break on a box); or a configuration file, such as a run's
+        /// config.toml (or its run folder), which reproduces that run, run id included, with
+        /// --eos and --set on top.
         case: String,
-        /// Equation of state (shorthand for --set eos.model=NAME): tait or pid.
+        /// Equation of state (shorthand for --set eos.model=NAME): tait, pid, pid-clamped,
+        /// pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning or pid-levelled
+        /// (docs/eos.md; `pidsph list` describes each).
         #[arg(long)]
         eos: Option<String>,
         /// Set a parameter, `path=value` (TOML value; a bare word is a string). Repeatable.
@@ -440,15 +445,35 @@ fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
 }
 
 /// The configuration of `case` with `--eos` and `--set` applied.
+/// The configuration of `pidsph simulate CASE`: a case's defaults, or a configuration file's
+/// settings where `case` names a `.toml` file (a run's `config.toml` reproduces the run), then
+/// `--eos` and the `--set` list over them.
 fn case_config(case: &str, eos: Option<String>, settings: &[String]) -> anyhow::Result<Config> {
     let mut parsed: Vec<Setting> = Vec::new();
+    let mut case = case.to_string();
+    let folder_config = Path::new(&case).join("config.toml");
+    if case.ends_with(".toml") || Path::new(&case).is_file() || folder_config.is_file() {
+        let path = if folder_config.is_file() {
+            folder_config
+        } else {
+            PathBuf::from(&case)
+        };
+        let (name, from_file) = Config::file_settings(&path).map_err(|e| {
+            input_error!(
+                "{e} (give a case, {}, or a configuration file such as a run's config.toml)",
+                CASE_NAMES.join(", ")
+            )
+        })?;
+        case = name;
+        parsed.extend(from_file);
+    }
     if let Some(name) = eos {
         parsed.push(Setting::new("eos.model", name));
     }
     for s in settings {
         parsed.push(parse_setting(s)?);
     }
-    Ok(Config::resolve(case, &parsed)?)
+    Ok(Config::resolve(&case, &parsed)?)
 }
 
 fn simulate(

@@ -641,3 +641,100 @@ fn list_entries_are_named_and_instruments_that_cannot_read_are_refused() {
         assert!(!out.exists(), "{args:?}: bad input left an output folder");
     }
 }
+
+/// Issue 45: a run's resolved `config.toml` is a complete input. `pidsph simulate` given the
+/// file (or its run folder) reruns the run: the same run id and the same time series; `--set`
+/// on top makes a new run; a file without a case or with an unknown key is refused by name.
+/// `simulate --help` names every case and every equation of state.
+#[test]
+fn a_runs_config_toml_reproduces_the_run() {
+    let first = scratch("config-input-first");
+    let (code, _, stderr) = pidsph(&[
+        "simulate",
+        "dambreak",
+        "--eos",
+        "pid-levelled",
+        "--set",
+        "case.dp=0.04",
+        "--set",
+        "numerics.end_time=0.03",
+        "--set",
+        "density_diffusion.model=fourtakas",
+        "--set",
+        "case.probes=[{ name = \"p1\", x = 3.2, y = 0.1, face = \"-x\" }]",
+        "-q",
+        "--out",
+        first.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let run_id = |dir: &std::path::Path| {
+        let s = pidsph::output::Csv::read(&dir.join("summary.csv")).unwrap();
+        s.rows[0][s.index("run_id").unwrap()].clone()
+    };
+    let series = |dir: &std::path::Path| std::fs::read(dir.join("timeseries.csv")).unwrap();
+    let config = first.join("config.toml");
+    for (name, input) in [
+        ("config-input-file", config.to_str().unwrap()),
+        ("config-input-folder", first.to_str().unwrap()),
+    ] {
+        let again = scratch(name);
+        let (code, _, stderr) =
+            pidsph(&["simulate", input, "-q", "--out", again.to_str().unwrap()]);
+        assert_eq!(code, 0, "{stderr}");
+        assert_eq!(run_id(&again), run_id(&first), "{name}");
+        assert_eq!(series(&again), series(&first), "{name}");
+        assert_eq!(
+            std::fs::read_to_string(again.join("config.toml")).unwrap(),
+            std::fs::read_to_string(&config).unwrap()
+        );
+    }
+    let changed = scratch("config-input-changed");
+    let (code, _, stderr) = pidsph(&[
+        "simulate",
+        config.to_str().unwrap(),
+        "--set",
+        "numerics.end_time=0.02",
+        "-q",
+        "--out",
+        changed.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_ne!(run_id(&changed), run_id(&first));
+    // Refusals: no case, an unknown key, not TOML.
+    let bad = scratch("config-input-bad");
+    std::fs::create_dir_all(&bad).unwrap();
+    let text = std::fs::read_to_string(&config).unwrap();
+    for (file, contents, words) in [
+        (
+            "no-case.toml",
+            text.replace("name = \"dambreak\"", ""),
+            &["no-case.toml", "case.name"][..],
+        ),
+        (
+            "unknown.toml",
+            text.replace("[numerics]", "[numerics]\nfrobnicate = 1"),
+            &["numerics.frobnicate"][..],
+        ),
+        (
+            "broken.toml",
+            "[case\n".to_string(),
+            &["broken.toml", "not TOML"][..],
+        ),
+    ] {
+        let path = bad.join(file);
+        std::fs::write(&path, contents).unwrap();
+        let (code, _, stderr) = pidsph(&["simulate", path.to_str().unwrap()]);
+        assert_eq!(code, 2, "{file}: {stderr}");
+        for w in words {
+            assert!(stderr.contains(w), "{file}: lacks {w}: {stderr}");
+        }
+    }
+    let (code, help, _) = pidsph(&["simulate", "--help"]);
+    assert_eq!(code, 0);
+    for name in pidsph::config::CASE_NAMES
+        .iter()
+        .chain(pidsph::config::EOS_NAMES)
+    {
+        assert!(help.contains(name), "simulate --help lacks {name}");
+    }
+}

@@ -1093,6 +1093,38 @@ impl Config {
         Ok(config)
     }
 
+    /// The settings of a configuration file, such as a run's resolved `config.toml`: its case
+    /// (`case.name`) and every parameter it sets, as settings over that case's defaults. A run's
+    /// `config.toml` is complete, so [`Config::resolve`] of these reproduces the run, run id
+    /// included; a file that sets fewer parameters leaves the others at their defaults, and an
+    /// unknown one is refused by name. Errors name the file.
+    pub fn file_settings(path: &std::path::Path) -> Result<(String, Vec<Setting>)> {
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            crate::input_error!("{}: cannot be read as a configuration: {e}", path.display())
+        })?;
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            crate::input_error!("{}: not TOML: {}", path.display(), e.to_string().trim())
+        })?;
+        let case = table
+            .get("case")
+            .and_then(|c| c.get("name"))
+            .and_then(toml::Value::as_str)
+            .ok_or_else(|| {
+                crate::input_error!(
+                    "{}: no `case.name` (one of {}): the file does not say which case it configures",
+                    path.display(),
+                    CASE_NAMES.join(", ")
+                )
+            })?
+            .to_string();
+        let settings = leaf_paths(&table)
+            .into_iter()
+            .filter(|(p, _)| p != "case.name")
+            .map(|(p, v)| Setting::new(p, v))
+            .collect();
+        Ok((case, settings))
+    }
+
     /// Deserialises a complete table. A type error is reported with the parameter path it is
     /// at, found through the span of the value in the table's TOML text.
     fn from_table(table: &toml::Table) -> Result<Config> {
