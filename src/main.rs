@@ -9,8 +9,8 @@ use clap::{Parser, Subcommand};
 use pidsph::study::orchestrate::{Options, Shard};
 
 use pidsph::config::{
-    leaf_paths, param_docs, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES,
-    INTEGRATOR_NAMES, VISCOSITY_NAMES,
+    leaf_paths, params, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES, INTEGRATOR_NAMES,
+    VISCOSITY_NAMES,
 };
 use pidsph::{input_error, Error};
 
@@ -237,8 +237,11 @@ enum Command {
         /// Only this case's parameters.
         case: Option<String>,
         /// Print the score columns of `summary.csv` and `runs.csv` (Markdown) instead.
-        #[arg(long)]
+        #[arg(long, conflicts_with = "markdown")]
         scores: bool,
+        /// Print every case's parameters as Markdown (docs/parameters.md) instead.
+        #[arg(long)]
+        markdown: bool,
     },
 }
 
@@ -291,6 +294,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         } => simulate(&case, eos, &settings, out, threads, quiet, force),
         Command::List { scores: true, .. } => {
             print!("{}", pidsph::scores::columns::markdown_table());
+            Ok(())
+        }
+        Command::List { markdown: true, .. } => {
+            print!("{}", pidsph::config::params::markdown());
             Ok(())
         }
         Command::List { case, .. } => list(case.as_deref()),
@@ -693,16 +700,29 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
             text,
             "\nparameters of `{case}` (path = default [unit]: meaning):"
         )?;
-        for doc in param_docs(case) {
+        for param in params(case) {
             let default = defaults
                 .iter()
-                .find(|(p, _)| p == doc.path)
+                .find(|(p, _)| p == param.path)
                 .map(|(_, v)| v.to_string())
                 .unwrap_or_default();
+            let mut notes = Vec::new();
+            let valid = param.bound.words();
+            if !valid.is_empty() {
+                notes.push(format!("valid: {valid}"));
+            }
+            if !param.reader.words.is_empty() {
+                notes.push(format!("read by: {}", param.reader.words));
+            }
+            let notes = if notes.is_empty() {
+                String::new()
+            } else {
+                format!(" ({})", notes.join("; "))
+            };
             writeln!(
                 text,
-                "  {:<28} = {:<12} [{}] {}",
-                doc.path, default, doc.unit, doc.meaning
+                "  {:<28} = {:<12} [{}] {}{notes}",
+                param.path, default, param.unit, param.meaning
             )?;
         }
     }
@@ -1204,6 +1224,9 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
     }
     for line in &outcome.confounded {
         println!("confounded: {line} across this study's runs");
+    }
+    for line in &outcome.same_physics {
+        println!("same physics: {line}");
     }
     Ok(Some(outcome.out))
 }

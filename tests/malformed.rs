@@ -22,7 +22,7 @@ fn pidsph(args: &[&str]) -> (i32, String, String) {
         .args(args);
     outcome(command)
 }
-use pidsph::config::param_docs;
+use pidsph::config::params;
 
 /// One refused input: the arguments, the words its message must contain.
 struct Case {
@@ -54,9 +54,9 @@ fn assert_refused(cases: &[Case]) -> usize {
     cases.len()
 }
 
-/// Paths that take a value of another kind than a table ([`param_docs`] lists the leaves).
+/// Paths that take a value of another kind than a table ([`params`] lists the leaves).
 fn leaf_paths(case: &str) -> Vec<&'static str> {
-    param_docs(case)
+    params(case)
         .into_iter()
         .map(|d| d.path)
         .filter(|p| *p != "case.name")

@@ -78,6 +78,60 @@ pub fn folder_config(dir: &std::path::Path) -> Option<toml::Table> {
         .ok()
 }
 
+/// Runs that differ only in parameters none of them reads (`params.rs`, each parameter's
+/// reader): the same physics under more than one run id, one line a group, such as a Tait run
+/// at two values of `eos.ki_factor`. `runs` are `(run id, resolved configuration)`.
+pub fn same_physics(runs: &[(&str, &Config)]) -> Vec<String> {
+    let mut groups: BTreeMap<Vec<(String, String)>, Vec<usize>> = BTreeMap::new();
+    for (k, (_, config)) in runs.iter().enumerate() {
+        let ignored: Vec<&str> = super::params::ignored(config)
+            .iter()
+            .map(|p| p.path)
+            .collect();
+        let read: Vec<(String, String)> = flatten(&config.to_table())
+            .into_iter()
+            .filter(|(path, _)| !ignored.contains(&path.as_str()))
+            .collect();
+        groups.entry(read).or_default().push(k);
+    }
+    let mut lines: Vec<(usize, String)> = groups
+        .into_values()
+        .filter(|members| members.len() > 1)
+        .map(|members| {
+            let (first_id, first) = runs[members[0]];
+            let mut paths: Vec<String> = members[1..]
+                .iter()
+                .flat_map(|&k| config_differences(runs[k].1, first))
+                .map(|d| d.path)
+                .collect();
+            paths.sort();
+            paths.dedup();
+            let why: Vec<String> = paths
+                .iter()
+                .map(|p| {
+                    let reader = super::param_of(first.case.name(), p)
+                        .map_or("", |param| param.reader.words);
+                    format!("{p} (read by {reader})")
+                })
+                .collect();
+            let ids: Vec<&str> = std::iter::once(first_id)
+                .chain(members[1..].iter().map(|&k| runs[k].0))
+                .collect();
+            (
+                members[0],
+                format!(
+                    "runs {} differ only in {}, which none of them reads: the same physics under {} run ids",
+                    ids.join(", "),
+                    why.join(", "),
+                    ids.len()
+                ),
+            )
+        })
+        .collect();
+    lines.sort();
+    lines.into_iter().map(|(_, line)| line).collect()
+}
+
 /// Differences as one line: `a = x / y; b = ...`, or `the same configuration`.
 pub fn describe(differences: &[Difference]) -> String {
     if differences.is_empty() {

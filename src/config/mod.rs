@@ -7,7 +7,7 @@
 //! Every error names the parameter and what would be valid.
 
 pub mod compare;
-mod docs;
+pub mod params;
 mod paths;
 mod physics;
 mod validate;
@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 
-pub use docs::{param_docs, ParamDoc};
+pub use params::{param_of, params, Param};
 pub use paths::{leaf_paths, parse_setting, Setting};
 
 /// The fully resolved configuration of one run.
@@ -931,132 +931,9 @@ pub(crate) fn shown(name: &str) -> String {
 impl Config {
     /// The defaults of a case, by name.
     pub fn defaults(case: &str) -> Result<Config> {
-        let numerics = NumericsConfig {
-            integrator: IntegratorName::Auto,
-            density_rate: DensityRateName::Previous,
-            cfl: 0.2,
-            diffusive_cfl: 0.8,
-            end_time: 1.0,
-            coefh: 1.0,
-            neighbour_skin: 0.1,
-            max_neighbour_skin: 0.5,
-            max_steps: 0,
-            max_density_error: 0.3,
-            min_dt_fraction: 1e-3,
-            max_wall_s: 0.0,
-            max_particles: 4_000_000,
-            integrator_note: None,
-        };
-        let eos = EosConfig {
-            model: EosModel::Pid,
-            rho0: 1000.0,
-            gamma: 7.0,
-            ki_factor: 1.0,
-            kd_factor: 1.0,
-            gain_scaling: GainScaling::Paper,
-            walls: WallsName::Tait,
-            start: StartName::Tait,
-            clamp: ClampConfig { limit: 0.02 },
-            conditional: ConditionalConfig {
-                threshold: 0.9,
-                release_rate: 0.01,
-            },
-            leak: LeakConfig { time: 1000.0 },
-            schedule: ScheduleConfig { exponent: 2.0 },
-            tuning: TuningConfig {
-                rate: 2.0,
-                filter_time: 0.1,
-                error_scale: 1e-4,
-                min: 0.1,
-                max: 10.0,
-            },
-        };
-        let viscosity = ViscosityConfig {
-            model: ViscosityModel::Artificial,
-            alpha: 0.02,
-            nu: 1e-6,
-        };
-        let density_diffusion = DensityDiffusionConfig {
-            model: DensityDiffusionModel::None,
-            delta: 0.1,
-        };
-        let scoring = ScoringConfig {
-            window_fraction: 0.25,
-            max_grid_noise: 0.3,
-            noise_floor: 1e-4,
-        };
-        let output = OutputConfig {
-            interval: 0.01,
-            vtk_interval: 0.0,
-            vtk_format: VtkFormat::Binary,
-        };
         match case {
-            "hydrostatic" => Ok(Config {
-                case: CaseConfig::Hydrostatic(HydrostaticCase {
-                    height: 1.0,
-                    width: 0.2,
-                    dp: 0.02,
-                    c_factor: 10.0,
-                    sound_speed: 0.0,
-                    gravity: 9.81,
-                    gravity_ramp: 0.5,
-                    wall_layers: 3,
-                    bottom: BottomName::Walls,
-                    dimensions: 2,
-                    depth: 0.0,
-                }),
-                // A steady load: the walls' integral removes the DBC layering next to the
-                // bottom (docs/eos.md, "Walls").
-                eos: EosConfig {
-                    walls: WallsName::Eos,
-                    ..eos.clone()
-                },
-                viscosity: viscosity.clone(),
-                density_diffusion: density_diffusion.clone(),
-                numerics: NumericsConfig {
-                    end_time: 6.0,
-                    ..numerics.clone()
-                },
-                scoring: scoring.clone(),
-                output: output.clone(),
-            }),
-            "dambreak" => Ok(Config {
-                case: CaseConfig::Dambreak(DambreakCase {
-                    tank_length: 4.0,
-                    tank_height: 3.0,
-                    column_width: 1.0,
-                    column_height: 2.0,
-                    dp: 0.01,
-                    c_factor: 20.0,
-                    sound_speed: 0.0,
-                    gravity: 9.81,
-                    wall_layers: 3,
-                    dimensions: 2,
-                    tank_width: 0.0,
-                    probes: vec![Probe {
-                        name: "p1".into(),
-                        x: 3.979,
-                        y: 0.2,
-                        across: None,
-                        face: None,
-                    }],
-                    gauges: Vec::new(),
-                    boxes: Vec::new(),
-                    field_times: vec![0.8],
-                }),
-                eos,
-                viscosity,
-                density_diffusion,
-                numerics: NumericsConfig {
-                    end_time: 1.0,
-                    ..numerics
-                },
-                scoring,
-                output: OutputConfig {
-                    interval: 0.005,
-                    ..output
-                },
-            }),
+            // Each parameter's default is declared once, with the parameter (`params.rs`).
+            "hydrostatic" | "dambreak" => Config::from_table(&params::default_table(case)),
             "lobovsky" => Ok(lobovsky(Config::defaults("dambreak")?)),
             "spheric2" => Ok(spheric2(Config::defaults("dambreak")?)),
             other => Err(crate::input_error!(

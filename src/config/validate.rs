@@ -1,5 +1,8 @@
-//! Range checks of a resolved configuration. Each message names the parameter and what is valid.
+//! The checks of a resolved configuration: each parameter's own range (declared with it in
+//! `params.rs`), then those that relate parameters to each other and to the case's geometry.
+//! Each message names the parameter and what is valid.
 
+use super::params::short;
 use super::{CaseConfig, Config, EosModel, StartName};
 use crate::error::Result;
 use crate::input_error;
@@ -16,20 +19,6 @@ fn check(path: &str, value: f64, ok: bool, valid: &str) -> Result<()> {
     }
 }
 
-/// A number as written, or in scientific notation when that is long (1e300 has 301 digits).
-fn short(v: f64) -> String {
-    let plain = v.to_string();
-    if plain.len() > 12 {
-        format!("{v:e}")
-    } else {
-        plain
-    }
-}
-
-fn positive(path: &str, v: f64) -> Result<()> {
-    check(path, v, v > 0.0, "> 0")
-}
-
 fn non_negative(path: &str, v: f64) -> Result<()> {
     check(path, v, v >= 0.0, ">= 0")
 }
@@ -37,31 +26,10 @@ fn non_negative(path: &str, v: f64) -> Result<()> {
 impl Config {
     /// Checks every parameter's range and the case's geometry.
     pub fn validate(&self) -> Result<()> {
+        // Each parameter's own range, declared with it (`params.rs`); below, the checks that
+        // relate parameters to each other and to the geometry.
+        super::params::check_bounds(self)?;
         let e = &self.eos;
-        positive("eos.rho0", e.rho0)?;
-        check("eos.gamma", e.gamma, e.gamma >= 1.0, ">= 1")?;
-        non_negative("eos.ki_factor", e.ki_factor)?;
-        non_negative("eos.kd_factor", e.kd_factor)?;
-        positive("eos.clamp.limit", e.clamp.limit)?;
-        check(
-            "eos.conditional.threshold",
-            e.conditional.threshold,
-            (0.0..=1.0).contains(&e.conditional.threshold),
-            "in [0, 1]",
-        )?;
-        check(
-            "eos.conditional.release_rate",
-            e.conditional.release_rate,
-            (0.0..=1.0).contains(&e.conditional.release_rate),
-            "in [0, 1] (units of c/h; a step is CFL h/c)",
-        )?;
-        check(
-            "eos.leak.time",
-            e.leak.time,
-            e.leak.time >= 1.0,
-            ">= 1 (units of h/c; a step is CFL h/c)",
-        )?;
-        non_negative("eos.schedule.exponent", e.schedule.exponent)?;
         if e.start == StartName::Equilibrium {
             // The integral law of `pid` and `pid-levelled` is eq. 20's alone, so `R = p / K_i`
             // is their equilibrium.
@@ -80,54 +48,7 @@ impl Config {
                 }
             }
         }
-        let t = &e.tuning;
-        non_negative("eos.tuning.rate", t.rate)?;
-        positive("eos.tuning.filter_time", t.filter_time)?;
-        positive("eos.tuning.error_scale", t.error_scale)?;
-        check(
-            "eos.tuning.min",
-            t.min,
-            t.min > 0.0 && t.min <= 1.0,
-            "in (0, 1]",
-        )?;
-        check("eos.tuning.max", t.max, t.max >= 1.0, ">= 1")?;
-        let v = &self.viscosity;
-        non_negative("viscosity.alpha", v.alpha)?;
-        non_negative("viscosity.nu", v.nu)?;
-        check(
-            "density_diffusion.delta",
-            self.density_diffusion.delta,
-            (0.0..=1.0).contains(&self.density_diffusion.delta),
-            "in [0, 1]",
-        )?;
         let n = &self.numerics;
-        check(
-            "numerics.cfl",
-            n.cfl,
-            n.cfl > 0.0 && n.cfl <= 1.0,
-            "in (0, 1]",
-        )?;
-        check(
-            "numerics.diffusive_cfl",
-            n.diffusive_cfl,
-            (0.0..=1.0).contains(&n.diffusive_cfl),
-            "in [0, 1] (0 switches the diffusive branch off)",
-        )?;
-        positive("numerics.end_time", n.end_time)?;
-        non_negative("numerics.max_wall_s", n.max_wall_s)?;
-        // Past a sensible kernel the smoothing length is what is wrong, not a width it outgrows.
-        check(
-            "numerics.coefh",
-            n.coefh,
-            n.coefh > 0.0 && n.coefh <= 4.0,
-            "in (0, 4] (h = coefh sqrt(D) dp; 1 is the paper's)",
-        )?;
-        check(
-            "numerics.neighbour_skin",
-            n.neighbour_skin,
-            n.neighbour_skin > 0.0 && n.neighbour_skin <= 2.0,
-            "in (0, 2] (units of h)",
-        )?;
         check(
             "numerics.max_neighbour_skin",
             n.max_neighbour_skin,
@@ -137,40 +58,15 @@ impl Config {
                 n.neighbour_skin
             ),
         )?;
-        positive("numerics.max_density_error", n.max_density_error)?;
-        check(
-            "numerics.min_dt_fraction",
-            n.min_dt_fraction,
-            n.min_dt_fraction > 0.0 && n.min_dt_fraction < 1.0,
-            "in (0, 1): a collapsing step must end the run",
-        )?;
-        let w = self.scoring.window_fraction;
-        check(
-            "scoring.window_fraction",
-            w,
-            w > 0.0 && w <= 1.0,
-            "in (0, 1]",
-        )?;
-        positive("scoring.max_grid_noise", self.scoring.max_grid_noise)?;
-        non_negative("scoring.noise_floor", self.scoring.noise_floor)?;
-        positive("output.interval", self.output.interval)?;
-        non_negative("output.vtk_interval", self.output.vtk_interval)?;
         self.check_dimensions()?;
         match &self.case {
             CaseConfig::Hydrostatic(c) => {
-                positive("case.dp", c.dp)?;
-                positive("case.height", c.height)?;
-                positive("case.width", c.width)?;
                 check(
                     "case.dp",
                     c.dp,
                     c.dp <= 0.5 * c.height,
                     &format!("at most case.height / 2 = {} m", 0.5 * c.height),
                 )?;
-                positive("case.c_factor", c.c_factor)?;
-                non_negative("case.sound_speed", c.sound_speed)?;
-                positive("case.gravity", c.gravity)?;
-                non_negative("case.gravity_ramp", c.gravity_ramp)?;
                 check(
                     "case.height",
                     c.height,
@@ -204,11 +100,6 @@ impl Config {
                 wall_layers(c.wall_layers, c.dp, self.h())?;
             }
             CaseConfig::Dambreak(c) => {
-                positive("case.dp", c.dp)?;
-                positive("case.tank_length", c.tank_length)?;
-                positive("case.tank_height", c.tank_height)?;
-                positive("case.column_width", c.column_width)?;
-                positive("case.column_height", c.column_height)?;
                 let smallest = c.column_width.min(c.column_height);
                 check(
                     "case.dp",
@@ -219,9 +110,6 @@ impl Config {
                         0.5 * smallest
                     ),
                 )?;
-                positive("case.c_factor", c.c_factor)?;
-                non_negative("case.sound_speed", c.sound_speed)?;
-                positive("case.gravity", c.gravity)?;
                 check(
                     "case.column_width",
                     c.column_width,

@@ -134,10 +134,8 @@ pub fn label(column: &str) -> String {
         c if c.starts_with("probe_") => "Pa",
         c if c.starts_with("height_") => "m",
         c if c.starts_with("case.") || c.starts_with("eos.") || c.starts_with("numerics.") => {
-            return crate::config::param_docs("hydrostatic")
-                .iter()
-                .chain(crate::config::param_docs("dambreak").iter())
-                .find(|d| d.path == c)
+            return crate::config::param_of("hydrostatic", c)
+                .or_else(|| crate::config::param_of("dambreak", c))
                 .map(|d| format!("{c} ({})", d.unit))
                 .unwrap_or_else(|| c.to_string());
         }

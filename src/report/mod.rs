@@ -344,16 +344,33 @@ fn study_report(reader: &mut Folder) -> Report {
 fn comparisons(reader: &mut Folder, report: &Report) -> Vec<String> {
     let folder = reader.root.clone();
     let runs = folder.join("runs");
-    let tables: Vec<toml::Table> = report
+    let read: Vec<(String, toml::Table)> = report
         .runs
         .iter()
         .filter(|r| r.run_id != "reference")
-        .filter_map(|r| folder_config(reader, &runs.join(&r.run_id)))
+        .filter_map(|r| {
+            Some((
+                r.run_id.clone(),
+                folder_config(reader, &runs.join(&r.run_id))?,
+            ))
+        })
         .collect();
+    let tables: Vec<toml::Table> = read.iter().map(|(_, t)| t.clone()).collect();
     let mut lines: Vec<String> = compare::confounded_lines(&tables)
         .into_iter()
         .map(|l| format!("Confounded: {l} across these runs, so no comparison among them can tell their effects apart."))
         .collect();
+    let configs: Vec<(String, crate::config::Config)> = read
+        .into_iter()
+        .filter_map(|(id, table)| Some((id, table.try_into().ok()?)))
+        .collect();
+    let runs_of: Vec<(&str, &crate::config::Config)> =
+        configs.iter().map(|(id, c)| (id.as_str(), c)).collect();
+    lines.extend(
+        compare::same_physics(&runs_of)
+            .into_iter()
+            .map(|l| format!("Same physics: {l}.")),
+    );
     if let Some((id, _)) = report.best.first() {
         let best = folder_config(reader, &runs.join(id));
         let reference = folder_config(reader, &folder.join("reference"));

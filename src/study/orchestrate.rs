@@ -175,6 +175,9 @@ pub struct Outcome {
     /// The parameters that change together across the study's runs, one line a group
     /// (`config::compare::confounded_lines`): comparisons along them are confounded.
     pub confounded: Vec<String>,
+    /// The runs that differ only in parameters none of them reads, one line a group
+    /// (`config::compare::same_physics`): the same physics under several run ids.
+    pub same_physics: Vec<String>,
 }
 
 /// Holds a lock file (`.lock`, or `.lock-<shard>`) in the study folder while alive.
@@ -555,6 +558,9 @@ pub fn run_parsed(study: &Study, text: &str, options: &Options) -> Result<Outcom
         for line in plan.confounded() {
             eprintln!("confounded: {line} across this study's runs: their effects cannot be told apart here");
         }
+        for line in plan.same_physics() {
+            eprintln!("same physics: {line}");
+        }
     }
     write_predictions(&plan.out, &plan.columns, &plan.runs)?;
     let schedule = plan.schedule(options)?;
@@ -653,6 +659,9 @@ impl<'a> Plan<'a> {
                 "  confounded: {line} across these runs: their effects cannot be told apart here"
             );
         }
+        for line in self.same_physics() {
+            println!("  same physics: {line}");
+        }
         if let Some(config) = &self.reference {
             println!(
                 "  and first the reference run {} ([reference]), compared with every run",
@@ -676,6 +685,7 @@ impl<'a> Plan<'a> {
             table: self.out.join("runs.csv"),
             total: self.runs.len(),
             confounded: self.confounded(),
+            same_physics: self.same_physics(),
             out: self.out,
             resumed: 0,
             rows: Vec::new(),
@@ -688,6 +698,16 @@ impl<'a> Plan<'a> {
     fn confounded(&self) -> Vec<String> {
         let tables: Vec<toml::Table> = self.runs.iter().map(|r| r.config.to_table()).collect();
         confounded_lines(&tables)
+    }
+
+    /// The runs that differ only in parameters none of them reads (`compare::same_physics`).
+    fn same_physics(&self) -> Vec<String> {
+        let runs: Vec<(&str, &crate::config::Config)> = self
+            .runs
+            .iter()
+            .map(|r| (r.run_id.as_str(), &r.config))
+            .collect();
+        crate::config::compare::same_physics(&runs)
     }
 
     /// Each run's differences from the reference run, by run id.
@@ -919,6 +939,7 @@ impl<'a> Plan<'a> {
             rows,
             header: self.header.clone(),
             confounded: self.confounded(),
+            same_physics: self.same_physics(),
         })
     }
 }

@@ -1,0 +1,992 @@
+//! Every parameter of a run, declared once: its dotted path, unit, default, bound, which runs
+//! read it, and its meaning. From this table come the configuration's defaults
+//! ([`super::Config::defaults`]), `pidsph list` and docs/parameters.md, the range checks of
+//! [`super::Config::validate`] (checks that relate parameters to each other stay there), and the
+//! warning a study gets when its runs differ only in parameters that none of them reads
+//! (`config::compare::same_physics`). A test checks the table against the configuration's
+//! structs, path for path.
+
+use super::{Config, DensityDiffusionModel, EosModel, ViscosityModel};
+use crate::error::Result;
+use crate::input_error;
+
+/// One parameter.
+#[derive(Debug, Clone, Copy)]
+pub struct Param {
+    pub path: &'static str,
+    pub unit: &'static str,
+    pub default: Default,
+    pub bound: Bound,
+    /// Which runs read it.
+    pub reader: Reader,
+    pub meaning: &'static str,
+}
+
+/// A parameter's default, as TOML text (`0.2`, `"pid"`, `[0.8]`).
+#[derive(Debug, Clone, Copy)]
+pub enum Default {
+    /// The same for every case.
+    Same(&'static str),
+    /// The column's and the dam break's (the dam break's shipped configurations start from it).
+    PerCase {
+        hydrostatic: &'static str,
+        dambreak: &'static str,
+    },
+}
+
+impl Default {
+    /// The default's text for `case` (`hydrostatic` or a dam break).
+    pub fn text(self, case: &str) -> &'static str {
+        match self {
+            Default::Same(text) => text,
+            Default::PerCase { hydrostatic, .. } if case == "hydrostatic" => hydrostatic,
+            Default::PerCase { dambreak, .. } => dambreak,
+        }
+    }
+
+    /// The default as a value.
+    pub fn value(self, case: &str) -> toml::Value {
+        let text = self.text(case);
+        match format!("v = {text}").parse::<toml::Table>() {
+            Ok(mut t) => t
+                .remove("v")
+                .unwrap_or_else(|| unreachable!("default {text}")),
+            Err(e) => unreachable!("the default {text} is TOML: {e}"),
+        }
+    }
+}
+
+/// The range a number must lie in; `note` is said after it in a message.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bound {
+    /// The lowest value and whether it is allowed.
+    low: Option<(f64, bool)>,
+    /// The highest value and whether it is allowed.
+    high: Option<(f64, bool)>,
+    note: &'static str,
+}
+
+impl Bound {
+    /// No range of its own: any value of its type (or checked in `validate.rs` against others).
+    pub const FREE: Bound = Bound {
+        low: None,
+        high: None,
+        note: "",
+    };
+
+    /// Whether `v` is finite and in range (a free bound takes any finite number).
+    pub fn contains(&self, v: f64) -> bool {
+        let low = self
+            .low
+            .is_none_or(|(l, closed)| v > l || (closed && v == l));
+        let high = self
+            .high
+            .is_none_or(|(h, closed)| v < h || (closed && v == h));
+        v.is_finite() && low && high
+    }
+
+    /// The range in words: `> 0`, `>= 1`, `in (0, 1]`, then the note; empty when free.
+    pub fn words(&self) -> String {
+        let range = match (self.low, self.high) {
+            (Some((l, false)), None) => format!("> {l}"),
+            (Some((l, true)), None) => format!(">= {l}"),
+            (None, Some((h, false))) => format!("< {h}"),
+            (None, Some((h, true))) => format!("<= {h}"),
+            (Some((l, lc)), Some((h, hc))) => format!(
+                "in {}{l}, {h}{}",
+                if lc { '[' } else { '(' },
+                if hc { ']' } else { ')' }
+            ),
+            (None, None) => return String::new(),
+        };
+        format!("{range}{}", self.note)
+    }
+
+    /// Refuses `v` outside the range, naming `path` and what is valid.
+    pub fn check(&self, path: &str, v: f64) -> Result<()> {
+        if self.contains(v) {
+            return Ok(());
+        }
+        Err(input_error!(
+            "parameter `{path}` = {} is invalid: must be {}",
+            short(v),
+            self.words()
+        ))
+    }
+
+    /// The same range with `note` said after it.
+    const fn noted(self, note: &'static str) -> Self {
+        Bound { note, ..self }
+    }
+}
+
+/// A number as written, or in scientific notation when that is long (1e300 has 301 digits).
+pub(crate) fn short(v: f64) -> String {
+    let plain = v.to_string();
+    if plain.len() > 12 {
+        format!("{v:e}")
+    } else {
+        plain
+    }
+}
+
+const fn above(low: f64) -> Bound {
+    Bound {
+        low: Some((low, false)),
+        ..Bound::FREE
+    }
+}
+
+const fn at_least(low: f64) -> Bound {
+    Bound {
+        low: Some((low, true)),
+        ..Bound::FREE
+    }
+}
+
+const fn closed(low: f64, high: f64) -> Bound {
+    Bound {
+        low: Some((low, true)),
+        high: Some((high, true)),
+        note: "",
+    }
+}
+
+const fn open_closed(low: f64, high: f64) -> Bound {
+    Bound {
+        low: Some((low, false)),
+        high: Some((high, true)),
+        note: "",
+    }
+}
+
+const fn open(low: f64, high: f64) -> Bound {
+    Bound {
+        low: Some((low, false)),
+        high: Some((high, false)),
+        note: "",
+    }
+}
+
+/// Which runs read a parameter: a run whose configuration `reads` it; the others ignore it,
+/// whatever its value.
+#[derive(Clone, Copy)]
+pub struct Reader {
+    /// The runs that read it, in words (empty: every run).
+    pub words: &'static str,
+    pub reads: fn(&Config) -> bool,
+}
+
+impl std::fmt::Debug for Reader {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Reader({})", self.words)
+    }
+}
+
+const EVERY_RUN: Reader = Reader {
+    words: "",
+    reads: |_| true,
+};
+const PID: Reader = Reader {
+    words: "PID's equations of state (eos.model other than tait)",
+    reads: |c| c.eos.model != EosModel::Tait,
+};
+const CLAMPED: Reader = Reader {
+    words: "eos.model = pid-clamped",
+    reads: |c| c.eos.model == EosModel::PidClamped,
+};
+const CONDITIONAL: Reader = Reader {
+    words: "eos.model = pid-conditional",
+    reads: |c| c.eos.model == EosModel::PidConditional,
+};
+const LEAKY: Reader = Reader {
+    words: "eos.model = pid-leaky",
+    reads: |c| c.eos.model == EosModel::PidLeaky,
+};
+const SCHEDULED: Reader = Reader {
+    words: "eos.model = pid-scheduled",
+    reads: |c| c.eos.model == EosModel::PidScheduled,
+};
+const SELF_TUNING: Reader = Reader {
+    words: "eos.model = pid-self-tuning",
+    reads: |c| c.eos.model == EosModel::PidSelfTuning,
+};
+const ARTIFICIAL: Reader = Reader {
+    words: "viscosity.model = artificial",
+    reads: |c| c.viscosity.model == ViscosityModel::Artificial,
+};
+const LAMINAR: Reader = Reader {
+    words: "viscosity.model = laminar",
+    reads: |c| c.viscosity.model == ViscosityModel::Laminar,
+};
+const DIFFUSION: Reader = Reader {
+    words: "density_diffusion.model molteni or fourtakas",
+    reads: |c| c.density_diffusion.model != DensityDiffusionModel::None,
+};
+const C_FACTOR: Reader = Reader {
+    words: "case.sound_speed = 0",
+    reads: |c| match &c.case {
+        super::CaseConfig::Hydrostatic(h) => h.sound_speed == 0.0,
+        super::CaseConfig::Dambreak(d) => d.sound_speed == 0.0,
+    },
+};
+const VTK: Reader = Reader {
+    words: "output.vtk_interval > 0",
+    reads: |c| c.output.vtk_interval > 0.0,
+};
+const WALLS: Reader = Reader {
+    words: "case.bottom = walls",
+    reads: |c| match &c.case {
+        super::CaseConfig::Hydrostatic(h) => h.bottom == super::BottomName::Walls,
+        super::CaseConfig::Dambreak(_) => true,
+    },
+};
+const THREE_D: Reader = Reader {
+    words: "case.dimensions = 3",
+    reads: |c| c.case.dimensions() == 3,
+};
+
+#[allow(clippy::too_many_arguments)]
+const fn param(
+    path: &'static str,
+    unit: &'static str,
+    default: Default,
+    bound: Bound,
+    reader: Reader,
+    meaning: &'static str,
+) -> Param {
+    Param {
+        path,
+        unit,
+        default,
+        bound,
+        reader,
+        meaning,
+    }
+}
+
+const fn same(text: &'static str) -> Default {
+    Default::Same(text)
+}
+
+const fn per_case(hydrostatic: &'static str, dambreak: &'static str) -> Default {
+    Default::PerCase {
+        hydrostatic,
+        dambreak,
+    }
+}
+
+/// The parameters every case has.
+const COMMON: &[Param] = &[
+    param(
+        "eos.model",
+        "-",
+        same("\"pid\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "equation of state: tait (eq. 9), pid (eq. 19-20), or the adaptive-gain variants pid-clamped, pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning, and pid-levelled (pid whose density diffusion levels rho + K_i R / c^2, the density that carries its pressure: issue 44) (docs/eos.md)",
+    ),
+    param(
+        "eos.rho0",
+        "kg/m^3",
+        same("1000.0"),
+        above(0.0),
+        EVERY_RUN,
+        "reference density rho0",
+    ),
+    param(
+        "eos.gamma",
+        "-",
+        same("7.0"),
+        at_least(1.0),
+        EVERY_RUN,
+        "Tait exponent gamma (eq. 9)",
+    ),
+    param(
+        "eos.ki_factor",
+        "-",
+        same("1.0"),
+        at_least(0.0),
+        PID,
+        "integral gain K_i as a multiple of the paper's 1e-3 c^3/h (eq. 18), or see eos.gain_scaling",
+    ),
+    param(
+        "eos.kd_factor",
+        "-",
+        same("1.0"),
+        at_least(0.0),
+        PID,
+        "derivative gain K_d as a multiple of the paper's c h (eq. 18), or see eos.gain_scaling",
+    ),
+    param(
+        "eos.gain_scaling",
+        "-",
+        same("\"paper\""),
+        Bound::FREE,
+        PID,
+        "what the gain factors multiply: paper (eq. 18: 1e-3 c^3/h and c h), critical (K_d = kd_factor c h, K_i = ki_factor K_d c^2 k^2, a fraction of the lowest mode's stability limit) or body (eq. 18 with h replaced by the body's length / 50: the same gains at every resolution); docs/stability.md",
+    ),
+    param(
+        "eos.walls",
+        "-",
+        per_case("\"eos\"", "\"tait\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "pressure law of the wall particles: tait (Tait of the wall density floored at rho0, as DualSPHysics' DBC: no integral, no derivative term), eos (the run's EOS with its integral, density floored at rho0) or eos-unfloored (the run's EOS without the floor); a dry wall (no fluid in its support) is reset to rho0 under each. Default: eos for the hydrostatic column (a steady load), tait for the dam break (docs/eos.md, Walls)",
+    ),
+    param(
+        "eos.start",
+        "-",
+        same("\"tait\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "how a fluid under its own weight starts: tait (Tait's density of the hydrostatic pressure, integral zero: the paper's; the hydrostatic column starts at rho0 and ramps gravity in instead) or equilibrium (PID's own: density rho0, the integral holding rho0 g (H - y), so nothing is compressed to start with; eos.model = pid only, and the column needs case.gravity_ramp = 0); docs/eos.md, Start",
+    ),
+    param(
+        "eos.clamp.limit",
+        "rho0 c^2",
+        same("0.02"),
+        above(0.0),
+        CLAMPED,
+        "pid-clamped: bound on |K_i R|; the integral is clamped to it after every update",
+    ),
+    param(
+        "eos.conditional.threshold",
+        "-",
+        same("0.9"),
+        closed(0.0, 1.0),
+        CONDITIONAL,
+        "pid-conditional: kernel completeness below which the integral stops accumulating (0: always, as pid)",
+    ),
+    param(
+        "eos.conditional.release_rate",
+        "c/h",
+        same("0.01"),
+        closed(0.0, 1.0).noted(" (units of c/h; a step is CFL h/c)"),
+        CONDITIONAL,
+        "pid-conditional: decay rate of the integral below the threshold (0: held)",
+    ),
+    param(
+        "eos.leak.time",
+        "h/c",
+        same("1000.0"),
+        at_least(1.0).noted(" (units of h/c; a step is CFL h/c)"),
+        LEAKY,
+        "pid-leaky: time constant of the integral's forgetting, >= 1",
+    ),
+    param(
+        "eos.schedule.exponent",
+        "-",
+        same("2.0"),
+        at_least(0.0),
+        SCHEDULED,
+        "pid-scheduled: the control terms are weighted by min(completeness, 1)^exponent (0: as pid)",
+    ),
+    param(
+        "eos.tuning.rate",
+        "1/s",
+        same("2.0"),
+        at_least(0.0),
+        SELF_TUNING,
+        "pid-self-tuning: adaptation rate of ln g, the integral gain's multiplier (0: as pid)",
+    ),
+    param(
+        "eos.tuning.filter_time",
+        "s",
+        same("0.1"),
+        above(0.0),
+        SELF_TUNING,
+        "pid-self-tuning: time constant of the filters splitting the mean density error into offset and oscillation",
+    ),
+    param(
+        "eos.tuning.error_scale",
+        "-",
+        same("0.0001"),
+        above(0.0),
+        SELF_TUNING,
+        "pid-self-tuning: density error at which the adaptation saturates",
+    ),
+    param(
+        "eos.tuning.min",
+        "-",
+        same("0.1"),
+        open_closed(0.0, 1.0),
+        SELF_TUNING,
+        "pid-self-tuning: smallest multiplier g",
+    ),
+    param(
+        "eos.tuning.max",
+        "-",
+        same("10.0"),
+        at_least(1.0),
+        SELF_TUNING,
+        "pid-self-tuning: largest multiplier g",
+    ),
+    param(
+        "viscosity.model",
+        "-",
+        same("\"artificial\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "none, artificial (Monaghan 1992) or laminar (Morris et al. 1997)",
+    ),
+    param(
+        "viscosity.alpha",
+        "-",
+        same("0.02"),
+        at_least(0.0),
+        ARTIFICIAL,
+        "artificial viscosity coefficient alpha",
+    ),
+    param(
+        "viscosity.nu",
+        "m^2/s",
+        same("0.000001"),
+        at_least(0.0),
+        LAMINAR,
+        "kinematic viscosity of the laminar model",
+    ),
+    param(
+        "density_diffusion.model",
+        "-",
+        same("\"none\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "density diffusion in the continuity equation, fluid-fluid pairs: none, molteni (Molteni & Colagrossi 2009) or fourtakas (Fourtakas et al. 2019: less the hydrostatic density difference, DualSPHysics' DensityDT = 2)",
+    ),
+    param(
+        "density_diffusion.delta",
+        "-",
+        same("0.1"),
+        closed(0.0, 1.0),
+        DIFFUSION,
+        "the coefficient delta of the diffusion term delta h c sum_j psi_ij . grad W_ij V_j (0.1 in DualSPHysics' examples)",
+    ),
+    param(
+        "numerics.integrator",
+        "-",
+        same("\"auto\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "auto (kick-drift-kick when the EOS has a derivative term, K_d > 0, while its steps are at least half the symplectic's; symplectic otherwise), kick-drift-kick (velocity Verlet for velocity and density, one force evaluation a step; amplification 1.0007 per step without damping at CFL 0.2, stable with the cases' viscosity to CFL 0.35, with the paper's K_d to 0.4), symplectic (predictor-corrector, two evaluations a step; 1.0003, stable to CFL 0.5) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",
+    ),
+    param(
+        "numerics.density_rate",
+        "-",
+        same("\"previous\""),
+        Bound::FREE,
+        PID,
+        "drho/dt of the PID derivative term: previous (the last evaluation's, half a step old under symplectic, a whole step under kick-drift-kick and paper-verlet; one fused pass, PID at Tait's cost) or current (a density pass before the forces, ~30% dearer)",
+    ),
+    param(
+        "numerics.cfl",
+        "-",
+        same("0.2"),
+        open_closed(0.0, 1.0),
+        EVERY_RUN,
+        "CFL number of the adaptive time step (eq. 12), in (0, 1]",
+    ),
+    param(
+        "numerics.diffusive_cfl",
+        "-",
+        same("0.8"),
+        closed(0.0, 1.0).noted(" (0 switches the diffusive branch off)"),
+        EVERY_RUN,
+        "our extension of eq. 12: dt <= diffusive_cfl z h^2 / ((G_max h)^2 (K_d + nu_eff)), the derived grid-scale stability bound of the derivative term and viscosity (docs/stability.md); in [0, 1], 0 = off (the paper's eq. 12)",
+    ),
+    param(
+        "numerics.end_time",
+        "s",
+        per_case("6.0", "1.0"),
+        above(0.0),
+        EVERY_RUN,
+        "simulated time",
+    ),
+    param(
+        "numerics.coefh",
+        "-",
+        same("1.0"),
+        open_closed(0.0, 4.0).noted(" (h = coefh sqrt(D) dp; 1 is the paper's)"),
+        EVERY_RUN,
+        "smoothing length h = coefh sqrt(D) dp (sqrt(2) dp in 2D, the paper's; sqrt(3) dp in 3D, DualSPHysics'), in (0, 4]",
+    ),
+    param(
+        "numerics.neighbour_skin",
+        "h",
+        same("0.1"),
+        open_closed(0.0, 2.0).noted(" (units of h)"),
+        EVERY_RUN,
+        "smallest Verlet-list skin of a pair of fluid particles: each particle has a share s_i of at least skin/2 (walls none), pairs closer than 2h + s_i + s_j are listed, and the list is rebuilt before any particle moves more than its share",
+    ),
+    param(
+        "numerics.max_neighbour_skin",
+        "h",
+        same("0.5"),
+        Bound::FREE,
+        EVERY_RUN,
+        "largest skin of a pair: at each rebuild a fluid particle's share grows with its own speed, within [skin/2, max_skin/2], so that it lasts about 8 steps",
+    ),
+    param(
+        "numerics.max_steps",
+        "-",
+        same("0"),
+        Bound::FREE,
+        EVERY_RUN,
+        "stop after this many steps (0: no limit), for smoke runs",
+    ),
+    param(
+        "numerics.max_density_error",
+        "-",
+        same("0.3"),
+        above(0.0),
+        EVERY_RUN,
+        "the run is unstable once max |rho/rho0 - 1| exceeds this",
+    ),
+    param(
+        "numerics.min_dt_fraction",
+        "-",
+        same("0.001"),
+        open(0.0, 1.0).noted(": a collapsing step must end the run"),
+        EVERY_RUN,
+        "the run is unstable once dt falls below this fraction of CFL h/c, in (0, 1)",
+    ),
+    param(
+        "numerics.max_wall_s",
+        "s",
+        same("0.0"),
+        at_least(0.0),
+        EVERY_RUN,
+        "a run ends as timeout after this much wall-clock time (0: no limit); a timed-out run is no longer a pure function of its configuration",
+    ),
+    param(
+        "numerics.max_particles",
+        "-",
+        same("4000000"),
+        Bound::FREE,
+        EVERY_RUN,
+        "the most particles a case may build, checked from its geometry before anything is allocated (about 300 bytes each)",
+    ),
+    param(
+        "scoring.window_fraction",
+        "-",
+        same("0.25"),
+        open_closed(0.0, 1.0),
+        EVERY_RUN,
+        "scores average over this last fraction of the simulated time, in (0, 1]",
+    ),
+    param(
+        "scoring.max_grid_noise",
+        "-",
+        same("0.3"),
+        above(0.0),
+        EVERY_RUN,
+        "a run is noisy when grid_noise = div_rms h / v_rms over the window exceeds this (a resolved flow ~0.01, grid-scale noise ~1) ...",
+    ),
+    param(
+        "scoring.noise_floor",
+        "U/h",
+        same("0.0001"),
+        at_least(0.0),
+        EVERY_RUN,
+        "... and div_rms over the window exceeds this many U/h, U = sqrt(g H) (a fluid at rest with a negligible jitter is not noisy)",
+    ),
+    param(
+        "output.interval",
+        "s",
+        per_case("0.01", "0.005"),
+        above(0.0),
+        EVERY_RUN,
+        "time between rows of timeseries.csv",
+    ),
+    param(
+        "output.vtk_interval",
+        "s",
+        same("0.0"),
+        at_least(0.0),
+        EVERY_RUN,
+        "time between VTK particle snapshots (vtk/*.vtu and particles.pvd); 0: none",
+    ),
+    param(
+        "output.vtk_format",
+        "-",
+        same("\"binary\""),
+        Bound::FREE,
+        VTK,
+        "how the VTK snapshots store their arrays: binary (raw bytes appended after the XML, as ParaView writes them: 94 bytes a particle) or ascii (text, about twice as large)",
+    ),
+];
+
+/// The hydrostatic column's own parameters.
+const HYDROSTATIC: &[Param] = &[
+    param(
+        "case.height",
+        "m",
+        same("1.0"),
+        above(0.0),
+        EVERY_RUN,
+        "fluid height H",
+    ),
+    param(
+        "case.width",
+        "m",
+        same("0.2"),
+        above(0.0),
+        EVERY_RUN,
+        "periodic width of the column (along x)",
+    ),
+    param(
+        "case.dimensions",
+        "-",
+        same("2"),
+        Bound::FREE,
+        EVERY_RUN,
+        "2 (the paper's column: x across, y up) or 3 (x and y across, both periodic, z up; core/src/vector.rs: the vertical axis is the last)",
+    ),
+    param(
+        "case.depth",
+        "m",
+        same("0.0"),
+        Bound::FREE,
+        THREE_D,
+        "3D only: periodic depth of the column along y; 0 means case.width (a square section). Must stay 0 in 2D",
+    ),
+    param(
+        "case.dp",
+        "m",
+        same("0.02"),
+        above(0.0),
+        EVERY_RUN,
+        "particle spacing dp",
+    ),
+    param(
+        "case.c_factor",
+        "-",
+        same("10.0"),
+        above(0.0),
+        C_FACTOR,
+        "speed of sound c = c_factor sqrt(g H)",
+    ),
+    param(
+        "case.sound_speed",
+        "m/s",
+        same("0.0"),
+        at_least(0.0),
+        EVERY_RUN,
+        "absolute speed of sound; 0 means c_factor sqrt(g H)",
+    ),
+    param(
+        "case.gravity",
+        "m/s^2",
+        same("9.81"),
+        above(0.0),
+        EVERY_RUN,
+        "gravitational acceleration, downwards",
+    ),
+    param(
+        "case.gravity_ramp",
+        "s",
+        same("0.5"),
+        at_least(0.0),
+        EVERY_RUN,
+        "gravity ramps in as (1 - cos(pi t/T))/2 over this time; 0: at once",
+    ),
+    param(
+        "case.wall_layers",
+        "-",
+        same("3"),
+        Bound::FREE,
+        WALLS,
+        "layers of dynamic-boundary wall particles under the fluid (case.bottom = walls)",
+    ),
+    param(
+        "case.bottom",
+        "-",
+        same("\"walls\""),
+        Bound::FREE,
+        EVERY_RUN,
+        "what the column stands on: walls (case.wall_layers rows of dynamic boundary particles) or mirror (the paper's symmetric boundary: mirrored ghosts of the fluid, normal velocity reflected; core/src/forces.rs, `ghosts`)",
+    ),
+];
+
+/// The dam break's own parameters (and its shipped configurations', `lobovsky` and `spheric2`).
+const DAMBREAK: &[Param] = &[
+    param(
+        "case.tank_length",
+        "m",
+        same("4.0"),
+        above(0.0),
+        EVERY_RUN,
+        "inner length of the tank (open top)",
+    ),
+    param(
+        "case.tank_height",
+        "m",
+        same("3.0"),
+        above(0.0),
+        EVERY_RUN,
+        "height of the tank walls",
+    ),
+    param(
+        "case.dimensions",
+        "-",
+        same("2"),
+        Bound::FREE,
+        EVERY_RUN,
+        "2 (the paper's dam break: x along the tank, y up) or 3 (x along, y across between side walls, z up); positions in the case's keys stay x along and y up, with `across` for the third axis (probes and gauges on the middle plane when it is absent)",
+    ),
+    param(
+        "case.tank_width",
+        "m",
+        same("0.0"),
+        Bound::FREE,
+        THREE_D,
+        "3D only: inner width of the tank across the flow (along y), the water column spanning it; must be set in 3D and stay 0 in 2D",
+    ),
+    param(
+        "case.column_width",
+        "m",
+        same("1.0"),
+        above(0.0),
+        EVERY_RUN,
+        "width a of the water column against the left wall",
+    ),
+    param(
+        "case.column_height",
+        "m",
+        same("2.0"),
+        above(0.0),
+        EVERY_RUN,
+        "height of the water column",
+    ),
+    param(
+        "case.dp",
+        "m",
+        same("0.01"),
+        above(0.0),
+        EVERY_RUN,
+        "particle spacing dp",
+    ),
+    param(
+        "case.c_factor",
+        "-",
+        same("20.0"),
+        above(0.0),
+        C_FACTOR,
+        "speed of sound c = c_factor sqrt(g column_height)",
+    ),
+    param(
+        "case.sound_speed",
+        "m/s",
+        same("0.0"),
+        at_least(0.0),
+        EVERY_RUN,
+        "absolute speed of sound; 0 means c_factor sqrt(g column_height)",
+    ),
+    param(
+        "case.gravity",
+        "m/s^2",
+        same("9.81"),
+        above(0.0),
+        EVERY_RUN,
+        "gravitational acceleration, downwards",
+    ),
+    param(
+        "case.wall_layers",
+        "-",
+        same("3"),
+        Bound::FREE,
+        EVERY_RUN,
+        "layers of dynamic-boundary wall particles",
+    ),
+    param(
+        "case.probes",
+        "m",
+        same("[{ name = \"p1\", x = 3.979, y = 0.2 }]"),
+        Bound::FREE,
+        EVERY_RUN,
+        "pressure probes [{ name, x, y, across, face }] (across in 3D only, default the middle plane): the Shepard-normalised kernel interpolation of the fluid's pressure at the point (0 where no fluid is near), as DualSPHysics' MeasureTool; a probe on a wall's or box's face names the direction into the fluid (face = \"-x\", \"+x\", \"+y\", \"-y\", \"-across\" or \"+across\") and is sampled a smoothing length h that way, in the fluid the DBC wall holds about 1.5 dp off its face: the pressure the fluid exerts there (docs/spheric2.md); p1 sits 1.5 h off the right wall, 0.2 m up (move it with the tank); a probe outside the tank or inside a box is refused",
+    ),
+    param(
+        "case.gauges",
+        "m",
+        same("[]"),
+        Bound::FREE,
+        EVERY_RUN,
+        "water-height gauges [{ name, x, across }] (across in 3D only, default the middle plane): the free surface's height over the vertical line there, the highest point where the fluid's kernel sum sum_j V_j W_ij is at least 1/2 (column height_<name>; docs/spheric2.md); refused outside the tank or over a box",
+    ),
+    param(
+        "case.boxes",
+        "m",
+        same("[]"),
+        Bound::FREE,
+        EVERY_RUN,
+        "obstacles of wall particles [{ x = [from, to], y = [from, to], across = [from, to] }] (across required in 3D, absent in 2D), filled on a lattice of spacing dp from their lower corner; inside the tank (the top may rise above its walls), at least dp thick, clear of the water column",
+    ),
+    param(
+        "case.field_times",
+        "s",
+        same("[0.8]"),
+        Bound::FREE,
+        EVERY_RUN,
+        "times at which particle fields are written (fields_<t>.csv)",
+    ),
+];
+
+/// The parameters of a case (its own, then the common ones); none for an unknown case.
+pub fn params(case: &str) -> Vec<&'static Param> {
+    let own: &[Param] = match case {
+        "hydrostatic" => HYDROSTATIC,
+        "dambreak" | "lobovsky" | "spheric2" => DAMBREAK,
+        _ => &[],
+    };
+    own.iter().chain(COMMON).collect()
+}
+
+/// The parameter at `path` of `case`.
+pub fn param_of(case: &str, path: &str) -> Option<&'static Param> {
+    params(case).into_iter().find(|p| p.path == path)
+}
+
+/// The defaults of `hydrostatic` or `dambreak` as a configuration table: `case.name` and every
+/// parameter's default at its path.
+pub fn default_table(case: &str) -> toml::Table {
+    let mut table = toml::Table::new();
+    insert(
+        &mut table,
+        "case.name",
+        toml::Value::String(case.to_string()),
+    );
+    for p in params(case) {
+        insert(&mut table, p.path, p.default.value(case));
+    }
+    table
+}
+
+fn insert(table: &mut toml::Table, path: &str, value: toml::Value) {
+    let mut node = table;
+    let mut keys = path.split('.').peekable();
+    while let Some(key) = keys.next() {
+        if keys.peek().is_none() {
+            node.insert(key.to_string(), value);
+            return;
+        }
+        let entry = node
+            .entry(key.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        match entry {
+            toml::Value::Table(t) => node = t,
+            _ => unreachable!("{path}: `{key}` is a value and a section"),
+        }
+    }
+}
+
+/// The parameters of `config` that it does not read (their values change nothing).
+pub fn ignored(config: &Config) -> Vec<&'static Param> {
+    params(config.case.name())
+        .into_iter()
+        .filter(|p| !(p.reader.reads)(config))
+        .collect()
+}
+
+/// Every parameter of `config` with a range of its own, checked.
+pub fn check_bounds(config: &Config) -> Result<()> {
+    for (path, value) in super::leaf_paths(&config.to_table()) {
+        let number = match value {
+            toml::Value::Float(v) => v,
+            toml::Value::Integer(i) => i as f64,
+            _ => continue,
+        };
+        if let Some(p) = param_of(config.case.name(), &path) {
+            if p.bound != Bound::FREE {
+                p.bound.check(&path, number)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Every parameter of every case as Markdown (docs/parameters.md): a table a case.
+pub fn markdown() -> String {
+    let mut text = String::from(
+        "# Parameters\n\nEvery parameter of a run, from the one table that declares them \
+         (`src/config/params.rs`; `pidsph list` prints the same). A run that is not among the \
+         runs that read a parameter ignores it: two runs that differ only there are the same \
+         physics.\n",
+    );
+    for case in ["hydrostatic", "dambreak"] {
+        let title = if case == "hydrostatic" {
+            "`hydrostatic`"
+        } else {
+            "`dambreak` (and `lobovsky`, `spheric2`, its shipped configurations)"
+        };
+        text.push_str(&format!(
+            "\n## {title}\n\n| path | default | unit | valid | read by | meaning |\n| --- | --- | --- | --- | --- | --- |\n"
+        ));
+        for p in params(case) {
+            let cell = |s: &str| s.replace('|', "\\|");
+            text.push_str(&format!(
+                "| `{}` | `{}` | {} | {} | {} | {} |\n",
+                p.path,
+                cell(p.default.text(case)),
+                cell(p.unit),
+                cell(&p.bound.words()),
+                if p.reader.words.is_empty() {
+                    "every run".to_string()
+                } else {
+                    cell(p.reader.words)
+                },
+                cell(p.meaning)
+            ));
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::{leaf_paths, CASE_NAMES};
+
+    #[test]
+    fn every_parameter_is_declared_and_every_declaration_exists() {
+        for case in CASE_NAMES {
+            let table = Config::defaults(case).unwrap().to_table();
+            let mut paths: Vec<String> = leaf_paths(&table)
+                .into_iter()
+                .map(|(p, _)| p)
+                .filter(|p| p != "case.name")
+                .collect();
+            let mut declared: Vec<String> =
+                params(case).iter().map(|d| d.path.to_string()).collect();
+            paths.sort();
+            declared.sort();
+            assert_eq!(paths, declared, "case {case}");
+        }
+    }
+
+    /// The bounds say what they test: each admits its edge when closed and refuses it when
+    /// open, and refuses what is not finite.
+    #[test]
+    fn bounds_admit_what_their_words_say() {
+        assert!(above(0.0).contains(1e-300) && !above(0.0).contains(0.0));
+        assert!(at_least(1.0).contains(1.0) && !at_least(1.0).contains(0.999));
+        assert!(closed(0.0, 1.0).contains(0.0) && closed(0.0, 1.0).contains(1.0));
+        assert!(!open(0.0, 1.0).contains(0.0) && !open(0.0, 1.0).contains(1.0));
+        assert!(open_closed(0.0, 4.0).contains(4.0) && !open_closed(0.0, 4.0).contains(0.0));
+        assert!(!Bound::FREE.contains(f64::NAN) && !at_least(0.0).contains(f64::INFINITY));
+        assert_eq!(open_closed(0.0, 1.0).words(), "in (0, 1]");
+        assert_eq!(at_least(0.0).noted(" (s)").words(), ">= 0 (s)");
+        assert_eq!(above(0.0).words(), "> 0");
+    }
+
+    /// The committed docs/parameters.md is this table's.
+    #[test]
+    fn docs_parameters_md_is_the_table() {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/parameters.md");
+        let committed = std::fs::read_to_string(&path).unwrap_or_default();
+        assert!(
+            committed == markdown(),
+            "docs/parameters.md is stale: `pidsph list --markdown > docs/parameters.md`"
+        );
+    }
+}
