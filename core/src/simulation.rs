@@ -83,6 +83,13 @@ impl<const D: usize> Simulation<D> {
         sim
     }
 
+    /// The same run with the equation of state `eos` in place of its own, rebuilt as
+    /// [`Simulation::new`] builds (the time step's diffusive branch and the packing follow the
+    /// new model): how a model written outside the core runs a case built for another.
+    pub fn with_equation_of_state(self, eos: Box<dyn EquationOfState>) -> Self {
+        Simulation::new(self.params, self.particles, eos, self.viscosity)
+    }
+
     /// The particle store (fluid and walls, sorted by cell; `id` gives the original order).
     pub fn particles(&self) -> &Particles<D> {
         &self.particles
