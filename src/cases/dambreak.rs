@@ -11,17 +11,17 @@ use std::path::Path;
 
 use super::lobovsky::Lobovsky;
 use super::measured::{koshizuka_oka_front, martin_moyce_front};
-use super::{push_with_state, simulation, spheric2, CaseObserver, Setup};
+use super::{push_with_state, run_params, simulation, spheric2, CaseObserver, Domain, Setup};
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, DensityRateName, Obstacle, Probe, WallsName};
+use crate::config::{Config, DambreakCase, Obstacle, Probe, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::front_error;
 use crate::scores::Scores;
 use crate::sph::lattice;
 use crate::sph::vector::norm2;
-use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation, WendlandC2};
+use crate::sph::{Bounds, Particles, Periodicity, Simulation, WendlandC2};
 
 /// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
 pub fn inner_length(case: &DambreakCase) -> f64 {
@@ -30,12 +30,38 @@ pub fn inner_length(case: &DambreakCase) -> f64 {
 
 /// Builds the tank (inner region `[0, L] x [0, tank_height]`, in 3D `[0, L] x [0, W] x
 /// [0, tank_height]`, walls of `wall_layers` layers outside it, corners filled) and the column
-/// (lattice at dp/2 from the walls; in 3D spanning the tank's width). The vertical axis is the
-/// last: y in 2D, z in 3D.
+/// (lattice at dp/2 from the walls; in 3D spanning the tank's width), the boxes, the run's
+/// parameters and the case's observer. The vertical axis is the last: y in 2D, z in 3D.
 pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Setup<D>> {
+    let particles = tank_particles::<D>(config, case);
+    let params = run_params(config, case.dp, domain::<D>(config, case));
+    let (c, h) = (config.case.sound_speed(), config.h());
+    Ok(Setup {
+        sim: simulation(config, params, particles, c, h),
+        observer: Box::new(observer::<D>(config, case)),
+    })
+}
+
+/// The column's cells along x, across (3D) and up (`across` the tank's cells across).
+fn column_cells<const D: usize>(case: &DambreakCase, across: usize) -> [usize; D] {
+    let cells = |length: f64| (length / case.dp).round().max(1.0) as usize;
+    std::array::from_fn(|d| match d {
+        0 => cells(case.column_width),
+        _ if d == D - 1 => cells(case.column_height),
+        _ => across,
+    })
+}
+
+/// The tank's cells across (3D; 1 in 2D, where nothing is across).
+fn across_cells(config: &Config, case: &DambreakCase) -> usize {
+    (config.case.across() / case.dp).round().max(1.0) as usize
+}
+
+/// The column's fluid, the walls' layers and the boxes, each particle in the state
+/// `eos.start` gives its hydrostatic pressure (walls next to the column start in equilibrium
+/// with it; the rest of the walls at rho0).
+fn tank_particles<const D: usize>(config: &Config, case: &DambreakCase) -> Particles<D> {
     let dp = case.dp;
-    let h = config.h();
-    let c = config.case.sound_speed();
     let rho0 = config.eos.rho0;
     let up = D - 1;
     let (g, column_h) = (case.gravity, case.column_height);
@@ -44,14 +70,8 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     let walls_tait = config.eos.walls == WallsName::Tait;
     let fluid_state = |z: f64| config.initial_state(pressure_at(z), false);
     let wall_state = |z: f64| config.initial_state(pressure_at(z), walls_tait);
-    let cells = |length: f64| (length / dp).round().max(1.0) as usize;
-    // The column's cells along x, across (3D) and up; the tank's inner cells likewise.
-    let across = cells(config.case.across());
-    let column: [usize; D] = std::array::from_fn(|d| match d {
-        0 => cells(case.column_width),
-        _ if d == up => cells(case.column_height),
-        _ => across,
-    });
+    let across = across_cells(config, case);
+    let column = column_cells::<D>(case, across);
     let n_len = (case.tank_length / dp).round() as usize;
     let n_height = (case.tank_height / dp).round() as usize;
     let at = |cell: [usize; D]| cell.map(|i| (i as f64 + 0.5) * dp);
@@ -61,9 +81,7 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
         push_with_state(&mut particles, r, fluid_state(r[up]), true);
     }
     let layers = case.wall_layers as usize;
-    let tank_length = inner_length(case);
     let column_edge = column[0] as f64 * dp;
-    // Walls next to the column start in equilibrium with it; the rest at rho0.
     let wall = |r: [f64; D]| {
         if r[0] <= column_edge {
             wall_state(r[up])
@@ -128,30 +146,25 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
     for obstacle in &case.boxes {
         push_box(&mut particles, obstacle, dp, rho0);
     }
-    let reach = layers as f64 * dp;
-    let mut gravity = [0.0; D];
-    gravity[up] = -g;
+    particles
+}
+
+/// The tank's domain: gravity at once, closed axes, and the bounds the fluid must not leave
+/// but over the walls' top (a splash, removed from the run).
+fn domain<const D: usize>(config: &Config, case: &DambreakCase) -> Domain<D> {
+    let dp = case.dp;
+    let up = D - 1;
+    let reach = case.wall_layers as f64 * dp;
+    let n_height = (case.tank_height / dp).round() as usize;
     let (min, mut max) = ([-reach; D], [0.0; D]);
-    max[0] = tank_length + reach;
+    max[0] = inner_length(case) + reach;
     if D == 3 {
-        max[1] = across as f64 * dp + reach;
+        max[1] = across_cells(config, case) as f64 * dp + reach;
     }
-    max[up] = 10.0 * case.tank_height.max(column_h);
-    let params = SimParams {
-        h,
-        mass: rho0 * dp.powi(D as i32),
-        rho0,
-        sound_speed: c,
-        gravity,
+    max[up] = 10.0 * case.tank_height.max(case.column_height);
+    Domain {
+        gravity: case.gravity,
         gravity_ramp: 0.0,
-        cfl: config.numerics.cfl,
-        diffusive_cfl: config.numerics.diffusive_cfl,
-        skin: config.numerics.neighbour_skin * h,
-        max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: config.integrator(),
-        walls: config.eos.walls.model(),
-        diffusion: config.density_diffusion(c, h),
-        lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: None,
         periodicity: Periodicity::default(),
         bounds: Bounds {
@@ -159,12 +172,16 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             max,
             wall_top: n_height as f64 * dp,
         },
-    };
-    let sim = simulation(config, params, particles, c, h);
+    }
+}
+
+/// The case's observer: the front, the probes at their sampling points, the gauges' lines,
+/// the field snapshots' times, and the experiment the tank is, if any (SPHERIC test 2's P1
+/// and H2, Lobovsky's sensor 1).
+fn observer<const D: usize>(config: &Config, case: &DambreakCase) -> DambreakObserver<D> {
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
     let middle = middle_across(config, case);
-    let probes = probe_points::<D>(config, case);
     let gauges = case
         .gauges
         .iter()
@@ -177,29 +194,25 @@ pub fn build<const D: usize>(config: &Config, case: &DambreakCase) -> Result<Set
             r
         })
         .collect();
-    let spheric2 = spheric2::Record::of(case);
-    Ok(Setup {
-        sim,
-        observer: Box::new(DambreakObserver {
-            case: case.clone(),
-            tank_length,
-            kernel: WendlandC2::<D>::in_dimensions(h),
-            probes,
-            gauges,
-            spheric2,
-            pressure_scale: config.pressure_scale(),
-            experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
-                lobovsky: Lobovsky::load(),
-                probe,
-                history: Vec::new(),
-            }),
-            front: Vec::new(),
-            field_times,
-            next_field: 0,
-            band: Vec::new(),
-            near: Vec::new(),
+    DambreakObserver {
+        case: case.clone(),
+        tank_length: inner_length(case),
+        kernel: WendlandC2::<D>::in_dimensions(config.h()),
+        probes: probe_points::<D>(config, case),
+        gauges,
+        spheric2: spheric2::Record::of(case),
+        pressure_scale: config.pressure_scale(),
+        experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
+            lobovsky: Lobovsky::load(),
+            probe,
+            history: Vec::new(),
         }),
-    })
+        front: Vec::new(),
+        field_times,
+        next_field: 0,
+        band: Vec::new(),
+        near: Vec::new(),
+    }
 }
 
 /// The surge front (m from the upstream wall): the right edge of the fluid body along the

@@ -23,13 +23,13 @@
 
 use std::path::Path;
 
-use super::{push_with_state, simulation, CaseObserver, Setup};
-use crate::config::{BottomName, Config, DensityRateName, HydrostaticCase, StartName, WallsName};
+use super::{push_with_state, run_params, simulation, CaseObserver, Domain, Setup};
+use crate::config::{BottomName, Config, HydrostaticCase, StartName, WallsName};
 use crate::error::{Error, Result};
 use crate::scores::Scores;
 use crate::sph::eos::Tait;
 use crate::sph::lattice;
-use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, SimParams, Simulation};
+use crate::sph::{Bounds, Particles, PeriodicAxis, Periodicity, Simulation};
 
 /// Builds the column: `round(W/dp)` (by `round(depth/dp)` in 3D) by `round(H/dp)` fluid
 /// particles on a lattice offset by dp/2 from the bottom (height 0) and the periodic sides, and
@@ -77,25 +77,11 @@ pub fn build<const D: usize>(config: &Config, case: &HydrostaticCase) -> Result<
     }
     let extent = counts.map(|n| n as f64 * dp);
     let height = extent[up];
-    let mut gravity = [0.0; D];
-    gravity[up] = -case.gravity;
     let (mut min, mut max) = ([f64::NEG_INFINITY; D], [f64::INFINITY; D]);
     (min[up], max[up]) = (-(wall_layers as f64) * dp, 3.0 * height);
-    let params = SimParams {
-        h,
-        mass: rho0 * dp.powi(D as i32),
-        rho0,
-        sound_speed: c,
-        gravity,
+    let domain = Domain {
+        gravity: case.gravity,
         gravity_ramp: case.gravity_ramp,
-        cfl: config.numerics.cfl,
-        diffusive_cfl: config.numerics.diffusive_cfl,
-        skin: config.numerics.neighbour_skin * h,
-        max_skin: config.numerics.max_neighbour_skin * h,
-        integrator: config.integrator(),
-        walls: config.eos.walls.model(),
-        diffusion: config.density_diffusion(c, h),
-        lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
         mirror_floor: mirror.then_some(0.0),
         // Periodic across, closed vertically.
         periodicity: Periodicity {
@@ -112,6 +98,7 @@ pub fn build<const D: usize>(config: &Config, case: &HydrostaticCase) -> Result<
             wall_top: f64::INFINITY,
         },
     };
+    let params = run_params(config, dp, domain);
     let sim = simulation(config, params, particles, c, h);
     Ok(Setup {
         sim,

@@ -10,10 +10,10 @@ pub mod spheric2;
 
 use std::path::Path;
 
-use crate::config::{CaseConfig, Config};
+use crate::config::{CaseConfig, Config, DensityRateName};
 use crate::error::Result;
 use crate::scores::Scores;
-use crate::sph::{Particles, SimParams, Simulation};
+use crate::sph::{Bounds, Particles, Periodicity, SimParams, Simulation};
 
 /// What a case observes beyond the common time series and scores, in `D` dimensions.
 pub trait CaseObserver<const D: usize>: Send {
@@ -84,6 +84,48 @@ pub fn push_with_state<const D: usize>(
     particles.push(r, state.0, fluid);
     if let Some(integral) = particles.integral.last_mut() {
         *integral = state.1;
+    }
+}
+
+/// What a case's geometry sets of its run's parameters; the rest comes from the configuration
+/// ([`run_params`]).
+pub struct Domain<const D: usize> {
+    /// Gravity's magnitude (m/s^2), down the last axis, and the time it ramps in over (s).
+    pub gravity: f64,
+    pub gravity_ramp: f64,
+    /// A symmetric floor's height, where the case has one (m).
+    pub mirror_floor: Option<f64>,
+    pub periodicity: Periodicity<D>,
+    pub bounds: Bounds<D>,
+}
+
+/// The run's resolved parameters for particles of spacing `dp` in `domain`: the smoothing
+/// length, mass and speed of sound of the configuration, its numerics, walls' law, diffusion
+/// and integrator.
+pub fn run_params<const D: usize>(config: &Config, dp: f64, domain: Domain<D>) -> SimParams<D> {
+    let h = config.h();
+    let c = config.case.sound_speed();
+    let rho0 = config.eos.rho0;
+    let mut gravity = [0.0; D];
+    gravity[D - 1] = -domain.gravity;
+    SimParams {
+        h,
+        mass: rho0 * dp.powi(D as i32),
+        rho0,
+        sound_speed: c,
+        gravity,
+        gravity_ramp: domain.gravity_ramp,
+        cfl: config.numerics.cfl,
+        diffusive_cfl: config.numerics.diffusive_cfl,
+        skin: config.numerics.neighbour_skin * h,
+        max_skin: config.numerics.max_neighbour_skin * h,
+        integrator: config.integrator(),
+        walls: config.eos.walls.model(),
+        diffusion: config.density_diffusion(c, h),
+        lagged_density_rate: config.numerics.density_rate == DensityRateName::Previous,
+        mirror_floor: domain.mirror_floor,
+        periodicity: domain.periodicity,
+        bounds: domain.bounds,
     }
 }
 

@@ -24,11 +24,19 @@ fn non_negative(path: &str, v: f64) -> Result<()> {
 }
 
 impl Config {
-    /// Checks every parameter's range and the case's geometry.
+    /// Checks every parameter: its own range, declared with it (`params.rs`), then the checks
+    /// that relate parameters to each other and to the case's geometry.
     pub fn validate(&self) -> Result<()> {
-        // Each parameter's own range, declared with it (`params.rs`); below, the checks that
-        // relate parameters to each other and to the geometry.
         super::params::check_bounds(self)?;
+        self.check_start()?;
+        self.check_skin()?;
+        self.check_dimensions()?;
+        self.check_geometry()?;
+        self.check_particle_budget()
+    }
+
+    /// `eos.start = equilibrium` only where the integral can hold the load from the start.
+    fn check_start(&self) -> Result<()> {
         let e = &self.eos;
         if e.start == StartName::Equilibrium {
             // The integral law of `pid` and `pid-levelled` is eq. 20's alone, so `R = p / K_i`
@@ -48,6 +56,11 @@ impl Config {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The largest Verlet skin between the smallest and 2 h.
+    fn check_skin(&self) -> Result<()> {
         let n = &self.numerics;
         check(
             "numerics.max_neighbour_skin",
@@ -58,91 +71,112 @@ impl Config {
                 n.neighbour_skin
             ),
         )?;
-        self.check_dimensions()?;
+        Ok(())
+    }
+
+    /// The case's geometry.
+    fn check_geometry(&self) -> Result<()> {
         match &self.case {
-            CaseConfig::Hydrostatic(c) => {
-                check(
-                    "case.dp",
-                    c.dp,
-                    c.dp <= 0.5 * c.height,
-                    &format!("at most case.height / 2 = {} m", 0.5 * c.height),
-                )?;
-                check(
-                    "case.height",
-                    c.height,
-                    c.height >= 2.0 * c.dp,
-                    &format!("at least two particle spacings (2 dp = {})", 2.0 * c.dp),
-                )?;
-                let cutoff = (2.0 + n.neighbour_skin) * self.h();
-                let width = (c.width / c.dp).round() * c.dp;
-                check(
-                    "case.width",
-                    c.width,
-                    width >= 3.0 * cutoff,
-                    &format!(
-                        "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid (h = numerics.coefh sqrt(D) dp, numerics.coefh = {})",
-                        3.0 * cutoff,
-                        n.coefh
-                    ),
-                )?;
-                if self.case.dimensions() == 3 {
-                    let depth = (self.case.across() / c.dp).round() * c.dp;
-                    check(
-                        "case.depth",
-                        c.depth,
-                        depth >= 3.0 * cutoff,
-                        &format!(
-                            "0 (the width) or at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid",
-                            3.0 * cutoff
-                        ),
-                    )?;
-                }
-                wall_layers(c.wall_layers, c.dp, self.h())?;
-            }
-            CaseConfig::Dambreak(c) => {
-                let smallest = c.column_width.min(c.column_height);
-                check(
-                    "case.dp",
-                    c.dp,
-                    c.dp <= 0.5 * smallest,
-                    &format!(
-                        "at most half the column's smaller side, {} m",
-                        0.5 * smallest
-                    ),
-                )?;
-                check(
-                    "case.column_width",
-                    c.column_width,
-                    c.column_width <= c.tank_length && c.column_width >= 2.0 * c.dp,
-                    &format!("between 2 dp and case.tank_length = {} m", c.tank_length),
-                )?;
-                check(
-                    "case.column_height",
-                    c.column_height,
-                    c.column_height <= c.tank_height && c.column_height >= 2.0 * c.dp,
-                    &format!("between 2 dp and case.tank_height = {} m", c.tank_height),
-                )?;
-                if self.case.dimensions() == 3 {
-                    check(
-                        "case.tank_width",
-                        c.tank_width,
-                        c.tank_width >= 2.0 * c.dp,
-                        &format!(
-                            "the tank's width across the flow in 3D, at least 2 dp = {} m",
-                            2.0 * c.dp
-                        ),
-                    )?;
-                }
-                wall_layers(c.wall_layers, c.dp, self.h())?;
-                let width = (self.case.dimensions() == 3).then_some(c.tank_width);
-                check_boxes(c, width)?;
-                check_probes(c, width, self.h())?;
-                check_gauges(c, width)?;
-                for &t in &c.field_times {
-                    check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
-                }
-            }
+            CaseConfig::Hydrostatic(c) => self.check_column(c),
+            CaseConfig::Dambreak(c) => self.check_tank(c),
         }
+    }
+
+    /// The column: the spacing against its height, its periodic width (and depth in 3D)
+    /// against three neighbour cutoffs, the wall layers.
+    fn check_column(&self, c: &super::HydrostaticCase) -> Result<()> {
+        let n = &self.numerics;
+        check(
+            "case.dp",
+            c.dp,
+            c.dp <= 0.5 * c.height,
+            &format!("at most case.height / 2 = {} m", 0.5 * c.height),
+        )?;
+        check(
+            "case.height",
+            c.height,
+            c.height >= 2.0 * c.dp,
+            &format!("at least two particle spacings (2 dp = {})", 2.0 * c.dp),
+        )?;
+        let cutoff = (2.0 + n.neighbour_skin) * self.h();
+        let width = (c.width / c.dp).round() * c.dp;
+        check(
+            "case.width",
+            c.width,
+            width >= 3.0 * cutoff,
+            &format!(
+                "at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid (h = numerics.coefh sqrt(D) dp, numerics.coefh = {})",
+                3.0 * cutoff,
+                n.coefh
+            ),
+        )?;
+        if self.case.dimensions() == 3 {
+            let depth = (self.case.across() / c.dp).round() * c.dp;
+            check(
+                "case.depth",
+                c.depth,
+                depth >= 3.0 * cutoff,
+                &format!(
+                    "0 (the width) or at least three neighbour cutoffs 3 (2h + skin) = {:.4} m for the periodic grid",
+                    3.0 * cutoff
+                ),
+            )?;
+        }
+        wall_layers(c.wall_layers, c.dp, self.h())?;
+        Ok(())
+    }
+
+    /// The dam break: the spacing against the column, the column inside the tank, the width in
+    /// 3D, the wall layers, the boxes, probes, gauges and field times.
+    fn check_tank(&self, c: &super::DambreakCase) -> Result<()> {
+        let smallest = c.column_width.min(c.column_height);
+        check(
+            "case.dp",
+            c.dp,
+            c.dp <= 0.5 * smallest,
+            &format!(
+                "at most half the column's smaller side, {} m",
+                0.5 * smallest
+            ),
+        )?;
+        check(
+            "case.column_width",
+            c.column_width,
+            c.column_width <= c.tank_length && c.column_width >= 2.0 * c.dp,
+            &format!("between 2 dp and case.tank_length = {} m", c.tank_length),
+        )?;
+        check(
+            "case.column_height",
+            c.column_height,
+            c.column_height <= c.tank_height && c.column_height >= 2.0 * c.dp,
+            &format!("between 2 dp and case.tank_height = {} m", c.tank_height),
+        )?;
+        if self.case.dimensions() == 3 {
+            check(
+                "case.tank_width",
+                c.tank_width,
+                c.tank_width >= 2.0 * c.dp,
+                &format!(
+                    "the tank's width across the flow in 3D, at least 2 dp = {} m",
+                    2.0 * c.dp
+                ),
+            )?;
+        }
+        wall_layers(c.wall_layers, c.dp, self.h())?;
+        let width = (self.case.dimensions() == 3).then_some(c.tank_width);
+        check_boxes(c, width)?;
+        check_probes(c, width, self.h())?;
+        check_gauges(c, width)?;
+        for &t in &c.field_times {
+            check("case.field_times", t, t >= 0.0, "a list of times >= 0 (s)")?;
+        }
+        Ok(())
+    }
+
+    /// The particles the geometry asks for within `numerics.max_particles`, checked before
+    /// anything is allocated.
+    fn check_particle_budget(&self) -> Result<()> {
+        let n = &self.numerics;
         let particles = self.case.estimated_particles();
         if particles > n.max_particles as f64 {
             let mut sizes: Vec<(&str, f64)> = match &self.case {

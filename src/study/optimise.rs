@@ -246,6 +246,21 @@ impl Problem<'_> {
             .iter()
             .map(|v| self.specs(v))
             .collect::<Result<_>>()?;
+        self.run_pending(&specs)?;
+        let objectives = values
+            .into_iter()
+            .zip(&specs)
+            .map(|(v, case_specs)| self.record(v, case_specs))
+            .collect::<Result<Vec<f64>>>()?;
+        if take < points.len() {
+            return Err(input_error!("evaluation budget reached"));
+        }
+        Ok(objectives)
+    }
+
+    /// Runs every run of `specs` not in the table yet, once, in parallel; each run's row goes
+    /// into the table and the cache as it finishes.
+    fn run_pending(&self, specs: &[Vec<RunSpec>]) -> Result<()> {
         // Every run not in the table yet, once.
         let mut pending: Vec<&RunSpec> = Vec::new();
         {
@@ -277,63 +292,174 @@ impl Problem<'_> {
                 Ok(())
             })
             .collect::<Result<Vec<()>>>()?;
-        let mut objectives = Vec::with_capacity(take);
-        for (v, case_specs) in values.into_iter().zip(&specs) {
-            let mut total = 0.0;
-            let mut case_scores: Vec<String> = Vec::new();
-            for (case, spec) in self.cases.iter().zip(case_specs) {
-                let cells = lock(&self.cache)
-                    .get(&spec.run_id)
-                    .cloned()
-                    .unwrap_or_default();
-                for column in &self.history_scores {
-                    let k = self.header.iter().position(|h| h == column);
-                    case_scores.push(k.and_then(|k| cells.get(k)).cloned().unwrap_or_default());
-                }
-                let scores = scores_from_cells(&self.header, &cells);
-                let objective = self.study.scoring.objective(&scores).unwrap_or(
-                    match self.study.scoring.unstable {
-                        UnstableRank::Penalty(p) => p,
-                        UnstableRank::Last => UNSTABLE_OBJECTIVE,
-                    },
-                );
-                total += case.weight * objective;
+        Ok(())
+    }
+
+    /// One evaluation at parameter `values` from its runs' rows: its weighted objective, its
+    /// row of `history.csv` and its progress line.
+    fn record(&self, v: Vec<f64>, case_specs: &[RunSpec]) -> Result<f64> {
+        let mut total = 0.0;
+        let mut case_scores: Vec<String> = Vec::new();
+        for (case, spec) in self.cases.iter().zip(case_specs) {
+            let cells = lock(&self.cache)
+                .get(&spec.run_id)
+                .cloned()
+                .unwrap_or_default();
+            for column in &self.history_scores {
+                let k = self.header.iter().position(|h| h == column);
+                case_scores.push(k.and_then(|k| cells.get(k)).cloned().unwrap_or_default());
             }
-            let eval = Evaluation {
-                values: v,
-                objective: total,
-                run_ids: case_specs.iter().map(|s| s.run_id.clone()).collect(),
+            total += case.weight * self.objective_of(&cells);
+        }
+        let eval = Evaluation {
+            values: v,
+            objective: total,
+            run_ids: case_specs.iter().map(|s| s.run_id.clone()).collect(),
+        };
+        let mut history = lock(&self.history);
+        let best = history
+            .iter()
+            .map(|e| e.objective)
+            .fold(f64::INFINITY, f64::min)
+            .min(total);
+        let mut row = vec![
+            (history.len() + 1).to_string(),
+            self.iteration.load(Ordering::SeqCst).to_string(),
+        ];
+        row.extend(eval.values.iter().map(|x| format!("{x:e}")));
+        row.extend(case_scores);
+        row.push(format!("{total:e}"));
+        row.push(format!("{best:e}"));
+        row.push(eval.run_ids.join(" "));
+        append_row(&self.history_table, &self.history_path, &row)?;
+        self.reporter.advance(
+            &format!(
+                "objective {total:.4e}, best {best:.4e}  {}",
+                super::expand::describe(&specs_varied(&eval.values, self.spec))
+            ),
+            &format!("best {best:.4e}"),
+        );
+        history.push(eval);
+        Ok(total)
+    }
+}
+
+impl<'a> Problem<'a> {
+    /// The problem of a claimed folder: the runs table (its rows the cache), `history.csv`
+    /// started anew (it is replayed from the cache on every invocation), the reference run
+    /// prepared first on the study's threads.
+    fn open(
+        study: &'a Study,
+        spec: &'a Optimise,
+        cases: Vec<Case>,
+        out: &Path,
+        reference_config: Option<Config>,
+        options: &Options,
+        pool: &rayon::ThreadPool,
+    ) -> Result<Self> {
+        let parameters: Vec<String> = spec.parameters.iter().map(|r| r.path.clone()).collect();
+        let mut columns = parameters.clone();
+        if cases.len() > 1 {
+            columns.push("objective_case".into());
+        }
+        let header = table_header(&columns, reference_config.is_some());
+        let table_path = out.join("runs.csv");
+        let cache = retrying(
+            read_existing(&table_path, &header)?,
+            &header,
+            options.retry_failed,
+        );
+        let table = open_table(&table_path, &header)?;
+        let history_path = out.join("history.csv");
+        let _ = std::fs::remove_file(&history_path);
+        let mut history_scores = HISTORY_SCORES.to_vec();
+        if reference_config.is_some() {
+            history_scores.extend(columns::names(Group::Reference));
+        }
+        let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
+        history_header.extend(parameters);
+        for case in &cases {
+            let prefix = if cases.len() > 1 {
+                format!("{}.", case.name)
+            } else {
+                String::new()
             };
-            let mut history = lock(&self.history);
-            let best = history
-                .iter()
-                .map(|e| e.objective)
-                .fold(f64::INFINITY, f64::min)
-                .min(total);
-            let mut row = vec![
-                (history.len() + 1).to_string(),
-                self.iteration.load(Ordering::SeqCst).to_string(),
-            ];
-            row.extend(eval.values.iter().map(|x| format!("{x:e}")));
-            row.extend(case_scores);
-            row.push(format!("{total:e}"));
-            row.push(format!("{best:e}"));
-            row.push(eval.run_ids.join(" "));
-            append_row(&self.history_table, &self.history_path, &row)?;
-            self.reporter.advance(
-                &format!(
-                    "objective {total:.4e}, best {best:.4e}  {}",
-                    super::expand::describe(&specs_varied(&eval.values, self.spec))
-                ),
-                &format!("best {best:.4e}"),
-            );
-            history.push(eval);
-            objectives.push(total);
+            history_header.extend(history_scores.iter().map(|c| format!("{prefix}{c}")));
         }
-        if take < points.len() {
-            return Err(input_error!("evaluation budget reached"));
+        history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
+        let history_table = open_table(&history_path, &history_header)?;
+        let reference = match reference_config {
+            Some(config) => Some(pool.install(|| {
+                Reference::prepare(config, &Reference::folder(out, None), options.quiet)
+            })?),
+            None => None,
+        };
+        Ok(Problem {
+            study,
+            spec,
+            cases,
+            out: out.to_path_buf(),
+            header,
+            table_path,
+            table,
+            cache: Mutex::new(cache),
+            history: Mutex::new(Vec::new()),
+            history_path,
+            history_table,
+            exhausted: AtomicBool::new(false),
+            cached_runs: Mutex::new(0),
+            reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
+            max_steps: options.max_steps,
+            reference,
+            history_scores,
+            iteration: Arc::new(AtomicU64::new(0)),
+            environment: Mutex::new(None),
+        })
+    }
+
+    /// The objective of a run's table cells: the study's, or its rank for a run that did not
+    /// finish `ok`.
+    fn objective_of(&self, cells: &[String]) -> f64 {
+        let scores = scores_from_cells(&self.header, cells);
+        self.study
+            .scoring
+            .objective(&scores)
+            .unwrap_or(match self.study.scoring.unstable {
+                UnstableRank::Penalty(p) => p,
+                UnstableRank::Last => UNSTABLE_OBJECTIVE,
+            })
+    }
+
+    /// The evaluation at the base configuration's values of the parameters (for PID gains: the
+    /// paper's), for comparison, when they lie within the bounds: from the table, or run now.
+    fn baseline(&self) -> Result<Option<Evaluation>> {
+        let Some(values) = base_values(self.study, self.spec).filter(|v| {
+            v.iter()
+                .zip(&self.spec.parameters)
+                .all(|(&x, r)| x >= r.min && x <= r.max)
+        }) else {
+            return Ok(None);
+        };
+        let specs = self.specs(&values)?;
+        let mut total = 0.0;
+        for (case, s) in self.cases.iter().zip(&specs) {
+            let cached = lock(&self.cache).get(&s.run_id).cloned();
+            let cells = match cached {
+                Some(c) => c,
+                None => {
+                    let scores = run_scored(&self.out, s, self.reference.as_ref(), None)?;
+                    let cells = cells_of(s, &scores, self.reference.is_some());
+                    append_row(&self.table, &self.table_path, &cells)?;
+                    cells
+                }
+            };
+            total += case.weight * self.objective_of(&cells);
         }
-        Ok(objectives)
+        Ok(Some(Evaluation {
+            values,
+            objective: total,
+            run_ids: specs.iter().map(|s| s.run_id.clone()).collect(),
+        }))
     }
 }
 
@@ -385,71 +511,15 @@ fn base_values(study: &Study, spec: &Optimise) -> Option<Vec<f64>> {
 
 /// Runs the optimisation of `study` (whose text is `text`).
 pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<Outcome> {
-    let spec = study
-        .file
-        .optimise
-        .as_ref()
-        .map(|o| o.get_ref().clone())
-        .ok_or_else(|| input_error!("{}: no [optimise] section", study.path.display()))?;
+    let spec = optimise_spec(study)?;
     let out = options
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
-    let cases: Vec<Case> = if spec.cases.is_empty() {
-        vec![Case {
-            name: "base".into(),
-            weight: 1.0,
-            settings: Vec::new(),
-        }]
-    } else {
-        spec.cases
-            .iter()
-            .map(|c| Case {
-                name: c.name.clone(),
-                weight: c.weight,
-                settings: c
-                    .settings
-                    .iter()
-                    .map(|(p, v)| Setting::new(p.clone(), v.clone()))
-                    .collect(),
-            })
-            .collect()
-    };
+    let cases = cases_of(&spec);
     let parameters: Vec<String> = spec.parameters.iter().map(|r| r.path.clone()).collect();
-    let mut columns = parameters.clone();
-    if cases.len() > 1 {
-        columns.push("objective_case".into());
-    }
     let reference_config = reference::config(study, text, options.max_steps)?;
-    let header = table_header(&columns, reference_config.is_some());
-    // The definition, canonical: what must match for a folder to be resumed.
-    let mut definition = format!(
-        "{}|{:?}|{:?}|{}",
-        study.file.name.get_ref(),
-        base_settings(study),
-        study.scoring,
-        toml::to_string(&spec).unwrap_or_default()
-    );
-    if let Some(config) = &reference_config {
-        definition.push_str("|reference ");
-        definition.push_str(&config.run_id());
-    }
-    // Every case must resolve at both corners of the box before anything runs.
-    for corner in [0.0, 1.0] {
-        let values: Vec<f64> = spec
-            .parameters
-            .iter()
-            .map(|r| to_value(r, corner))
-            .collect();
-        case_specs(study, &spec, &cases, &values, options.max_steps)?;
-    }
-    if spec.solver == SolverName::NelderMead && spec.max_evaluations <= spec.parameters.len() {
-        return Err(input_error!(
-            "{}: Nelder-Mead needs max_evaluations > {} (its first simplex has one point more than there are parameters)",
-            study.path.display(),
-            spec.parameters.len()
-        ));
-    }
+    check_before_running(study, &spec, &cases, options.max_steps)?;
     if options.dry_run {
         println!(
             "optimisation `{}`: {:?}, at most {} evaluations of {} case(s), parameters {}",
@@ -471,7 +541,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
-        &fnv_hex(&definition),
+        &fnv_hex(&resume_key(study, &spec, reference_config.as_ref())),
         &format!(
             "# The optimisation as run by pidsph {}.\n{text}",
             env!("CARGO_PKG_VERSION")
@@ -480,163 +550,11 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         &[],
         options.force,
     )?;
-    let table_path = out.join("runs.csv");
-    let cache = retrying(
-        read_existing(&table_path, &header)?,
-        &header,
-        options.retry_failed,
-    );
-    let table = open_table(&table_path, &header)?;
-    // The history is replayed from the start on every invocation (cached runs make that free).
-    let history_path = out.join("history.csv");
-    let _ = std::fs::remove_file(&history_path);
-    let mut history_scores = HISTORY_SCORES.to_vec();
-    if reference_config.is_some() {
-        history_scores.extend(columns::names(Group::Reference));
-    }
-    let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
-    history_header.extend(parameters.iter().cloned());
-    for case in &cases {
-        let prefix = if cases.len() > 1 {
-            format!("{}.", case.name)
-        } else {
-            String::new()
-        };
-        history_header.extend(history_scores.iter().map(|c| format!("{prefix}{c}")));
-    }
-    history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
-    let history_table = open_table(&history_path, &history_header)?;
     let pool = thread_pool(options.threads)?;
-    // The reference first, on the study's threads.
-    let reference = match reference_config {
-        Some(config) => Some(pool.install(|| {
-            Reference::prepare(config, &Reference::folder(&out, None), options.quiet)
-        })?),
-        None => None,
-    };
-    let problem = Problem {
-        study,
-        spec: &spec,
-        cases,
-        out: out.clone(),
-        header,
-        table_path,
-        table,
-        cache: Mutex::new(cache),
-        history: Mutex::new(Vec::new()),
-        history_path,
-        history_table,
-        exhausted: AtomicBool::new(false),
-        cached_runs: Mutex::new(0),
-        reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
-        max_steps: options.max_steps,
-        reference,
-        history_scores,
-        iteration: Arc::new(AtomicU64::new(0)),
-        environment: Mutex::new(None),
-    };
-    let d = spec.parameters.len();
-    let start: Vec<f64> = base_values(study, &spec)
-        .map(|v| {
-            v.iter()
-                .zip(&spec.parameters)
-                .map(|(&x, r)| to_unit(r, x).clamp(0.0, 1.0))
-                .collect()
-        })
-        .unwrap_or_else(|| vec![0.5; d]);
-    let max_iters = spec.max_iterations.unwrap_or(u64::MAX);
-    let solve = || -> std::result::Result<(), argmin::core::Error> {
-        match spec.solver {
-            SolverName::NelderMead => {
-                // A simplex around the start, half the box along each axis: a wide first
-                // look, as the objective of a PID study is rarely convex.
-                let mut simplex = vec![start.clone()];
-                for k in 0..d {
-                    let mut v = start.clone();
-                    v[k] = if v[k] + 0.5 <= 1.0 {
-                        v[k] + 0.5
-                    } else {
-                        v[k] - 0.5
-                    };
-                    simplex.push(v);
-                }
-                // No tolerance on the spread of the objective (its scale is the study's): the
-                // budget ends the search.
-                let solver = NelderMead::new(simplex).with_sd_tolerance(0.0)?;
-                Executor::new(Objective(&problem), solver)
-                    .configure(|s| s.max_iters(max_iters))
-                    .add_observer(Iterations(problem.iteration.clone()), ObserverMode::Always)
-                    .run()
-                    .map(|_| ())
-            }
-            SolverName::ParticleSwarm => {
-                let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(spec.seed);
-                let solver =
-                    ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), spec.particles.unwrap_or(8))
-                        .with_rng_generator(rng);
-                Executor::new(Objective(&problem), solver)
-                    .configure(|s| s.max_iters(max_iters))
-                    .add_observer(Iterations(problem.iteration.clone()), ObserverMode::Always)
-                    .run()
-                    .map(|_| ())
-            }
-        }
-    };
-    // argmin unwraps some cost errors (Nelder-Mead's first simplex): a panic is an error too.
-    let result = pool.install(|| {
-        std::panic::catch_unwind(std::panic::AssertUnwindSafe(solve)).unwrap_or_else(|p| {
-            Err(argmin::core::Error::msg(super::orchestrate::panic_message(
-                p.as_ref(),
-            )))
-        })
-    });
-    if let Some(e) = lock(&problem.environment).take() {
-        return Err(e);
-    }
-    if let Err(e) = result {
-        if !problem.exhausted.load(Ordering::SeqCst) {
-            return Err(input_error!(
-                "{}: the solver stopped: {e}",
-                study.path.display()
-            ));
-        }
-    }
-    // The base configuration's parameters, for comparison (cached when already evaluated).
-    let baseline = base_values(study, &spec).filter(|v| {
-        v.iter()
-            .zip(&spec.parameters)
-            .all(|(&x, r)| x >= r.min && x <= r.max)
-    });
-    let baseline = match baseline {
-        Some(v) => {
-            let specs = problem.specs(&v)?;
-            let mut total = 0.0;
-            for (case, s) in problem.cases.iter().zip(&specs) {
-                let cached = lock(&problem.cache).get(&s.run_id).cloned();
-                let cells = match cached {
-                    Some(c) => c,
-                    None => {
-                        let scores = run_scored(&problem.out, s, problem.reference.as_ref(), None)?;
-                        let cells = cells_of(s, &scores, problem.reference.is_some());
-                        append_row(&problem.table, &problem.table_path, &cells)?;
-                        cells
-                    }
-                };
-                let scores = scores_from_cells(&problem.header, &cells);
-                total += case.weight
-                    * study
-                        .scoring
-                        .objective(&scores)
-                        .unwrap_or(UNSTABLE_OBJECTIVE);
-            }
-            Some(Evaluation {
-                values: v,
-                objective: total,
-                run_ids: specs.iter().map(|s| s.run_id.clone()).collect(),
-            })
-        }
-        None => None,
-    };
+    let problem = Problem::open(study, &spec, cases, &out, reference_config, options, &pool)?;
+    solve(&problem, &pool)?;
+    let baseline = problem.baseline()?;
+    let cached_runs = *lock(&problem.cached_runs);
     let history = problem
         .history
         .into_inner()
@@ -654,8 +572,160 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         history,
         best,
         baseline,
-        cached_runs: problem.cached_runs.into_inner().unwrap_or(0),
+        cached_runs,
     })
+}
+
+/// The study's `[optimise]` section.
+fn optimise_spec(study: &Study) -> Result<Optimise> {
+    study
+        .file
+        .optimise
+        .as_ref()
+        .map(|o| o.get_ref().clone())
+        .ok_or_else(|| input_error!("{}: no [optimise] section", study.path.display()))
+}
+
+/// The cases whose weighted objectives an evaluation sums: `[[optimise.cases]]`, or the base
+/// configuration alone.
+fn cases_of(spec: &Optimise) -> Vec<Case> {
+    if spec.cases.is_empty() {
+        return vec![Case {
+            name: "base".into(),
+            weight: 1.0,
+            settings: Vec::new(),
+        }];
+    }
+    spec.cases
+        .iter()
+        .map(|c| Case {
+            name: c.name.clone(),
+            weight: c.weight,
+            settings: c
+                .settings
+                .iter()
+                .map(|(p, v)| Setting::new(p.clone(), v.clone()))
+                .collect(),
+        })
+        .collect()
+}
+
+/// The definition, canonical: what must match for a folder to be resumed.
+fn resume_key(study: &Study, spec: &Optimise, reference: Option<&Config>) -> String {
+    let mut definition = format!(
+        "{}|{:?}|{:?}|{}",
+        study.file.name.get_ref(),
+        base_settings(study),
+        study.scoring,
+        toml::to_string(spec).unwrap_or_default()
+    );
+    if let Some(config) = reference {
+        definition.push_str("|reference ");
+        definition.push_str(&config.run_id());
+    }
+    definition
+}
+
+/// What can be refused before anything runs: every case resolves at both corners of the box,
+/// and Nelder-Mead's budget holds its first simplex.
+fn check_before_running(
+    study: &Study,
+    spec: &Optimise,
+    cases: &[Case],
+    max_steps: Option<u64>,
+) -> Result<()> {
+    for corner in [0.0, 1.0] {
+        let values: Vec<f64> = spec
+            .parameters
+            .iter()
+            .map(|r| to_value(r, corner))
+            .collect();
+        case_specs(study, spec, cases, &values, max_steps)?;
+    }
+    if spec.solver == SolverName::NelderMead && spec.max_evaluations <= spec.parameters.len() {
+        return Err(input_error!(
+            "{}: Nelder-Mead needs max_evaluations > {} (its first simplex has one point more than there are parameters)",
+            study.path.display(),
+            spec.parameters.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Runs argmin's executor of `$solver` on the problem, publishing the iteration under way.
+macro_rules! execute {
+    ($problem:expr, $solver:expr, $max_iters:expr) => {
+        Executor::new(Objective($problem), $solver)
+            .configure(|s| s.max_iters($max_iters))
+            .add_observer(Iterations($problem.iteration.clone()), ObserverMode::Always)
+            .run()
+            .map(|_| ())
+    };
+}
+
+/// The search, on the study's threads, from the base configuration's values (the box's centre
+/// where it has none): until the budget of evaluations or iterations. The first I/O failure
+/// of a run ends it as that failure; a solver's own error is bad input, unless the budget
+/// stopped it.
+fn solve(problem: &Problem, pool: &rayon::ThreadPool) -> Result<()> {
+    let spec = problem.spec;
+    let d = spec.parameters.len();
+    let start: Vec<f64> = base_values(problem.study, spec)
+        .map(|v| {
+            v.iter()
+                .zip(&spec.parameters)
+                .map(|(&x, r)| to_unit(r, x).clamp(0.0, 1.0))
+                .collect()
+        })
+        .unwrap_or_else(|| vec![0.5; d]);
+    let max_iters = spec.max_iterations.unwrap_or(u64::MAX);
+    let search = || -> std::result::Result<(), argmin::core::Error> {
+        match spec.solver {
+            SolverName::NelderMead => {
+                // A simplex around the start, half the box along each axis: a wide first
+                // look, as the objective of a PID study is rarely convex.
+                let mut simplex = vec![start.clone()];
+                for k in 0..d {
+                    let mut v = start.clone();
+                    v[k] = if v[k] + 0.5 <= 1.0 {
+                        v[k] + 0.5
+                    } else {
+                        v[k] - 0.5
+                    };
+                    simplex.push(v);
+                }
+                // No tolerance on the spread of the objective (its scale is the study's): the
+                // budget ends the search.
+                let solver = NelderMead::new(simplex).with_sd_tolerance(0.0)?;
+                execute!(problem, solver, max_iters)
+            }
+            SolverName::ParticleSwarm => {
+                let rng = rand_xoshiro::Xoshiro256PlusPlus::seed_from_u64(spec.seed);
+                let solver =
+                    ParticleSwarm::new((vec![0.0; d], vec![1.0; d]), spec.particles.unwrap_or(8))
+                        .with_rng_generator(rng);
+                execute!(problem, solver, max_iters)
+            }
+        }
+    };
+    // argmin unwraps some cost errors (Nelder-Mead's first simplex): a panic is an error too.
+    let result = pool.install(|| {
+        std::panic::catch_unwind(std::panic::AssertUnwindSafe(search)).unwrap_or_else(|p| {
+            Err(argmin::core::Error::msg(super::orchestrate::panic_message(
+                p.as_ref(),
+            )))
+        })
+    });
+    if let Some(e) = lock(&problem.environment).take() {
+        return Err(e);
+    }
+    match result {
+        Err(e) if !problem.exhausted.load(Ordering::SeqCst) => Err(input_error!(
+            "{}: the solver stopped: {e}",
+            problem.study.path.display()
+        )),
+        _ => Ok(()),
+    }
 }
 
 /// `best.toml`: the best parameters as `"path" = value`, with the command line per case.
