@@ -6,6 +6,7 @@ use std::time::Instant;
 use crate::cases;
 use crate::config::{Config, Setting};
 use crate::error::Result;
+use crate::input_error;
 use crate::sph::PhaseTimes;
 
 /// One measured configuration.
@@ -185,5 +186,344 @@ mod tests {
         let counted = measure("counted", "dambreak", &settings, 3, Some(7), 1).expect("bench");
         assert_eq!(counted.steps, 7);
         assert!(counted.simulated > 0.0 && counted.simulated < whole.simulated);
+    }
+}
+
+/// One configuration of the benchmark's plan: its label, case, settings and threads.
+pub struct Planned {
+    pub label: String,
+    pub case: &'static str,
+    pub settings: Vec<Setting>,
+    pub threads: usize,
+}
+
+/// The cases `pidsph bench --case` may name.
+pub const BENCH_CASES: [&str; 2] = ["dambreak", "hydrostatic"];
+
+/// What `pidsph bench` measures and how often.
+pub struct BenchOptions<'a> {
+    pub steps: Option<u64>,
+    pub warmup: u64,
+    pub eos: &'a str,
+    pub quick: bool,
+    pub only_case: Option<&'a str>,
+    pub repeat: usize,
+    pub dimensions: usize,
+}
+
+/// `pidsph bench`: the plan's configurations timed in rounds, the table of rates and time
+/// shares, the two-thread speed-up, the machine's own two-core ratio and the cost against size.
+pub fn run(options: &BenchOptions) -> Result<()> {
+    check_options(options)?;
+    let plan = plan(options);
+    print_header(options);
+    let (rounds, reference_ratios) = run_rounds(&plan, options)?;
+    for k in 0..plan.len() {
+        print_row(&rounds, k);
+    }
+    print_thread_ratio(&plan, &rounds);
+    println!(
+        "the machine itself: a compute-only loop (no memory traffic) on two threads against one, per round: {}; 2.00 on two free cores",
+        Spread::of(reference_ratios)
+    );
+    for case in BENCH_CASES {
+        print_size_ratio(&plan, &rounds, case);
+    }
+    Ok(())
+}
+
+fn check_options(options: &BenchOptions) -> Result<()> {
+    if options.repeat == 0 {
+        return Err(input_error!("--repeat must be at least 1"));
+    }
+    if options.steps == Some(0) {
+        return Err(input_error!("--steps must be at least 1 (the timed steps)"));
+    }
+    if let Some(c) = options.only_case {
+        if !BENCH_CASES.contains(&c) {
+            return Err(input_error!(
+                "--case {c}: unknown case; valid: {}",
+                BENCH_CASES.join(", ")
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// The configurations to time, the largest first (so its memory figure is clean): in 2D the
+/// columns of 200,000 to 5,000 fluid particles (whether the cost per pair-step stays flat once
+/// the state outgrows the caches) and the dam break at three sizes, the default on one and two
+/// threads; in 3D [`plan_in_3d`]. `--quick` keeps the default dam break, `--case` one case.
+fn plan(options: &BenchOptions) -> Vec<Planned> {
+    let eos = Setting::new("eos.model", options.eos);
+    let mut plan = if options.dimensions == 3 {
+        plan_in_3d(&eos, options.quick)
+    } else {
+        plan_in_2d(&eos, options.quick)
+    };
+    if let Some(c) = options.only_case {
+        plan.retain(|p| p.case == c);
+    }
+    plan
+}
+
+fn plan_in_2d(eos: &Setting, quick: bool) -> Vec<Planned> {
+    let dambreak = |dp: f64, label: &str, threads: usize| Planned {
+        label: label.into(),
+        case: "dambreak",
+        settings: vec![eos.clone(), Setting::new("case.dp", dp)],
+        threads,
+    };
+    let hydrostatic = |width: f64| Planned {
+        label: format!("hydrostatic dp=0.01 W={width}"),
+        case: "hydrostatic",
+        settings: vec![
+            eos.clone(),
+            Setting::new("case.dp", 0.01),
+            Setting::new("case.width", width),
+        ],
+        threads: 1,
+    };
+    let mut plan = Vec::new();
+    if !quick {
+        plan.push(hydrostatic(20.0));
+        plan.push(dambreak(0.005, "dambreak dp=0.005", 1));
+    }
+    plan.push(dambreak(0.01, "dambreak dp=0.01 (default)", 1));
+    plan.push(dambreak(0.01, "dambreak dp=0.01 (default)", 2));
+    if !quick {
+        plan.push(dambreak(0.02, "dambreak dp=0.02", 1));
+        for width in [8.0, 2.0, 0.5] {
+            plan.push(hydrostatic(width));
+        }
+    }
+    plan
+}
+
+fn print_header(options: &BenchOptions) {
+    println!(
+        "particle-steps per second (all particles), median and best of {}; time shares of the median run",
+        options.repeat
+    );
+    println!(
+        "{:<28} {:>3} {:>9} {:>6} {:>12} {:>12} {:>12} {:>6} {:>6} {:>6} {:>6} {:>8} {:>8} {:>8} {:>18} {:>12}",
+        "case (EOS ".to_string() + options.eos + ")",
+        "thr",
+        "particles",
+        "steps",
+        "median",
+        "per core",
+        "best/core",
+        "nbr%",
+        "dens%",
+        "force%",
+        "integ%",
+        "B/part",
+        "heap B/p",
+        "pairs/p",
+        "pair-steps/s/core",
+        "wall s/sim s"
+    );
+}
+
+/// Repetitions in rounds over the whole plan, so that a configuration's repetitions are spread
+/// over the benchmark's time, and the one- and two-thread runs of a case alternate: this
+/// machine's speed drifts by 10-20% over minutes (other tenants share its memory). Each round
+/// also times a compute-only loop on one and on two threads, beside the runs.
+fn run_rounds(
+    plan: &[Planned],
+    options: &BenchOptions,
+) -> Result<(Vec<Vec<BenchResult>>, Vec<f64>)> {
+    let mut rounds = Vec::new();
+    let mut reference_ratios = Vec::new();
+    for _ in 0..options.repeat {
+        let mut round = Vec::new();
+        let one = reference_rate(1)?;
+        for p in plan {
+            round.push(measure(
+                &p.label,
+                p.case,
+                &p.settings,
+                options.warmup,
+                options.steps,
+                p.threads,
+            )?);
+        }
+        reference_ratios.push(2.0 * reference_rate(2)? / one);
+        rounds.push(round);
+    }
+    Ok((rounds, reference_ratios))
+}
+
+/// The table's row of configuration `k`: the median round's rates and shares, the best rate,
+/// the first round's memory.
+fn print_row(rounds: &[Vec<BenchResult>], k: usize) {
+    let mut runs: Vec<_> = rounds.iter().map(|round| round[k].clone()).collect();
+    let memory = runs[0].bytes_per_particle;
+    runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+    let best = runs[runs.len() - 1].rate_per_core();
+    let r = &runs[runs.len() / 2];
+    let total = r.seconds.max(1e-12);
+    let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
+    println!(
+        "{:<28} {:>3} {:>9} {:>6} {:>12.4e} {:>12.4e} {:>12.4e} {:>6.1} {:>6.1} {:>6.1} {:>6.1} {:>8} {:>8.0} {:>8.1} {:>18.4e} {:>12.1}",
+        r.label,
+        r.threads,
+        r.particles,
+        r.steps,
+        r.rate(),
+        r.rate_per_core(),
+        best,
+        pct(r.times.neighbours),
+        pct(r.times.density_pass),
+        pct(r.times.force_pass),
+        pct(r.times.integration),
+        memory
+            .map(|b| format!("{b:.0}"))
+            .unwrap_or_else(|| "-".into()),
+        r.heap_bytes_per_particle,
+        r.pairs_per_particle(),
+        r.rate_per_core() * r.pairs_per_particle(),
+        r.wall_per_simulated_second()
+    );
+}
+
+/// Two threads against one on the default dam break, from the runs of the same round (back to
+/// back); the fastest of each is the one least disturbed by other tenants.
+fn print_thread_ratio(plan: &[Planned], rounds: &[Vec<BenchResult>]) {
+    let index = |threads: usize| {
+        plan.iter()
+            .position(|p| p.label.contains("(default)") && p.threads == threads)
+    };
+    let (Some(one), Some(two)) = (index(1), index(2)) else {
+        return;
+    };
+    let ratios = Spread::of(
+        rounds
+            .iter()
+            .map(|round| round[two].rate() / round[one].rate())
+            .collect(),
+    );
+    let best = |k: usize| {
+        rounds
+            .iter()
+            .map(|round| round[k].rate())
+            .fold(0.0, f64::max)
+    };
+    println!(
+        "two threads against one on the default dam break, per round: {ratios}, {} rounds; fastest against fastest {:.2}",
+        rounds.len(),
+        best(two) / best(one)
+    );
+}
+
+/// The plan of `pidsph bench --dimensions 3`: (label, case, settings, threads), the largest
+/// first. Columns 1 m high at dp = 0.02 m (h = sqrt(3) dp, 53 layers with the walls), periodic
+/// squares 0.28, 0.88 and 2.8 m wide: 10,388, 102,608 and 1,038,800 particles, whether the cost
+/// per pair-step stays flat from 10^4 to 10^6; the dam break in a tank 0.2 m wide, 2.2 m high
+/// (192,880 particles, 50,000 of them fluid) on one and two threads.
+fn plan_in_3d(eos: &Setting, quick: bool) -> Vec<Planned> {
+    let three = |settings: &[Setting]| {
+        let mut all = vec![eos.clone(), Setting::new("case.dimensions", 3)];
+        all.extend_from_slice(settings);
+        all
+    };
+    let column = |width: f64| Planned {
+        label: format!("hydrostatic 3D dp=0.02 W={width}"),
+        case: "hydrostatic",
+        settings: three(&[
+            Setting::new("case.dp", 0.02),
+            Setting::new("case.width", width),
+        ]),
+        threads: 1,
+    };
+    let dambreak = |threads: usize| Planned {
+        label: "dambreak 3D dp=0.02 (default)".to_string(),
+        case: "dambreak",
+        settings: three(&[
+            Setting::new("case.dp", 0.02),
+            Setting::new("case.tank_width", 0.2),
+            Setting::new("case.tank_height", 2.2),
+        ]),
+        threads,
+    };
+    let mut plan = Vec::new();
+    if !quick {
+        plan.push(column(2.8));
+    }
+    plan.push(dambreak(1));
+    plan.push(dambreak(2));
+    if !quick {
+        plan.push(column(0.88));
+        plan.push(column(0.28));
+    }
+    plan
+}
+
+/// Prints how much more a particle-step (and a pair-step) costs at the largest one-thread size
+/// of `case` than at the smallest, per round (back to back, so the machine's drift cancels).
+fn print_size_ratio(plan: &[Planned], rounds: &[Vec<BenchResult>], case: &str) {
+    let sizes: Vec<usize> = (0..plan.len())
+        .filter(|&k| plan[k].case == case && plan[k].threads == 1)
+        .collect();
+    let by_size = |k: &&usize| rounds[0][**k].particles;
+    let (Some(&small), Some(&large)) = (
+        sizes.iter().min_by_key(by_size),
+        sizes.iter().max_by_key(by_size),
+    ) else {
+        return;
+    };
+    if small == large {
+        return;
+    }
+    let per_particle = Spread::of(
+        rounds
+            .iter()
+            .map(|r| r[small].rate() / r[large].rate())
+            .collect(),
+    );
+    let per_pair = Spread::of(
+        rounds
+            .iter()
+            .map(|r| {
+                (r[small].rate() * r[small].pairs_per_particle())
+                    / (r[large].rate() * r[large].pairs_per_particle())
+            })
+            .collect(),
+    );
+    let r = &rounds[0];
+    println!(
+        "{case}: cost at {} particles against {} (one thread), per round: per particle-step {per_particle}, per pair-step {per_pair}",
+        r[large].particles,
+        r[small].particles,
+    );
+}
+
+/// The median and range of per-round ratios, printed as `median M (from A to B)`.
+struct Spread {
+    median: f64,
+    lowest: f64,
+    highest: f64,
+}
+
+impl Spread {
+    /// Of at least one value.
+    fn of(mut values: Vec<f64>) -> Self {
+        values.sort_by(f64::total_cmp);
+        Spread {
+            median: values[values.len() / 2],
+            lowest: values[0],
+            highest: values[values.len() - 1],
+        }
+    }
+}
+
+impl std::fmt::Display for Spread {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "median {:.2} (from {:.2} to {:.2})",
+            self.median, self.lowest, self.highest
+        )
     }
 }

@@ -253,15 +253,44 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
         input_error!("{at}: {}", e.message().trim())
     })?;
     let at = |offset: usize| location(path, text, offset);
+    check_study_name(&file, &at)?;
+    check_what_varies(path, &file, &at)?;
+    let mut varied = check_axes(&file, &at)?;
+    check_run_count(path, &file)?;
+    check_sample(&file, &at, &mut varied)?;
+    let scoring = match &file.scoring {
+        Some(s) => checked_scoring(s, file.reference.is_some(), &at(s.span().start))?,
+        None => ScoringSpec {
+            weights: BTreeMap::from([("density_error_mean".to_string(), 1.0)]),
+            unstable: UnstableRank::Last,
+            window_fraction: None,
+            constraints: BTreeMap::new(),
+        },
+    };
+    Ok(Study {
+        path: path.to_path_buf(),
+        file,
+        scoring,
+    })
+}
+
+/// The study's name names its output folder.
+fn check_study_name(file: &StudyFile, at: &dyn Fn(usize) -> String) -> Result<()> {
     let name = file.name.get_ref();
-    if !crate::config::is_plain_name(name, true) {
-        return Err(input_error!(
-            "{}: `name` = {:?} ({} characters): must be 1 to {MAX_NAME_LEN} letters, digits, - or _ (it names the output folder)",
-            at(file.name.span().start),
-            crate::config::shown(name),
-            name.chars().count()
-        ));
+    if crate::config::is_plain_name(name, true) {
+        return Ok(());
     }
+    Err(input_error!(
+        "{}: `name` = {:?} ({} characters): must be 1 to {MAX_NAME_LEN} letters, digits, - or _ (it names the output folder)",
+        at(file.name.span().start),
+        crate::config::shown(name),
+        name.chars().count()
+    ))
+}
+
+/// A study either optimises (`[optimise]` alone) or sweeps (`[[axes]]`, `[sample]`), and
+/// varies something.
+fn check_what_varies(path: &Path, file: &StudyFile, at: &dyn Fn(usize) -> String) -> Result<()> {
     if let Some(o) = &file.optimise {
         let here = at(o.span().start);
         if !file.axes.is_empty() || file.sample.is_some() {
@@ -276,6 +305,15 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             path.display()
         ));
     }
+    Ok(())
+}
+
+/// Each axis has one kind of values, its range possible, its zip group's length, and a path
+/// no other axis varies; returns the paths varied.
+fn check_axes(
+    file: &StudyFile,
+    at: &dyn Fn(usize) -> String,
+) -> Result<std::collections::BTreeSet<String>> {
     let mut zip_lengths: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     for axis in &file.axes {
         let a = axis.get_ref();
@@ -324,7 +362,15 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             ));
         }
     }
-    check_run_count(path, &file)?;
+    Ok(seen)
+}
+
+/// A sample draws at least one run over possible ranges of paths no axis varies.
+fn check_sample(
+    file: &StudyFile,
+    at: &dyn Fn(usize) -> String,
+    seen: &mut std::collections::BTreeSet<String>,
+) -> Result<()> {
     if let Some(sample) = &file.sample {
         let s = sample.get_ref();
         let here = at(sample.span().start);
@@ -360,92 +406,78 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             }
         }
     }
-    let scoring = match &file.scoring {
-        Some(s) => {
-            let spec = s.get_ref().clone();
-            let here = at(s.span().start);
-            if spec.weights.is_empty() {
-                return Err(input_error!(
-                    "{here}: scoring `weights` is empty; weight one or more of: {}",
-                    crate::scores::columns::rankable_names().join(", ")
-                ));
-            }
-            if let UnstableRank::Penalty(p) = spec.unstable {
-                if !p.is_finite() {
-                    return Err(input_error!(
-                        "{here}: scoring `unstable` penalty = {p} must be a finite number"
-                    ));
-                }
-            }
-            for (column, value) in spec.weights.iter().chain(&spec.constraints) {
-                if !value.is_finite() {
-                    return Err(input_error!(
-                        "{here}: scoring weight or constraint of `{column}` = {value} must be a finite number"
-                    ));
-                }
-            }
-            for (column, limit) in &spec.constraints {
-                if !crate::scores::columns::rankable(column) {
-                    return Err(input_error!(
-                        "{here}: cannot constrain `{column}`; valid: {}",
-                        crate::scores::columns::rankable_names().join(", ")
-                    ));
-                }
-                if !limit.is_finite() {
-                    return Err(input_error!("{here}: bound of `{column}` must be a number"));
-                }
-            }
-            for (column, w) in &spec.weights {
-                if !crate::scores::columns::rankable(column) {
-                    return Err(input_error!(
-                        "{here}: cannot rank by `{column}`; valid: {}",
-                        crate::scores::columns::rankable_names().join(", ")
-                    ));
-                }
-                if !w.is_finite() {
-                    return Err(input_error!(
-                        "{here}: weight of `{column}` must be a number"
-                    ));
-                }
-            }
-            if file.reference.is_none() {
-                let needs: Vec<&str> = spec
-                    .weights
-                    .keys()
-                    .chain(spec.constraints.keys())
-                    .map(String::as_str)
-                    .filter(|c| {
-                        crate::scores::columns::column(c)
-                            .is_some_and(|c| c.group == crate::scores::columns::Group::Reference)
-                    })
-                    .collect();
-                if let Some(column) = needs.first() {
-                    return Err(input_error!(
-                        "{here}: `{column}` compares each run with a reference run, and the study has no [reference] section (e.g. `[reference]` with `\"eos.model\" = \"tait\"`)"
-                    ));
-                }
-            }
-            if let Some(w) = spec.window_fraction {
-                if !(w > 0.0 && w <= 1.0) {
-                    return Err(input_error!(
-                        "{here}: `window_fraction` = {w} must be in (0, 1]"
-                    ));
-                }
-            }
-            spec
+    Ok(())
+}
+
+/// The `[scoring]` section, checked: weights of rankable columns, finite weights, bounds and
+/// penalty, a reference where a column compares with one, the window in (0, 1].
+fn checked_scoring(
+    s: &toml::Spanned<ScoringSpec>,
+    has_reference: bool,
+    here: &str,
+) -> Result<ScoringSpec> {
+    let spec = s.get_ref().clone();
+    if spec.weights.is_empty() {
+        return Err(input_error!(
+            "{here}: scoring `weights` is empty; weight one or more of: {}",
+            crate::scores::columns::rankable_names().join(", ")
+        ));
+    }
+    if let UnstableRank::Penalty(p) = spec.unstable {
+        if !p.is_finite() {
+            return Err(input_error!(
+                "{here}: scoring `unstable` penalty = {p} must be a finite number"
+            ));
         }
-        None => ScoringSpec {
-            weights: BTreeMap::from([("density_error_mean".to_string(), 1.0)]),
-            unstable: UnstableRank::Last,
-            window_fraction: None,
-            constraints: BTreeMap::new(),
-        },
-    };
-    Ok(Study {
-        path: path.to_path_buf(),
-        file,
-        scoring,
-    })
+    }
+    for (column, value) in spec.weights.iter().chain(&spec.constraints) {
+        if !value.is_finite() {
+            return Err(input_error!(
+                "{here}: scoring weight or constraint of `{column}` = {value} must be a finite number"
+            ));
+        }
+    }
+    for column in spec.constraints.keys() {
+        if !crate::scores::columns::rankable(column) {
+            return Err(input_error!(
+                "{here}: cannot constrain `{column}`; valid: {}",
+                crate::scores::columns::rankable_names().join(", ")
+            ));
+        }
+    }
+    for column in spec.weights.keys() {
+        if !crate::scores::columns::rankable(column) {
+            return Err(input_error!(
+                "{here}: cannot rank by `{column}`; valid: {}",
+                crate::scores::columns::rankable_names().join(", ")
+            ));
+        }
+    }
+    if !has_reference {
+        let needs: Vec<&str> = spec
+            .weights
+            .keys()
+            .chain(spec.constraints.keys())
+            .map(String::as_str)
+            .filter(|c| {
+                crate::scores::columns::column(c)
+                    .is_some_and(|c| c.group == crate::scores::columns::Group::Reference)
+            })
+            .collect();
+        if let Some(column) = needs.first() {
+            return Err(input_error!(
+                "{here}: `{column}` compares each run with a reference run, and the study has no [reference] section (e.g. `[reference]` with `\"eos.model\" = \"tait\"`)"
+            ));
+        }
+    }
+    if let Some(w) = spec.window_fraction {
+        if !(w > 0.0 && w <= 1.0) {
+            return Err(input_error!(
+                "{here}: `window_fraction` = {w} must be in (0, 1]"
+            ));
+        }
+    }
+    Ok(spec)
 }
 
 /// Refuses a study that asks for more runs than its `max_runs`: the grid's product (each zip group
