@@ -165,30 +165,6 @@ pub fn reference_rate(threads: usize) -> Result<f64> {
     Ok((CHAINS * ITERATIONS * LANES) as f64 / seconds)
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The whole-run mode takes exactly the steps `pidsph simulate` takes to the end time, and
-    /// the fixed-count mode exactly its count after the warm-up.
-    #[test]
-    fn whole_run_mode_takes_the_runs_steps() {
-        let settings = [
-            Setting::new("case.dp", 0.1),
-            Setting::new("numerics.end_time", 0.02),
-        ];
-        let config = Config::resolve("dambreak", &settings).expect("valid settings");
-        let run = crate::run::run(&config, None, None).expect("the run");
-        let whole = measure("whole", "dambreak", &settings, 0, None, 1).expect("bench");
-        assert!(run.steps > 10, "{} steps", run.steps);
-        assert_eq!(whole.steps, run.steps);
-        assert_eq!(whole.simulated, run.sim_time);
-        let counted = measure("counted", "dambreak", &settings, 3, Some(7), 1).expect("bench");
-        assert_eq!(counted.steps, 7);
-        assert!(counted.simulated > 0.0 && counted.simulated < whole.simulated);
-    }
-}
-
 /// One configuration of the benchmark's plan: its label, case, settings and threads.
 pub struct Planned {
     pub label: String,
@@ -525,5 +501,29 @@ impl std::fmt::Display for Spread {
             "median {:.2} (from {:.2} to {:.2})",
             self.median, self.lowest, self.highest
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The whole-run mode takes exactly the steps `pidsph simulate` takes to the end time, and
+    /// the fixed-count mode exactly its count after the warm-up.
+    #[test]
+    fn whole_run_mode_takes_the_runs_steps() {
+        let settings = [
+            Setting::new("case.dp", 0.1),
+            Setting::new("numerics.end_time", 0.02),
+        ];
+        let config = Config::resolve("dambreak", &settings).expect("valid settings");
+        let run = crate::run::run(&config, None, None).expect("the run");
+        let whole = measure("whole", "dambreak", &settings, 0, None, 1).expect("bench");
+        assert!(run.steps > 10, "{} steps", run.steps);
+        assert_eq!(whole.steps, run.steps);
+        assert_eq!(whole.simulated, run.sim_time);
+        let counted = measure("counted", "dambreak", &settings, 3, Some(7), 1).expect("bench");
+        assert_eq!(counted.steps, 7);
+        assert!(counted.simulated > 0.0 && counted.simulated < whole.simulated);
     }
 }
