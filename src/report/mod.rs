@@ -185,39 +185,13 @@ fn study_report(reader: &mut Folder) -> Report {
     let root = reader.root.clone();
     let folder = root.as_path();
     let definition_path = folder.join("study.toml");
-    let definition = definition_path
-        .is_file()
-        .then(|| reader.read_text(&definition_path))
-        .flatten();
-    if definition.is_none() && !definition_path.is_file() {
-        reader.problems.push(format!(
-            "{}: missing: the study's definition is not known",
-            definition_path.display()
-        ));
-    }
-    let study = definition.as_ref().and_then(|text| {
-        crate::study::definition::parse(&definition_path, text)
-            .map_err(|e| reader.problems.push(format!("{e}")))
-            .ok()
-    });
+    let (definition, study) = study_definition(reader, &definition_path);
     let title = study
         .as_ref()
         .map(|s| s.file.name.get_ref().clone())
         .or_else(|| folder.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| "study".into());
-    let table_path = folder.join("runs.csv");
-    let mut table = if table_path.is_file() {
-        read_table(reader, &table_path)
-    } else {
-        reader.problems.push(format!(
-            "{}: missing: no run has finished yet, or the study ran as shards not yet merged (`pidsph merge`)",
-            table_path.display()
-        ));
-        None
-    };
-    if let Some(t) = &mut table {
-        keep_run_ids(t, &table_path, &mut reader.problems);
-    }
+    let table = runs_table(reader);
     let parameters = table
         .as_ref()
         .map(|t| {
@@ -237,63 +211,7 @@ fn study_report(reader: &mut Folder) -> Report {
         ..Report::default()
     };
     if let (Some(study), Some(table)) = (&study, &table) {
-        let mut ranking = ranking_words(&study.scoring);
-        let mut unranked = BTreeSet::new();
-        let mut ranked: Vec<(String, f64)> = Vec::new();
-        for row in &table.rows {
-            let scores = columns::from_row(&table.header, row);
-            match study.scoring.objective(&scores) {
-                Some(objective) => ranked.push((row[0].clone(), objective)),
-                None if scores.status == crate::scores::Status::Ok => {
-                    let needed = study
-                        .scoring
-                        .weights
-                        .keys()
-                        .chain(study.scoring.constraints.keys());
-                    unranked.extend(
-                        needed
-                            .filter(|c| columns::value(&scores, c).is_none())
-                            .cloned(),
-                    );
-                }
-                None => {}
-            }
-        }
-        if !unranked.is_empty() {
-            let missing: Vec<String> = unranked.into_iter().collect();
-            ranking.push_str(&format!(
-                " (runs that finished `ok` without a value of {} are not ranked: a table written by an older version lacks the column)",
-                missing.join(", ")
-            ));
-        }
-        report.ranking = Some(ranking);
-        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
-        ranked.truncate(5);
-        let ranking_columns: Vec<String> = study
-            .scoring
-            .weights
-            .keys()
-            .chain(study.scoring.constraints.keys())
-            .cloned()
-            .collect();
-        report.ranking_values = ranked
-            .iter()
-            .map(|(id, _)| {
-                let row = table.rows.iter().find(|r| &r[0] == id);
-                let scores = row.map(|r| columns::from_row(&table.header, r));
-                ranking_columns
-                    .iter()
-                    .map(|c| {
-                        scores
-                            .as_ref()
-                            .and_then(|s| columns::value(s, c))
-                            .map_or(String::new(), |v| format!("{v:.4e}"))
-                    })
-                    .collect()
-            })
-            .collect();
-        report.ranking_columns = ranking_columns;
-        report.best = ranked;
+        rank(&mut report, study, table);
     }
     report.history = history(reader);
     report.stability = stability(reader, table.as_ref());
@@ -313,29 +231,138 @@ fn study_report(reader: &mut Folder) -> Report {
         }
         unlisted_runs(reader, table);
     }
-    let reference = folder.join("reference");
-    if reference.join("summary.csv").is_file() {
-        if let Some(t) = read_table(reader, &reference.join("summary.csv")) {
-            if let Some(row) = t.rows.first() {
-                let mut section = run_section(
-                    &reference,
-                    "reference",
-                    &t,
-                    row,
-                    &[],
-                    Some(STUDY_RUN_SERIES),
-                    reader,
-                );
-                section.run_id = "reference".into();
-                report.runs.push(section);
-            }
-        }
+    if let Some(section) = reference_section(reader) {
+        report.runs.push(section);
     }
     report.figures = folder_figures(reader);
     report.comparisons = comparisons(reader, &report);
     report.table = table;
     report.problems = std::mem::take(&mut reader.problems);
     report
+}
+
+/// `study.toml`'s text and the study it defines, each `None` (and said) when missing or wrong.
+fn study_definition(
+    reader: &mut Folder,
+    definition_path: &Path,
+) -> (Option<String>, Option<crate::study::definition::Study>) {
+    let definition = definition_path
+        .is_file()
+        .then(|| reader.read_text(&definition_path))
+        .flatten();
+    if definition.is_none() && !definition_path.is_file() {
+        reader.problems.push(format!(
+            "{}: missing: the study's definition is not known",
+            definition_path.display()
+        ));
+    }
+    let study = definition.as_ref().and_then(|text| {
+        crate::study::definition::parse(definition_path, text)
+            .map_err(|e| reader.problems.push(format!("{e}")))
+            .ok()
+    });
+    (definition, study)
+}
+
+/// `runs.csv`, read leniently, without the rows whose run id is not one.
+fn runs_table(reader: &mut Folder) -> Option<Table> {
+    let folder = reader.root.clone();
+    let table_path = folder.join("runs.csv");
+    let mut table = if table_path.is_file() {
+        read_table(reader, &table_path)
+    } else {
+        reader.problems.push(format!(
+            "{}: missing: no run has finished yet, or the study ran as shards not yet merged (`pidsph merge`)",
+            table_path.display()
+        ));
+        None
+    };
+    if let Some(t) = &mut table {
+        keep_run_ids(t, &table_path, &mut reader.problems);
+    }
+    table
+}
+
+/// The study's ranking in words, its five best runs and their values of the ranking's columns.
+fn rank(report: &mut Report, study: &crate::study::definition::Study, table: &Table) {
+    let mut ranking = ranking_words(&study.scoring);
+    let mut unranked = BTreeSet::new();
+    let mut ranked: Vec<(String, f64)> = Vec::new();
+    for row in &table.rows {
+        let scores = columns::from_row(&table.header, row);
+        match study.scoring.objective(&scores) {
+            Some(objective) => ranked.push((row[0].clone(), objective)),
+            None if scores.status == crate::scores::Status::Ok => {
+                let needed = study
+                    .scoring
+                    .weights
+                    .keys()
+                    .chain(study.scoring.constraints.keys());
+                unranked.extend(
+                    needed
+                        .filter(|c| columns::value(&scores, c).is_none())
+                        .cloned(),
+                );
+            }
+            None => {}
+        }
+    }
+    if !unranked.is_empty() {
+        let missing: Vec<String> = unranked.into_iter().collect();
+        ranking.push_str(&format!(
+            " (runs that finished `ok` without a value of {} are not ranked: a table written by an older version lacks the column)",
+            missing.join(", ")
+        ));
+    }
+    report.ranking = Some(ranking);
+    ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+    ranked.truncate(5);
+    let ranking_columns: Vec<String> = study
+        .scoring
+        .weights
+        .keys()
+        .chain(study.scoring.constraints.keys())
+        .cloned()
+        .collect();
+    report.ranking_values = ranked
+        .iter()
+        .map(|(id, _)| {
+            let row = table.rows.iter().find(|r| &r[0] == id);
+            let scores = row.map(|r| columns::from_row(&table.header, r));
+            ranking_columns
+                .iter()
+                .map(|c| {
+                    scores
+                        .as_ref()
+                        .and_then(|s| columns::value(s, c))
+                        .map_or(String::new(), |v| format!("{v:.4e}"))
+                })
+                .collect()
+        })
+        .collect();
+    report.ranking_columns = ranking_columns;
+    report.best = ranked;
+}
+
+/// The reference run's section, when the study has one (`reference/summary.csv`).
+fn reference_section(reader: &mut Folder) -> Option<RunSection> {
+    let reference = reader.path(&["reference"]);
+    if !reference.join("summary.csv").is_file() {
+        return None;
+    }
+    let t = read_table(reader, &reference.join("summary.csv"))?;
+    let row = t.rows.first()?.clone();
+    let mut section = run_section(
+        &reference,
+        "reference",
+        &t,
+        &row,
+        &[],
+        Some(STUDY_RUN_SERIES),
+        reader,
+    );
+    section.run_id = "reference".into();
+    Some(section)
 }
 
 /// What the study's comparisons differ in, from the runs' resolved `config.toml` files: the
