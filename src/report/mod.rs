@@ -248,7 +248,7 @@ fn study_definition(
 ) -> (Option<String>, Option<crate::study::definition::Study>) {
     let definition = definition_path
         .is_file()
-        .then(|| reader.read_text(&definition_path))
+        .then(|| reader.read_text(definition_path))
         .flatten();
     if definition.is_none() && !definition_path.is_file() {
         reader.problems.push(format!(
