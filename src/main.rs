@@ -281,6 +281,8 @@ fn shortened_lines(text: &str) -> String {
         .join("\n")
 }
 
+/// One arm per command-line verb, each destructuring its options and handing them to the
+/// function that does the work: long because the CLI has ten verbs, not because it does much.
 fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Simulate {
@@ -512,79 +514,84 @@ fn simulate(
         }
     };
     let run = pool.install(|| pidsph::run::run_with_report(&config, Some(&out), Some(&report)))?;
-    let scores = &run.scores;
     if show_progress {
         eprintln!();
     }
     if !quiet {
-        let fmt = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "-".into());
-        println!(
-            "{} with {} EOS: {} ({})",
-            config.case.name(),
-            config.eos.model.name(),
-            scores.status.as_str(),
-            if scores.status_reason.is_empty() {
-                format!("t = {:.3} s", scores.sim_time)
-            } else {
-                scores.status_reason.clone()
-            }
-        );
-        println!(
-            "  mean_density_offset {}  density_error_mean {}  density_error_max {}",
-            fmt(scores.mean_density_offset),
-            fmt(scores.density_error_mean),
-            fmt(scores.density_error_max)
-        );
-        println!(
-            "  div_rms {} 1/s  density_oscillation {}  grid_noise {}",
-            fmt(scores.div_rms),
-            fmt(scores.density_oscillation),
-            fmt(scores.grid_noise),
-        );
-        match config.case.name() {
-            "hydrostatic" => println!("  pressure_error {}", fmt(scores.pressure_error)),
-            _ => println!(
-                "  front_error {} (Koshizuka & Oka 1996)  front_error_mm {} (Martin & Moyce 1952)",
-                fmt(scores.front_error),
-                fmt(scores.front_error_mm)
-            ),
-        }
-        let particle_steps = scores.particles as f64 * scores.steps as f64;
-        println!(
-            "  {} particles, {} steps, mean dt {:.3e} s, {:.2} s wall, {:.3e} particle-steps/s",
-            scores.particles,
-            scores.steps,
-            scores.mean_dt,
-            scores.wall_s,
-            particle_steps / scores.wall_s.max(1e-9)
-        );
-        println!(
-            "  dt set by: acoustic CFL h/c {:.1}%, force CFL sqrt(h/|a|) {:.1}%, diffusive (K_d, viscosity) {:.1}% of steps",
-            100.0 * scores.dt_acoustic_share,
-            100.0 * scores.dt_force_share,
-            100.0 * scores.dt_diffusive_share
-        );
-        if scores.particles_left > 0 {
-            println!(
-                "  {} fluid particle(s) left the tank over its walls (removed, not scored), the first at t = {:.3} s",
-                scores.particles_left,
-                scores.first_left_time.unwrap_or(0.0)
-            );
-        }
-        let wall = scores.wall_s.max(1e-9);
-        let share = |d: std::time::Duration| 100.0 * d.as_secs_f64() / wall;
-        println!(
-            "  time: neighbours {:.1}% ({} rebuilds), density {:.1}%, forces {:.1}%, integration {:.1}%, set-up/observers/output {:.1}%",
-            share(run.core.neighbours),
-            run.rebuilds,
-            share(run.core.density_pass),
-            share(run.core.force_pass),
-            share(run.core.integration),
-            100.0 * run.outside_core_s() / wall
-        );
+        print_run(&config, &run);
         println!("  wrote {}", out.display());
     }
     Ok(())
+}
+
+/// A run's verdict, its main scores, its cost and where its time went, for a person.
+fn print_run(config: &Config, run: &pidsph::run::RunReport) {
+    let scores = &run.scores;
+    let fmt = |v: Option<f64>| v.map(|x| format!("{x:.4e}")).unwrap_or_else(|| "-".into());
+    println!(
+        "{} with {} EOS: {} ({})",
+        config.case.name(),
+        config.eos.model.name(),
+        scores.status.as_str(),
+        if scores.status_reason.is_empty() {
+            format!("t = {:.3} s", scores.sim_time)
+        } else {
+            scores.status_reason.clone()
+        }
+    );
+    println!(
+        "  mean_density_offset {}  density_error_mean {}  density_error_max {}",
+        fmt(scores.mean_density_offset),
+        fmt(scores.density_error_mean),
+        fmt(scores.density_error_max)
+    );
+    println!(
+        "  div_rms {} 1/s  density_oscillation {}  grid_noise {}",
+        fmt(scores.div_rms),
+        fmt(scores.density_oscillation),
+        fmt(scores.grid_noise),
+    );
+    match config.case.name() {
+        "hydrostatic" => println!("  pressure_error {}", fmt(scores.pressure_error)),
+        _ => println!(
+            "  front_error {} (Koshizuka & Oka 1996)  front_error_mm {} (Martin & Moyce 1952)",
+            fmt(scores.front_error),
+            fmt(scores.front_error_mm)
+        ),
+    }
+    let particle_steps = scores.particles as f64 * scores.steps as f64;
+    println!(
+        "  {} particles, {} steps, mean dt {:.3e} s, {:.2} s wall, {:.3e} particle-steps/s",
+        scores.particles,
+        scores.steps,
+        scores.mean_dt,
+        scores.wall_s,
+        particle_steps / scores.wall_s.max(1e-9)
+    );
+    println!(
+        "  dt set by: acoustic CFL h/c {:.1}%, force CFL sqrt(h/|a|) {:.1}%, diffusive (K_d, viscosity) {:.1}% of steps",
+        100.0 * scores.dt_acoustic_share,
+        100.0 * scores.dt_force_share,
+        100.0 * scores.dt_diffusive_share
+    );
+    if scores.particles_left > 0 {
+        println!(
+            "  {} fluid particle(s) left the tank over its walls (removed, not scored), the first at t = {:.3} s",
+            scores.particles_left,
+            scores.first_left_time.unwrap_or(0.0)
+        );
+    }
+    let wall = scores.wall_s.max(1e-9);
+    let share = |d: std::time::Duration| 100.0 * d.as_secs_f64() / wall;
+    println!(
+        "  time: neighbours {:.1}% ({} rebuilds), density {:.1}%, forces {:.1}%, integration {:.1}%, set-up/observers/output {:.1}%",
+        share(run.core.neighbours),
+        run.rebuilds,
+        share(run.core.density_pass),
+        share(run.core.force_pass),
+        share(run.core.integration),
+        100.0 * run.outside_core_s() / wall
+    );
 }
 
 /// `MIN:MAX`, both positive, for the option `--{name}`.

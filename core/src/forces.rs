@@ -149,6 +149,11 @@ impl<const D: usize> Sums<D> {
 /// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
 /// exactly zero (`r_i - r_i = 0`, `v_i - v_i = 0`). Returns the largest fluid acceleration
 /// magnitude (0 without `FORCE`).
+///
+/// One function of about 130 lines: the per-particle body reads one set of lane sums into each
+/// output (divergence, density rate, diffusion, completeness, acceleration), each a branch on a
+/// const generic that the compiler removes where it is off, so the pass is compiled once per
+/// combination with its sums in registers.
 pub(super) fn interact<
     V: PairViscosity,
     const DENSITY: bool,
@@ -476,6 +481,9 @@ fn accumulate<
 /// must be set when any axis is periodic), or with `MIRROR` of their ghosts in the mirror floor
 /// at height `floor` ([`ghosts`], the mirror floor): the height `2 floor - z_j`, the vertical velocity
 /// reversed, the rest the neighbour's.
+///
+/// About 90 lines, one pair formula for all the sums of a group of `LANES` neighbours: the
+/// distance, kernel gradient and shared division are computed once and every term reads them.
 #[inline(always)]
 pub(super) fn accumulate_records<
     V: PairViscosity,

@@ -391,6 +391,10 @@ impl<const D: usize> NeighbourList<D> {
     /// build after it, and two are viewed as integers for the cell keys and sort order and for
     /// the re-sort of the ids, so the list keeps no per-particle buffers of its own beyond the
     /// flags' and the shares (`f32`).
+    ///
+    /// One function of about 140 lines: its passes (wrap, cell keys, the counting sort, the
+    /// re-sort of the store, the shares, the chunked build) hand the same four scratch buffers on
+    /// to each other by borrow; the comments mark the passes.
     pub fn rebuild(
         &mut self,
         particles: &mut Particles<D>,

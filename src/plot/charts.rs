@@ -93,6 +93,8 @@ fn padded_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo - 0.05 * span, hi + 0.05 * span)
 }
 
+/// Draws a line chart: plotters' chart builder, mesh, series and legend in the order its
+/// builder takes them (about 110 lines of one builder chain, each call a piece of the figure).
 pub fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineChart) -> DrawResult {
     root.fill(&WHITE).map_err(err)?;
     let transform = |y: f64| {
@@ -407,6 +409,8 @@ pub struct Heatmap {
     pub boundary: Option<(String, Vec<(f64, f64)>)>,
 }
 
+/// Draws a heatmap: the chart builder, the cells, the boundary line and the colour bar in the
+/// order plotters' builder takes them (about 105 lines of one builder chain).
 pub fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heatmap) -> DrawResult {
     root.fill(&WHITE).map_err(err)?;
     let (width, _) = root.dim_in_pixel();
