@@ -182,7 +182,25 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
         debug_assert_eq!(points.len(), s.get_ref().count);
     }
 
-    // Grid dimensions: each zip group is one dimension of tuples, each other axis its own.
+    let dims = grid_dimensions(study, &base, &at)?;
+    let combos = combinations(
+        &dims,
+        f.sample.as_ref().map(|s| s.get_ref()),
+        points.as_deref(),
+    );
+    let runs = resolved_runs(study, &base, combos)?;
+    refuse_twins(study, &runs)?;
+    Ok(runs)
+}
+
+/// The grid's dimensions: each zip group one dimension of tuples, each other axis its own;
+/// each value (each tuple) resolved alone on the base first, so an error points at its axis.
+fn grid_dimensions(
+    study: &Study,
+    base: &[Setting],
+    at: &dyn Fn(usize) -> String,
+) -> Result<Vec<Vec<Vec<Setting>>>> {
+    let f = &study.file;
     let mut dims: Vec<Vec<Vec<Setting>>> = Vec::new();
     // Where each dimension starts in the file (its first axis), for messages.
     let mut dim_spans: Vec<(usize, String)> = Vec::new();
@@ -217,13 +235,23 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
     // Each value (each tuple of a zip group) alone on the base, so an error points at its axis.
     for (dim, (start, label)) in dims.iter().zip(&dim_spans) {
         for tuple in dim {
-            let mut settings = base.clone();
+            let mut settings = base.to_vec();
             settings.extend(tuple.iter().cloned());
             resolve(&settings).map_err(|e| input_error!("{}: {label}: {e}", at(*start)))?;
         }
     }
+    Ok(dims)
+}
+
+/// Every combination of one tuple of each dimension, times the sample's points (a sample
+/// alone: its points).
+fn combinations(
+    dims: &[Vec<Vec<Setting>>],
+    sample: Option<&Sample>,
+    points: Option<&[Vec<f64>]>,
+) -> Vec<Vec<Setting>> {
     let mut combos: Vec<Vec<Setting>> = vec![Vec::new()];
-    for dim in &dims {
+    for dim in dims {
         combos = combos
             .iter()
             .flat_map(|c| {
@@ -235,8 +263,8 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
             })
             .collect();
     }
-    if let (Some(s), Some(points)) = (&f.sample, &points) {
-        let ranges = &s.get_ref().ranges;
+    if let (Some(s), Some(points)) = (sample, points) {
+        let ranges = &s.ranges;
         combos = combos
             .iter()
             .flat_map(|c| {
@@ -253,6 +281,16 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
             })
             .collect();
     }
+    combos
+}
+
+/// Each combination as a run: its settings in the table's column order over the base,
+/// resolved, with its run id.
+fn resolved_runs(
+    study: &Study,
+    base: &[Setting],
+    combos: Vec<Vec<Setting>>,
+) -> Result<Vec<RunSpec>> {
     // Order the varied settings as the table's columns.
     let columns = varied_paths(study);
     let mut runs = Vec::with_capacity(combos.len());
@@ -263,7 +301,7 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
                 varied_sorted.push(s.clone());
             }
         }
-        let mut settings = base.clone();
+        let mut settings = base.to_vec();
         settings.extend(varied_sorted.iter().cloned());
         let config = resolve(&settings).map_err(|e| match e {
             Error::Input(m) => input_error!(
@@ -282,6 +320,11 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
             run_id,
         });
     }
+    Ok(runs)
+}
+
+/// Two runs that resolve to one configuration are a definition's mistake.
+fn refuse_twins(study: &Study, runs: &[RunSpec]) -> Result<()> {
     let mut ids: Vec<&str> = runs.iter().map(|r| r.run_id.as_str()).collect();
     ids.sort_unstable();
     if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
@@ -297,7 +340,7 @@ pub fn expand(study: &Study, text: &str) -> Result<Vec<RunSpec>> {
             w[0]
         ));
     }
-    Ok(runs)
+    Ok(())
 }
 
 /// `path=value, ...` of settings, for messages and listings.
