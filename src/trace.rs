@@ -372,6 +372,51 @@ pub struct Traced {
     pub written: Vec<PathBuf>,
 }
 
+/// The run's resolved configuration, from its `config.toml`.
+fn run_config(run: &Path) -> Result<Config> {
+    let config_path = run.join("config.toml");
+    let text = std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
+    let config: Config =
+        toml::from_str(&text).map_err(|e| input_error!("{}: {e}", config_path.display()))?;
+    Ok(config)
+}
+
+/// The point to trace (m, the particles' axes): `--at` as given, or `--probe`'s sampling point,
+/// with as many coordinates as the run has dimensions.
+fn traced_point(config: &Config, at: Option<Vec<f64>>, probe: Option<&str>) -> Result<Vec<f64>> {
+    let dimensions = config.case.dimensions();
+    let at = match (at, probe) {
+        (Some(at), None) => at,
+        (None, Some(probe)) => {
+            let CaseConfig::Dambreak(case) = &config.case else {
+                return Err(input_error!(
+                    "--probe: the run's case has no probes (a dam break has)"
+                ));
+            };
+            let Some(k) = case.probes.iter().position(|p| p.name == probe) else {
+                let names: Vec<&str> = case.probes.iter().map(|p| p.name.as_str()).collect();
+                return Err(input_error!(
+                    "--probe {probe}: no such probe; the run's are: {}",
+                    names.join(", ")
+                ));
+            };
+            if dimensions == 3 {
+                probe_points::<3>(config, case)[k].to_vec()
+            } else {
+                probe_points::<2>(config, case)[k].to_vec()
+            }
+        }
+        _ => return Err(input_error!("give either --at or --probe")),
+    };
+    if at.len() != dimensions {
+        return Err(input_error!(
+            "--at: {} coordinates for a {dimensions}D run",
+            at.len()
+        ));
+    }
+    Ok(at)
+}
+
 /// `pidsph trace`: traces the particles that pass a point (or the named probe's sampling
 /// point) in a run folder, writes `trace-<name>.csv` and `trace-<name>.png/.svg` into it, and
 /// returns the paths written.
@@ -392,40 +437,8 @@ pub fn run(
             crate::config::MAX_NAME_LEN
         ));
     }
-    let config_path = run.join("config.toml");
-    let text = std::fs::read_to_string(&config_path).map_err(|e| Error::io(&config_path, e))?;
-    let config: Config =
-        toml::from_str(&text).map_err(|e| input_error!("{}: {e}", config_path.display()))?;
-    let dimensions = config.case.dimensions();
-    let at = match (at, probe) {
-        (Some(at), None) => at,
-        (None, Some(probe)) => {
-            let CaseConfig::Dambreak(case) = &config.case else {
-                return Err(input_error!(
-                    "--probe: the run's case has no probes (a dam break has)"
-                ));
-            };
-            let Some(k) = case.probes.iter().position(|p| p.name == probe) else {
-                let names: Vec<&str> = case.probes.iter().map(|p| p.name.as_str()).collect();
-                return Err(input_error!(
-                    "--probe {probe}: no such probe; the run's are: {}",
-                    names.join(", ")
-                ));
-            };
-            if dimensions == 3 {
-                probe_points::<3>(&config, case)[k].to_vec()
-            } else {
-                probe_points::<2>(&config, case)[k].to_vec()
-            }
-        }
-        _ => return Err(input_error!("give either --at or --probe")),
-    };
-    if at.len() != dimensions {
-        return Err(input_error!(
-            "--at: {} coordinates for a {dimensions}D run",
-            at.len()
-        ));
-    }
+    let config = run_config(run)?;
+    let at = traced_point(&config, at, probe)?;
     let radius = radius.unwrap_or_else(|| config.h());
     if !(radius > 0.0 && radius.is_finite()) {
         return Err(input_error!(
