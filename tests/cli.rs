@@ -280,20 +280,7 @@ fn bad_input_exits_with_code_2_and_names_the_parameter() {
         ),
     ];
     for (i, (args, words)) in cases.iter().enumerate() {
-        let out = scratch(&format!("bad-input-{i}"));
-        let mut full = vec!["simulate"];
-        full.extend_from_slice(args);
-        full.extend(["--out", out.to_str().unwrap()]);
-        let (code, _, stderr) = pidsph(&full);
-        assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
-        for w in *words {
-            assert!(
-                stderr.contains(w),
-                "{args:?}: message lacks `{w}`: {stderr}"
-            );
-        }
-        assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
-        assert!(!out.exists(), "{args:?}: bad input left an output folder");
+        assert_simulate_refuses(&format!("bad-input-{i}"), args, words);
     }
     // The benchmark checks its options before running anything.
     for (args, words) in [
@@ -625,20 +612,7 @@ fn list_entries_are_named_and_instruments_that_cannot_read_are_refused() {
         ),
     ];
     for (i, (args, words)) in cases.iter().enumerate() {
-        let out = scratch(&format!("bad-entry-{i}"));
-        let mut full = vec!["simulate"];
-        full.extend_from_slice(args);
-        full.extend(["--out", out.to_str().unwrap()]);
-        let (code, _, stderr) = pidsph(&full);
-        assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
-        for w in *words {
-            assert!(
-                stderr.contains(w),
-                "{args:?}: message lacks `{w}`: {stderr}"
-            );
-        }
-        assert!(stderr.lines().all(|l| l.chars().count() <= 420), "{stderr}");
-        assert!(!out.exists(), "{args:?}: bad input left an output folder");
+        assert_simulate_refuses(&format!("bad-entry-{i}"), args, words);
     }
 }
 
@@ -737,4 +711,24 @@ fn a_runs_config_toml_reproduces_the_run() {
     {
         assert!(help.contains(name), "simulate --help lacks {name}");
     }
+}
+
+/// `pidsph simulate ARGS` exits 2 with a message of lines no longer than the error printer's
+/// limit that holds every one of `words`, without a panic, and leaves no output folder.
+fn assert_simulate_refuses(tag: &str, args: &[&str], words: &[&str]) {
+    let out = scratch(tag);
+    let mut full = vec!["simulate"];
+    full.extend_from_slice(args);
+    full.extend(["--out", out.to_str().unwrap()]);
+    let (code, _, stderr) = pidsph(&full);
+    assert_eq!(code, 2, "{args:?}: exit code {code}, stderr: {stderr}");
+    for w in words {
+        assert!(
+            stderr.contains(w),
+            "{args:?}: message lacks `{w}`: {stderr}"
+        );
+    }
+    assert!(!stderr.contains("panicked"), "{args:?}: {stderr}");
+    assert!(stderr.lines().all(|l| l.chars().count() <= 420), "{stderr}");
+    assert!(!out.exists(), "{args:?}: bad input left an output folder");
 }

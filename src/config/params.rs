@@ -191,26 +191,20 @@ const PID: Reader = Reader {
     words: "PID's equations of state (eos.model other than tait)",
     reads: |c| c.eos.model != EosModel::Tait,
 };
-const CLAMPED: Reader = Reader {
-    words: "eos.model = pid-clamped",
-    reads: |c| c.eos.model == EosModel::PidClamped,
-};
-const CONDITIONAL: Reader = Reader {
-    words: "eos.model = pid-conditional",
-    reads: |c| c.eos.model == EosModel::PidConditional,
-};
-const LEAKY: Reader = Reader {
-    words: "eos.model = pid-leaky",
-    reads: |c| c.eos.model == EosModel::PidLeaky,
-};
-const SCHEDULED: Reader = Reader {
-    words: "eos.model = pid-scheduled",
-    reads: |c| c.eos.model == EosModel::PidScheduled,
-};
-const SELF_TUNING: Reader = Reader {
-    words: "eos.model = pid-self-tuning",
-    reads: |c| c.eos.model == EosModel::PidSelfTuning,
-};
+/// The reader that is one equation of state, `eos.model = $name`.
+macro_rules! eos_reader {
+    ($variant:ident, $name:literal) => {
+        Reader {
+            words: concat!("eos.model = ", $name),
+            reads: |c| c.eos.model == EosModel::$variant,
+        }
+    };
+}
+const CLAMPED: Reader = eos_reader!(PidClamped, "pid-clamped");
+const CONDITIONAL: Reader = eos_reader!(PidConditional, "pid-conditional");
+const LEAKY: Reader = eos_reader!(PidLeaky, "pid-leaky");
+const SCHEDULED: Reader = eos_reader!(PidScheduled, "pid-scheduled");
+const SELF_TUNING: Reader = eos_reader!(PidSelfTuning, "pid-self-tuning");
 const ARTIFICIAL: Reader = Reader {
     words: "viscosity.model = artificial",
     reads: |c| c.viscosity.model == ViscosityModel::Artificial,
