@@ -219,57 +219,96 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                 }
             }
         }
+        let overlay = Overlay {
+            case,
+            prefix: &prefix,
+            dirs: &dirs,
+            names: &names,
+            out,
+        };
         for column in columns {
+            written.extend(overlay.time_series(&tables, &column)?);
+        }
+        written.extend(overlay.profiles()?);
+        written.extend(overlay.fields(group)?);
+    }
+    Ok(written)
+}
+
+/// One case's runs drawn together: their folders, their labels (the reference's last, where
+/// the study has one) and where the figures go.
+struct Overlay<'a> {
+    case: &'a str,
+    prefix: &'a str,
+    dirs: &'a [PathBuf],
+    names: &'a [String],
+    out: &'a Path,
+}
+
+impl Overlay<'_> {
+    /// One column of the runs' time series, and, for a probe (and a gauge scored against an
+    /// experiment), its moving mean.
+    fn time_series(&self, tables: &[Option<Csv>], column: &str) -> Result<Vec<PathBuf>> {
+        let (case, prefix, dirs, names, out) =
+            (self.case, self.prefix, self.dirs, self.names, self.out);
+        let mut written = Vec::new();
+        let column = column.to_string();
+        let series: Vec<Series> = tables
+            .iter()
+            .zip(names)
+            .filter_map(|(t, name)| {
+                Some(Series::line(name.clone(), t.as_ref()?.pairs("t", &column)?))
+            })
+            .collect();
+        let case_config = config(&dirs[0]);
+        let figure = time_series_chart(
+            format!("{case}: {column}"),
+            &column,
+            series,
+            case_config.as_ref(),
+            None,
+        );
+        written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
+        // A probe's pressure rings at the acoustic period: also its moving mean, the
+        // quantity `probe_deviation` and the experiment scores compare
+        // (crate::study::reference, cases::spheric2), and so a gauge's where SPHERIC's H2
+        // is scored.
+        let measured = |case: &CaseConfig| !measured_series(case, &column, None).is_empty();
+        let averaged = column.starts_with("probe_")
+            || (column.starts_with("height_") && case_config.as_ref().is_some_and(measured));
+        if let (true, Some(CaseConfig::Dambreak(c))) = (averaged, case_config.as_ref()) {
+            let window = experiment_window(c);
             let series: Vec<Series> = tables
                 .iter()
-                .zip(&names)
+                .zip(names)
                 .filter_map(|(t, name)| {
-                    Some(Series::line(name.clone(), t.as_ref()?.pairs("t", &column)?))
+                    let raw = t.as_ref()?.pairs("t", &column)?;
+                    Some(Series::line(name.clone(), moving_mean(&raw, window)))
                 })
                 .collect();
-            let case_config = config(&dirs[0]);
             let figure = time_series_chart(
-                format!("{case}: {column}"),
+                format!("{case}: {column}, {:.0} ms moving mean", window * 1e3),
                 &column,
                 series,
                 case_config.as_ref(),
-                None,
+                Some(window),
             );
-            written.push(save(&figure, out, &format!("{prefix}timeseries-{column}"))?);
-            // A probe's pressure rings at the acoustic period: also its moving mean, the
-            // quantity `probe_deviation` and the experiment scores compare
-            // (crate::study::reference, cases::spheric2), and so a gauge's where SPHERIC's H2
-            // is scored.
-            let measured = |case: &CaseConfig| !measured_series(case, &column, None).is_empty();
-            let averaged = column.starts_with("probe_")
-                || (column.starts_with("height_") && case_config.as_ref().is_some_and(measured));
-            if let (true, Some(CaseConfig::Dambreak(c))) = (averaged, case_config.as_ref()) {
-                let window = experiment_window(c);
-                let series: Vec<Series> = tables
-                    .iter()
-                    .zip(&names)
-                    .filter_map(|(t, name)| {
-                        let raw = t.as_ref()?.pairs("t", &column)?;
-                        Some(Series::line(name.clone(), moving_mean(&raw, window)))
-                    })
-                    .collect();
-                let figure = time_series_chart(
-                    format!("{case}: {column}, {:.0} ms moving mean", window * 1e3),
-                    &column,
-                    series,
-                    case_config.as_ref(),
-                    Some(window),
-                );
-                written.push(save(
-                    &figure,
-                    out,
-                    &format!("{prefix}timeseries-{column}-mean"),
-                )?);
-            }
+            written.push(save(
+                &figure,
+                out,
+                &format!("{prefix}timeseries-{column}-mean"),
+            )?);
         }
-        // Profiles: each run's measured curve, the analytic ones of the first run.
+        Ok(written)
+    }
+
+    /// Each run's measured profile, the analytic ones of the first run.
+    fn profiles(&self) -> Result<Vec<PathBuf>> {
+        let (case, prefix, dirs, names, out) =
+            (self.case, self.prefix, self.dirs, self.names, self.out);
+        let mut written = Vec::new();
         let mut profiles: BTreeMap<&str, Vec<Series>> = BTreeMap::new();
-        for (dir, name) in dirs.iter().zip(&names) {
+        for (dir, name) in dirs.iter().zip(names) {
             if let Some(p) = profile_series(dir)? {
                 for Profile {
                     quantity,
@@ -291,11 +330,17 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             let figure = profile_chart(format!("{case}: {quantity} profile"), quantity, series);
             written.push(save(&figure, out, &format!("{prefix}profile-{quantity}"))?);
         }
-        // Every run's snapshots, then one colour scale per field and time for all runs, so that
-        // Tait and PID (say) are compared on the same colours.
+        Ok(written)
+    }
+
+    /// Every run's field snapshots, one colour scale per field and time for all runs, so that
+    /// Tait and PID (say) are compared on the same colours.
+    fn fields(&self, group: &[&Run]) -> Result<Vec<PathBuf>> {
+        let (prefix, dirs, names, out) = (self.prefix, self.dirs, self.names, self.out);
+        let mut written = Vec::new();
         let mut used = Vec::new();
         let mut fields: Vec<(String, f64, String, Figure)> = Vec::new();
-        for ((dir, name), run) in dirs.iter().zip(&names).zip(group) {
+        for ((dir, name), run) in dirs.iter().zip(names).zip(group) {
             let mut tag = file_safe(name);
             if used.contains(&tag) {
                 tag = run.id.clone();
@@ -327,8 +372,8 @@ fn overlays(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
                 &format!("{prefix}field-{tag}-{t}-{column}"),
             )?);
         }
+        Ok(written)
     }
-    Ok(written)
 }
 
 /// The study's dimensions: zip groups and single axes, each as its parameter paths and its number
