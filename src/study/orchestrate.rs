@@ -322,10 +322,48 @@ pub(crate) fn read_existing(
     path: &Path,
     header: &[String],
 ) -> Result<BTreeMap<String, Vec<String>>> {
-    let mut rows = BTreeMap::new();
     let Ok(bytes) = fs::read(path) else {
-        return Ok(rows);
+        return Ok(BTreeMap::new());
     };
+    let scan = scan_rows(path, &bytes, header)?;
+    refuse_damage_in_the_middle(path, &bytes, scan.good_end)?;
+    if scan.upgraded {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(header).map_err(|e| Error::csv(path, e))?;
+        for id in &scan.in_order {
+            w.write_record(&scan.rows[id])
+                .map_err(|e| Error::csv(path, e))?;
+        }
+        let bytes = w
+            .into_inner()
+            .map_err(|e| Error::io(path, e.into_error()))?;
+        write_text_atomic(path, &String::from_utf8_lossy(&bytes))?;
+        return Ok(scan.rows);
+    }
+    if scan.good_end < bytes.len() {
+        let f = OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(|e| Error::io(path, e))?;
+        f.set_len(scan.good_end as u64)
+            .map_err(|e| Error::io(path, e))?;
+    }
+    Ok(scan.rows)
+}
+
+/// The rows of a table as read: by run id and in order, the byte where the last whole row
+/// ends, and whether the table was an earlier version's (its rows carried into the new header).
+struct Scan {
+    rows: BTreeMap<String, Vec<String>>,
+    in_order: Vec<String>,
+    good_end: usize,
+    upgraded: bool,
+}
+
+/// Reads the whole rows of `bytes` up to the first torn or ragged one; a header of another
+/// study is refused, an earlier version's (fewer score columns) is mapped onto `header`.
+fn scan_rows(path: &Path, bytes: &[u8], header: &[String]) -> Result<Scan> {
+    let mut rows = BTreeMap::new();
     // Set when the table is an earlier version's: the new header's columns in the old rows.
     let mut remap: Option<Vec<Option<usize>>> = None;
     let mut width = header.len();
@@ -334,7 +372,7 @@ pub(crate) fn read_existing(
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .from_reader(&bytes[..]);
+        .from_reader(bytes);
     let mut first = true;
     for record in reader.records() {
         let Ok(record) = record else { break };
@@ -373,40 +411,30 @@ pub(crate) fn read_existing(
         }
         good_end = line_end;
     }
-    // What follows the last good row is a torn last line (a kill mid-write), cut away; a bad line
-    // with complete lines after it is damage in the middle, which resuming must not discard.
+    Ok(Scan {
+        rows,
+        in_order,
+        good_end,
+        upgraded: remap.is_some(),
+    })
+}
+
+/// What follows the last good row is a torn last line (a kill mid-write), cut away; a bad line
+/// with complete lines after it is damage in the middle, which resuming must not discard.
+fn refuse_damage_in_the_middle(path: &Path, bytes: &[u8], good_end: usize) -> Result<()> {
     let complete_after = bytes[good_end..]
         .split(|&b| b == b'\n')
         .skip(1)
         .filter(|l| !l.iter().all(u8::is_ascii_whitespace))
         .count();
-    if complete_after > 0 {
-        let line = bytes[..good_end].iter().filter(|&&b| b == b'\n').count() + 1;
-        return Err(input_error!(
-            "{}:{line}: a damaged row in the middle of the table ({complete_after} more lines after it); repair or remove that line, then resume",
-            path.display()
-        ));
+    if complete_after == 0 {
+        return Ok(());
     }
-    if remap.is_some() {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        w.write_record(header).map_err(|e| Error::csv(path, e))?;
-        for id in &in_order {
-            w.write_record(&rows[id]).map_err(|e| Error::csv(path, e))?;
-        }
-        let bytes = w
-            .into_inner()
-            .map_err(|e| Error::io(path, e.into_error()))?;
-        write_text_atomic(path, &String::from_utf8_lossy(&bytes))?;
-        return Ok(rows);
-    }
-    if good_end < bytes.len() {
-        let f = OpenOptions::new()
-            .write(true)
-            .open(path)
-            .map_err(|e| Error::io(path, e))?;
-        f.set_len(good_end as u64).map_err(|e| Error::io(path, e))?;
-    }
-    Ok(rows)
+    let line = bytes[..good_end].iter().filter(|&&b| b == b'\n').count() + 1;
+    Err(input_error!(
+        "{}:{line}: a damaged row in the middle of the table ({complete_after} more lines after it); repair or remove that line, then resume",
+        path.display()
+    ))
 }
 
 /// Appends one CSV row to an open table and flushes it to disk.
