@@ -694,34 +694,8 @@ fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
     if let Some(k) = dims.iter().position(|d| d == "eos.ki_factor") {
         dims.swap(0, k);
     }
-    let critical: BTreeMap<String, f64> = Csv::read(&folder.join("stability.csv"))
-        .ok()
-        .and_then(|t| {
-            let ids = t.index("run_id")?;
-            let k = t.index("ki_factor_critical")?;
-            Some(
-                t.rows
-                    .iter()
-                    .filter_map(|r| Some((r.get(ids)?.clone(), r.get(k)?.parse().ok()?)))
-                    .collect(),
-            )
-        })
-        .unwrap_or_default();
-    let facets: Vec<(String, Vec<&Run>)> = match dims.get(2) {
-        Some(third) => numeric_values(&all, third)
-            .unwrap_or_default()
-            .into_iter()
-            .map(|v| {
-                let group: Vec<&Run> = all
-                    .iter()
-                    .copied()
-                    .filter(|r| r.cells.get(third).and_then(|c| c.parse::<f64>().ok()) == Some(v))
-                    .collect();
-                (format!("{third}={}", format_tick(v)), group)
-            })
-            .collect(),
-        None => vec![(String::new(), all.clone())],
-    };
+    let critical = critical_ki(folder);
+    let facets = numeric_facets(&all, dims.get(2));
     let (xd, yd) = (&dims[0], &dims[1]);
     let mut written = Vec::new();
     for (facet, group) in &facets {
@@ -732,21 +706,8 @@ fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
             let v: f64 = r.cells.get(d)?.parse().ok()?;
             values.iter().position(|&x| x == v)
         };
-        let boundary = (xd == "eos.ki_factor" && !critical.is_empty()).then(|| {
-            let mut line = Vec::new();
-            for (j, &y) in ys.iter().enumerate() {
-                let crit = group
-                    .iter()
-                    .find(|r| r.cells.get(yd).and_then(|c| c.parse::<f64>().ok()) == Some(y))
-                    .and_then(|r| critical.get(&r.id));
-                if let Some(&c) = crit {
-                    let p = cell_position(&xs, c);
-                    line.push((p, j as f64 - 0.5));
-                    line.push((p, j as f64 + 0.5));
-                }
-            }
-            ("predicted stability limit".to_string(), line)
-        });
+        let boundary = (xd == "eos.ki_factor" && !critical.is_empty())
+            .then(|| predicted_boundary(group, (&xs, &ys), yd, &critical));
         let grid = Grid {
             xd,
             yd,
@@ -759,4 +720,64 @@ fn heatmaps(folder: &Path, runs: &[Run], out: &Path) -> Result<Vec<PathBuf>> {
         written.extend(grid.heatmaps(group, place, HEATMAP_SCORES, out)?);
     }
     Ok(written)
+}
+
+/// Each run's predicted critical `ki_factor` (`stability.csv`), by run id; empty without it.
+fn critical_ki(folder: &Path) -> BTreeMap<String, f64> {
+    Csv::read(&folder.join("stability.csv"))
+        .ok()
+        .and_then(|t| {
+            let ids = t.index("run_id")?;
+            let k = t.index("ki_factor_critical")?;
+            Some(
+                t.rows
+                    .iter()
+                    .filter_map(|r| Some((r.get(ids)?.clone(), r.get(k)?.parse().ok()?)))
+                    .collect(),
+            )
+        })
+        .unwrap_or_default()
+}
+
+/// The runs by the numeric value of a third dimension, one facet a value (one facet of all
+/// without one).
+fn numeric_facets<'r>(all: &[&'r Run], third: Option<&String>) -> Vec<(String, Vec<&'r Run>)> {
+    let Some(third) = third else {
+        return vec![(String::new(), all.to_vec())];
+    };
+    numeric_values(all, third)
+        .unwrap_or_default()
+        .into_iter()
+        .map(|v| {
+            let group: Vec<&Run> = all
+                .iter()
+                .copied()
+                .filter(|r| r.cells.get(third).and_then(|c| c.parse::<f64>().ok()) == Some(v))
+                .collect();
+            (format!("{third}={}", format_tick(v)), group)
+        })
+        .collect()
+}
+
+/// The predicted stability limit in a grid of `ki_factor` (x) against `yd`: a vertical step
+/// at each row's critical `ki_factor`, in cell coordinates.
+fn predicted_boundary(
+    group: &[&Run],
+    (xs, ys): (&[f64], &[f64]),
+    yd: &str,
+    critical: &BTreeMap<String, f64>,
+) -> (String, Vec<(f64, f64)>) {
+    let mut line = Vec::new();
+    for (j, &y) in ys.iter().enumerate() {
+        let crit = group
+            .iter()
+            .find(|r| r.cells.get(yd).and_then(|c| c.parse::<f64>().ok()) == Some(y))
+            .and_then(|r| critical.get(&r.id));
+        if let Some(&c) = crit {
+            let p = cell_position(xs, c);
+            line.push((p, j as f64 - 0.5));
+            line.push((p, j as f64 + 0.5));
+        }
+    }
+    ("predicted stability limit".to_string(), line)
 }
