@@ -320,59 +320,100 @@ fn push_box<const D: usize>(particles: &mut Particles<D>, b: &Obstacle, dp: f64,
     }
 }
 
-/// The free surface's height over the vertical line through `at` (its vertical component
-/// ignored), m: the highest point of the line where the fluid's kernel sum
-/// `sum_j V_j W(|r - r_j|)` is at least 1/2 (a point on a flat free surface has half its
-/// support filled), sampled every quarter of `dp` and interpolated linearly between samples;
-/// 0 where the line holds no such point. As DualSPHysics' MeasureTool `-height` (its kclimit
-/// 0.5), what a resistance gauge of the experiment reads: the depth of the water over the
-/// line. Spray above the body counts only where it fills half a support; a splash sheet over
-/// the line does (docs/spheric2.md).
-pub fn surface_height<const D: usize>(
-    sim: &Simulation<D>,
+/// What a gauge reads on the vertical line through its point, m.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GaugeReading {
+    /// The highest point of the line where the fluid's kernel sum is at least 1/2: the depth
+    /// of the water, a splash sheet over the line counted with the air below it.
+    pub top: f64,
+    /// The wetted length: `top` less the dry stretches of the line below it (where the kernel
+    /// sum is under 1/2 between wet ones), so a sheet in the air adds its own thickness, not the
+    /// gap under it; the line's lowest `h` counts as wet under water (the walls hold the fluid
+    /// about 1.5 dp off the floor), a higher dry stretch at the floor is dry.
+    pub wetted: f64,
+}
+
+/// The gauge's readings over the vertical line through `at` (its vertical component ignored):
+/// the fluid's kernel sum `sum_j V_j W(|r - r_j|)` (a point on a flat free surface has half its
+/// support filled) sampled every quarter of `dp` from above the highest fluid particle near the
+/// line down to the floor, crossings of 1/2 interpolated linearly between samples; 0 where the
+/// line holds no such point. `top` is DualSPHysics' MeasureTool `-height` (its kclimit 0.5);
+/// `wetted` is what a wire gauge of the experiment reads, the length of it under water
+/// (docs/spheric2.md, "The instruments").
+pub fn gauge_reading<const D: usize>(
+    p: &Particles<D>,
+    mass: f64,
     kernel: &WendlandC2<D>,
     at: [f64; D],
     dp: f64,
     near: &mut Vec<(usize, f64)>,
-) -> f64 {
-    let p = &sim.particles();
+) -> GaugeReading {
     let up = D - 1;
     let support = kernel.support();
+    let dry = GaugeReading {
+        top: 0.0,
+        wetted: 0.0,
+    };
     // The fluid within the support of the line, and its horizontal distances squared.
     near.clear();
     near.extend((0..p.len()).filter(|&i| p.fluid[i]).filter_map(|i| {
         let across_sq: f64 = (0..up).map(|d| (p.pos[d][i] - at[d]).powi(2)).sum();
         (across_sq < support * support).then_some((i, across_sq))
     }));
-    let Some(top) = near.iter().map(|&(i, _)| p.pos[up][i]).reduce(f64::max) else {
-        return 0.0;
+    let Some(highest) = near.iter().map(|&(i, _)| p.pos[up][i]).reduce(f64::max) else {
+        return dry;
     };
     let completeness = |z: f64| -> f64 {
         near.iter()
             .map(|&(i, across_sq)| {
                 let r2 = across_sq + (p.pos[up][i] - z).powi(2);
                 if r2 < support * support {
-                    sim.params.mass / p.rho[i] * kernel.value(r2.sqrt())
+                    mass / p.rho[i] * kernel.value(r2.sqrt())
                 } else {
                     0.0
                 }
             })
             .sum()
     };
-    // From above the highest particle down to the first sample at 1/2.
+    // Where the sum crosses 1/2 between the samples at `z` (sum `above`) and `below_z`, one
+    // of them at least 1/2 and the other under it (so they differ).
+    let crossing = |z: f64, above: f64, below_z: f64, below: f64| {
+        below_z + (z - below_z) * (below - 0.5) / (below - above)
+    };
+    // From above the highest particle down to the floor: the first wet sample sets the top;
+    // each dry stretch below it, once wet again under it, is taken off.
     let step = 0.25 * dp;
-    let mut z = top + support;
+    let mut z = highest + support;
     let mut above = completeness(z);
+    let mut reading: Option<GaugeReading> = None;
+    let mut dry_from: Option<f64> = None;
     while z > 0.0 {
         let below_z = (z - step).max(0.0);
         let below = completeness(below_z);
-        if below >= 0.5 {
-            return below_z
-                + (z - below_z) * (below - 0.5) / (below - above).max(f64::MIN_POSITIVE);
+        let wet = below >= 0.5;
+        match (&mut reading, wet, above >= 0.5) {
+            (None, true, _) => {
+                let top = crossing(z, above, below_z, below);
+                reading = Some(GaugeReading { top, wetted: top });
+            }
+            (Some(_), false, true) => dry_from = Some(crossing(z, above, below_z, below)),
+            (Some(r), true, false) => {
+                let wet_from = crossing(z, above, below_z, below);
+                r.wetted -= dry_from.take().unwrap_or(wet_from) - wet_from;
+            }
+            _ => {}
         }
         (z, above) = (below_z, below);
     }
-    0.0
+    match (reading, dry_from) {
+        (None, _) => dry,
+        // A dry stretch reaching the floor: water held off it, or a sheet with air under it.
+        (Some(r), Some(from)) if from > kernel.h => GaugeReading {
+            wetted: r.wetted - from,
+            ..r
+        },
+        (Some(r), _) => r,
+    }
 }
 
 /// The experiment a probe is compared with, the probe's index and its history (t, p).
@@ -416,6 +457,12 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
                     .iter()
                     .map(|g| format!("height_{}", g.name)),
             )
+            .chain(
+                self.case
+                    .gauges
+                    .iter()
+                    .map(|g| format!("wetted_{}", g.name)),
+            )
             .collect()
     }
 
@@ -428,22 +475,30 @@ impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
             row.push(probe_pressure(sim, &self.kernel, at));
         }
         let first_gauge = row.len();
-        for &at in &self.gauges {
-            row.push(surface_height(
-                sim,
-                &self.kernel,
-                at,
-                self.case.dp,
-                &mut self.near,
-            ));
-        }
+        let readings: Vec<GaugeReading> = self
+            .gauges
+            .iter()
+            .map(|&at| {
+                let p = sim.particles();
+                let mass = sim.params.mass;
+                gauge_reading(p, mass, &self.kernel, at, self.case.dp, &mut self.near)
+            })
+            .collect();
+        row.extend(readings.iter().map(|r| r.top));
+        let first_wetted = row.len();
+        row.extend(readings.iter().map(|r| r.wetted));
         if let Some(sensor) = &mut self.experiment {
             sensor
                 .history
                 .push((sim.time, row[first_probe + sensor.probe]));
         }
         if let Some(record) = &mut self.spheric2 {
-            record.sample(sim.time, &row[first_probe..], &row[first_gauge..]);
+            record.sample(
+                sim.time,
+                &row[first_probe..first_gauge],
+                &row[first_gauge..first_wetted],
+                &row[first_wetted..],
+            );
         }
     }
 
@@ -530,6 +585,43 @@ mod tests {
         );
     }
 
+    /// A wire gauge reads the length of it under water: over a resting 2D column both readings
+    /// are its depth; a sheet of four layers flying over it with air between adds its top to
+    /// `top` and only its thickness to `wetted`; the sheet alone is wet over its thickness. The
+    /// references are the lattices' own extents (within a spacing).
+    #[test]
+    fn a_gauge_reads_the_wetted_length_not_the_air_under_a_sheet() {
+        let (dp, rho0) = (0.01, 1000.0);
+        let kernel = WendlandC2::<2>::in_dimensions(1.2 * 2f64.sqrt() * dp);
+        let layers = |p: &mut Particles<2>, from: f64, count: usize| {
+            for j in 0..count {
+                for i in 0..100 {
+                    let x = (i as f64 + 0.5) * dp;
+                    p.push([x, from + (j as f64 + 0.5) * dp], rho0, true);
+                }
+            }
+        };
+        let read = |p: &Particles<2>| {
+            gauge_reading(p, rho0 * dp * dp, &kernel, [0.5, 0.0], dp, &mut Vec::new())
+        };
+        let mut column = Particles::<2>::default();
+        layers(&mut column, 0.0, 30);
+        let rest = read(&column);
+        assert!((rest.top - 0.3).abs() < 0.5 * dp, "{rest:?}");
+        assert_eq!(rest.wetted, rest.top);
+        let mut sheet_over = column.clone();
+        layers(&mut sheet_over, 0.5, 4);
+        let r = read(&sheet_over);
+        assert!((r.top - 0.54).abs() < 0.5 * dp, "{r:?}");
+        assert!((r.wetted - 0.34).abs() < dp, "{r:?}");
+        let mut sheet = Particles::<2>::default();
+        layers(&mut sheet, 0.5, 4);
+        let alone = read(&sheet);
+        assert!((alone.top - 0.54).abs() < 0.5 * dp, "{alone:?}");
+        assert!((alone.wetted - 0.04).abs() < dp, "{alone:?}");
+        assert_eq!(read(&Particles::<2>::default()).wetted, 0.0);
+    }
+
     /// The shipped SPHERIC test 2 configuration builds the experiment's tank (mirrored: the
     /// column against x = 0): a column of 31 x 25 x 14 fluid particles at dp = 0.04 m, the box
     /// of 4 x 10 x 4 wall particles whose faces lie where the configuration puts them (half a
@@ -588,7 +680,9 @@ mod tests {
             (column - height).abs() < 0.25 * dp,
             "{column} against {height}"
         );
+        assert_eq!(value("wetted_column"), column);
         assert_eq!(value("height_h2"), 0.0);
+        assert_eq!(value("wetted_h2"), 0.0);
         assert_eq!(value("probe_p1"), 0.0);
         let hydrostatic = 1000.0 * 9.81 * (height - 0.1);
         let wall = value("probe_wall");

@@ -128,6 +128,7 @@ pub struct Record {
     measurement: Measurement,
     pressure: Vec<(f64, f64)>,
     height: Vec<(f64, f64)>,
+    wetted: Vec<(f64, f64)>,
 }
 
 impl Record {
@@ -139,22 +140,25 @@ impl Record {
             measurement: Measurement::load(),
             pressure: Vec::new(),
             height: Vec::new(),
+            wetted: Vec::new(),
         })
     }
 
-    /// Keeps a sample of the probes' pressures and the gauges' heights at time `t`.
-    pub fn sample(&mut self, t: f64, pressures: &[f64], heights: &[f64]) {
+    /// Keeps a sample of the probes' pressures and the gauges' heights and wetted lengths at
+    /// time `t`.
+    pub fn sample(&mut self, t: f64, pressures: &[f64], heights: &[f64], wetted: &[f64]) {
         if let Some(k) = self.instruments.p1 {
             self.pressure.push((t, pressures[k]));
         }
         if let Some(k) = self.instruments.h2 {
             self.height.push((t, heights[k]));
+            self.wetted.push((t, wetted[k]));
         }
     }
 
     /// The scores against the measurement: P1 in `exp_arrival_error`, `exp_probe_rms` (over
-    /// `pressure_scale = rho0 g H`) and `exp_peak_error`; H2 in the `exp_height_*` columns (over
-    /// the column's height `height`).
+    /// `pressure_scale = rho0 g H`) and `exp_peak_error`; H2 in the `exp_height_*` columns and
+    /// its wetted length in `exp_wetted_rms` (over the column's height `height`).
     pub fn score(&self, pressure_scale: f64, height: f64, scores: &mut Scores) {
         if self.instruments.p1.is_some() {
             let MeasuredScores {
@@ -189,6 +193,14 @@ impl Record {
             scores.exp_height_arrival_error = s.arrival_error;
             scores.exp_height_peak_error = s.peak_error;
             scores.exp_height_rms = s.rms.map(|r| r / height);
+            let wetted = against_measurement(
+                &self.wetted,
+                &self.measurement.height,
+                WINDOW,
+                HEIGHT_ARRIVAL * height,
+                HEIGHT_PEAK_UNTIL,
+            );
+            scores.exp_wetted_rms = wetted.rms.map(|r| r / height);
         }
     }
 }
@@ -269,14 +281,15 @@ mod tests {
     }
 
     /// The measurement scored against itself scores zero; a copy 50 ms late and 20% high
-    /// scores an arrival error of 50 ms and a peak error of 0.2.
+    /// scores an arrival error of 50 ms and a peak error of 0.2; the wetted length is scored
+    /// apart from the height.
     #[test]
     fn the_scores_measure_lateness_and_height() {
         let case = case_of(&[]);
         let mut record = Record::of(&case).expect("the experiment");
         let m = Measurement::load();
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0, &[p.1], &[h.1]);
+            record.sample(p.0, &[p.1], &[h.1], &[h.1]);
         }
         let scale = 1000.0 * 9.81 * 0.55;
         let mut s = Scores::empty();
@@ -289,12 +302,13 @@ mod tests {
             s.exp_height_arrival_error,
             s.exp_height_peak_error,
             s.exp_height_rms,
+            s.exp_wetted_rms,
         ] {
             assert_eq!(v, Some(0.0));
         }
         let mut record = Record::of(&case).expect("the experiment");
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0 + 0.05, &[1.2 * p.1], &[1.2 * h.1]);
+            record.sample(p.0 + 0.05, &[1.2 * p.1], &[1.2 * h.1], &[h.1]);
         }
         record.score(scale, 0.55, &mut s);
         let arrival = s.exp_arrival_error.expect("arrives");
@@ -308,10 +322,13 @@ mod tests {
         // ends inside the span has none.
         let mut record = Record::of(&case).expect("the experiment");
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0, &[1.2 * p.1], &[h.1]);
+            record.sample(p.0, &[1.2 * p.1], &[h.1], &[1.2 * h.1]);
         }
         record.score(scale, 0.55, &mut s);
         assert!((s.exp_load_error.expect("load") - 0.2).abs() < 1e-9);
+        // The wetted length is scored from its own series, apart from the height.
+        assert_eq!(s.exp_height_rms, Some(0.0));
+        assert!(s.exp_wetted_rms.expect("rms") > 0.01);
         let mut record = Record::of(&case).expect("the experiment");
         for (p, h) in m
             .pressure
@@ -319,7 +336,7 @@ mod tests {
             .zip(&m.height)
             .take_while(|(p, _)| p.0 < 1.5)
         {
-            record.sample(p.0, &[p.1], &[h.1]);
+            record.sample(p.0, &[p.1], &[h.1], &[h.1]);
         }
         record.score(scale, 0.55, &mut s);
         assert_eq!(s.exp_load_error, None);

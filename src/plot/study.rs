@@ -594,6 +594,7 @@ const LEVEL_SCORES: &[(&str, bool)] = &[
     ("exp_probe_rms", false),
     ("exp_load_error", false),
     ("exp_height_rms", false),
+    ("exp_wetted_rms", false),
     ("exp_band_share", false),
 ];
 

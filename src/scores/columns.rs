@@ -259,6 +259,10 @@ score_columns! {
     /// Against SPHERIC test 2: the RMS of H2's 20 ms moving mean against the measured one's,
     /// from the measured arrival to the end.
     exp_height_rms: Option<f64> => (Run, "H", Exp),
+    /// Against SPHERIC test 2: the same RMS for H2's wetted length (the line's length under
+    /// water, a splash sheet counted by its thickness, not by the air under it), what the
+    /// experiment's wire gauge reads (docs/spheric2.md).
+    exp_wetted_rms: Option<f64> => (Run, "H", Exp),
     /// Particles of the run (fluid and wall) at the start.
     particles: u64 => (Run, "-", Plain),
     /// Fluid particles that left the tank over its walls (removed, not scored).
