@@ -8,6 +8,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 use pidsph::study::orchestrate::{Options, Shard};
 
+use pidsph::config::eos_models::EQUATIONS_OF_STATE;
 use pidsph::config::{
     leaf_paths, params, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES, INTEGRATOR_NAMES,
     VISCOSITY_NAMES,
@@ -36,10 +37,8 @@ enum Command {
         /// config.toml (or its run folder), which reproduces that run, run id included, with
         /// --eos and --set on top.
         case: String,
-        /// Equation of state (shorthand for --set eos.model=NAME): tait, pid, pid-clamped,
-        /// pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning or pid-levelled
-        /// (docs/eos.md; `pidsph list` describes each).
-        #[arg(long)]
+        /// Equation of state (shorthand for --set eos.model=NAME).
+        #[arg(long, value_name = "NAME", long_help = eos_help())]
         eos: Option<String>,
         /// Set a parameter, `path=value` (TOML value; a bare word is a string). Repeatable.
         /// `pidsph list` shows every path.
@@ -687,6 +686,18 @@ fn stability(
     Ok(())
 }
 
+/// `--eos`'s help: every equation of state of the list, with its meaning.
+fn eos_help() -> String {
+    let models: Vec<String> = EQUATIONS_OF_STATE
+        .iter()
+        .map(|m| format!("  {}: {}", m.name, m.meaning))
+        .collect();
+    format!(
+        "Equation of state (shorthand for --set eos.model=NAME), one of:\n{}\n(docs/eos.md)",
+        models.join("\n")
+    )
+}
+
 fn list(case: Option<&str>) -> anyhow::Result<()> {
     use std::fmt::Write as _;
     let cases: Vec<&str> = match case {
@@ -699,6 +710,9 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
     let mut text = String::new();
     writeln!(text, "cases:              {}", CASE_NAMES.join(", "))?;
     writeln!(text, "equations of state: {}", EOS_NAMES.join(", "))?;
+    for model in EQUATIONS_OF_STATE {
+        writeln!(text, "  {:<18}{}", model.name, model.meaning)?;
+    }
     writeln!(text, "viscosity models:   {}", VISCOSITY_NAMES.join(", "))?;
     writeln!(text, "integrators:        {}", INTEGRATOR_NAMES.join(", "))?;
     for case in cases {
@@ -718,8 +732,9 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
             if !valid.is_empty() {
                 notes.push(format!("valid: {valid}"));
             }
-            if !param.reader.words.is_empty() {
-                notes.push(format!("read by: {}", param.reader.words));
+            let readers = param.readers();
+            if !readers.is_empty() {
+                notes.push(format!("read by: {readers}"));
             }
             let notes = if notes.is_empty() {
                 String::new()

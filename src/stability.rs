@@ -73,8 +73,8 @@ pub fn predict_with_gains(config: &Config, ki_factor: f64, kd_factor: f64) -> Pr
     let mut c = config.clone();
     c.eos.ki_factor = ki_factor;
     c.eos.kd_factor = kd_factor;
-    if c.eos.model == EosModel::Tait {
-        c.eos.model = EosModel::Pid;
+    if !c.eos.model.entry().controlled {
+        c.eos.model = EosModel::pid();
     }
     predict(&c)
 }
@@ -83,18 +83,13 @@ pub fn predict_with_gains(config: &Config, ki_factor: f64, kd_factor: f64) -> Pr
 pub fn predict(config: &Config) -> Prediction {
     let (c, h, k) = scales(config);
     let e = &config.eos;
-    let (mut ki, kd) = match e.model {
-        EosModel::Tait => (0.0, 0.0),
-        _ => config.gains(),
-    };
-    if e.model == EosModel::PidSelfTuning && e.tuning.rate > 0.0 {
-        ki *= e.tuning.max;
-    }
-    let leak = if e.model == EosModel::PidLeaky {
-        c / (e.leak.time * h)
+    let (ki, kd) = if e.model.entry().controlled {
+        config.gains()
     } else {
-        0.0
+        (0.0, 0.0)
     };
+    let law = (e.model.entry().linear)(config, &config.eos_base(c, h));
+    let ki = ki * law.ki_multiplier;
     let v = &config.viscosity;
     let nu = match v.model {
         ViscosityModel::None => 0.0,
@@ -112,20 +107,15 @@ pub fn predict(config: &Config) -> Prediction {
         DensityDiffusionModel::None => 0.0,
         _ => config.density_diffusion.delta * h * c,
     };
-    let levelled = if e.model == EosModel::PidLevelled {
-        1.0
-    } else {
-        0.0
-    };
     let linear = Linear {
         k,
         c,
         nu,
         kd,
         ki,
-        leak,
+        leak: law.leak_rate,
         diffusion,
-        levelled,
+        levelled: if law.levelled { 1.0 } else { 0.0 },
     };
     let (a2, a1, a0) = coefficients(&linear);
     let ki_critical = {
@@ -154,7 +144,7 @@ pub fn predict(config: &Config) -> Prediction {
         nu,
         ki,
         kd,
-        leak,
+        leak: law.leak_rate,
         margin: if a0 > 0.0 {
             a2 * a1 / a0
         } else {
@@ -378,6 +368,40 @@ mod tests {
         assert!(levelled.margin > pid.margin);
     }
     use crate::config::CaseConfig;
+
+    /// Each listed model's linear law reaches the prediction: Tait has no gains, pid-leaky
+    /// forgets at `c / (T h)` (core/src/eos/leaky.rs), pid-self-tuning is predicted at its
+    /// largest multiplier once it adapts and as pid when it does not, pid-levelled's diffusion
+    /// raises the margin, and the other variants are pid's law.
+    #[test]
+    fn each_models_linear_law_reaches_the_prediction() {
+        let at = |settings: &[(&str, toml::Value)]| {
+            let settings: Vec<crate::config::Setting> = settings
+                .iter()
+                .map(|(p, v)| crate::config::Setting::new(*p, v.clone()))
+                .chain([crate::config::Setting::new(
+                    "density_diffusion.model",
+                    "molteni",
+                )])
+                .collect();
+            predict(&Config::resolve("hydrostatic", &settings).expect("valid"))
+        };
+        let model = |name: &str| ("eos.model", toml::Value::from(name));
+        let pid = at(&[model("pid")]);
+        let tait = at(&[model("tait")]);
+        assert_eq!((tait.ki, tait.kd), (0.0, 0.0));
+        let leaky = at(&[model("pid-leaky"), ("eos.leak.time", 50.0.into())]);
+        assert!((leaky.leak - pid.c / (50.0 * pid.h)).abs() < 1e-12 * leaky.leak);
+        assert_eq!(pid.leak, 0.0);
+        let tuning = at(&[model("pid-self-tuning"), ("eos.tuning.max", 4.0.into())]);
+        assert!((tuning.ki - 4.0 * pid.ki).abs() < 1e-12 * pid.ki);
+        let still = at(&[model("pid-self-tuning"), ("eos.tuning.rate", 0.0.into())]);
+        assert_eq!(still, pid);
+        assert!(at(&[model("pid-levelled")]).margin > pid.margin);
+        for name in ["pid-clamped", "pid-conditional", "pid-scheduled"] {
+            assert_eq!(at(&[model(name)]), pid, "{name}");
+        }
+    }
 
     /// The real root found satisfies the cubic, and the sign of the growth rate agrees with
     /// Routh-Hurwitz on both sides of the boundary.

@@ -10,7 +10,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use crate::cases::dambreak::probe_points;
-use crate::config::{CaseConfig, Config, EosModel};
+use crate::config::{CaseConfig, Config};
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::vtk::read_vtu_arrays;
@@ -454,10 +454,10 @@ pub fn run(
     }
     let mut at3 = at.clone();
     at3.resize(3, 0.0);
-    let ki = if config.eos.model == EosModel::Tait {
-        0.0
-    } else {
+    let ki = if config.eos.model.entry().controlled {
         config.gains().0
+    } else {
+        0.0
     };
     let selection = Selection {
         at: at3,

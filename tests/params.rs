@@ -103,7 +103,7 @@ fn a_parameter_its_run_ignores_changes_nothing_and_one_it_reads_does() {
         let base = dambreak(&models);
         let param = pidsph::config::param_of("dambreak", path).expect("declared");
         assert!(
-            !(param.reader.reads)(&base),
+            !param.is_read_by(&base),
             "{path}: the table says this run reads it"
         );
         let mut changed = models.clone();
@@ -117,7 +117,7 @@ fn a_parameter_its_run_ignores_changes_nothing_and_one_it_reads_does() {
         let mut read = models.clone();
         read.push(reading.clone());
         let read_base = dambreak(&read);
-        assert!((param.reader.reads)(&read_base), "{path}: not read");
+        assert!(param.is_read_by(&read_base), "{path}: not read");
         read.push(Setting::new(path, value));
         assert_ne!(
             measured(&read_base),

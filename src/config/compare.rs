@@ -110,7 +110,7 @@ pub fn same_physics(runs: &[(&str, &Config)]) -> Vec<String> {
                 .iter()
                 .map(|p| {
                     let reader = super::param_of(first.case.name(), p)
-                        .map_or("", |param| param.reader.words);
+                        .map_or(String::new(), |param| param.readers());
                     format!("{p} (read by {reader})")
                 })
                 .collect();

@@ -7,6 +7,7 @@
 //! Every error names the parameter and what would be valid.
 
 pub mod compare;
+pub mod eos_models;
 pub mod params;
 mod paths;
 mod physics;
@@ -16,6 +17,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 
+pub use eos_models::{
+    ClampConfig, ConditionalConfig, EosModel, LeakConfig, ScheduleConfig, TuningConfig, EOS_NAMES,
+};
 pub use params::{param_of, params, Param};
 pub use paths::{leaf_paths, parse_setting, Setting};
 
@@ -566,105 +570,6 @@ impl WallsName {
         }
     }
 }
-
-/// `eos.clamp.*` (core/src/eos/clamped.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ClampConfig {
-    /// Bound on `|K_i R|` as a fraction of `rho0 c^2` (-).
-    pub limit: f64,
-}
-
-/// `eos.conditional.*` (core/src/eos/conditional.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConditionalConfig {
-    /// Kernel completeness below which the integral stops accumulating (-).
-    pub threshold: f64,
-    /// Decay rate of the integral while it does not accumulate (c/h).
-    pub release_rate: f64,
-}
-
-/// `eos.leak.*` (core/src/eos/leaky.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LeakConfig {
-    /// Time constant of the integral's forgetting (h/c).
-    pub time: f64,
-}
-
-/// `eos.schedule.*` (core/src/eos/scheduled.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScheduleConfig {
-    /// Exponent n of the weight `min(s, 1)^n` of the control terms (-).
-    pub exponent: f64,
-}
-
-/// `eos.tuning.*` (core/src/eos/self_tuning.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TuningConfig {
-    /// Adaptation rate a of `ln g` (1/s).
-    pub rate: f64,
-    /// Time constant of the offset and oscillation filters (s).
-    pub filter_time: f64,
-    /// Error scale e_ref of the adaptation law (-).
-    pub error_scale: f64,
-    /// Smallest multiplier g of the integral gain (-).
-    pub min: f64,
-    /// Largest multiplier g of the integral gain (-).
-    pub max: f64,
-}
-
-/// Equations of state by name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EosModel {
-    /// Tait's equation, eq. 9.
-    Tait,
-    /// Tait plus integral and derivative terms, eq. 19-20.
-    Pid,
-    /// PID with the integral clamped (anti-windup).
-    PidClamped,
-    /// PID integrating only where the kernel support is complete.
-    PidConditional,
-    /// PID with a forgetting integral.
-    PidLeaky,
-    /// PID with gains weighted by kernel completeness.
-    PidScheduled,
-    /// PID with a run-wide integral gain adapted from the measured error.
-    PidSelfTuning,
-    /// PID whose density diffusion levels the density carrying its pressure, `rho + K_i R / c^2`.
-    PidLevelled,
-}
-
-impl EosModel {
-    /// The name by which `eos.model` selects it.
-    pub fn name(self) -> &'static str {
-        match self {
-            EosModel::Tait => "tait",
-            EosModel::Pid => "pid",
-            EosModel::PidClamped => "pid-clamped",
-            EosModel::PidConditional => "pid-conditional",
-            EosModel::PidLeaky => "pid-leaky",
-            EosModel::PidScheduled => "pid-scheduled",
-            EosModel::PidSelfTuning => "pid-self-tuning",
-            EosModel::PidLevelled => "pid-levelled",
-        }
-    }
-}
-
-pub const EOS_NAMES: &[&str] = &[
-    "tait",
-    "pid",
-    "pid-clamped",
-    "pid-conditional",
-    "pid-leaky",
-    "pid-scheduled",
-    "pid-self-tuning",
-    "pid-levelled",
-];
 
 /// Viscosity model (`viscosity.model`) and its parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

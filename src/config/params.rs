@@ -6,7 +6,8 @@
 //! (`config::compare::same_physics`). A test checks the table against the configuration's
 //! structs, path for path.
 
-use super::{Config, DensityDiffusionModel, EosModel, ViscosityModel};
+use super::eos_models::EQUATIONS_OF_STATE;
+use super::{Config, DensityDiffusionModel, ViscosityModel};
 use crate::error::Result;
 use crate::input_error;
 
@@ -115,7 +116,7 @@ impl Bound {
     }
 
     /// The same range with `note` said after it.
-    const fn noted(self, note: &'static str) -> Self {
+    pub(super) const fn noted(self, note: &'static str) -> Self {
         Bound { note, ..self }
     }
 }
@@ -130,21 +131,21 @@ pub(crate) fn short(v: f64) -> String {
     }
 }
 
-const fn above(low: f64) -> Bound {
+pub(super) const fn above(low: f64) -> Bound {
     Bound {
         low: Some((low, false)),
         ..Bound::FREE
     }
 }
 
-const fn at_least(low: f64) -> Bound {
+pub(super) const fn at_least(low: f64) -> Bound {
     Bound {
         low: Some((low, true)),
         ..Bound::FREE
     }
 }
 
-const fn closed(low: f64, high: f64) -> Bound {
+pub(super) const fn closed(low: f64, high: f64) -> Bound {
     Bound {
         low: Some((low, true)),
         high: Some((high, true)),
@@ -152,7 +153,7 @@ const fn closed(low: f64, high: f64) -> Bound {
     }
 }
 
-const fn open_closed(low: f64, high: f64) -> Bound {
+pub(super) const fn open_closed(low: f64, high: f64) -> Bound {
     Bound {
         low: Some((low, false)),
         high: Some((high, true)),
@@ -168,80 +169,102 @@ const fn open(low: f64, high: f64) -> Bound {
     }
 }
 
-/// Which runs read a parameter: a run whose configuration `reads` it; the others ignore it,
-/// whatever its value.
+/// Which runs read a parameter; the others ignore it, whatever its value.
 #[derive(Clone, Copy)]
-pub struct Reader {
-    /// The runs that read it, in words (empty: every run).
-    pub words: &'static str,
-    pub reads: fn(&Config) -> bool,
+pub enum Reader {
+    /// A run whose configuration `reads` it (`words`: those runs in words, empty for every run).
+    Runs {
+        words: &'static str,
+        reads: fn(&Config) -> bool,
+    },
+    /// The runs of the equation of state that declares it among its own parameters
+    /// (`config/eos_models.rs`).
+    EosModel,
 }
 
 impl std::fmt::Debug for Reader {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "Reader({})", self.words)
+        match self {
+            Reader::Runs { words, .. } => write!(f, "Reader({words})"),
+            Reader::EosModel => write!(f, "Reader(its equation of state)"),
+        }
     }
 }
 
-const EVERY_RUN: Reader = Reader {
+impl Param {
+    /// Whether a run of `config` reads it.
+    pub fn is_read_by(&self, config: &Config) -> bool {
+        match self.reader {
+            Reader::Runs { reads, .. } => reads(config),
+            Reader::EosModel => config
+                .eos
+                .model
+                .entry()
+                .parameters
+                .iter()
+                .any(|p| p.path == self.path),
+        }
+    }
+
+    /// The runs that read it, in words (empty: every run).
+    pub fn readers(&self) -> String {
+        match self.reader {
+            Reader::Runs { words, .. } => words.to_string(),
+            Reader::EosModel => EQUATIONS_OF_STATE
+                .iter()
+                .filter(|e| e.parameters.iter().any(|p| p.path == self.path))
+                .map(|e| format!("eos.model = {}", e.name))
+                .collect::<Vec<_>>()
+                .join(" or "),
+        }
+    }
+}
+
+const EVERY_RUN: Reader = Reader::Runs {
     words: "",
     reads: |_| true,
 };
-const PID: Reader = Reader {
+const PID: Reader = Reader::Runs {
     words: "PID's equations of state (eos.model other than tait)",
-    reads: |c| c.eos.model != EosModel::Tait,
+    reads: |c| c.eos.model.entry().controlled,
 };
-/// The reader that is one equation of state, `eos.model = $name`.
-macro_rules! eos_reader {
-    ($variant:ident, $name:literal) => {
-        Reader {
-            words: concat!("eos.model = ", $name),
-            reads: |c| c.eos.model == EosModel::$variant,
-        }
-    };
-}
-const CLAMPED: Reader = eos_reader!(PidClamped, "pid-clamped");
-const CONDITIONAL: Reader = eos_reader!(PidConditional, "pid-conditional");
-const LEAKY: Reader = eos_reader!(PidLeaky, "pid-leaky");
-const SCHEDULED: Reader = eos_reader!(PidScheduled, "pid-scheduled");
-const SELF_TUNING: Reader = eos_reader!(PidSelfTuning, "pid-self-tuning");
-const ARTIFICIAL: Reader = Reader {
+const ARTIFICIAL: Reader = Reader::Runs {
     words: "viscosity.model = artificial",
     reads: |c| c.viscosity.model == ViscosityModel::Artificial,
 };
-const LAMINAR: Reader = Reader {
+const LAMINAR: Reader = Reader::Runs {
     words: "viscosity.model = laminar",
     reads: |c| c.viscosity.model == ViscosityModel::Laminar,
 };
-const DIFFUSION: Reader = Reader {
+const DIFFUSION: Reader = Reader::Runs {
     words: "density_diffusion.model molteni or fourtakas",
     reads: |c| c.density_diffusion.model != DensityDiffusionModel::None,
 };
-const C_FACTOR: Reader = Reader {
+const C_FACTOR: Reader = Reader::Runs {
     words: "case.sound_speed = 0",
     reads: |c| match &c.case {
         super::CaseConfig::Hydrostatic(h) => h.sound_speed == 0.0,
         super::CaseConfig::Dambreak(d) => d.sound_speed == 0.0,
     },
 };
-const VTK: Reader = Reader {
+const VTK: Reader = Reader::Runs {
     words: "output.vtk_interval > 0",
     reads: |c| c.output.vtk_interval > 0.0,
 };
-const WALLS: Reader = Reader {
+const WALLS: Reader = Reader::Runs {
     words: "case.bottom = walls",
     reads: |c| match &c.case {
         super::CaseConfig::Hydrostatic(h) => h.bottom == super::BottomName::Walls,
         super::CaseConfig::Dambreak(_) => true,
     },
 };
-const THREE_D: Reader = Reader {
+const THREE_D: Reader = Reader::Runs {
     words: "case.dimensions = 3",
     reads: |c| c.case.dimensions() == 3,
 };
 
 #[allow(clippy::too_many_arguments)]
-const fn param(
+pub(super) const fn param(
     path: &'static str,
     unit: &'static str,
     default: Default,
@@ -259,7 +282,7 @@ const fn param(
     }
 }
 
-const fn same(text: &'static str) -> Default {
+pub(super) const fn same(text: &'static str) -> Default {
     Default::Same(text)
 }
 
@@ -270,15 +293,16 @@ const fn per_case(hydrostatic: &'static str, dambreak: &'static str) -> Default 
     }
 }
 
-/// The parameters every case has.
-const COMMON: &[Param] = &[
+/// The parameters of the equation of state every case has; each model's own follow them
+/// (`config/eos_models.rs`).
+const EOS_SHARED: &[Param] = &[
     param(
         "eos.model",
         "-",
         same("\"pid\""),
         Bound::FREE,
         EVERY_RUN,
-        "equation of state: tait (eq. 9), pid (eq. 19-20), or the adaptive-gain variants pid-clamped, pid-conditional, pid-leaky, pid-scheduled, pid-self-tuning, and pid-levelled (pid whose density diffusion levels rho + K_i R / c^2, the density that carries its pressure: issue 44) (docs/eos.md)",
+        "equation of state, by name: one of the list of src/config/eos_models.rs (tait, eq. 9; pid, eq. 19-20; its variants; `pidsph list` and docs/parameters.md say what each is; docs/eos.md)",
     ),
     param(
         "eos.rho0",
@@ -336,86 +360,10 @@ const COMMON: &[Param] = &[
         EVERY_RUN,
         "how a fluid under its own weight starts: tait (Tait's density of the hydrostatic pressure, integral zero: the paper's; the hydrostatic column starts at rho0 and ramps gravity in instead) or equilibrium (PID's own: density rho0, the integral holding rho0 g (H - y), so nothing is compressed to start with; eos.model = pid only, and the column needs case.gravity_ramp = 0); docs/eos.md, Start",
     ),
-    param(
-        "eos.clamp.limit",
-        "rho0 c^2",
-        same("0.02"),
-        above(0.0),
-        CLAMPED,
-        "pid-clamped: bound on |K_i R|; the integral is clamped to it after every update",
-    ),
-    param(
-        "eos.conditional.threshold",
-        "-",
-        same("0.9"),
-        closed(0.0, 1.0),
-        CONDITIONAL,
-        "pid-conditional: kernel completeness below which the integral stops accumulating (0: always, as pid)",
-    ),
-    param(
-        "eos.conditional.release_rate",
-        "c/h",
-        same("0.01"),
-        closed(0.0, 1.0).noted(" (units of c/h; a step is CFL h/c)"),
-        CONDITIONAL,
-        "pid-conditional: decay rate of the integral below the threshold (0: held)",
-    ),
-    param(
-        "eos.leak.time",
-        "h/c",
-        same("1000.0"),
-        at_least(1.0).noted(" (units of h/c; a step is CFL h/c)"),
-        LEAKY,
-        "pid-leaky: time constant of the integral's forgetting, >= 1",
-    ),
-    param(
-        "eos.schedule.exponent",
-        "-",
-        same("2.0"),
-        at_least(0.0),
-        SCHEDULED,
-        "pid-scheduled: the control terms are weighted by min(completeness, 1)^exponent (0: as pid)",
-    ),
-    param(
-        "eos.tuning.rate",
-        "1/s",
-        same("2.0"),
-        at_least(0.0),
-        SELF_TUNING,
-        "pid-self-tuning: adaptation rate of ln g, the integral gain's multiplier (0: as pid)",
-    ),
-    param(
-        "eos.tuning.filter_time",
-        "s",
-        same("0.1"),
-        above(0.0),
-        SELF_TUNING,
-        "pid-self-tuning: time constant of the filters splitting the mean density error into offset and oscillation",
-    ),
-    param(
-        "eos.tuning.error_scale",
-        "-",
-        same("0.0001"),
-        above(0.0),
-        SELF_TUNING,
-        "pid-self-tuning: density error at which the adaptation saturates",
-    ),
-    param(
-        "eos.tuning.min",
-        "-",
-        same("0.1"),
-        open_closed(0.0, 1.0),
-        SELF_TUNING,
-        "pid-self-tuning: smallest multiplier g",
-    ),
-    param(
-        "eos.tuning.max",
-        "-",
-        same("10.0"),
-        at_least(1.0),
-        SELF_TUNING,
-        "pid-self-tuning: largest multiplier g",
-    ),
+];
+
+/// The parameters every case has after the equations of state's own.
+const COMMON: &[Param] = &[
     param(
         "viscosity.model",
         "-",
@@ -833,7 +781,12 @@ pub fn params(case: &str) -> Vec<&'static Param> {
         "dambreak" | "lobovsky" | "spheric2" => DAMBREAK,
         _ => &[],
     };
-    own.iter().chain(COMMON).collect()
+    let models = EQUATIONS_OF_STATE.iter().flat_map(|e| e.parameters);
+    own.iter()
+        .chain(EOS_SHARED)
+        .chain(models)
+        .chain(COMMON)
+        .collect()
 }
 
 /// The parameter at `path` of `case`.
@@ -878,7 +831,7 @@ fn insert(table: &mut toml::Table, path: &str, value: toml::Value) {
 pub fn ignored(config: &Config) -> Vec<&'static Param> {
     params(config.case.name())
         .into_iter()
-        .filter(|p| !(p.reader.reads)(config))
+        .filter(|p| !p.is_read_by(config))
         .collect()
 }
 
@@ -907,6 +860,13 @@ pub fn markdown() -> String {
          runs that read a parameter ignores it: two runs that differ only there are the same \
          physics.\n",
     );
+    text.push_str(
+        "\n## Equations of state (`eos.model`)\n\nFrom the list of `src/config/eos_models.rs`; \
+         each reads the parameters of the tables below that name it.\n\n| name | what |\n| --- | --- |\n",
+    );
+    for model in EQUATIONS_OF_STATE {
+        text.push_str(&format!("| `{}` | {} |\n", model.name, model.meaning));
+    }
     for case in ["hydrostatic", "dambreak"] {
         let title = if case == "hydrostatic" {
             "`hydrostatic`"
@@ -924,10 +884,9 @@ pub fn markdown() -> String {
                 cell(p.default.text(case)),
                 cell(p.unit),
                 cell(&p.bound.words()),
-                if p.reader.words.is_empty() {
-                    "every run".to_string()
-                } else {
-                    cell(p.reader.words)
+                match p.readers() {
+                    readers if readers.is_empty() => "every run".to_string(),
+                    readers => cell(&readers),
                 },
                 cell(p.meaning)
             ));

@@ -3,14 +3,12 @@
 //! names (EOS, viscosity, density diffusion, the integrator with `auto` resolved). Cases, theory
 //! and scores all read these here, so none of them needs another.
 
+use super::eos_models::Base;
 use super::{
-    CaseConfig, Config, DensityDiffusionModel, DensityRateName, EosModel, GainScaling,
-    IntegratorName, StartName, ViscosityModel,
+    CaseConfig, Config, DensityDiffusionModel, DensityRateName, GainScaling, IntegratorName,
+    StartName, ViscosityModel,
 };
-use crate::sph::eos::self_tuning::TuningLaw;
-use crate::sph::eos::{
-    pid, Clamped, Conditional, EquationOfState, Leaky, Levelled, Pid, Scheduled, SelfTuning, Tait,
-};
+use crate::sph::eos::{pid, EquationOfState, Pid, Tait};
 use crate::sph::integrator_choice::{Choice, RunNumerics};
 use crate::sph::viscosity::{Artificial, Laminar};
 use crate::sph::{DensityDiffusion, Integrator, Viscosity};
@@ -125,50 +123,30 @@ impl Config {
 
     /// The derivative gain the run's EOS applies (m^2/s): 0 for Tait.
     pub fn derivative_gain(&self) -> f64 {
-        match self.eos.model {
-            EosModel::Tait => 0.0,
-            _ => self.gains().1,
+        if self.eos.model.entry().controlled {
+            self.gains().1
+        } else {
+            0.0
         }
     }
 
     /// The equation of state of a run, with speed of sound `c` (m/s) and smoothing length `h`
-    /// (m); the gains follow `eos.gain_scaling` ([`Config::gains`]).
+    /// (m); the gains follow `eos.gain_scaling` ([`Config::gains`]); the model is built by its
+    /// entry in `config/eos_models.rs`.
     pub fn equation_of_state(&self, c: f64, h: f64) -> Box<dyn EquationOfState> {
+        (self.eos.model.entry().build)(self, &self.eos_base(c, h))
+    }
+
+    /// What every equation of state is built from: the run's Tait and PID, `c` and `h`.
+    pub fn eos_base(&self, c: f64, h: f64) -> Base {
         let e = &self.eos;
         let tait = Tait::new(e.rho0, c, e.gamma);
         let (ki, kd) = self.gains();
-        let pid = Pid::new(tait, ki, kd);
-        match e.model {
-            EosModel::Tait => Box::new(tait),
-            EosModel::Pid => Box::new(pid),
-            EosModel::PidClamped => Box::new(Clamped::new(pid, e.clamp.limit, c)),
-            EosModel::PidConditional => Box::new(Conditional::new(
-                pid,
-                e.conditional.threshold,
-                e.conditional.release_rate,
-                c,
-                h,
-            )),
-            EosModel::PidLeaky => Box::new(Leaky::new(pid, e.leak.time, c, h)),
-            EosModel::PidLevelled => Box::new(Levelled::new(
-                pid,
-                c,
-                self.density_diffusion.model != DensityDiffusionModel::None,
-            )),
-            EosModel::PidScheduled => Box::new(Scheduled::new(pid, e.schedule.exponent)),
-            EosModel::PidSelfTuning => {
-                let t = &e.tuning;
-                Box::new(SelfTuning::new(
-                    pid,
-                    TuningLaw {
-                        rate: t.rate,
-                        filter_time: t.filter_time,
-                        error_scale: t.error_scale,
-                        min: t.min,
-                        max: t.max,
-                    },
-                ))
-            }
+        Base {
+            tait,
+            pid: Pid::new(tait, ki, kd),
+            c,
+            h,
         }
     }
 

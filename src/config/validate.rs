@@ -2,8 +2,9 @@
 //! `params.rs`), then those that relate parameters to each other and to the case's geometry.
 //! Each message names the parameter and what is valid.
 
+use super::eos_models::EQUATIONS_OF_STATE;
 use super::params::short;
-use super::{CaseConfig, Config, EosModel, StartName};
+use super::{CaseConfig, Config, StartName};
 use crate::error::Result;
 use crate::input_error;
 
@@ -39,12 +40,17 @@ impl Config {
     fn check_start(&self) -> Result<()> {
         let e = &self.eos;
         if e.start == StartName::Equilibrium {
-            // The integral law of `pid` and `pid-levelled` is eq. 20's alone, so `R = p / K_i`
-            // is their equilibrium.
-            if !matches!(e.model, EosModel::Pid | EosModel::PidLevelled) {
+            // Where the integral law is eq. 20's alone, `R = p / K_i` is the equilibrium.
+            if !e.model.entry().starts_at_equilibrium {
+                let valid: Vec<String> = EQUATIONS_OF_STATE
+                    .iter()
+                    .filter(|m| m.starts_at_equilibrium)
+                    .map(|m| format!("\"{}\"", m.name))
+                    .collect();
                 return Err(input_error!(
-                    "parameter `eos.start` = \"equilibrium\" holds the hydrostatic pressure in PID's integral; `eos.model` = \"{}\" has none that starts so (valid: eos.model = \"pid\" or \"pid-levelled\", or eos.start = \"tait\")",
-                    e.model.name()
+                    "parameter `eos.start` = \"equilibrium\" holds the hydrostatic pressure in PID's integral; `eos.model` = \"{}\" has none that starts so (valid: eos.model = {}, or eos.start = \"tait\")",
+                    e.model.name(),
+                    valid.join(" or ")
                 ));
             }
             if let CaseConfig::Hydrostatic(c) = &self.case {
