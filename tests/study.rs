@@ -79,7 +79,7 @@ fn the_runs_table_has_the_contract_layout() {
 density_error_mean,density_error_max,density_error_compression,density_error_expansion,\
 density_error_run,mean_density_offset,div_rms,density_oscillation,grid_noise,pressure_noise,\
 pressure_error,front_error,front_error_mm,exp_arrival_error,exp_probe_rms,exp_peak_error,exp_load_error,exp_band_share,\
-exp_front_rms,exp_height_arrival_error,exp_height_peak_error,exp_height_rms,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
+exp_front_rms,exp_height_arrival_error,exp_height_peak_error,exp_height_rms,exp_wetted_rms,particles,particles_left,first_left_time,steps,evaluations,mean_dt,\
 dt_acoustic_share,dt_force_share,dt_diffusive_share,sim_time,wall_s"
     );
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();

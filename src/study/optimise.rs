@@ -21,13 +21,12 @@ use argmin::core::{CostFunction, Executor, State, KV};
 use argmin::solver::neldermead::NelderMead;
 use argmin::solver::particleswarm::ParticleSwarm;
 use rand::SeedableRng;
-use rayon::prelude::*;
 
 use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, UnstableRank};
 use super::expand::{base_settings, RunSpec};
 use super::orchestrate::{
-    append_row, cells_of, open_table, prepare_folder, read_existing, retrying, run_scored,
-    scores_from_cells, table_header, thread_pool, Options,
+    append_row, cells_of, in_order_on_every_worker, longest_first, open_table, prepare_folder,
+    read_existing, retrying, run_scored, scores_from_cells, table_header, thread_pool, Options,
 };
 use super::progress::Reporter;
 use super::reference::{self, Reference};
@@ -274,24 +273,23 @@ impl Problem<'_> {
                 }
             }
         }
-        pending
-            .par_iter()
-            .with_max_len(1)
-            .map(|spec| {
-                let line = self
-                    .reporter
-                    .start(&spec.run_id, spec.config.numerics.end_time);
-                let report = |t: f64| line.update(t);
-                let scores = run_scored(&self.out, spec, self.reference.as_ref(), Some(&report));
-                line.close();
-                let scores = scores.map_err(|e| self.environment_failure(e))?;
-                let cells = cells_of(spec, &scores, self.reference.is_some());
-                append_row(&self.table, &self.table_path, &cells)
-                    .map_err(|e| self.environment_failure(e))?;
-                lock(&self.cache).insert(spec.run_id.clone(), cells);
-                Ok(())
-            })
-            .collect::<Result<Vec<()>>>()?;
+        let stop = std::sync::atomic::AtomicBool::new(false);
+        in_order_on_every_worker(&longest_first(pending), &stop, |&spec| {
+            let line = self
+                .reporter
+                .start(&spec.run_id, spec.config.numerics.end_time);
+            let report = |t: f64| line.update(t);
+            let scores = run_scored(&self.out, spec, self.reference.as_ref(), Some(&report));
+            line.close();
+            let scores = scores.map_err(|e| self.environment_failure(e))?;
+            let cells = cells_of(spec, &scores, self.reference.is_some());
+            append_row(&self.table, &self.table_path, &cells)
+                .map_err(|e| self.environment_failure(e))?;
+            lock(&self.cache).insert(spec.run_id.clone(), cells);
+            Ok(())
+        })
+        .into_iter()
+        .collect::<Result<Vec<()>>>()?;
         Ok(())
     }
 

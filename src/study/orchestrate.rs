@@ -10,9 +10,8 @@ use std::fs::{self, OpenOptions};
 use std::io::Write;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
-
-use rayon::prelude::*;
 
 use super::definition::{parse, Study};
 use super::expand::{describe, expand, varied_paths, varied_values, RunSpec};
@@ -565,6 +564,54 @@ fn estimate(spec: &RunSpec) -> Result<(usize, f64, bool)> {
     Ok((particles, steps, diffusive < cap))
 }
 
+/// A run's estimated cost, particles times steps (0 where it cannot be estimated: the run
+/// itself then says why).
+fn estimated_cost(spec: &RunSpec) -> f64 {
+    estimate(spec).map_or(0.0, |(particles, steps, _)| particles as f64 * steps)
+}
+
+/// `runs` longest first by [`estimated_cost`] (ties in study order), so that the last worker
+/// is not left alone with the longest run: a greedy list schedule, within 4/3 of the best
+/// (Graham 1969).
+pub(crate) fn longest_first(runs: Vec<&RunSpec>) -> Vec<&RunSpec> {
+    if runs.len() < 2 {
+        return runs;
+    }
+    let mut costed: Vec<(f64, &RunSpec)> =
+        runs.into_iter().map(|r| (estimated_cost(r), r)).collect();
+    costed.sort_by(|a, b| b.0.total_cmp(&a.0));
+    costed.into_iter().map(|(_, r)| r).collect()
+}
+
+/// `work` on every item, each worker of the current rayon pool taking the next item in order as
+/// it comes free (rayon's own split of a list would give each worker a half, whatever the
+/// order), until the items run out or `stop` is set; the results in the items' order.
+pub(crate) fn in_order_on_every_worker<T: Sync, R: Send>(
+    items: &[T],
+    stop: &AtomicBool,
+    work: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let next = AtomicUsize::new(0);
+    let done: Mutex<Vec<(usize, R)>> = Mutex::new(Vec::with_capacity(items.len()));
+    rayon::scope(|scope| {
+        for _ in 0..rayon::current_num_threads().min(items.len()) {
+            scope.spawn(|_| {
+                while !stop.load(Ordering::SeqCst) {
+                    let k = next.fetch_add(1, Ordering::SeqCst);
+                    let Some(item) = items.get(k) else { break };
+                    let result = work(item);
+                    done.lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .push((k, result));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap_or_else(|p| p.into_inner());
+    done.sort_by_key(|&(k, _)| k);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
 /// Runs (or with `dry_run`, lists) the study in `path`.
 pub fn run_study(path: &Path, options: &Options) -> Result<Outcome> {
     let text = fs::read_to_string(path)
@@ -616,6 +663,7 @@ struct Schedule<'p> {
     table: Mutex<fs::File>,
     /// This invocation's runs (a shard's part), in study order.
     runs_here: Vec<&'p RunSpec>,
+    /// The runs not yet done, longest first ([`longest_first`]).
     pending: Vec<&'p RunSpec>,
     existing: BTreeMap<String, Vec<String>>,
     merged: BTreeMap<String, Vec<String>>,
@@ -799,11 +847,7 @@ impl<'a> Plan<'a> {
         let header = &self.header;
         let (table_path, mine, merged) = match options.shard {
             Some(shard) => {
-                let mut costs = Vec::with_capacity(self.runs.len());
-                for r in &self.runs {
-                    let (particles, steps, _) = estimate(r)?;
-                    costs.push(particles as f64 * steps);
-                }
+                let costs: Vec<f64> = self.runs.iter().map(estimated_cost).collect();
                 let mine: HashSet<usize> = assign_shards(&costs, shard.count)
                     .swap_remove(shard.index)
                     .into_iter()
@@ -836,11 +880,13 @@ impl<'a> Plan<'a> {
             .chain(merged.keys())
             .map(String::as_str)
             .collect();
-        let pending: Vec<&RunSpec> = runs_here
-            .iter()
-            .copied()
-            .filter(|r| !done.contains(r.run_id.as_str()))
-            .collect();
+        let pending = longest_first(
+            runs_here
+                .iter()
+                .copied()
+                .filter(|r| !done.contains(r.run_id.as_str()))
+                .collect(),
+        );
         let table = open_table(&table_path, header)?;
         if !options.quiet {
             let part = options
@@ -899,35 +945,27 @@ impl<'a> Plan<'a> {
     ) -> Result<Vec<(usize, Vec<String>)>> {
         let resumed = schedule.runs_here.len() - schedule.pending.len();
         let reporter = Reporter::new(schedule.runs_here.len(), resumed, "runs", options.quiet);
-        let stop = std::sync::atomic::AtomicBool::new(false);
-        let results: Vec<Result<(usize, Vec<String>)>> = pool.install(|| {
-            schedule
-                .pending
-                .par_iter()
-                .with_max_len(1)
-                .filter(|_| !stop.load(std::sync::atomic::Ordering::SeqCst))
-                .map(|spec| {
-                    let stopping = |e: Error| {
-                        stop.store(true, std::sync::atomic::Ordering::SeqCst);
-                        e
-                    };
-                    let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
-                    let report = |t: f64| line.update(t);
-                    let scores =
-                        run_scored(&self.out, spec, reference, Some(&report)).map_err(stopping)?;
-                    let cells = cells_of(spec, &scores, reference.is_some());
-                    append_row(&schedule.table, &schedule.table_path, &cells).map_err(stopping)?;
-                    line.finish(&format!(
-                        "{} {} ({:.1} s) {}",
-                        spec.run_id,
-                        scores.status.as_str(),
-                        scores.wall_s,
-                        describe(&spec.varied)
-                    ));
-                    Ok((spec.index, cells))
-                })
-                .collect()
-        });
+        let stop = AtomicBool::new(false);
+        let one = |&spec: &&RunSpec| -> Result<(usize, Vec<String>)> {
+            let stopping = |e: Error| {
+                stop.store(true, Ordering::SeqCst);
+                e
+            };
+            let line = reporter.start(&spec.run_id, spec.config.numerics.end_time);
+            let report = |t: f64| line.update(t);
+            let scores = run_scored(&self.out, spec, reference, Some(&report)).map_err(stopping)?;
+            let cells = cells_of(spec, &scores, reference.is_some());
+            append_row(&schedule.table, &schedule.table_path, &cells).map_err(stopping)?;
+            line.finish(&format!(
+                "{} {} ({:.1} s) {}",
+                spec.run_id,
+                scores.status.as_str(),
+                scores.wall_s,
+                describe(&spec.varied)
+            ));
+            Ok((spec.index, cells))
+        };
+        let results = pool.install(|| in_order_on_every_worker(&schedule.pending, &stop, one));
         results.into_iter().collect()
     }
 
@@ -993,7 +1031,79 @@ pub fn ranked(rows: &[Row]) -> Vec<&Row> {
 
 #[cfg(test)]
 mod tests {
-    use super::Lock;
+    use super::{in_order_on_every_worker, longest_first, Lock};
+    use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+    /// The runs of a study go longest first by their estimated cost (particles times steps):
+    /// the finer column first (halving dp quadruples a 2D column's particles and doubles its
+    /// steps), runs that differ only in their output (the same cost) in study order.
+    #[test]
+    fn runs_go_longest_first() {
+        let text = r#"
+name = "order"
+description = "the order of runs"
+case = "hydrostatic"
+[base]
+"numerics.end_time" = 0.1
+[[axes]]
+path = "case.dp"
+values = [0.02, 0.01, 0.005]
+[[axes]]
+path = "output.vtk_interval"
+values = [0.0, 0.05]
+"#;
+        let study = super::super::definition::parse(std::path::Path::new("order.toml"), text)
+            .expect("a study");
+        let runs = super::super::expand::expand(&study, text).expect("runs");
+        let dp = |k: usize| runs[k].config.case.dp();
+        let mut expected: Vec<usize> = (0..runs.len()).collect();
+        expected.sort_by(|&a, &b| dp(a).total_cmp(&dp(b)).then(a.cmp(&b)));
+        let order: Vec<usize> = longest_first(runs.iter().collect())
+            .iter()
+            .map(|r| r.index)
+            .collect();
+        assert_eq!(order, expected);
+        let (fine, coarse) = (
+            super::estimated_cost(&runs[expected[0]]),
+            super::estimated_cost(&runs[expected[2]]),
+        );
+        assert!((6.0..10.0).contains(&(fine / coarse)), "{fine} / {coarse}");
+    }
+
+    /// Every item is worked once, the workers take them in order (the first two taken are the
+    /// first two items), the results come back in the items' order, and a stop ends the taking.
+    #[test]
+    fn workers_take_the_items_in_order() {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .expect("a pool");
+        let items: Vec<usize> = (0..40).collect();
+        let taken = AtomicUsize::new(0);
+        let stop = AtomicBool::new(false);
+        let results = pool.install(|| {
+            in_order_on_every_worker(&items, &stop, |&k| {
+                let turn = taken.fetch_add(1, Ordering::SeqCst);
+                std::thread::sleep(std::time::Duration::from_millis(1 + (k % 3) as u64));
+                (k, turn)
+            })
+        });
+        assert_eq!(results.iter().map(|r| r.0).collect::<Vec<_>>(), items);
+        assert!(results[0].1 < 2 && results[1].1 < 2, "{results:?}");
+        let stop = AtomicBool::new(false);
+        let worked = pool.install(|| {
+            in_order_on_every_worker(&items, &stop, |&k| {
+                if k == 5 {
+                    stop.store(true, Ordering::SeqCst);
+                }
+                k
+            })
+        });
+        assert!(
+            worked.len() < items.len() && worked.contains(&5),
+            "{worked:?}"
+        );
+    }
 
     /// The lock appears with its owner's pid already in it (a hard link of a complete file), a
     /// second taker is refused while the owner lives, no temporary file stays, and dropping the
