@@ -49,7 +49,7 @@ fn history(out: &Path) -> Vec<Vec<String>> {
 
 #[test]
 fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
-    for solver in ["nelder-mead", "particle-swarm"] {
+    for solver in ["nelder-mead", "particle-swarm", "bayesian"] {
         let dir = common::fresh(&format!("opt-bounds-{solver}"));
         let path = study(&dir, solver, 10);
         let out = dir.join("out");
@@ -119,8 +119,16 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
 
 #[test]
 fn a_killed_optimisation_resumes_to_the_same_history_and_best() {
-    let dir = common::fresh("opt-kill");
-    let path = study(&dir, "particle-swarm", 16);
+    for solver in ["particle-swarm", "bayesian"] {
+        killed_and_resumed(solver);
+    }
+}
+
+/// A search of `solver` killed after six runs on one thread and resumed on two ends with the
+/// history and best of the search run whole on one.
+fn killed_and_resumed(solver: &str) {
+    let dir = common::fresh(&format!("opt-kill-{solver}"));
+    let path = study(&dir, solver, 16);
     let reference = dir.join("reference");
     let (code, _, stderr) = pidsph(&[
         "run",

@@ -98,9 +98,19 @@ pub struct Optimise {
     /// Particle-swarm size (default 8).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub particles: Option<usize>,
+    /// Bayesian optimisation: points proposed a batch (default 2), whatever the threads.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub batch: Option<usize>,
     /// Several cases in one objective; each adds its settings to the base.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<ObjectiveCase>,
+}
+
+impl Optimise {
+    /// Points a batch of the Bayesian search.
+    pub fn batch_size(&self) -> usize {
+        self.batch.unwrap_or(2)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
@@ -108,6 +118,8 @@ pub struct Optimise {
 pub enum SolverName {
     NelderMead,
     ParticleSwarm,
+    /// Constrained Bayesian optimisation (egobox's `Egor`; `study/bayesian.rs`).
+    Bayesian,
 }
 
 /// One case of a multi-case objective.
@@ -532,6 +544,20 @@ fn check_optimise(here: &str, o: &Optimise) -> Result<()> {
             "{here}: optimise `particles` must be at least 2"
         ));
     }
+    if o.batch.is_some_and(|n| n < 1) {
+        return Err(input_error!("{here}: optimise `batch` must be at least 1"));
+    }
+    if o.solver == SolverName::Bayesian {
+        let least = super::bayesian::Plan::least_evaluations(o.parameters.len(), o.batch_size());
+        if o.max_evaluations < least {
+            return Err(input_error!(
+                "{here}: solver \"bayesian\" needs max_evaluations >= {least} (an initial design of {} points for {} parameters, then one batch of {})",
+                least - o.batch_size(),
+                o.parameters.len(),
+                o.batch_size()
+            ));
+        }
+    }
     let mut seen = std::collections::BTreeSet::new();
     for r in &o.parameters {
         let log = r.scale == Scale::Log;
@@ -594,6 +620,27 @@ pub fn axis_len(a: &Axis) -> usize {
 }
 
 impl ScoringSpec {
+    /// What a constrained solver learns of a run: the weighted sum of its score columns and
+    /// each constraint's margin in the order of `constraints` (relative to its bound, as it is
+    /// for a bound of 0; feasible at or below 0); `None` for a run that did not finish `ok` or
+    /// misses a score.
+    pub fn parts(&self, scores: &crate::scores::Scores) -> Option<(f64, Vec<f64>)> {
+        if scores.status != crate::scores::Status::Ok {
+            return None;
+        }
+        let mut margins = Vec::with_capacity(self.constraints.len());
+        for (column, limit) in &self.constraints {
+            let v = crate::scores::columns::value(scores, column)?;
+            let scale = if *limit == 0.0 { 1.0 } else { limit.abs() };
+            margins.push((v - limit) / scale);
+        }
+        let mut total = 0.0;
+        for (column, w) in &self.weights {
+            total += w * crate::scores::columns::value(scores, column)?;
+        }
+        (total.is_finite() && margins.iter().all(|m| m.is_finite())).then_some((total, margins))
+    }
+
     /// The objective of a run (lower is better): the weighted sum of its score columns, `None`
     /// when a weighted score is missing. Runs that did not finish `ok` get the penalty or `None`.
     pub fn objective(&self, scores: &crate::scores::Scores) -> Option<f64> {

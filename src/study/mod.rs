@@ -1,9 +1,11 @@
 //! The study engine: study files (`definition`), their expansion into fully resolved runs
-//! (`expand`), the parallel, resumable orchestrator (`orchestrate`), the optimiser (`optimise`)
+//! (`expand`), the parallel, resumable orchestrator (`orchestrate`), the optimiser (`optimise`, with argmin's solvers and
+//! the constrained Bayesian search of `bayesian`),
 //! the linear stability prediction of every run (`predict`), a dam-break study's reference run
 //! (`reference`), and cluster runs: SLURM array scripts
 //! (`slurm`) whose shards `merge` combines.
 
+pub mod bayesian;
 pub mod definition;
 pub mod expand;
 pub mod merge;

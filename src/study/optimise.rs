@@ -415,6 +415,25 @@ impl<'a> Problem<'a> {
         })
     }
 
+    /// An evaluation's weighted objective and its constraints' largest margins over its
+    /// cases (`ScoringSpec::parts`), from its runs' rows; `None` if a run did not finish `ok`.
+    fn parts_of(&self, run_ids: &[String]) -> super::bayesian::Outcome {
+        let mut total = 0.0;
+        let mut margins = vec![f64::NEG_INFINITY; self.study.scoring.constraints.len()];
+        for (case, id) in self.cases.iter().zip(run_ids) {
+            let cells = lock(&self.cache).get(id).cloned()?;
+            let (objective, case_margins) = self
+                .study
+                .scoring
+                .parts(&scores_from_cells(&self.header, &cells))?;
+            total += case.weight * objective;
+            for (m, c) in margins.iter_mut().zip(case_margins) {
+                *m = m.max(c);
+            }
+        }
+        Some((total, margins))
+    }
+
     /// The objective of a run's table cells: the study's, or its rank for a run that did not
     /// finish `ok`.
     fn objective_of(&self, cells: &[String]) -> f64 {
@@ -676,9 +695,13 @@ fn solve(problem: &Problem, pool: &rayon::ThreadPool) -> Result<()> {
                 .collect()
         })
         .unwrap_or_else(|| vec![0.5; d]);
+    if spec.solver == SolverName::Bayesian {
+        return pool.install(|| search_bayesian(problem));
+    }
     let max_iters = spec.max_iterations.unwrap_or(u64::MAX);
     let search = || -> std::result::Result<(), argmin::core::Error> {
         match spec.solver {
+            SolverName::Bayesian => unreachable!("searched above"),
             SolverName::NelderMead => {
                 // A simplex around the start, half the box along each axis: a wide first
                 // look, as the objective of a PID study is rarely convex.
@@ -724,6 +747,35 @@ fn solve(problem: &Problem, pool: &rayon::ThreadPool) -> Result<()> {
         )),
         _ => Ok(()),
     }
+}
+
+/// The constrained Bayesian search (`study/bayesian.rs`) of the problem: each batch evaluated
+/// as argmin's are (runs cached by run id, every evaluation in `history.csv`), the search
+/// told each evaluation's objective and constraint margins, or that a run did not finish `ok`.
+fn search_bayesian(problem: &Problem) -> Result<()> {
+    let spec = problem.spec;
+    let plan = super::bayesian::Plan {
+        dimensions: spec.parameters.len(),
+        constraints: problem.study.scoring.constraints.len(),
+        evaluations: spec.max_evaluations,
+        batch: spec.batch_size(),
+        seed: spec.seed,
+    };
+    // The initial design is iteration 0 (its first call), each batch after it the next.
+    let calls = AtomicU64::new(0);
+    let evaluate = |points: &[Vec<f64>]| -> Result<Vec<super::bayesian::Outcome>> {
+        let call = calls.fetch_add(1, Ordering::SeqCst);
+        problem.iteration.store(call, Ordering::SeqCst);
+        problem.evaluate(points)?;
+        let history = lock(&problem.history);
+        let new = &history[history.len() - points.len()..];
+        Ok(new.iter().map(|e| problem.parts_of(&e.run_ids)).collect())
+    };
+    let result = super::bayesian::minimise(plan, &evaluate);
+    if let Some(e) = lock(&problem.environment).take() {
+        return Err(e);
+    }
+    result.map_err(|e| input_error!("{}: {e}", problem.study.path.display()))
 }
 
 /// `best.toml`: the best parameters as `"path" = value`, with the command line per case.

@@ -1,0 +1,192 @@
+//! `solver = "bayesian"`: constrained Bayesian optimisation (egobox's `Egor`, efficient global
+//! optimisation). Gaussian-process surrogates of the objective and of each `[scoring]`
+//! constraint, an expected improvement weighted by the predicted feasibility, and a surrogate
+//! of the probability that a run finishes `ok` at all (egobox's viability failsafe): a run
+//! that ends `unstable`, `noisy` or `failed` teaches the search where not to go, instead of
+//! returning a huge penalty that a surrogate would smooth into its neighbours. The search
+//! works in the unit cube of [`super::optimise`] (log-scaled parameters as there), starts from
+//! a Latin hypercube and proposes a batch of points an iteration (one a worker), all from one
+//! seed, so a killed search proposes the same points again and finds their runs in the table.
+//! This file knows nothing of runs: it minimises whatever [`Evaluate`] returns.
+
+use ndarray::{Array2, ArrayView2};
+
+use crate::error::Result;
+use crate::input_error;
+
+/// What the search learns of a point: the objective (lower is better) and each constraint's
+/// margin (feasible at or below 0), or `None` where the run did not finish `ok`.
+pub type Outcome = Option<(f64, Vec<f64>)>;
+
+/// The evaluation of a batch of points of the unit cube, in order; an error ends the search.
+pub type Evaluate<'a> = dyn Fn(&[Vec<f64>]) -> Result<Vec<Outcome>> + Sync + 'a;
+
+/// The search's budget and shape.
+#[derive(Debug, Clone, Copy)]
+pub struct Plan {
+    /// Parameters (the cube's dimension).
+    pub dimensions: usize,
+    /// Constraints of every outcome.
+    pub constraints: usize,
+    /// Most evaluations, the initial design included.
+    pub evaluations: usize,
+    /// Points a batch (the workers).
+    pub batch: usize,
+    pub seed: u64,
+}
+
+impl Plan {
+    /// The initial design: a Latin hypercube of `d + 1` points, at least 3 (a surrogate of a
+    /// line needs two points and a third to learn its curvature), and as many more as make
+    /// the rest of the budget whole batches, so that every evaluation is spent.
+    pub fn initial_points(&self) -> usize {
+        let least = (self.dimensions + 1).max(3);
+        if self.evaluations <= least {
+            return self.evaluations;
+        }
+        least + (self.evaluations - least) % self.batch.max(1)
+    }
+
+    /// The iterations the budget leaves after the initial design, a batch each.
+    pub fn iterations(&self) -> usize {
+        (self.evaluations - self.initial_points()) / self.batch.max(1)
+    }
+
+    /// The smallest budget that leaves the surrogate one batch to propose (its initial design
+    /// the least one).
+    pub fn least_evaluations(dimensions: usize, batch: usize) -> usize {
+        (dimensions + 1).max(3) + batch.max(1)
+    }
+}
+
+/// Minimises over the unit cube with `plan`'s budget, calling `evaluate` for the initial design
+/// and for each batch; stops early only on an error of `evaluate` (returned as it is).
+pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
+    use egobox_ego::{EgorBuilder, FailsafeStrategy, QEiStrategy};
+    if plan.iterations() == 0 {
+        return Err(input_error!(
+            "solver \"bayesian\": max_evaluations = {} leaves no batch after the initial design of {} points (need at least {})",
+            plan.evaluations,
+            plan.initial_points(),
+            Plan::least_evaluations(plan.dimensions, plan.batch)
+        ));
+    }
+    // The first error of `evaluate` (egobox only sees its message).
+    let failure: std::sync::Mutex<Option<crate::error::Error>> = std::sync::Mutex::new(None);
+    let objective = |x: &ArrayView2<f64>| -> std::result::Result<Array2<f64>, String> {
+        let points: Vec<Vec<f64>> = x.rows().into_iter().map(|r| r.to_vec()).collect();
+        let outcomes = evaluate(&points).map_err(|e| {
+            let message = e.to_string();
+            failure
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .get_or_insert(e);
+            message
+        })?;
+        let mut y = Array2::from_elem((points.len(), 1 + plan.constraints), f64::NAN);
+        for (mut row, outcome) in y.rows_mut().into_iter().zip(outcomes) {
+            if let Some((objective, margins)) = outcome {
+                row[0] = objective;
+                for (k, m) in margins.into_iter().enumerate().take(plan.constraints) {
+                    row[1 + k] = m;
+                }
+            }
+        }
+        Ok(y)
+    };
+    let cube = Array2::from_shape_fn((plan.dimensions, 2), |(_, j)| j as f64);
+    let result = EgorBuilder::optimize(objective)
+        .configure(|c| {
+            c.n_doe(plan.initial_points())
+                .max_iters(plan.iterations())
+                .n_cstr(plan.constraints)
+                .configure_qei(|q| {
+                    q.batch(plan.batch.max(1))
+                        .strategy(QEiStrategy::KrigingBeliever)
+                })
+                .failsafe_strategy(FailsafeStrategy::Viability)
+                .stop_on_error(true)
+                .seed(plan.seed)
+        })
+        .min_within(&cube)
+        .and_then(|egor| egor.run());
+    if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(e);
+    }
+    result
+        .map(|_| ())
+        .map_err(|e| input_error!("solver \"bayesian\" stopped: {e}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// On a smooth bowl with a constraint that cuts off its bottom, the search spends its
+    /// budget, finds a feasible point near the constrained optimum (on the constraint's
+    /// boundary: x0 + x1 >= 1 around a bowl centred at (0.3, 0.3), optimum (0.5, 0.5), value
+    /// 0.08), learns from points that fail (None) without stopping, and proposes the same
+    /// points again from the same seed.
+    #[test]
+    fn finds_the_constrained_optimum_and_repeats_itself() {
+        let plan = Plan {
+            dimensions: 2,
+            constraints: 1,
+            evaluations: 23,
+            batch: 2,
+            seed: 7,
+        };
+        let search = || {
+            let seen = std::sync::Mutex::new(Vec::<(Vec<f64>, Outcome)>::new());
+            let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
+                let out: Vec<Outcome> = points
+                    .iter()
+                    .map(|x| {
+                        // A corner that never finishes.
+                        if x[0] > 0.9 && x[1] > 0.9 {
+                            return None;
+                        }
+                        let f = (x[0] - 0.3).powi(2) + (x[1] - 0.3).powi(2);
+                        Some((f, vec![1.0 - x[0] - x[1]]))
+                    })
+                    .collect();
+                let mut s = seen.lock().unwrap();
+                s.extend(points.iter().cloned().zip(out.iter().cloned()));
+                Ok(out)
+            };
+            minimise(plan, &evaluate).expect("the search runs");
+            seen.into_inner().unwrap()
+        };
+        let first = search();
+        assert_eq!(first.len(), plan.evaluations, "the budget is spent exactly");
+        let best = first
+            .iter()
+            .filter_map(|(_, o)| o.as_ref())
+            .filter(|(_, m)| m[0] <= 1e-3)
+            .map(|(f, _)| *f)
+            .fold(f64::INFINITY, f64::min);
+        assert!((best - 0.08).abs() < 0.02, "best feasible {best}");
+        let again = search();
+        let points =
+            |s: &[(Vec<f64>, Outcome)]| s.iter().map(|(x, _)| x.clone()).collect::<Vec<_>>();
+        assert_eq!(
+            points(&first),
+            points(&again),
+            "the same seed, the same points"
+        );
+    }
+
+    /// A budget that leaves no batch after the initial design is refused, naming the least.
+    #[test]
+    fn a_budget_without_room_is_refused() {
+        let plan = Plan {
+            dimensions: 4,
+            constraints: 0,
+            evaluations: 6,
+            batch: 2,
+            seed: 1,
+        };
+        let e = minimise(plan, &|_: &[Vec<f64>]| Ok(vec![])).expect_err("refused");
+        assert!(e.to_string().contains("at least 7"), "{e}");
+    }
+}
