@@ -132,7 +132,7 @@ pub fn label(column: &str) -> String {
         "div" => "1/s",
         "ki_scale" => "K_i multiplier",
         c if c.starts_with("probe_") => "Pa",
-        c if c.starts_with("height_") => "m",
+        c if c.starts_with("height_") || c.starts_with("wetted_") => "m",
         c if c.starts_with("case.") || c.starts_with("eos.") || c.starts_with("numerics.") => {
             return crate::config::param_of("hydrostatic", c)
                 .or_else(|| crate::config::param_of("dambreak", c))

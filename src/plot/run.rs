@@ -119,7 +119,8 @@ pub fn measured_series(case: &CaseConfig, column: &str, window: Option<f64>) -> 
                 spheric2::Measurement::load().pressure,
             );
         }
-        if is("height", at.h2.map(|k| &case.gauges[k].name)) {
+        let h2 = at.h2.map(|k| &case.gauges[k].name);
+        if is("height", h2) || is("wetted", h2) {
             return measured(
                 "Kleefsman et al. (2005), H2",
                 spheric2::Measurement::load().height,

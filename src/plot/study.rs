@@ -275,7 +275,8 @@ impl Overlay<'_> {
         // is scored.
         let measured = |case: &CaseConfig| !measured_series(case, &column, None).is_empty();
         let averaged = column.starts_with("probe_")
-            || (column.starts_with("height_") && case_config.as_ref().is_some_and(measured));
+            || ((column.starts_with("height_") || column.starts_with("wetted_"))
+                && case_config.as_ref().is_some_and(measured));
         if let (true, Some(CaseConfig::Dambreak(c))) = (averaged, case_config.as_ref()) {
             let window = experiment_window(c);
             let series: Vec<Series> = tables
