@@ -117,16 +117,34 @@ fn rerun_short(study: &str, steps: u64) -> std::path::PathBuf {
 }
 
 /// A short run's time series (at least `rows` rows) is the start of the committed one, every
-/// cell to 1e-9 but the last row's (where the short run stopped, not an output time).
+/// cell of every committed column to 1e-9 but the last row's (where the short run stopped, not
+/// an output time); a column added since the commit (a gauge's `wetted_<name>`) may follow them.
 fn assert_series_start(short: &Csv, full: &Csv, rows: usize, what: &str) {
-    assert_eq!(short.header, full.header, "{what}");
+    assert!(
+        short.header.len() >= full.header.len(),
+        "{what}: {:?} lacks committed columns of {:?}",
+        short.header,
+        full.header
+    );
+    assert_eq!(
+        short.header[..full.header.len()],
+        full.header[..],
+        "{what}: the committed columns, in order"
+    );
+    assert!(
+        short.header[full.header.len()..]
+            .iter()
+            .all(|c| c.starts_with("wetted_")),
+        "{what}: only columns added since may follow: {:?}",
+        short.header
+    );
     assert!(
         short.rows.len() >= rows,
         "{what}: {} rows",
         short.rows.len()
     );
     for (k, r) in short.rows[..short.rows.len() - 1].iter().enumerate() {
-        for ((column, a), b) in short.header.iter().zip(r).zip(&full.rows[k]) {
+        for ((column, a), b) in full.header.iter().zip(r).zip(&full.rows[k]) {
             assert_close(a, b, &format!("{what} row {k} {column}"));
         }
     }
