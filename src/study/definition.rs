@@ -619,20 +619,27 @@ pub fn axis_len(a: &Axis) -> usize {
         .unwrap_or(0)
 }
 
+/// How far `v` lies past its upper bound `limit`, relative to the bound (negative inside it); a
+/// bound of zero (e.g. `particles_left = 0`) has no scale, so its excess counts as it is.
+fn margin(v: f64, limit: f64) -> f64 {
+    let scale = if limit == 0.0 { 1.0 } else { limit.abs() };
+    (v - limit) / scale
+}
+
 impl ScoringSpec {
     /// What a constrained solver learns of a run: the weighted sum of its score columns and
-    /// each constraint's margin in the order of `constraints` (relative to its bound, as it is
-    /// for a bound of 0; feasible at or below 0); `None` for a run that did not finish `ok` or
-    /// misses a score.
+    /// each constraint's [`margin`] in the order of `constraints` (feasible at or below 0);
+    /// `None` for a run that did not finish `ok` or misses a score.
     pub fn parts(&self, scores: &crate::scores::Scores) -> Option<(f64, Vec<f64>)> {
         if scores.status != crate::scores::Status::Ok {
             return None;
         }
         let mut margins = Vec::with_capacity(self.constraints.len());
         for (column, limit) in &self.constraints {
-            let v = crate::scores::columns::value(scores, column)?;
-            let scale = if *limit == 0.0 { 1.0 } else { limit.abs() };
-            margins.push((v - limit) / scale);
+            margins.push(margin(
+                crate::scores::columns::value(scores, column)?,
+                *limit,
+            ));
         }
         let mut total = 0.0;
         for (column, w) in &self.weights {
@@ -654,10 +661,7 @@ impl ScoringSpec {
         for (column, limit) in &self.constraints {
             let v = crate::scores::columns::value(scores, column)?;
             if v > *limit {
-                // Relative to the bound; a bound of zero (e.g. `particles_left = 0`) has no
-                // scale, so its excess counts as it is.
-                let scale = if *limit == 0.0 { 1.0 } else { limit.abs() };
-                excess += (v - limit) / scale;
+                excess += margin(v, *limit);
             }
         }
         if excess > 0.0 {
@@ -704,5 +708,42 @@ mod tests {
         let (few, many) = (past(3, 5e-4), past(30, 5e-4));
         assert_eq!(few, CONSTRAINT_PENALTY * 4.0);
         assert!(many > few && many.is_finite());
+    }
+
+    /// A constrained solver sees what the ranking sees: the weighted sum and each bound's
+    /// margin in the order of the constraints (`density_error_run` before `particles_left`),
+    /// the ranking's penalty the sum of the positive margins; nothing for a run that is not
+    /// `ok`.
+    #[test]
+    fn a_solver_sees_the_objective_and_each_bounds_margin() {
+        let spec = ScoringSpec {
+            weights: BTreeMap::from([("steps".to_string(), 2.0)]),
+            unstable: UnstableRank::Last,
+            window_fraction: None,
+            constraints: BTreeMap::from([
+                ("particles_left".to_string(), 0.0),
+                ("density_error_run".to_string(), 1e-3),
+            ]),
+        };
+        let mut s = Scores::empty();
+        s.status = Status::Ok;
+        s.steps = 100;
+        s.density_error_run = Some(5e-4);
+        assert_eq!(spec.parts(&s), Some((200.0, vec![-0.5, 0.0])));
+        s.particles_left = 3;
+        s.density_error_run = Some(3e-3);
+        let (objective, margins) = spec.parts(&s).expect("ok");
+        assert_eq!(objective, 200.0);
+        assert!(
+            (margins[0] - 2.0).abs() < 1e-12 && margins[1] == 3.0,
+            "{margins:?}"
+        );
+        let ranked = spec.objective(&s).expect("ranked");
+        assert!(
+            (ranked / CONSTRAINT_PENALTY - 6.0).abs() < 1e-12,
+            "{ranked}"
+        );
+        s.status = Status::Unstable;
+        assert_eq!(spec.parts(&s), None);
     }
 }
