@@ -680,13 +680,11 @@ mod tests {
     use super::*;
     use crate::scores::{Scores, Status};
 
-    /// A run within every bound is ranked by its weights; one past a bound ranks after all of
-    /// them, the further past the later, a bound of zero included (its excess counted as it
-    /// is, so the objective stays finite and ordered).
-    #[test]
-    fn runs_past_a_bound_rank_last_in_order_of_their_excess() {
+    /// A scoring of `weight` times `steps` within two bounds (`particles_left` 0,
+    /// `density_error_run` 1e-3), and an `ok` run of 100 steps inside both.
+    fn bounded(weight: f64) -> (ScoringSpec, Scores) {
         let spec = ScoringSpec {
-            weights: BTreeMap::from([("steps".to_string(), 1.0)]),
+            weights: BTreeMap::from([("steps".to_string(), weight)]),
             unstable: UnstableRank::Last,
             window_fraction: None,
             constraints: BTreeMap::from([
@@ -698,6 +696,15 @@ mod tests {
         s.status = Status::Ok;
         s.steps = 100;
         s.density_error_run = Some(5e-4);
+        (spec, s)
+    }
+
+    /// A run within every bound is ranked by its weights; one past a bound ranks after all of
+    /// them, the further past the later, a bound of zero included (its excess counted as it
+    /// is, so the objective stays finite and ordered).
+    #[test]
+    fn runs_past_a_bound_rank_last_in_order_of_their_excess() {
+        let (spec, mut s) = bounded(1.0);
         assert_eq!(spec.objective(&s), Some(100.0));
         let mut past = |left: u64, error: f64| {
             s.particles_left = left;
@@ -716,19 +723,7 @@ mod tests {
     /// `ok`.
     #[test]
     fn a_solver_sees_the_objective_and_each_bounds_margin() {
-        let spec = ScoringSpec {
-            weights: BTreeMap::from([("steps".to_string(), 2.0)]),
-            unstable: UnstableRank::Last,
-            window_fraction: None,
-            constraints: BTreeMap::from([
-                ("particles_left".to_string(), 0.0),
-                ("density_error_run".to_string(), 1e-3),
-            ]),
-        };
-        let mut s = Scores::empty();
-        s.status = Status::Ok;
-        s.steps = 100;
-        s.density_error_run = Some(5e-4);
+        let (spec, mut s) = bounded(2.0);
         assert_eq!(spec.parts(&s), Some((200.0, vec![-0.5, 0.0])));
         s.particles_left = 3;
         s.density_error_run = Some(3e-3);
