@@ -1,6 +1,11 @@
 //! The SIMD width of the pair loops, in one place: `Lanes` holds `LANES` f64 values, one per
 //! neighbour processed together. `wide` maps it to AVX or SSE2 registers, whichever the
-//! build target has (`.cargo/config.toml` builds for the host CPU).
+//! build target has (`.cargo/config.toml` builds for the host CPU). Beside it, the grain of the
+//! threads: [`MIN_LEN`].
+
+/// Smallest parallel work item of the per-particle (not pair) loops: below it, threads cost more
+/// than they save.
+pub(crate) const MIN_LEN: usize = 4096;
 
 /// One value per lane.
 pub type Lanes = wide::f64x4;

@@ -38,7 +38,3 @@ pub use particles::Particles;
 pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
 pub use time_step::{DtBranch, DtBranchCounts};
 pub use viscosity::Viscosity;
-
-/// Smallest parallel work item of the per-particle (not pair) loops: below it, threads cost more
-/// than they save.
-pub(crate) const MIN_LEN: usize = 4096;

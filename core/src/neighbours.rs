@@ -411,7 +411,7 @@ impl<const D: usize> NeighbourList<D> {
             let p = &*particles;
             (0..p.len())
                 .into_par_iter()
-                .with_min_len(super::MIN_LEN)
+                .with_min_len(crate::lanes::MIN_LEN)
                 .map(|i| skin.share(p, i))
                 .reduce(|| 0.0, f32::max)
         };
@@ -462,7 +462,7 @@ impl<const D: usize> NeighbourList<D> {
         self.shares.par_extend(
             (0..n)
                 .into_par_iter()
-                .with_min_len(super::MIN_LEN)
+                .with_min_len(crate::lanes::MIN_LEN)
                 .map(|i| skin.share(p, i)),
         );
         // The build reads them widened, from a buffer the re-sort is done with (a conversion a

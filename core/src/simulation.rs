@@ -384,9 +384,13 @@ const _: () = {
 #[cfg(test)]
 mod tests {
     use super::{Bounds, Integrator, Place, SimParams, Simulation};
+    use crate::boundary::WallPressure;
+    use crate::diffusion::DensityDiffusion;
     use crate::eos::Tait;
+    use crate::neighbours::{PeriodicAxis, Periodicity};
+    use crate::particles::Particles;
     use crate::viscosity::Artificial;
-    use crate::{DensityDiffusion, Particles, PeriodicAxis, Periodicity, Viscosity, WallPressure};
+    use crate::viscosity::Viscosity;
 
     /// The tests' water density (kg/m^3).
     const RHO0: f64 = 1000.0;

@@ -11,7 +11,8 @@ use std::path::Path;
 
 use super::lobovsky::Lobovsky;
 use super::measured::{koshizuka_oka_front, martin_moyce_front};
-use super::{push_with_state, run_params, simulation, spheric2, CaseObserver, Domain, Setup};
+use super::setup::{push_with_state, run_params, simulation, CaseObserver, Domain, Setup};
+use super::spheric2;
 #[cfg(test)]
 use crate::config::CaseConfig;
 use crate::config::{Config, DambreakCase, Obstacle, Probe, WallsName};

@@ -23,7 +23,7 @@
 
 use std::path::Path;
 
-use super::{push_with_state, run_params, simulation, CaseObserver, Domain, Setup};
+use super::setup::{push_with_state, run_params, simulation, CaseObserver, Domain, Setup};
 use crate::config::{BottomName, Config, HydrostaticCase, StartName, WallsName};
 use crate::error::{Error, Result};
 use crate::scores::Scores;

@@ -9,7 +9,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
-use super::params::{above, at_least, closed, open_closed, param, same, Param, Reader};
+use super::declaration::{above, at_least, closed, open_closed, param, same, Param, Reader};
 use super::{Config, DensityDiffusionModel};
 use crate::sph::eos::self_tuning::TuningLaw;
 use crate::sph::eos::{

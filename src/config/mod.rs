@@ -7,6 +7,7 @@
 //! Every error names the parameter and what would be valid.
 
 pub mod compare;
+pub mod declaration;
 pub mod eos_models;
 pub mod params;
 mod paths;
@@ -17,10 +18,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 
+pub use declaration::Param;
 pub use eos_models::{
     ClampConfig, ConditionalConfig, EosModel, LeakConfig, ScheduleConfig, TuningConfig, EOS_NAMES,
 };
-pub use params::{param_of, params, Param};
+pub use params::{param_of, params};
 pub use paths::{leaf_paths, parse_setting, Setting};
 
 /// The fully resolved configuration of one run.

@@ -2,8 +2,8 @@
 //! `params.rs`), then those that relate parameters to each other and to the case's geometry.
 //! Each message names the parameter and what is valid.
 
+use super::declaration::short;
 use super::eos_models::EQUATIONS_OF_STATE;
-use super::params::short;
 use super::{CaseConfig, Config, StartName};
 use crate::error::Result;
 use crate::input_error;

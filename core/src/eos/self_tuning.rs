@@ -19,7 +19,7 @@
 //! oscillation term finds by measurement.
 
 use super::{EquationOfState, Local, Pid};
-use crate::simulation::StepStats;
+use crate::step_stats::StepStats;
 
 /// Parameters of the adaptation law.
 #[derive(Debug, Clone, Copy)]

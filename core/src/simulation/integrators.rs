@@ -6,9 +6,9 @@ use rayon::prelude::*;
 
 use super::super::particles::{axis_chunks, axis_chunks_mut};
 use super::super::step_stats::StatsContext;
-use super::super::MIN_LEN;
 use super::stages::{packing, stage_chunks, STEP_CHUNK};
 use super::state::{built_of, Simulation};
+use crate::lanes::MIN_LEN;
 
 /// Where an explicit integrator stage puts the positions, velocities and pressures it
 /// produces.

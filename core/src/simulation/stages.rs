@@ -11,7 +11,7 @@ use super::super::forces::Packed;
 use super::super::params::SimParams;
 use super::super::particles::{axis_chunks, axis_chunks_mut, Particles};
 use super::super::step_stats::ChunkState;
-use super::super::MIN_LEN;
+use crate::lanes::MIN_LEN;
 
 /// How a stage computes the pressures it packs.
 pub(super) struct Packing<'a> {
