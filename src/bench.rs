@@ -7,7 +7,7 @@ use crate::cases;
 use crate::config::{Config, Setting};
 use crate::error::Result;
 use crate::input_error;
-use crate::sph::PhaseTimes;
+use crate::sph::{HeapBytes, PhaseTimes};
 
 /// One measured configuration.
 #[derive(Debug, Clone)]
@@ -18,6 +18,10 @@ pub struct BenchResult {
     /// Listed neighbour pairs (both directions) at the end of the timed steps.
     pub pairs: usize,
     pub steps: u64,
+    /// Force evaluations (pair passes) a step of the run's scheme.
+    pub evaluations: u32,
+    /// The case's dimensions.
+    pub dimensions: usize,
     pub seconds: f64,
     /// Simulated time the timed steps advanced (s).
     pub simulated: f64,
@@ -27,6 +31,8 @@ pub struct BenchResult {
     /// Heap memory the run holds at the end, by capacity, per particle (bytes): exact, and
     /// unaffected by memory the allocator kept from earlier configurations.
     pub heap_bytes_per_particle: f64,
+    /// The same by what holds it (bytes, the whole run).
+    pub heap: HeapBytes,
 }
 
 impl BenchResult {
@@ -50,6 +56,15 @@ impl BenchResult {
     /// geometries (walls list fewer pairs), so the rate per pair is the size-independent one.
     pub fn pairs_per_particle(&self) -> f64 {
         self.pairs as f64 / self.particles as f64
+    }
+
+    /// Listed pairs a second per thread inside the pair passes (their time alone, the
+    /// pressures' packing included), at the list's length at the end of the timed steps.
+    pub fn pair_pass_rate_per_core(&self) -> f64 {
+        let pass = (self.times.density_pass + self.times.force_pass).as_secs_f64();
+        self.pairs as f64 * (self.steps * u64::from(self.evaluations)) as f64
+            / pass.max(1e-12)
+            / self.threads as f64
     }
 }
 
@@ -118,17 +133,21 @@ fn measure_in<const D: usize>(
         let after = resident_bytes();
         let particles = sim.particles().len();
         let pairs = sim.pair_count();
-        let heap_bytes_per_particle = sim.heap_bytes() as f64 / particles as f64;
+        let heap = sim.heap_breakdown();
+        let heap_bytes_per_particle = heap.total() as f64 / particles as f64;
         Ok(BenchResult {
             label: label.to_string(),
             threads,
             particles,
             pairs,
             steps: timed,
+            evaluations: config.integrator().evaluations_per_step(),
+            dimensions: D,
             seconds,
             simulated,
             times,
             heap_bytes_per_particle,
+            heap,
             bytes_per_particle: before
                 .zip(after)
                 .map(|(b, a)| (a - b).max(0.0) / particles as f64),
@@ -185,6 +204,8 @@ pub struct BenchOptions<'a> {
     pub only_case: Option<&'a str>,
     pub repeat: usize,
     pub dimensions: usize,
+    /// Also measure the machine's ceilings and print each run's share of them.
+    pub roofline: bool,
 }
 
 /// `pidsph bench`: the plan's configurations timed in rounds, the table of rates and time
@@ -197,6 +218,7 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     for k in 0..plan.len() {
         print_row(&rounds, k);
     }
+    print_memory(&rounds[0]);
     print_thread_ratio(&plan, &rounds);
     println!(
         "the machine itself: a compute-only loop (no memory traffic) on two threads against one, per round: {}; 2.00 on two free cores",
@@ -205,7 +227,92 @@ pub fn run(options: &BenchOptions) -> Result<()> {
     for case in BENCH_CASES {
         print_size_ratio(&plan, &rounds, case);
     }
+    if options.roofline {
+        print_roofline(&rounds)?;
+    }
     Ok(())
+}
+
+/// The ceilings on one thread and on two at once, then each configuration's pair passes (the
+/// median round's) against them: pairs a second, the flops and the record bytes they stand for
+/// ([`roofline::flops_per_pair`], [`roofline::bytes_per_pair`]) and the fraction of the
+/// four-lane FMA ceiling, of the eight-lane one, and of the pairs a second that the square root
+/// and the division alone allow, on as many threads.
+fn print_roofline(rounds: &[Vec<BenchResult>]) -> Result<()> {
+    use crate::roofline;
+    let ceilings = [roofline::measure(1)?, roofline::measure(2)?];
+    println!("the machine's ceilings per thread (best of 3 FMA loops of 12 chains, best of 5 streams over 128 MiB arrays):");
+    for c in &ceilings {
+        println!(
+            "  {} thread(s) at once: FMA {:.3e} flop/s in 4 lanes, {:.3e} in 8 lanes; a square root and a division {:.3e}/s in 4 lanes; copy {:.3e} B/s, triad {:.3e} B/s",
+            c.threads, c.flops_4, c.flops_8, c.sqrt_div, c.copy, c.triad
+        );
+    }
+    println!(
+        "{:<28} {:>3} {:>14} {:>12} {:>12} {:>10} {:>10} {:>10}",
+        "pair passes (median round)",
+        "thr",
+        "pairs/s/core",
+        "flop/s/core",
+        "B/s/core",
+        "of FMA(4)",
+        "of FMA(8)",
+        "of sqrt+div"
+    );
+    for k in 0..rounds[0].len() {
+        let mut runs: Vec<_> = rounds.iter().map(|round| &round[k]).collect();
+        runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+        let r = runs[runs.len() / 2];
+        let ceiling = ceilings[(r.threads - 1).min(1)];
+        let pairs = r.pair_pass_rate_per_core();
+        let flops = pairs * roofline::flops_per_pair(r.dimensions);
+        println!(
+            "{:<28} {:>3} {:>14.4e} {:>12.4e} {:>12.4e} {:>9.1}% {:>9.1}% {:>9.1}%",
+            r.label,
+            r.threads,
+            pairs,
+            flops,
+            pairs * roofline::bytes_per_pair(r.dimensions),
+            100.0 * flops / ceiling.flops_4,
+            100.0 * flops / ceiling.flops_8,
+            100.0 * pairs / ceiling.sqrt_div
+        );
+    }
+    Ok(())
+}
+
+/// Heap bytes per particle by what holds them (the first round's runs, at the end of their
+/// timed steps), and the list's bytes per listed pair.
+fn print_memory(round: &[BenchResult]) {
+    println!(
+        "{:<28} {:>3} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>10}",
+        "heap bytes per particle",
+        "thr",
+        "total",
+        "store",
+        "list",
+        "start",
+        "packed",
+        "at build",
+        "pairs/p",
+        "list B/pair"
+    );
+    for r in round {
+        let per = |bytes: usize| bytes as f64 / r.particles as f64;
+        println!(
+            "{:<28} {:>3} {:>9.0} {:>9.0} {:>9.0} {:>9.0} {:>9.0} {:>9.0} {:>9.1} {:>10.2}",
+            r.label,
+            r.threads,
+            per(r.heap.total()),
+            per(r.heap.particles),
+            per(r.heap.neighbour_list),
+            per(r.heap.start_of_step),
+            per(r.heap.packed),
+            per(r.heap.at_last_build),
+            r.pairs_per_particle(),
+            r.heap.neighbour_list as f64 / r.pairs.max(1) as f64
+        );
+    }
 }
 
 fn check_options(options: &BenchOptions) -> Result<()> {
@@ -395,8 +502,8 @@ fn print_thread_ratio(plan: &[Planned], rounds: &[Vec<BenchResult>]) {
 
 /// The plan of `pidsph bench --dimensions 3`: (label, case, settings, threads), the largest
 /// first. Columns 1 m high at dp = 0.02 m (h = sqrt(3) dp, 53 layers with the walls), periodic
-/// squares 0.28, 0.88 and 2.8 m wide: 10,388, 102,608 and 1,038,800 particles, whether the cost
-/// per pair-step stays flat from 10^4 to 10^6; the dam break in a tank 0.2 m wide, 2.2 m high
+/// squares 0.28, 0.88, 2.8 and 4 m wide: 10,388, 102,608, 1,038,800 and 2,120,000 particles,
+/// whether the cost per pair-step and the memory per particle stay flat from 10^4 to 2 10^6; the dam break in a tank 0.2 m wide, 2.2 m high
 /// (192,880 particles, 50,000 of them fluid) on one and two threads.
 fn plan_in_3d(eos: &Setting, quick: bool) -> Vec<Planned> {
     let three = |settings: &[Setting]| {
@@ -425,6 +532,7 @@ fn plan_in_3d(eos: &Setting, quick: bool) -> Vec<Planned> {
     };
     let mut plan = Vec::new();
     if !quick {
+        plan.push(column(4.0));
         plan.push(column(2.8));
     }
     plan.push(dambreak(1));

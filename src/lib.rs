@@ -25,6 +25,7 @@ pub mod error;
 pub mod output;
 pub mod plot;
 pub mod report;
+pub mod roofline;
 pub mod run;
 pub mod scores;
 /// The SPH core, its own crate (core/): `pidsph::sph` is `pidsph_core`.

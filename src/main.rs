@@ -88,6 +88,11 @@ enum Command {
         /// 5`).
         #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u8).range(2..=3))]
         dimensions: u8,
+        /// Also measure the machine's ceilings (FMA loops in 4 and 8 lanes, a stream copy and
+        /// triad, on one thread and two) and print each run's pair passes against them
+        /// (docs/performance.md, "The roofline of the pair pass").
+        #[arg(long)]
+        roofline: bool,
     },
     /// Run a study (a sweep of many runs) from a study file; rerunning into the same folder
     /// resumes, skipping the runs already in its runs.csv.
@@ -323,34 +328,21 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             shard,
             force,
             retry_failed,
-        } => {
-            check_threads(threads)?;
-            let shard = match shard {
-                Some(text) => Some(Shard::parse(&text)?),
-                None => Shard::from_slurm_env()?,
-            };
-            let folder = run_study(
-                &study,
-                Options {
-                    out,
-                    threads,
-                    dry_run,
-                    quiet,
-                    max_steps,
-                    shard,
-                    force,
-                    retry_failed,
-                },
-            )?;
-            match folder {
-                // A shard's figures would show a part of the study: the merge draws them.
-                Some(folder) if !no_plots && shard.is_none() => {
-                    plot(&folder, quiet)?;
-                    write_report(&folder, quiet)
-                }
-                _ => Ok(()),
-            }
-        }
+        } => run_command(
+            &study,
+            Options {
+                out,
+                threads,
+                dry_run,
+                quiet,
+                max_steps,
+                shard: None,
+                force,
+                retry_failed,
+            },
+            shard,
+            no_plots,
+        ),
         Command::Slurm {
             study,
             out,
@@ -371,31 +363,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             to,
             name,
             walls,
-        } => {
-            let name = name
-                .or_else(|| probe.clone())
-                .unwrap_or_else(|| "point".into());
-            let traced =
-                pidsph::trace::run(&run, &name, at, probe.as_deref(), radius, (from, to), walls)?;
-            println!(
-                "{} particles traced over {} snapshots: {}",
-                traced.trace.samples.len(),
-                traced.trace.times.len(),
-                traced
-                    .written
-                    .iter()
-                    .map(|p| p.display().to_string())
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            );
-            if let Some(a) = traced.at_point {
-                println!(
-                    "at the point from {from} to {to} s ({:.1} particles within the radius): pressure {:.0} Pa, of it K_i R {:.0} Pa; density error {:.3e}",
-                    a.particles, a.pressure, a.integral_pressure, a.density_error
-                );
-            }
-            Ok(())
-        }
+        } => trace(&run, at, probe, radius, (from, to), name, walls),
         Command::Report { folder, quiet } => write_report(&folder, quiet),
         Command::Bench {
             steps,
@@ -406,6 +374,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             case,
             repeat,
             dimensions,
+            roofline,
         } => {
             // The whole run: every step from the start, to the case's end time.
             let (warmup, steps) = if whole_run {
@@ -421,9 +390,70 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 only_case: case.as_deref(),
                 repeat,
                 dimensions: usize::from(dimensions),
+                roofline,
             })?)
         }
     }
+}
+
+/// `pidsph run`: the study (its shard from `--shard` or SLURM's environment), then its figures
+/// and report unless `--no-plots` or a shard (whose figures would show a part of the study:
+/// the merge draws them).
+fn run_command(
+    study: &std::path::Path,
+    mut options: Options,
+    shard: Option<String>,
+    no_plots: bool,
+) -> anyhow::Result<()> {
+    check_threads(options.threads)?;
+    options.shard = match shard {
+        Some(text) => Some(Shard::parse(&text)?),
+        None => Shard::from_slurm_env()?,
+    };
+    let sharded = options.shard.is_some();
+    let quiet = options.quiet;
+    match run_study(study, options)? {
+        Some(folder) if !no_plots && !sharded => {
+            plot(&folder, quiet)?;
+            write_report(&folder, quiet)
+        }
+        _ => Ok(()),
+    }
+}
+
+/// `pidsph trace`: the particles near a point or probe followed over a run's snapshots, and
+/// what they carry at the point over `span`.
+fn trace(
+    run: &std::path::Path,
+    at: Option<Vec<f64>>,
+    probe: Option<String>,
+    radius: Option<f64>,
+    span: (f64, f64),
+    name: Option<String>,
+    walls: bool,
+) -> anyhow::Result<()> {
+    let name = name
+        .or_else(|| probe.clone())
+        .unwrap_or_else(|| "point".into());
+    let traced = pidsph::trace::run(run, &name, at, probe.as_deref(), radius, span, walls)?;
+    println!(
+        "{} particles traced over {} snapshots: {}",
+        traced.trace.samples.len(),
+        traced.trace.times.len(),
+        traced
+            .written
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    if let Some(a) = traced.at_point {
+        println!(
+            "at the point from {} to {} s ({:.1} particles within the radius): pressure {:.0} Pa, of it K_i R {:.0} Pa; density error {:.3e}",
+            span.0, span.1, a.particles, a.pressure, a.integral_pressure, a.density_error
+        );
+    }
+    Ok(())
 }
 
 /// The most worker threads `--threads` may ask for.
@@ -913,7 +943,7 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
             .count()
     };
     println!(
-        "{} runs ({} resumed): {} ok, {} noisy, {} unstable, {} timeout, {} failed; table {}",
+        "{} runs ({} resumed): {} ok, {} noisy, {} unstable, {} timeout, {} failed, {} pruned; table {}",
         outcome.rows.len(),
         outcome.resumed,
         count("ok"),
@@ -921,6 +951,7 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
         count("unstable"),
         count("timeout"),
         count("failed"),
+        count("pruned"),
         outcome.table.display()
     );
     let varied: Vec<&String> = outcome.header[1..]

@@ -35,6 +35,6 @@ pub use eos::EquationOfState;
 pub use kernel::WendlandC2;
 pub use neighbours::{PeriodicAxis, Periodicity};
 pub use particles::Particles;
-pub use simulation::{Bounds, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
+pub use simulation::{Bounds, HeapBytes, Integrator, PhaseTimes, SimParams, Simulation, StepStats};
 pub use time_step::{DtBranch, DtBranchCounts};
 pub use viscosity::Viscosity;

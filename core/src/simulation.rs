@@ -31,6 +31,28 @@ use stages::{pack, pack_pressures, packing, separate_density_pass, stage_chunks}
 use state::{built_of, SavedState};
 pub use state::{PhaseTimes, Simulation};
 
+/// The heap memory of a run by what holds it (bytes, by capacity).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct HeapBytes {
+    /// The particle store: positions, velocities, accelerations, densities and their rates,
+    /// integrals, flags (`particles.rs`).
+    pub particles: usize,
+    /// The Verlet list (its offsets and indices by chunk), the cell grid and the skin's shares.
+    pub neighbour_list: usize,
+    /// The state at the start of a step that the scheme returns to.
+    pub start_of_step: usize,
+    /// The packed records the pair pass reads (`D` rows of four values a particle).
+    pub packed: usize,
+    /// The positions at the last neighbour build and the statistics' partial sums.
+    pub at_last_build: usize,
+}
+
+impl HeapBytes {
+    pub fn total(&self) -> usize {
+        self.particles + self.neighbour_list + self.start_of_step + self.packed + self.at_last_build
+    }
+}
+
 impl<const D: usize> Simulation<D> {
     /// A simulation of `particles` (at rest or not) with the given models.
     pub fn new(
@@ -114,12 +136,19 @@ impl<const D: usize> Simulation<D> {
     /// buffers, the start-of-step state, the packed copy and the positions at the last build,
     /// by capacity (reserved room included).
     pub fn heap_bytes(&self) -> usize {
-        self.particles.heap_bytes()
-            + self.neighbours.heap_bytes()
-            + self.saved.heap_bytes()
-            + heap_bytes(&self.packed)
-            + self.build_pos.iter().map(heap_bytes).sum::<usize>()
-            + heap_bytes(&self.partial_stats)
+        self.heap_breakdown().total()
+    }
+
+    /// [`Simulation::heap_bytes`] by what holds it.
+    pub fn heap_breakdown(&self) -> HeapBytes {
+        HeapBytes {
+            particles: self.particles.heap_bytes(),
+            neighbour_list: self.neighbours.heap_bytes(),
+            start_of_step: self.saved.heap_bytes(),
+            packed: heap_bytes(&self.packed),
+            at_last_build: self.build_pos.iter().map(heap_bytes).sum::<usize>()
+                + heap_bytes(&self.partial_stats),
+        }
     }
 
     /// Number of directed pairs in the neighbour list.
