@@ -11,7 +11,7 @@ use crate::error::{Error, Result};
 use crate::output::vtk::VtkSeries;
 use crate::output::{num, write_csv_atomic, write_text_atomic, Table};
 use crate::scores::columns::{self, Group};
-use crate::scores::{instability, noise_verdict, Scores, Status, WindowStats};
+use crate::scores::{instability, noise_verdict, prune_verdict, Scores, Status, WindowStats};
 use crate::sph::eos::EquationOfState;
 use crate::sph::{PhaseTimes, Simulation, StepStats};
 
@@ -151,7 +151,7 @@ fn run_setup<const D: usize>(
 }
 
 /// The step loop: steps until `numerics.end_time` or `numerics.max_steps`, or until a verdict
-/// (unstable, timeout) ends the run, recording rows, snapshots, the scoring window and the
+/// (unstable, timeout, pruned) ends the run, recording rows, snapshots, the scoring window and the
 /// progress (`clock`: the run's start and where to report).
 fn step_to_end<const D: usize>(
     config: &Config,
@@ -167,6 +167,7 @@ fn step_to_end<const D: usize>(
     let max_steps = config.numerics.max_steps;
     let max_wall = config.numerics.max_wall_s;
     let pressure_scale = config.pressure_scale();
+    let pruning = !config.scoring.prune.is_empty();
     let mut last_progress = Instant::now();
     while sim.time < end && (max_steps == 0 || sim.steps < max_steps) {
         if max_wall > 0.0 && started.elapsed().as_secs_f64() > max_wall {
@@ -187,6 +188,15 @@ fn step_to_end<const D: usize>(
             break;
         }
         window.add(sim.time, sim.dt, &stats);
+        if pruning {
+            if let Some(reason) = prune_verdict(config, window, sim) {
+                scores.status = Status::Pruned;
+                scores.status_reason = reason;
+                scores.status_time = Some(sim.time);
+                record.row(sim, &stats, observer)?;
+                break;
+            }
+        }
         observer.after_step(sim, record.out.as_deref())?;
         record.snapshot(sim)?;
         if record.row_due(sim.time) || sim.time >= end {

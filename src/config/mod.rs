@@ -76,6 +76,7 @@ const ADDED_KEYS: &[(&str, &str, &str)] = &[
     ("case", "tank_width", "0.0"),
     ("case", "boxes", "[]"),
     ("case", "gauges", "[]"),
+    ("scoring", "prune", "[]"),
 ];
 
 /// The names of all cases, for messages and `pidsph list`: the two cases and the shipped
@@ -667,6 +668,48 @@ pub struct ScoringConfig {
     pub max_grid_noise: f64,
     /// ... and its window's `div_rms` exceeds this many `U / h` (`U = sqrt(g H)`).
     pub noise_floor: f64,
+    /// Bounds on scores whose final value the run so far already bounds from below
+    /// ([`PRUNABLE`]): the run stops as `pruned` once one is broken for good.
+    #[serde(default)]
+    pub prune: Vec<PruneBound>,
+}
+
+/// The scores a run can be stopped on before its end (`scoring.prune`), each with why the run so
+/// far bounds its final value from below (`scores::WindowStats::floor`). The others cannot prune: a
+/// signed mean or a spread (`mean_density_offset`, `density_oscillation`) and a ratio
+/// (`grid_noise`) can still fall; the pressure noise, the case's and the experiment's scores
+/// are taken at the end or from the whole history (docs/pruning.md).
+pub const PRUNABLE: &[(&str, &str)] = &[
+    (
+        "density_error_run",
+        "a time average of a non-negative error over the whole run: at least the sum so far over the longest the run can last",
+    ),
+    (
+        "density_error_compression",
+        "the same, of the compression alone",
+    ),
+    (
+        "density_error_expansion",
+        "the same, of the expansion alone",
+    ),
+    (
+        "density_error_mean",
+        "a time average of a non-negative error over the scoring window: at least the window's sum so far over the longest the window can last",
+    ),
+    ("div_rms", "the same, of the divergence's RMS"),
+    (
+        "density_error_max",
+        "the largest over the scoring window: at least the largest so far, once the window has begun",
+    ),
+    ("particles_left", "a count that only grows: at least the count so far"),
+];
+
+/// A bound a run is stopped at (`scoring.prune`): `score` at most `bound`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PruneBound {
+    pub score: String,
+    pub bound: f64,
 }
 
 /// What a run writes.

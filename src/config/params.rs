@@ -328,6 +328,14 @@ const COMMON: &[Param] = &[
         "... and div_rms over the window exceeds this many U/h, U = sqrt(g H) (a fluid at rest with a negligible jitter is not noisy)",
     ),
     param(
+        "scoring.prune",
+        "-",
+        same("[]"),
+        Bound::FREE,
+        EVERY_RUN,
+        "bounds [{ score, bound }] at which a run stops as pruned, as soon as the run so far keeps the score above its bound whatever follows: density_error_run, density_error_compression, density_error_expansion, density_error_mean, density_error_max, div_rms or particles_left (a study's [scoring] prune = true sets them from its constraints; docs/pruning.md)",
+    ),
+    param(
         "output.interval",
         "s",
         per_case("0.01", "0.005"),

@@ -4,7 +4,7 @@
 
 use super::declaration::short;
 use super::eos_models::EQUATIONS_OF_STATE;
-use super::{CaseConfig, Config, StartName};
+use super::{shown, CaseConfig, Config, StartName};
 use crate::error::Result;
 use crate::input_error;
 
@@ -33,7 +33,31 @@ impl Config {
         self.check_skin()?;
         self.check_dimensions()?;
         self.check_geometry()?;
+        self.check_prune()?;
         self.check_particle_budget()
+    }
+
+    /// `scoring.prune`: each score one that can prune, at most once, its bound a finite number.
+    fn check_prune(&self) -> Result<()> {
+        let names: Vec<&str> = super::PRUNABLE.iter().map(|(name, _)| *name).collect();
+        for (k, b) in self.scoring.prune.iter().enumerate() {
+            let here = format!("scoring.prune[{k}]");
+            if !names.contains(&b.score.as_str()) {
+                return Err(input_error!(
+                    "{here}: score `{}` cannot prune a run (its value can still fall, or is taken at the end); valid: {} (docs/pruning.md)",
+                    shown(&b.score),
+                    names.join(", ")
+                ));
+            }
+            if self.scoring.prune[..k].iter().any(|o| o.score == b.score) {
+                return Err(input_error!(
+                    "{here}: score `{}` is bounded twice; give each score once",
+                    b.score
+                ));
+            }
+            check(&format!("{here}.bound"), b.bound, true, "a finite number")?;
+        }
+        Ok(())
     }
 
     /// `eos.start = equilibrium` only where the integral can hold the load from the start.

@@ -187,7 +187,7 @@ macro_rules! score_columns {
 }
 
 score_columns! {
-    /// `ok`, `unstable`, `noisy`, `timeout` or `failed` (README, "How each status is decided").
+    /// `ok`, `unstable`, `noisy`, `timeout`, `failed` or `pruned` (README, "How each status is decided").
     status: Status => (Run, "text", Plain),
     /// Why the status was given (empty for `ok`).
     status_reason: String => (Run, "text", Plain),

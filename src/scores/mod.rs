@@ -24,6 +24,9 @@ pub enum Status {
     Timeout,
     /// The run itself failed (a panic or an error), recorded with its message.
     Failed,
+    /// Stopped early because its scores so far already break a bound of `scoring.prune` for
+    /// good ([`prune_verdict`]): infeasible, whatever the rest of the run would have done.
+    Pruned,
 }
 
 impl Status {
@@ -34,6 +37,7 @@ impl Status {
             Status::Noisy => "noisy",
             Status::Timeout => "timeout",
             Status::Failed => "failed",
+            Status::Pruned => "pruned",
         }
     }
 
@@ -45,6 +49,7 @@ impl Status {
             Status::Noisy,
             Status::Timeout,
             Status::Failed,
+            Status::Pruned,
         ]
         .into_iter()
         .find(|s| s.as_str() == word)
@@ -106,6 +111,32 @@ impl WindowStats {
         self.offset_m2 += dt * delta * (offset - self.offset_mean);
     }
 
+    /// The least the score `score` ([`crate::config::PRUNABLE`]) can end at, given the run so far: `horizon`
+    /// is the latest the run can end (s), `longest_step` the longest step (s; the window's first
+    /// step may begin before it), `particles_left` the fluid particles that left so far.
+    /// `None` for a score that is not prunable or has no value yet.
+    pub fn floor(
+        &self,
+        score: &str,
+        horizon: f64,
+        longest_step: f64,
+        particles_left: u64,
+    ) -> Option<f64> {
+        let over_run = |mean: f64| mean * self.run_weight / horizon;
+        let window = horizon - self.start + longest_step;
+        let in_window = |mean: f64| (self.weight > 0.0).then(|| mean * self.weight / window);
+        match score {
+            "density_error_run" => Some(over_run(self.run_error_mean)),
+            "density_error_compression" => Some(over_run(self.compression_mean)),
+            "density_error_expansion" => Some(over_run(self.expansion_mean)),
+            "density_error_mean" => in_window(self.err_mean),
+            "div_rms" => in_window(self.div_rms),
+            "density_error_max" => (self.weight > 0.0).then_some(self.err_max),
+            "particles_left" => Some(particles_left as f64),
+            _ => None,
+        }
+    }
+
     /// Whether `t` (s) is inside the window.
     pub fn contains(&self, t: f64) -> bool {
         t >= self.start
@@ -140,6 +171,27 @@ impl WindowStats {
         scores.density_oscillation = Some((self.offset_m2 / self.weight).max(0.0).sqrt());
         scores.grid_noise = (self.velocity_rms > 0.0).then(|| self.div_rms * h / self.velocity_rms);
     }
+}
+
+/// The pruning verdict after a step: why the run cannot keep one of `scoring.prune`'s bounds
+/// whatever the rest of it does, if so.
+pub fn prune_verdict<const D: usize>(
+    config: &Config,
+    window: &WindowStats,
+    sim: &Simulation<D>,
+) -> Option<String> {
+    // The last step may end past `end_time`, by at most one step.
+    let longest_step = sim.dt_cap();
+    let horizon = config.numerics.end_time + longest_step;
+    config.scoring.prune.iter().find_map(|b| {
+        let floor = window.floor(&b.score, horizon, longest_step, sim.escaped as u64)?;
+        (floor > b.bound).then(|| {
+            format!(
+                "pruned: {} is at least {floor:.4e} whatever follows, past its bound {} (scoring.prune)",
+                b.score, b.bound
+            )
+        })
+    })
 }
 
 /// The stability watch: why the state after a step is unstable, if it is. Particles that left
@@ -272,5 +324,68 @@ mod tests {
         let got = scores.density_error_run.unwrap();
         assert!((got - both).abs() < 1e-15, "{got} vs {both}");
         assert!(scores.pressure_noise.is_none(), "no sample was taken");
+    }
+
+    /// Every prunable score's floor, taken after each step, is at most the score the whole run
+    /// ends with (so no run that would keep its bound is pruned), and the last floor is the
+    /// final value less at most the steps the floor allows for past the end. The samples' errors rise,
+    /// fall and vary their steps, and the last step ends past the end time.
+    #[test]
+    fn a_prunable_scores_floor_never_passes_its_final_value() {
+        let (end, start, longest) = (5.0, 3.75, 0.08);
+        let mut samples = Vec::new();
+        let mut t = 0.0;
+        for k in 0.. {
+            let dt = 0.03 + 0.05 * ((k % 5) as f64 / 4.0);
+            t += dt;
+            let mut s = stats(1.0 + 1e-3 * (0.3 * k as f64).sin().powi(3));
+            s.div_rms = 0.1 + 0.05 * (0.2 * k as f64).cos();
+            samples.push((t, dt, s));
+            if t >= end {
+                break;
+            }
+        }
+        let mut w = WindowStats::new(start);
+        let mut floors = Vec::new();
+        for (k, (t, dt, s)) in samples.iter().enumerate() {
+            w.add(*t, *dt, s);
+            let left = (k / 20) as u64;
+            floors.push(
+                crate::config::PRUNABLE
+                    .iter()
+                    .map(|&(name, _)| (name, w.floor(name, end + longest, longest, left)))
+                    .collect::<Vec<_>>(),
+            );
+        }
+        let mut scores = Scores::empty();
+        w.fill(&mut scores, 0.01);
+        let last_left = ((samples.len() - 1) / 20) as u64;
+        scores.particles_left = last_left;
+        for &(name, _) in crate::config::PRUNABLE {
+            let column = columns::column(name).expect("a prunable score is a column");
+            let last = column.number(&scores).expect("the run filled it");
+            let mut seen = 0;
+            for step in &floors {
+                let (_, floor) = step.iter().find(|f| f.0 == name).expect("each name");
+                if let Some(floor) = floor {
+                    seen += 1;
+                    assert!(
+                        *floor <= last * (1.0 + 1e-12),
+                        "{name}: floor {floor} past the final {last}"
+                    );
+                }
+            }
+            assert!(seen > 0, "{name} never had a floor");
+            let (_, final_floor) = floors.last().unwrap().iter().find(|f| f.0 == name).unwrap();
+            let final_floor = final_floor.unwrap();
+            // Tight but for the allowance of a step past the end (two for the window).
+            let slack = 2.0 * longest / (end - start);
+            assert!(
+                final_floor >= (1.0 - slack) * last,
+                "{name}: the floor at the end ({final_floor}) is far below the final value {last}"
+            );
+        }
+        assert!(w.floor("pressure_noise", end, longest, 0).is_none());
+        assert!(w.floor("mean_density_offset", end, longest, 0).is_none());
     }
 }

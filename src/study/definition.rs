@@ -214,6 +214,10 @@ pub struct ScoringSpec {
     /// optimiser still sees the way back.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub constraints: BTreeMap<String, f64>,
+    /// Stop a run as `pruned` as soon as its scores so far break one of the constraints for
+    /// good (those `config::PRUNABLE` names; each run's `scoring.prune`, docs/pruning.md).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub prune: bool,
 }
 
 /// The objective of a run that breaks a constraint, before its excess is added: far above any
@@ -277,6 +281,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Study> {
             unstable: UnstableRank::Last,
             window_fraction: None,
             constraints: BTreeMap::new(),
+            prune: false,
         },
     };
     Ok(Study {
@@ -489,6 +494,13 @@ fn checked_scoring(
             ));
         }
     }
+    if spec.prune && spec.prune_bounds().is_empty() {
+        let names: Vec<&str> = crate::config::PRUNABLE.iter().map(|(n, _)| *n).collect();
+        return Err(input_error!(
+            "{here}: `prune = true`, but no constraint can prune a run; constrain one of: {} (docs/pruning.md)",
+            names.join(", ")
+        ));
+    }
     Ok(spec)
 }
 
@@ -627,6 +639,18 @@ fn margin(v: f64, limit: f64) -> f64 {
 }
 
 impl ScoringSpec {
+    /// The constraints a run can be stopped on (`scoring.prune` of each run when `prune`).
+    pub fn prune_bounds(&self) -> Vec<(String, f64)> {
+        if !self.prune {
+            return Vec::new();
+        }
+        self.constraints
+            .iter()
+            .filter(|(c, _)| crate::config::PRUNABLE.iter().any(|(name, _)| name == c))
+            .map(|(c, b)| (c.clone(), *b))
+            .collect()
+    }
+
     /// What a constrained solver learns of a run: the weighted sum of its score columns and
     /// each constraint's [`margin`] in the order of `constraints` (feasible at or below 0);
     /// `None` for a run that did not finish `ok` or misses a score.
@@ -691,6 +715,7 @@ mod tests {
                 ("particles_left".to_string(), 0.0),
                 ("density_error_run".to_string(), 1e-3),
             ]),
+            prune: false,
         };
         let mut s = Scores::empty();
         s.status = Status::Ok;

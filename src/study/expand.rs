@@ -113,7 +113,8 @@ pub fn sample_points(s: &Sample) -> Vec<Vec<f64>> {
         .collect()
 }
 
-/// The settings shared by every run: the case, the base table, the scoring window.
+/// The settings shared by every run: the case, the base table, the scoring window and its
+/// pruning bounds.
 pub fn base_settings(study: &Study) -> Vec<Setting> {
     let f = &study.file;
     let mut settings = Vec::new();
@@ -125,6 +126,19 @@ pub fn base_settings(study: &Study) -> Vec<Setting> {
     }
     if let Some(w) = study.scoring.window_fraction {
         settings.push(Setting::new("scoring.window_fraction", w));
+    }
+    let prune = study.scoring.prune_bounds();
+    if !prune.is_empty() {
+        let bounds = prune.into_iter().map(|(score, bound)| {
+            let mut t = toml::Table::new();
+            t.insert("score".into(), score.into());
+            t.insert("bound".into(), bound.into());
+            toml::Value::Table(t)
+        });
+        settings.push(Setting::new(
+            "scoring.prune",
+            toml::Value::Array(bounds.collect()),
+        ));
     }
     settings
 }
