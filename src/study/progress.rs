@@ -96,7 +96,8 @@ impl Reporter {
     }
 
     /// One more unit of work done that is not a run (an optimiser's evaluation): the main bar
-    /// advances, shows `status`, and `line` is printed.
+    /// advances, shows `status`, and `line` is printed after the count, the time elapsed and
+    /// the estimated time left.
     pub fn advance(&self, line: &str, status: &str) {
         let done = {
             let mut d = lock(&self.done);
@@ -108,7 +109,12 @@ impl Reporter {
             main.inc(1);
             main.set_message(status.to_string());
         }
-        self.say(&format!("[{done}/{}] {line}", self.total));
+        self.say(&format!(
+            "[{done}/{}] {:.0} s elapsed, eta {}: {line}",
+            self.total,
+            self.started.elapsed().as_secs_f64(),
+            self.eta()
+        ));
     }
 
     /// Prints a line above the bars (or plainly).
