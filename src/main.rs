@@ -1022,6 +1022,13 @@ fn report_optimisation(o: &pidsph::study::optimise::Outcome, dry_run: bool) -> a
         o.best + 1,
         values(&best.values)
     );
+    let screened = o.history.iter().filter(|e| e.screened).count();
+    if screened > 0 {
+        println!(
+            "screening: {screened} evaluations at the cheaper fidelity, {} confirmed at the study's; the best is a confirmed one",
+            o.history.len() - screened
+        );
+    }
     match &o.baseline {
         Some(b) => println!(
             "base configuration ({}): objective {:.4e}; the optimum is {}",

@@ -117,6 +117,81 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
     }
 }
 
+/// Coarse screening: the search's evaluations run at the screening fidelity (here a coarser
+/// spacing and a longer run, whose settled columns score better than the study's own, so that
+/// the best reported must be chosen among the confirmed), the best distinct ones again at the
+/// study's, marked so in `history.csv`; a rerun takes everything from the table.
+#[test]
+fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
+    let dir = common::fresh("opt-screen");
+    let path = study(&dir, "particle-swarm", 8);
+    let text = std::fs::read_to_string(&path).unwrap().replace(
+        "[scoring]",
+        "[optimise.screen]\nsettings = { \"case.dp\" = 0.08, \"case.width\" = 0.8, \"numerics.end_time\" = 3.0 }\nconfirm = 2\n[scoring]",
+    );
+    std::fs::write(&path, text).unwrap();
+    let out = dir.join("out");
+    let args = [
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    let (code, stdout, stderr) = pidsph(&args);
+    assert_eq!(code, 0, "{stderr}");
+    assert!(
+        stdout.contains("8 evaluations at the cheaper fidelity, 2 confirmed"),
+        "{stdout}"
+    );
+    let h = history(&out);
+    let col = |name: &str| h[0].iter().position(|c| c == name).unwrap();
+    assert_eq!(h[0][..3], ["evaluation", "iteration", "fidelity"]);
+    let fidelities: Vec<&str> = h[1..].iter().map(|r| r[col("fidelity")].as_str()).collect();
+    assert_eq!(
+        fidelities,
+        [["screen"; 8].as_slice(), &["target"; 2]].concat()
+    );
+    // The confirmed are the two best distinct screened settings, in that order.
+    let objective = |r: &Vec<String>| r[col("objective")].parse::<f64>().unwrap();
+    let mut screened: Vec<&Vec<String>> = h[1..9].iter().collect();
+    screened.sort_by(|a, b| objective(a).total_cmp(&objective(b)));
+    screened.dedup_by(|a, b| a[2..4] == b[2..4]);
+    for (confirmed, screened) in h[9..].iter().zip(&screened) {
+        assert_eq!(
+            confirmed[3..5],
+            screened[3..5],
+            "the parameters of a confirmed run"
+        );
+    }
+    // Each run's configuration has the fidelity its row says.
+    let ids = col("run_ids");
+    let dp_of = |row: &Vec<String>| {
+        let config =
+            std::fs::read_to_string(out.join("runs").join(&row[ids]).join("config.toml")).unwrap();
+        let table: toml::Table = config.parse().unwrap();
+        table["case"]["dp"].as_float().unwrap()
+    };
+    assert!(h[1..9].iter().all(|r| dp_of(r) == 0.08));
+    assert!(h[9..].iter().all(|r| dp_of(r) == 0.04));
+    // The best reported is a confirmed run.
+    let best_toml = std::fs::read_to_string(out.join("best.toml")).unwrap();
+    let best_row = h[9..]
+        .iter()
+        .min_by(|a, b| objective(a).total_cmp(&objective(b)))
+        .unwrap();
+    let best_screened = h[1..9].iter().map(objective).fold(f64::INFINITY, f64::min);
+    assert!(
+        best_screened < objective(best_row),
+        "the screening fidelity scores better here"
+    );
+    assert!(best_toml.contains(&best_row[ids]), "{best_toml}");
+    let (code, stdout, _) = pidsph(&args);
+    assert_eq!(code, 0);
+    assert!(stdout.contains("(10 runs from the table)"), "{stdout}");
+    assert_eq!(history(&out), h);
+}
+
 #[test]
 fn a_killed_optimisation_resumes_to_the_same_history_and_best() {
     for solver in ["particle-swarm", "bayesian"] {
@@ -189,6 +264,9 @@ fn bad_optimisations_exit_2_naming_the_problem() {
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 0\n{range}"), vec!["max_evaluations", "budget"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nparameters = [{{ path = \"eos.kx\", min = 0.1, max = 1.0 }}]\n"), vec!["eos.kx", "ki_factor"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[[axes]]\npath = \"eos.kd_factor\"\nvalues = [1.0]\n"), vec!["either optimises or sweeps"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"eos.ki_factor\" = 1.0 }}\nconfirm = 1\n"), vec!["optimise.screen", "eos.ki_factor", "tunes"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dp\" = 0.04 }}\nconfirm = 6\n"), vec!["confirm", "max_evaluations"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dq\" = 0.04 }}\nconfirm = 1\n"), vec!["case.dq", "no parameter"]),
     ];
     common::assert_studies_refused(&dir, &cases);
 }

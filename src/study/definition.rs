@@ -104,6 +104,32 @@ pub struct Optimise {
     /// Several cases in one objective; each adds its settings to the base.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<ObjectiveCase>,
+    /// Coarse screening: the search's evaluations run at a cheaper fidelity, then its best are
+    /// confirmed at the study's own (docs/pruning.md, "Coarse screening").
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub screen: Option<Screen>,
+}
+
+/// A cheaper fidelity the search screens its candidates at (`[optimise.screen]`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Screen {
+    /// Settings on top of every evaluation's during the search (`"case.dp" = 0.04`,
+    /// `"numerics.end_time" = 1.0`); not the tuned parameters.
+    pub settings: BTreeMap<String, toml::Value>,
+    /// How many of the best screened settings (distinct, lowest objective first) are run again
+    /// at the study's fidelity; the best reported is the best of those.
+    pub confirm: usize,
+}
+
+impl Screen {
+    /// The screening settings as settings.
+    pub fn settings(&self) -> Vec<crate::config::Setting> {
+        self.settings
+            .iter()
+            .map(|(path, value)| crate::config::Setting::new(path.clone(), value.clone()))
+            .collect()
+    }
 }
 
 impl Optimise {
@@ -535,6 +561,43 @@ fn check_run_count(path: &Path, file: &StudyFile) -> Result<()> {
     Ok(())
 }
 
+/// `[optimise.screen]`: something to screen with, not a tuned parameter, a confirmation count
+/// within the budget, and parameters that exist (their values are checked with each run's).
+fn check_screen(here: &str, o: &Optimise, screen: &Screen) -> Result<()> {
+    if screen.settings.is_empty() {
+        return Err(input_error!(
+            "{here}: optimise.screen needs `settings`, the cheaper fidelity (e.g. {{ \"case.dp\" = 0.04 }})"
+        ));
+    }
+    if let Some(r) = o
+        .parameters
+        .iter()
+        .find(|r| screen.settings.contains_key(&r.path))
+    {
+        return Err(input_error!(
+            "{here}: optimise.screen sets `{}`, which the search tunes; screen with other parameters",
+            r.path
+        ));
+    }
+    if screen.confirm == 0 || screen.confirm > o.max_evaluations {
+        return Err(input_error!(
+            "{here}: optimise.screen `confirm` = {} must be from 1 to max_evaluations ({})",
+            screen.confirm,
+            o.max_evaluations
+        ));
+    }
+    for path in screen.settings.keys() {
+        let known = crate::config::param_of("dambreak", path)
+            .or_else(|| crate::config::param_of("hydrostatic", path));
+        if known.is_none() {
+            return Err(input_error!(
+                "{here}: optimise.screen sets `{path}`, which is no parameter (`pidsph list` shows them)"
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn check_optimise(here: &str, o: &Optimise) -> Result<()> {
     if o.max_evaluations == 0 {
         return Err(input_error!(
@@ -588,6 +651,9 @@ fn check_optimise(here: &str, o: &Optimise) -> Result<()> {
                 r.path
             ));
         }
+    }
+    if let Some(screen) = &o.screen {
+        check_screen(here, o, screen)?;
     }
     for c in &o.cases {
         if !(c.weight.is_finite() && c.weight > 0.0) {

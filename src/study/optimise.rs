@@ -48,6 +48,8 @@ pub struct Evaluation {
     pub objective: f64,
     /// The run of each case.
     pub run_ids: Vec<String>,
+    /// Run at the screening fidelity (`[optimise.screen]`), not the study's own.
+    pub screened: bool,
 }
 
 /// What an optimisation did.
@@ -116,6 +118,9 @@ struct Problem<'a> {
     /// The first I/O failure (of the table or a run's folder): it ends the optimisation and is
     /// what the study reports (the solver only sees its message).
     environment: Mutex<Option<Error>>,
+    /// Whether evaluations run at the screening fidelity now (during the search, when the
+    /// study screens).
+    screening: AtomicBool,
 }
 
 impl Problem<'_> {
@@ -175,6 +180,7 @@ fn case_specs(
     cases: &[Case],
     values: &[f64],
     max_steps: Option<u64>,
+    overlay: &[Setting],
 ) -> Result<Vec<RunSpec>> {
     let base = base_settings(study);
     cases
@@ -183,6 +189,7 @@ fn case_specs(
         .map(|(k, case)| {
             let mut settings = base.clone();
             settings.extend(case.settings.iter().cloned());
+            settings.extend(overlay.iter().cloned());
             let varied: Vec<Setting> = spec
                 .parameters
                 .iter()
@@ -217,8 +224,52 @@ fn case_specs(
 }
 
 impl Problem<'_> {
+    /// The runs of an evaluation at `values`, at the screening fidelity while screening.
     fn specs(&self, values: &[f64]) -> Result<Vec<RunSpec>> {
-        case_specs(self.study, self.spec, &self.cases, values, self.max_steps)
+        let overlay = match &self.spec.screen {
+            Some(screen) if self.screening.load(Ordering::SeqCst) => screen.settings(),
+            _ => Vec::new(),
+        };
+        case_specs(
+            self.study,
+            self.spec,
+            &self.cases,
+            values,
+            self.max_steps,
+            &overlay,
+        )
+    }
+
+    /// Coarse screening's second stage: the `confirm` best distinct screened settings (lowest
+    /// objective first, earlier first on a tie) run at the study's fidelity, recorded after the
+    /// search under an iteration of their own. Nothing without `[optimise.screen]`.
+    fn confirm(&self) -> Result<()> {
+        let Some(screen) = &self.spec.screen else {
+            return Ok(());
+        };
+        let mut screened: Vec<(usize, Evaluation)> =
+            lock(&self.history).iter().cloned().enumerate().collect();
+        screened.sort_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)));
+        let mut chosen: Vec<Vec<f64>> = Vec::new();
+        for (_, e) in screened {
+            if chosen.len() == screen.confirm {
+                break;
+            }
+            if !chosen.contains(&e.values) {
+                chosen.push(e.values);
+            }
+        }
+        self.screening.store(false, Ordering::SeqCst);
+        self.iteration.fetch_add(1, Ordering::SeqCst);
+        let specs: Vec<Vec<RunSpec>> = chosen
+            .iter()
+            .map(|v| self.specs(v))
+            .collect::<Result<_>>()?;
+        self.run_pending(&specs)?;
+        for (values, case_specs) in chosen.into_iter().zip(&specs) {
+            self.record(values, case_specs)?;
+        }
+        Ok(())
     }
 
     /// The objective of each parameter set (unit coordinates), evaluating the new runs in
@@ -309,10 +360,12 @@ impl Problem<'_> {
             }
             total += case.weight * self.objective_of(&cells);
         }
+        let screened = self.screening.load(Ordering::SeqCst);
         let eval = Evaluation {
             values: v,
             objective: total,
             run_ids: case_specs.iter().map(|s| s.run_id.clone()).collect(),
+            screened,
         };
         let mut history = lock(&self.history);
         let best = history
@@ -324,6 +377,9 @@ impl Problem<'_> {
             (history.len() + 1).to_string(),
             self.iteration.load(Ordering::SeqCst).to_string(),
         ];
+        if self.spec.screen.is_some() {
+            row.push(if screened { "screen" } else { "target" }.to_string());
+        }
         row.extend(eval.values.iter().map(|x| format!("{x:e}")));
         row.extend(case_scores);
         row.push(format!("{total:e}"));
@@ -375,6 +431,9 @@ impl<'a> Problem<'a> {
             history_scores.extend(columns::names(Group::Reference));
         }
         let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
+        if spec.screen.is_some() {
+            history_header.push("fidelity".to_string());
+        }
         history_header.extend(parameters);
         for case in &cases {
             let prefix = if cases.len() > 1 {
@@ -406,12 +465,18 @@ impl<'a> Problem<'a> {
             history_table,
             exhausted: AtomicBool::new(false),
             cached_runs: Mutex::new(0),
-            reporter: Reporter::new(spec.max_evaluations, 0, "evaluations", options.quiet),
+            reporter: Reporter::new(
+                spec.max_evaluations + spec.screen.as_ref().map_or(0, |s| s.confirm),
+                0,
+                "evaluations",
+                options.quiet,
+            ),
             max_steps: options.max_steps,
             reference,
             history_scores,
             iteration: Arc::new(AtomicU64::new(0)),
             environment: Mutex::new(None),
+            screening: AtomicBool::new(spec.screen.is_some()),
         })
     }
 
@@ -476,6 +541,7 @@ impl<'a> Problem<'a> {
             values,
             objective: total,
             run_ids: specs.iter().map(|s| s.run_id.clone()).collect(),
+            screened: self.screening.load(Ordering::SeqCst),
         }))
     }
 }
@@ -570,15 +636,18 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let pool = thread_pool(options.threads)?;
     let problem = Problem::open(study, &spec, cases, &out, reference_config, options, &pool)?;
     solve(&problem, &pool)?;
+    problem.confirm()?;
     let baseline = problem.baseline()?;
     let cached_runs = *lock(&problem.cached_runs);
     let history = problem
         .history
         .into_inner()
         .unwrap_or_else(|p| p.into_inner());
+    // With screening, the best reported is always one run at the study's own fidelity.
     let best = history
         .iter()
         .enumerate()
+        .filter(|(_, e)| !e.screened)
         .min_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)))
         .map(|(k, _)| k)
         .ok_or_else(|| input_error!("{}: no evaluation was made", study.path.display()))?;
@@ -643,8 +712,9 @@ fn resume_key(study: &Study, spec: &Optimise, reference: Option<&Config>) -> Str
     definition
 }
 
-/// What can be refused before anything runs: every case resolves at both corners of the box,
-/// and Nelder-Mead's budget holds its first simplex.
+/// What can be refused before anything runs: every case resolves at both corners of the box
+/// (at the screening fidelity too, when the study screens), and Nelder-Mead's budget holds its
+/// first simplex.
 fn check_before_running(
     study: &Study,
     spec: &Optimise,
@@ -657,7 +727,10 @@ fn check_before_running(
             .iter()
             .map(|r| to_value(r, corner))
             .collect();
-        case_specs(study, spec, cases, &values, max_steps)?;
+        case_specs(study, spec, cases, &values, max_steps, &[])?;
+        if let Some(screen) = &spec.screen {
+            case_specs(study, spec, cases, &values, max_steps, &screen.settings())?;
+        }
     }
     if spec.solver == SolverName::NelderMead && spec.max_evaluations <= spec.parameters.len() {
         return Err(input_error!(
