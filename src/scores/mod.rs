@@ -111,10 +111,10 @@ impl WindowStats {
         self.offset_m2 += dt * delta * (offset - self.offset_mean);
     }
 
-    /// The least the score `score` ([`crate::config::PRUNABLE`]) can end at, given the run so far: `horizon`
-    /// is the latest the run can end (s), `longest_step` the longest step (s; the window's first
-    /// step may begin before it), `particles_left` the fluid particles that left so far.
-    /// `None` for a score that is not prunable or has no value yet.
+    /// The least the score `score` ([`crate::config::PRUNABLE`]) can end at, given the run so
+    /// far: `horizon` is the latest the run can end (s), `longest_step` the longest step (s; the
+    /// window's first step may begin before it), `particles_left` the fluid particles that left
+    /// so far. `None` for a score that is not prunable or has no value yet.
     pub fn floor(
         &self,
         score: &str,
@@ -328,8 +328,8 @@ mod tests {
 
     /// Every prunable score's floor, taken after each step, is at most the score the whole run
     /// ends with (so no run that would keep its bound is pruned), and the last floor is the
-    /// final value less at most the steps the floor allows for past the end. The samples' errors rise,
-    /// fall and vary their steps, and the last step ends past the end time.
+    /// final value less at most the steps the floor allows for past the end. The samples'
+    /// errors rise, fall and vary their steps, and the last step ends past the end time.
     #[test]
     fn a_prunable_scores_floor_never_passes_its_final_value() {
         let (end, start, longest) = (5.0, 3.75, 0.08);
