@@ -160,28 +160,18 @@ fn measure_in<const D: usize>(
 /// per thread). On a machine whose cores are shared with other tenants this tells the
 /// machine's own two-thread scaling at the moment apart from the code's.
 pub fn reference_rate(threads: usize) -> Result<f64> {
+    use crate::roofline::{fma_chains, FMA_CHAINS};
     use crate::sph::lanes::{Lanes, LANES};
-    const CHAINS: usize = 12;
     const ITERATIONS: usize = 80_000_000;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| crate::input_error!("cannot start {threads} threads: {e}"))?;
+    // One clock over all threads at once: a thread the machine holds back shows.
     let start = Instant::now();
-    let sums = pool.broadcast(|_| {
-        let m = std::hint::black_box(Lanes::splat(0.999_999));
-        let c = std::hint::black_box(Lanes::splat(1e-7));
-        let mut acc: [Lanes; CHAINS] = std::array::from_fn(|k| Lanes::splat(k as f64));
-        for _ in 0..ITERATIONS {
-            for a in &mut acc {
-                *a = a.mul_add(m, c);
-            }
-        }
-        acc.iter().map(|a| a.reduce_add()).sum::<f64>()
-    });
-    std::hint::black_box(sums);
+    std::hint::black_box(pool.broadcast(|_| fma_chains::<Lanes>(ITERATIONS)));
     let seconds = start.elapsed().as_secs_f64();
-    Ok((CHAINS * ITERATIONS * LANES) as f64 / seconds)
+    Ok((FMA_CHAINS * ITERATIONS * LANES) as f64 / seconds)
 }
 
 /// One configuration of the benchmark's plan: its label, case, settings and threads.
@@ -260,8 +250,7 @@ fn print_roofline(rounds: &[Vec<BenchResult>]) -> Result<()> {
         "of sqrt+div"
     );
     for k in 0..rounds[0].len() {
-        let mut runs: Vec<_> = rounds.iter().map(|round| &round[k]).collect();
-        runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+        let runs = by_rate(rounds, k);
         let r = runs[runs.len() / 2];
         let ceiling = ceilings[(r.threads - 1).min(1)];
         let pairs = r.pair_pass_rate_per_core();
@@ -438,14 +427,20 @@ fn run_rounds(
     Ok((rounds, reference_ratios))
 }
 
+/// The runs of configuration `k` over the rounds, slowest first: the median is the middle one.
+fn by_rate(rounds: &[Vec<BenchResult>], k: usize) -> Vec<&BenchResult> {
+    let mut runs: Vec<_> = rounds.iter().map(|round| &round[k]).collect();
+    runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+    runs
+}
+
 /// The table's row of configuration `k`: the median round's rates and shares, the best rate,
 /// the first round's memory.
 fn print_row(rounds: &[Vec<BenchResult>], k: usize) {
-    let mut runs: Vec<_> = rounds.iter().map(|round| round[k].clone()).collect();
-    let memory = runs[0].bytes_per_particle;
-    runs.sort_by(|a, b| a.rate().total_cmp(&b.rate()));
+    let memory = rounds[0][k].bytes_per_particle;
+    let runs = by_rate(rounds, k);
     let best = runs[runs.len() - 1].rate_per_core();
-    let r = &runs[runs.len() / 2];
+    let r = runs[runs.len() / 2];
     let total = r.seconds.max(1e-12);
     let pct = |d: std::time::Duration| 100.0 * d.as_secs_f64() / total;
     println!(

@@ -72,7 +72,7 @@ pub fn measure(threads: usize) -> Result<Ceilings> {
 }
 
 /// The lane types of the FMA loop.
-trait FmaLanes: Copy + std::ops::Add<Output = Self> {
+pub(crate) trait FmaLanes: Copy + std::ops::Add<Output = Self> {
     fn splat(v: f64) -> Self;
     fn fma(self, m: Self, c: Self) -> Self;
     fn total(self) -> f64;
@@ -104,25 +104,33 @@ impl FmaLanes for wide::f64x8 {
     }
 }
 
-/// Flops a second of independent chains of fused multiply-adds in `L` lanes: enough chains
-/// (12) to hide the FMA's latency on two pipes, no memory traffic. Best of three.
+/// Independent chains of fused multiply-adds in `T`'s lanes, no memory traffic: enough
+/// chains ([`FMA_CHAINS`]) to hide the FMA's latency on two pipes, `iterations` rounds of
+/// them. Returns a checksum (so that nothing is optimised away).
+pub(crate) fn fma_chains<T: FmaLanes>(iterations: usize) -> f64 {
+    let m = std::hint::black_box(T::splat(0.999_999));
+    let c = std::hint::black_box(T::splat(1e-7));
+    let mut acc: [T; FMA_CHAINS] = std::array::from_fn(|k| T::splat(k as f64));
+    for _ in 0..iterations {
+        for a in &mut acc {
+            *a = a.fma(m, c);
+        }
+    }
+    std::hint::black_box(acc.iter().fold(0.0, |s, a| s + a.total()))
+}
+
+/// The chains of [`fma_chains`].
+pub(crate) const FMA_CHAINS: usize = 12;
+
+/// Flops a second of [`fma_chains`] in `L` lanes. Best of three.
 fn fma_rate<T: FmaLanes, const L: usize>() -> f64 {
-    const CHAINS: usize = 12;
     const ITERATIONS: usize = 40_000_000;
     (0..3)
         .map(|_| {
-            let m = std::hint::black_box(T::splat(0.999_999));
-            let c = std::hint::black_box(T::splat(1e-7));
-            let mut acc: [T; CHAINS] = std::array::from_fn(|k| T::splat(k as f64));
             let start = Instant::now();
-            for _ in 0..ITERATIONS {
-                for a in &mut acc {
-                    *a = a.fma(m, c);
-                }
-            }
+            fma_chains::<T>(ITERATIONS);
             let seconds = start.elapsed().as_secs_f64();
-            std::hint::black_box(acc.iter().fold(0.0, |s, a| s + a.total()));
-            (2 * CHAINS * ITERATIONS * L) as f64 / seconds
+            (2 * FMA_CHAINS * ITERATIONS * L) as f64 / seconds
         })
         .fold(0.0, f64::max)
 }
