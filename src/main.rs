@@ -13,6 +13,7 @@ use pidsph::config::{
     leaf_paths, params, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES, INTEGRATOR_NAMES,
     VISCOSITY_NAMES,
 };
+use pidsph::sph::Integrator;
 use pidsph::{input_error, Error};
 
 #[derive(Parser)]
@@ -745,6 +746,9 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
     }
     writeln!(text, "viscosity models:   {}", VISCOSITY_NAMES.join(", "))?;
     writeln!(text, "integrators:        {}", INTEGRATOR_NAMES.join(", "))?;
+    for &integrator in Integrator::ALL {
+        writeln!(text, "  {:<18}{}", integrator.name(), integrator.meaning())?;
+    }
     for case in cases {
         let defaults = leaf_paths(&Config::defaults(case)?.to_table());
         writeln!(

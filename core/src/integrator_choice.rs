@@ -16,9 +16,10 @@
 //! takes the least growing and says so.
 
 use super::params::Integrator;
-use super::time_step::{damping_limit, diffusive_dt, grid_damping_rate, LatticeSpectrum};
+use super::simulation::AutoUse;
+use super::time_step::{diffusive_dt, grid_damping_rate, LatticeSpectrum};
 use super::{linear_step, Viscosity, WendlandC2};
-use linear_step::{LatticeRates, Scheme, MODES, STABLE_AMPLIFICATION};
+use linear_step::{LatticeRates, MODES, STABLE_AMPLIFICATION};
 
 /// What the choice reads of a run.
 #[derive(Debug, Clone, Copy)]
@@ -112,10 +113,7 @@ impl RunNumerics {
     /// `integrator` at these settings.
     pub fn assess(&self, integrator: Integrator) -> Assessment {
         let lattice = self.lattice();
-        let scheme = Scheme {
-            integrator,
-            lagged_density_rate: self.lagged_density_rate,
-        };
+        let scheme = integrator.linearised(self.lagged_density_rate);
         let mu_max = grid_damping_rate(
             &lattice.spectrum,
             self.h,
@@ -123,7 +121,7 @@ impl RunNumerics {
             &self.viscosity,
             self.diffusion_delta_h_c,
         );
-        let limit = damping_limit(integrator, self.lagged_density_rate);
+        let limit = integrator.damping_limit(self.lagged_density_rate);
         let dt = (self.cfl * self.h / self.c).min(diffusive_dt(self.diffusive_cfl, limit, mu_max));
         Assessment {
             integrator,
@@ -134,17 +132,20 @@ impl RunNumerics {
 
     /// `auto`'s scheme: the cheapest stable candidate, or the least growing when none is.
     pub fn choose(&self) -> Choice {
-        let symplectic = self.assess(Integrator::Symplectic);
-        let mut candidates = vec![symplectic];
+        let mut candidates = Vec::new();
         let mut notes = Vec::new();
-        if self.derivative_gain > 0.0 {
-            candidates.insert(0, self.assess(Integrator::KickDriftKick));
-        } else {
-            notes.push(
-                "the kick-drift-kick is taken only with a derivative term (Tait's wall jet, \
-                 docs/stability.md)"
-                    .to_string(),
-            );
+        for &integrator in Integrator::ALL {
+            match integrator.auto_use() {
+                AutoUse::Always => candidates.push(self.assess(integrator)),
+                AutoUse::WithDerivativeTerm { .. } if self.derivative_gain > 0.0 => {
+                    candidates.push(self.assess(integrator))
+                }
+                AutoUse::WithDerivativeTerm { why } => notes.push(format!(
+                    "the {} is taken only with a derivative term ({why})",
+                    integrator.name()
+                )),
+                AutoUse::Never => {}
+            }
         }
         let described = candidates
             .iter()
@@ -167,7 +168,7 @@ impl RunNumerics {
                     .iter()
                     .min_by(|a, b| a.amplification.total_cmp(&b.amplification))
                     .copied()
-                    .unwrap_or(symplectic);
+                    .expect("a scheme `auto` always takes");
                 (least, false)
             }
         };

@@ -1,7 +1,8 @@
 //! The integrators' step, linearised about rest on a square lattice (docs/stability.md, "With
-//! sound"): the theory behind the CFL number's acoustic limits, the damping limits of
-//! [`super::time_step::damping_limit`] and `numerics.integrator = auto`
-//! ([`super::integrator_choice`]).
+//! sound"): the theory behind the CFL number's acoustic limits, the integrators' damping limits
+//! and `numerics.integrator = auto` ([`super::integrator_choice`]). Each scheme gives its own
+//! linearised step (its `Scheme::linearised`, `simulation/integrators/`); this file holds what
+//! they share: a mode's rates, the step's matrix and its spectral radius.
 //!
 //! A longitudinal lattice mode of wave number `k` carries a density perturbation `r` (in units of
 //! `rho0`) and a velocity `u`: `dr/dt = g u - mu_d r` (continuity, `g` the mode's eigenvalue of
@@ -11,7 +12,6 @@
 //! step of a scheme is a 4 by 4 matrix on `[r, u, stored rate, stored acceleration]`; the mode
 //! is stable when its spectral radius is at most 1.
 
-use super::params::Integrator;
 use super::time_step::LatticeSpectrum;
 
 /// Amplifications below this count as stable: the spectral radius by repeated squaring is
@@ -30,58 +30,39 @@ pub struct ModeRates {
     pub diffusion: f64,
 }
 
-/// A scheme as linearised: the integrator and whether the derivative term reads the previous
+impl ModeRates {
+    /// The mode's `dr/dt` at `[r, u]`: `g u - mu_d r`.
+    pub fn density_rate(&self, r: f64, u: f64) -> f64 {
+        self.g * u - self.diffusion * r
+    }
+
+    /// The mode's `du/dt` at `[r, u]` with the derivative term reading `rate_read`:
+    /// `-g (c^2 r + K_d rate_read) - mu_v u`.
+    pub fn acceleration(&self, r: f64, u: f64, rate_read: f64) -> f64 {
+        -self.g * (self.c2 * r + self.kd * rate_read) - self.viscosity * u
+    }
+}
+
+/// A scheme's step on `[r, u, stored rate, stored acceleration]` for a mode's rates, whether
+/// the derivative term reads the previous evaluation's density rate, and the step `dt` (s).
+pub type LinearisedStep = fn(&ModeRates, bool, f64, [f64; 4]) -> [f64; 4];
+
+/// A scheme as linearised: its step and whether the derivative term reads the previous
 /// evaluation's density rate (`numerics.density_rate = previous`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Scheme {
-    pub integrator: Integrator,
+#[derive(Debug, Clone, Copy)]
+pub struct LinearScheme {
+    pub step: LinearisedStep,
     pub lagged_density_rate: bool,
 }
 
 /// One step of `scheme` at step `dt` (s) for a mode with `rates`, as a matrix on `[r, u, stored
 /// rate, stored acceleration]` (the symplectic scheme stores only the rate).
-pub fn step_matrix(scheme: Scheme, dt: f64, rates: ModeRates) -> [[f64; 4]; 4] {
-    let ModeRates {
-        g,
-        c2,
-        kd,
-        viscosity,
-        diffusion,
-    } = rates;
-    let lagged = scheme.lagged_density_rate;
-    let density_rate = |r: f64, u: f64| g * u - diffusion * r;
-    let accel = |r: f64, u: f64, rate_read: f64| -g * (c2 * r + kd * rate_read) - viscosity * u;
-    let step = |[r, u, rate_prev, a_prev]: [f64; 4]| -> [f64; 4] {
-        match scheme.integrator {
-            Integrator::Symplectic => {
-                let rate = density_rate(r, u);
-                let a = accel(r, u, if lagged { rate_prev } else { rate });
-                let (rh, uh) = (r + 0.5 * dt * rate, u + 0.5 * dt * a);
-                let rate_h = density_rate(rh, uh);
-                let ah = accel(rh, uh, if lagged { rate } else { rate_h });
-                [r + dt * rate_h, u + dt * ah, rate_h, 0.0]
-            }
-            Integrator::PaperVerlet => {
-                let r1 = r + dt * rate_prev;
-                let u_pred = u + dt * a_prev;
-                let rate1 = density_rate(r1, u_pred);
-                let a1 = accel(r1, u_pred, if lagged { rate_prev } else { rate1 });
-                [r1, u + 0.5 * dt * (a_prev + a1), rate1, a1]
-            }
-            Integrator::KickDriftKick => {
-                let (rh, uh) = (r + 0.5 * dt * rate_prev, u + 0.5 * dt * a_prev);
-                let (r1, u1) = (rh + 0.5 * dt * rate_prev, uh + 0.5 * dt * a_prev);
-                let rate1 = density_rate(r1, u1);
-                let a1 = accel(r1, u1, if lagged { rate_prev } else { rate1 });
-                [rh + 0.5 * dt * rate1, uh + 0.5 * dt * a1, rate1, a1]
-            }
-        }
-    };
+pub fn step_matrix(scheme: LinearScheme, dt: f64, rates: ModeRates) -> [[f64; 4]; 4] {
     let mut m = [[0.0; 4]; 4];
     for j in 0..4 {
         let mut e = [0.0; 4];
         e[j] = 1.0;
-        let column = step(e);
+        let column = (scheme.step)(&rates, scheme.lagged_density_rate, dt, e);
         for i in 0..4 {
             m[i][j] = column[i];
         }
@@ -135,7 +116,12 @@ pub const MODES: usize = 80;
 /// numbers evenly up to the lattice's largest, under `scheme` at step `dt` (s). The divergence's
 /// eigenvalue grows with the wave number as `G_max` times its fraction, the damping rates with
 /// its square (both are the lattice maxima on the shortest mode).
-pub fn worst_amplification(lattice: &LatticeRates, scheme: Scheme, dt: f64, modes: usize) -> f64 {
+pub fn worst_amplification(
+    lattice: &LatticeRates,
+    scheme: LinearScheme,
+    dt: f64,
+    modes: usize,
+) -> f64 {
     let g_max = lattice.spectrum.grad_div.sqrt() / lattice.h;
     (1..=modes)
         .map(|s| {
@@ -174,34 +160,5 @@ mod tests {
         let mut n = [[0.0; 4]; 4];
         n[0][1] = 3.0;
         assert!(spectral_radius(n) < 1e-6);
-    }
-
-    /// The step matrix of the symplectic scheme for a pure density diffusion mode (no flow) is
-    /// `1 - z + z^2/2` with `z = mu_d dt`, the closed form of docs/stability.md, and that of the
-    /// kick-drift-kick has the paper-verlet's two-level recurrence, stable to `z = 1`.
-    #[test]
-    fn density_diffusion_modes_match_their_closed_forms() {
-        let rates = |diffusion| ModeRates {
-            g: 0.0,
-            c2: 1.0,
-            kd: 0.0,
-            viscosity: 0.0,
-            diffusion,
-        };
-        let symplectic = Scheme {
-            integrator: Integrator::Symplectic,
-            lagged_density_rate: true,
-        };
-        for z in [0.3, 1.0, 1.9, 2.1] {
-            let m = step_matrix(symplectic, 1.0, rates(z));
-            assert!((m[0][0] - (1.0 - z + 0.5 * z * z)).abs() < 1e-12, "{z}");
-        }
-        let kdk = Scheme {
-            integrator: Integrator::KickDriftKick,
-            lagged_density_rate: true,
-        };
-        let radius = |z| spectral_radius(step_matrix(kdk, 1.0, rates(z)));
-        assert!(radius(0.99) <= STABLE_AMPLIFICATION);
-        assert!(radius(1.01) > 1.0 + 1e-4);
     }
 }

@@ -102,49 +102,38 @@ impl<const D: usize> SimParams<D> {
     }
 }
 
-/// Time integration scheme (`numerics.integrator`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Integrator {
-    /// Symplectic position-Verlet predictor-corrector (as DualSPHysics' "Symplectic"): a half
-    /// step, forces at the half step, a full step; density closed with
-    /// `rho^{n+1} = rho^n (2 - e) / (2 + e)`, `e = -(drho/dt)^{n+1/2} dt / rho^{n+1/2}`.
-    /// Two force evaluations per step. Without damping its grid-scale acoustic amplification is
-    /// 1.0003 per step at CFL 0.2 (docs/stability.md); any viscosity or `K_d` makes it stable,
-    /// within the time step's diffusive branch.
-    Symplectic,
-    /// The paper's scheme, eq. 10-11: velocity Verlet for position and velocity, forward Euler for
-    /// density and for the integral (eq. 20). One force evaluation per step; the density rate and
-    /// viscosity at the new positions use the predicted velocity `v^n + dt a^n`. Kept for
-    /// reproduction: undamped acoustic modes grow under it (NOTES.md).
-    PaperVerlet,
-    /// Kick-drift-kick leapfrog (velocity Verlet) for velocity, density and position, one force
-    /// evaluation per step: half a kick `v + dt/2 a^n`, `rho + dt/2 drho^n`, a drift
-    /// `x^{n+1} = x^n + dt v^{n+1/2}`, the evaluation at the end of the step with velocity and
-    /// density predicted by the rest of the old kick (`v^n + dt a^n`, `rho^n + dt drho^n`), and
-    /// the second half kick with its rates; the integral (eq. 20) by the midpoint rule. Unlike
-    /// the paper's scheme (eq. 10-11) the density is kicked like the velocity, so an undamped
-    /// grid-scale acoustic mode is amplified by 1.0007 per step at CFL 0.2 (the paper's scheme
-    /// 1.013, the symplectic 1.0003); on the lattice the cases' viscosity keeps it stable to
-    /// CFL 0.35, but Tait's dam break grows its divergence in a wall jet at CFL 0.2, so `auto`
-    /// takes it only with a derivative term (docs/stability.md).
-    KickDriftKick,
-}
-
-impl Integrator {
-    /// The name `numerics.integrator` gives it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Integrator::Symplectic => "symplectic",
-            Integrator::PaperVerlet => "paper-verlet",
-            Integrator::KickDriftKick => "kick-drift-kick",
+/// The one list of time integrators (`numerics.integrator`). Each line `Variant: module` is a
+/// scheme in its own file, `core/src/simulation/integrators/<module>.rs`, whose struct
+/// `Variant` implements the integrators' `Scheme` there: its name, its step, how far a particle
+/// moves in it (the Verlet skin's reach), its damping limit (the time step's diffusive branch),
+/// its step linearised on a lattice mode and whether `auto` may take it. Adding a scheme is
+/// writing its file and its line here (docs/extending.md): the enum [`Integrator`], its names,
+/// the dispatch of every one of those questions and the tests run over every scheme all come
+/// from this list. Its order is `pidsph list`'s and `auto`'s (of equal cost, the first wins).
+macro_rules! with_integrators {
+    ($then:ident) => {
+        $then! {
+            KickDriftKick: kick_drift_kick,
+            Symplectic: symplectic,
+            PaperVerlet: paper_verlet,
         }
-    }
-
-    /// Force evaluations a step takes.
-    pub fn evaluations_per_step(self) -> u32 {
-        match self {
-            Integrator::Symplectic => 2,
-            Integrator::PaperVerlet | Integrator::KickDriftKick => 1,
-        }
-    }
+    };
 }
+pub(crate) use with_integrators;
+
+macro_rules! integrator_enum {
+    ($($variant:ident: $module:ident,)*) => {
+        /// A time integration scheme (`numerics.integrator`), one of [`with_integrators`]'
+        /// list; each is described in its file, `core/src/simulation/integrators/<module>.rs`.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Integrator {
+            $($variant,)*
+        }
+
+        impl Integrator {
+            /// Every scheme, in the list's order.
+            pub const ALL: &'static [Integrator] = &[$(Integrator::$variant,)*];
+        }
+    };
+}
+with_integrators!(integrator_enum);

@@ -1,6 +1,6 @@
 //! One run's owned state and the time loop: force evaluation (eq. 7-8), the neighbour list's
 //! upkeep, the adaptive time step (eq. 12) and the step's statistics; the integrators
-//! (`Integrator`, `simulation/integrators.rs`) and the per-particle stages they are made of
+//! (`Integrator`, one file each in `simulation/integrators/`) and the per-particle stages they are made of
 //! (`simulation/stages.rs`) have files of their own. No globals: a `Simulation` is `Send`, so
 //! a study can run many of them on a thread pool.
 
@@ -14,7 +14,7 @@ use super::forces::{interact, interact_density, PairContext};
 use super::kernel::WendlandC2;
 use super::neighbours::NeighbourList;
 use super::particles::{heap_bytes, Particles};
-use super::skin::SkinRule;
+use super::skin::{Reach, SkinRule};
 pub use super::step_stats::StepStats;
 use super::step_stats::{PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
@@ -27,6 +27,7 @@ mod state;
 
 use super::params::Place;
 pub use super::params::{Bounds, Integrator, SimParams};
+pub use integrators::AutoUse;
 use stages::{pack, pack_pressures, packing, separate_density_pass, stage_chunks};
 use state::{built_of, SavedState};
 pub use state::{PhaseTimes, Simulation};
@@ -189,11 +190,7 @@ impl<const D: usize> Simulation<D> {
         let start = Instant::now();
         let before = self.times;
         self.maybe_rebuild();
-        match self.params.integrator {
-            Integrator::Symplectic => self.step_symplectic(),
-            Integrator::PaperVerlet => self.step_paper_verlet(),
-            Integrator::KickDriftKick => self.step_kick_drift_kick(),
-        }
+        self.integrate();
         self.steps += 1;
         // The last stage summed the statistics of each chunk (`partial_stats`).
         self.last_stats = self.finish_stats();
@@ -218,7 +215,7 @@ impl<const D: usize> Simulation<D> {
     /// Removes the fluid particles that left the tank over its walls, rebuilds the list and
     /// measures the rest; the step's statistics keep the count that left.
     fn remove_escaped(&mut self) {
-        let stats = StatsContext::of(&self.params, None);
+        let stats = StatsContext::of(&self.params, self.reach(), None);
         let p = &self.particles;
         let escaped = |i: usize| p.fluid[i] && stats.place(p.position(i)) == Place::Escaped;
         let gone: Vec<bool> = (0..p.len()).map(escaped).collect();
@@ -241,12 +238,17 @@ impl<const D: usize> Simulation<D> {
         }
     }
 
+    /// How far the run's integrator moves a particle in a step before its last evaluation.
+    fn reach(&self) -> Reach {
+        self.params.integrator.reach(&self.params)
+    }
+
     /// Rebuilds the Verlet list with shares that cover the next step's reach (from the largest
     /// acceleration of the last evaluation when current), and checks that they do.
     fn rebuild_neighbours(&mut self) {
         let start = Instant::now();
         let accel = self.forces_current.then_some(self.max_accel);
-        let rule = SkinRule::of(&self.params).at_acceleration(accel);
+        let rule = SkinRule::of(&self.params, self.reach()).at_acceleration(accel);
         self.neighbours.rebuild(
             &mut self.particles,
             &self.params.periodicity,
@@ -357,7 +359,7 @@ impl<const D: usize> Simulation<D> {
     /// Sums the statistics of each chunk of the store into `partial_stats`.
     fn collect_stats(&mut self) {
         let accel = self.forces_current.then_some(self.max_accel);
-        let stats = StatsContext::of(&self.params, accel);
+        let stats = StatsContext::of(&self.params, self.reach(), accel);
         let built = built_of(&self.build_pos, &self.neighbours);
         stage_chunks(&mut self.particles, &mut self.packed)
             .zip(built)
@@ -380,7 +382,7 @@ impl<const D: usize> Simulation<D> {
 /// The diffusive branch of the time step of a run (s): `diffusive_cfl z / mu_max`, with
 /// `mu_max` the largest grid-scale damping rate of the derivative term (`K_d (G_max h)^2 / h^2`),
 /// the viscosity and density diffusion on the run's lattice (spacing `sqrt(m / rho0)`), `z` the integrator's
-/// damping limit ([`time_step::damping_limit`]).
+/// damping limit ([`Integrator::damping_limit`]).
 fn diffusive_time_step<const D: usize>(
     params: &SimParams<D>,
     kernel: &WendlandC2<D>,
@@ -399,7 +401,7 @@ fn diffusive_time_step<const D: usize>(
     };
     let delta_h_c = params.diffusion.delta_h_c();
     let mu_max = time_step::grid_damping_rate(&spectrum, params.h, kd, viscosity, delta_h_c);
-    let limit = time_step::damping_limit(params.integrator, params.lagged_density_rate);
+    let limit = params.integrator.damping_limit(params.lagged_density_rate);
     time_step::diffusive_dt(params.diffusive_cfl, limit, mu_max)
 }
 

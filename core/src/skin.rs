@@ -9,13 +9,26 @@
 //! break (at t = 0.8 s a jet at 11.9 m/s against a median speed of 2.6 m/s: 31.6 listed
 //! neighbours a particle, 20.4 inside the support, measured).
 
-use super::params::{Integrator, SimParams};
+use super::params::SimParams;
 use super::particles::Particles;
 use super::vector::norm2;
 
 /// Steps a neighbour list should last at a particle's current speed, when its share of the skin
 /// allows (the cost balance of rebuilds against longer lists, measured on the dam break).
 pub const REBUILD_INTERVAL: f64 = 8.0;
+
+/// How far a particle at speed `v` with acceleration `a` may move in a step before the step's
+/// last evaluation, beyond the positions measured at its start: `per_speed v + extra`, with
+/// `extra` at most `per_accel |a|`; a property of the integrator (its `Scheme::reach`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Reach {
+    /// (s)
+    pub per_speed: f64,
+    /// (m)
+    pub extra: f64,
+    /// (s^2)
+    pub per_accel: f64,
+}
 
 /// The rule for the skin's shares and the list's expiry, fixed for a run.
 #[derive(Debug, Clone, Copy)]
@@ -43,8 +56,8 @@ impl SkinRule {
     /// The rule of a run: shares within `[skin / 2, max_skin / 2]` of the parameters (whose
     /// skins are of a pair, both shares), widened to twice the particle's reach where that is
     /// more (large CFL numbers, fast particles), up to what a periodic axis allows; walls never
-    /// move and take none.
-    pub fn of<const D: usize>(params: &SimParams<D>) -> Self {
+    /// move and take none. `reach` is the run's integrator's.
+    pub fn of<const D: usize>(params: &SimParams<D>, reach: Reach) -> Self {
         let dt_cap = params.dt_cap();
         let support = 2.0 * params.h;
         let hard_max = params
@@ -55,26 +68,15 @@ impl SkinRule {
             // Just below the limit, for the shares' rounding to `f32`.
             .map(|axis| 0.4995 * (axis.length / 3.0 - support))
             .fold(f64::INFINITY, f64::min);
-        // Symplectic: the predictor evaluates at `x + dt/2 v`. The paper's scheme and the
-        // kick-drift-kick evaluate at `x + dt v + dt^2/2 a`, and eq. 12 bounds
-        // `dt^2 |a| <= CFL^2 h`.
-        let (reach_per_speed, reach_extra, reach_per_accel) = match params.integrator {
-            Integrator::Symplectic => (0.5 * dt_cap, 0.0, 0.0),
-            Integrator::PaperVerlet | Integrator::KickDriftKick => (
-                dt_cap,
-                0.5 * params.cfl * params.cfl * params.h,
-                0.5 * dt_cap * dt_cap,
-            ),
-        };
         Self {
             per_speed: (REBUILD_INTERVAL + 0.5) * dt_cap,
             min: 0.5 * params.skin,
             max: 0.5 * params.max_skin,
             wall: 0.0,
             hard_max,
-            reach_per_speed,
-            reach_extra,
-            reach_per_accel,
+            reach_per_speed: reach.per_speed,
+            reach_extra: reach.extra,
+            reach_per_accel: reach.per_accel,
         }
     }
 

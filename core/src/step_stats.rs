@@ -8,7 +8,7 @@ use rayon::prelude::*;
 use super::neighbours::MinImage;
 use super::params::{Bounds, Place, SimParams};
 use super::particles::axis_chunks;
-use super::skin::SkinRule;
+use super::skin::{Reach, SkinRule};
 use super::vector::norm2;
 
 /// Reductions over the particles after a step, computed in the step's last pass.
@@ -81,14 +81,14 @@ pub(super) struct StatsContext<const D: usize> {
 impl<const D: usize> StatsContext<D> {
     /// The statistics of a run's step; `max_accel`, the largest fluid acceleration of the rates
     /// the next step starts from when they are known, bounds that step's motion more tightly
-    /// ([`SkinRule::at_acceleration`]).
-    pub(super) fn of(params: &SimParams<D>, max_accel: Option<f64>) -> Self {
+    /// ([`SkinRule::at_acceleration`]); `reach` is the run's integrator's.
+    pub(super) fn of(params: &SimParams<D>, reach: Reach, max_accel: Option<f64>) -> Self {
         Self {
             bounds: params.bounds,
             periodic: params.periodicity.axes.map(|a| a.is_some()),
             min_image: params.periodicity.min_images(),
             inv_rho0: 1.0 / params.rho0,
-            skin: SkinRule::of(params).at_acceleration(max_accel),
+            skin: SkinRule::of(params, reach).at_acceleration(max_accel),
         }
     }
 

@@ -765,24 +765,20 @@ fn kd_threshold<const D: usize>(
 /// The derivative term's time-step limit (docs/stability.md): at `dt = CFL h / c` a periodic
 /// box goes unstable at `kd_factor = z / ((G_max h)^2 CFL)`, `z` the integrator's damping limit
 /// and `G_max` the lattice's grad-div spectral radius. Measured by bisection in simulation for
-/// every integrator and density rate from a bracket twice as wide as the figure on each side
+/// every listed integrator and density rate from a bracket twice as wide as the figure on each side
 /// (half of it stable, twice it unstable), to 0.6%: the threshold lies within 8% of the derived
 /// one (docs/stability.md: 1.6% to 5.5%, the rest the sound the derivation leaves out).
 #[test]
 fn derivative_gain_threshold_matches_the_derived_time_step_limit() {
-    use pidsph_core::time_step::{damping_limit, LatticeSpectrum};
+    use pidsph_core::time_step::LatticeSpectrum;
     use pidsph_core::WendlandC2;
     let dp = 0.01;
     let spectrum = LatticeSpectrum::of(&WendlandC2::new(std::f64::consts::SQRT_2 * dp), dp);
-    for (integrator, lagged) in [
-        (Integrator::Symplectic, false),
-        (Integrator::Symplectic, true),
-        (Integrator::PaperVerlet, false),
-        (Integrator::PaperVerlet, true),
-        (Integrator::KickDriftKick, false),
-        (Integrator::KickDriftKick, true),
-    ] {
-        let derived = damping_limit(integrator, lagged) / (spectrum.grad_div * 0.2);
+    let schemes = Integrator::ALL
+        .iter()
+        .flat_map(|&i| [(i, false), (i, true)]);
+    for (integrator, lagged) in schemes {
+        let derived = integrator.damping_limit(lagged) / (spectrum.grad_div * 0.2);
         let bracket = [0.5 * derived, 2.0 * derived];
         let measured = kd_threshold([20, 20], integrator, lagged, bracket, 8);
         eprintln!("{integrator:?} lagged={lagged}: kd_factor threshold derived {derived:.3}, measured {measured:.3}");

@@ -17,6 +17,7 @@ mod validate;
 use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
+use crate::sph::Integrator;
 
 pub use declaration::Param;
 pub use eos_models::{
@@ -632,19 +633,56 @@ pub struct NumericsConfig {
     pub integrator_note: Option<String>,
 }
 
-/// `numerics.integrator`: a scheme by name, or `auto` (the default), which [`Config::resolve`]
-/// replaces with the cheapest scheme inside its stability limits at the run's settings
-/// ([`crate::sph::integrator_choice`]).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
+/// `numerics.integrator`: a scheme of the core's list by name (`Integrator::NAMES`), or `auto`
+/// (the default), which [`Config::resolve`] replaces with the cheapest scheme inside its
+/// stability limits at the run's settings ([`crate::sph::integrator_choice`]). Written as its
+/// name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum IntegratorName {
     Auto,
-    KickDriftKick,
-    Symplectic,
-    PaperVerlet,
+    Scheme(Integrator),
 }
 
-pub const INTEGRATOR_NAMES: &[&str] = &["auto", "kick-drift-kick", "symplectic", "paper-verlet"];
+impl IntegratorName {
+    /// Its spelling in a configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorName::Auto => "auto",
+            IntegratorName::Scheme(integrator) => integrator.name(),
+        }
+    }
+}
+
+impl Serialize for IntegratorName {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(self.name())
+    }
+}
+
+impl<'de> Deserialize<'de> for IntegratorName {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        let name = String::deserialize(d)?;
+        match name.as_str() {
+            "auto" => Ok(IntegratorName::Auto),
+            _ => Integrator::named(&name)
+                .map(IntegratorName::Scheme)
+                .ok_or_else(|| serde::de::Error::unknown_variant(&name, INTEGRATOR_NAMES)),
+        }
+    }
+}
+
+/// The values of `numerics.integrator`: `auto`, then the core's schemes in their list's order.
+pub const INTEGRATOR_NAMES: &[&str] = &integrator_names::<{ Integrator::NAMES.len() + 1 }>();
+
+const fn integrator_names<const N: usize>() -> [&'static str; N] {
+    let mut out = ["auto"; N];
+    let mut i = 1;
+    while i < N {
+        out[i] = Integrator::NAMES[i - 1];
+        i += 1;
+    }
+    out
+}
 
 /// The density rate in the PID derivative term: of the previous force evaluation (`previous`,
 /// the default: half a step old in the symplectic scheme, a whole step in the paper's, one fused pass, so PID costs what

@@ -205,7 +205,7 @@ const COMMON: &[Param] = &[
         same("\"auto\""),
         Bound::FREE,
         EVERY_RUN,
-        "auto (kick-drift-kick when the EOS has a derivative term, K_d > 0, while its steps are at least half the symplectic's; symplectic otherwise), kick-drift-kick (velocity Verlet for velocity and density, one force evaluation a step; amplification 1.0007 per step without damping at CFL 0.2, stable with the cases' viscosity to CFL 0.35, with the paper's K_d to 0.4), symplectic (predictor-corrector, two evaluations a step; 1.0003, stable to CFL 0.5) or paper-verlet (eq. 10-11; undamped acoustic modes grow)",
+        "the time integrator: auto (the scheme of fewest force evaluations a simulated second among those stable at the run's settings, core/src/integrator_choice.rs: kick-drift-kick when the EOS has a derivative term, K_d > 0, while its steps are at least half the symplectic's; symplectic otherwise) or a scheme by name (`pidsph list` lists them with their stability; one file each in core/src/simulation/integrators/)",
     ),
     param(
         "numerics.density_rate",

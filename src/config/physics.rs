@@ -196,9 +196,7 @@ impl Config {
     pub fn integrator(&self) -> Integrator {
         match self.numerics.integrator {
             IntegratorName::Auto => self.run_numerics().choose().integrator,
-            IntegratorName::Symplectic => Integrator::Symplectic,
-            IntegratorName::KickDriftKick => Integrator::KickDriftKick,
-            IntegratorName::PaperVerlet => Integrator::PaperVerlet,
+            IntegratorName::Scheme(integrator) => integrator,
         }
     }
 
@@ -211,7 +209,7 @@ impl Config {
                 stable,
                 reason,
             } = self.run_numerics().choose();
-            self.numerics.integrator = IntegratorName::of(integrator);
+            self.numerics.integrator = IntegratorName::Scheme(integrator);
             let warning = if stable { "" } else { "warning: " };
             self.numerics.integrator_note = Some(format!("{warning}{reason}"));
         }
@@ -238,33 +236,25 @@ impl Config {
     }
 }
 
-impl IntegratorName {
-    /// The name of a core scheme.
-    pub fn of(integrator: Integrator) -> Self {
-        match integrator {
-            Integrator::Symplectic => IntegratorName::Symplectic,
-            Integrator::KickDriftKick => IntegratorName::KickDriftKick,
-            Integrator::PaperVerlet => IntegratorName::PaperVerlet,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde::Deserialize;
 
     /// The name a core scheme reports (in the summary's `integrator` column and the messages)
     /// is the spelling `numerics.integrator` takes for it, and lists it in `pidsph list`.
     #[test]
     fn a_schemes_name_is_its_configuration_spelling() {
-        for integrator in [
-            Integrator::Symplectic,
-            Integrator::KickDriftKick,
-            Integrator::PaperVerlet,
-        ] {
-            let spelled = toml::Value::try_from(IntegratorName::of(integrator)).unwrap();
+        for &integrator in Integrator::ALL {
+            let spelled = toml::Value::try_from(IntegratorName::Scheme(integrator)).unwrap();
             assert_eq!(spelled.as_str(), Some(integrator.name()));
             assert!(super::super::INTEGRATOR_NAMES.contains(&integrator.name()));
+            let read: IntegratorName = spelled.try_into().unwrap();
+            assert_eq!(read, IntegratorName::Scheme(integrator));
         }
+        let auto: IntegratorName = toml::Value::from("auto").try_into().unwrap();
+        assert_eq!(auto, IntegratorName::Auto);
+        let e = IntegratorName::deserialize(toml::Value::from("rk4")).unwrap_err();
+        assert!(e.to_string().contains("`kick-drift-kick`"), "{e}");
     }
 }
