@@ -11,9 +11,8 @@ use pidsph::study::orchestrate::{Options, Shard};
 use pidsph::config::eos_models::EQUATIONS_OF_STATE;
 use pidsph::config::{
     leaf_paths, params, parse_setting, Config, Setting, CASE_NAMES, EOS_NAMES, INTEGRATOR_NAMES,
-    VISCOSITY_NAMES,
 };
-use pidsph::sph::Integrator;
+use pidsph::sph::{DensityDiffusion, Integrator, Viscosity};
 use pidsph::{input_error, Error};
 
 #[derive(Parser)]
@@ -476,11 +475,7 @@ fn check_threads(threads: Option<usize>) -> anyhow::Result<()> {
 
 fn thread_pool(threads: Option<usize>) -> anyhow::Result<rayon::ThreadPool> {
     check_threads(threads)?;
-    let mut builder = rayon::ThreadPoolBuilder::new();
-    if let Some(n) = threads {
-        builder = builder.num_threads(n);
-    }
-    Ok(builder.build()?)
+    Ok(pidsph::run::thread_pool(threads)?)
 }
 
 /// The configuration of `case` with `--eos` and `--set` applied.
@@ -744,7 +739,20 @@ fn list(case: Option<&str>) -> anyhow::Result<()> {
     for model in EQUATIONS_OF_STATE {
         writeln!(text, "  {:<18}{}", model.name, model.meaning)?;
     }
-    writeln!(text, "viscosity models:   {}", VISCOSITY_NAMES.join(", "))?;
+    writeln!(text, "viscosity models:   {}", Viscosity::NAMES.join(", "))?;
+    for &name in Viscosity::NAMES {
+        let meaning = Viscosity::meaning_of(name).unwrap_or_default();
+        writeln!(text, "  {name:<18}{meaning}")?;
+    }
+    writeln!(
+        text,
+        "density diffusion:  {}",
+        DensityDiffusion::NAMES.join(", ")
+    )?;
+    for &name in DensityDiffusion::NAMES {
+        let meaning = DensityDiffusion::meaning_of(name).unwrap_or_default();
+        writeln!(text, "  {name:<18}{meaning}")?;
+    }
     writeln!(text, "integrators:        {}", INTEGRATOR_NAMES.join(", "))?;
     for &integrator in Integrator::ALL {
         writeln!(text, "  {:<18}{}", integrator.name(), integrator.meaning())?;

@@ -370,3 +370,13 @@ pub fn summary_row(run_id: &str, varied_values: &[String], scores: &Scores) -> V
         .chain(columns::cells(scores, Group::Run))
         .collect()
 }
+
+/// The pool a run or a study runs on: `threads` workers (default: all cores).
+pub fn thread_pool(threads: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
+    if let Some(n) = threads {
+        b = b.num_threads(n);
+    }
+    b.build()
+        .map_err(|e| crate::input_error!("cannot start the thread pool: {e}"))
+}

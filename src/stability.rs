@@ -14,7 +14,7 @@
 //! under a free surface, `k^2 = (pi / 2W)^2 + (pi / 2H)^2` for the dam break's initial column
 //! (free surface on top and on the right).
 
-use crate::config::{Config, DensityDiffusionModel, EosModel, ViscosityModel};
+use crate::config::{Config, EosModel};
 use crate::output::num;
 
 /// The linear prediction for one configuration.
@@ -90,22 +90,15 @@ pub fn predict(config: &Config) -> Prediction {
     };
     let law = (e.model.entry().linear)(config, &config.eos_base(c, h));
     let ki = ki * law.ki_multiplier;
-    let v = &config.viscosity;
-    let nu = match v.model {
-        ViscosityModel::None => 0.0,
-        // Monaghan's artificial viscosity acts as nu = alpha h c / (2 (d + 2)) (Monaghan 2005):
-        // / 8 in 2D, / 10 in 3D.
-        ViscosityModel::Artificial => {
-            let d = config.case.dimensions() as f64;
-            v.alpha * h * c / (2.0 * (d + 2.0))
-        }
-        ViscosityModel::Laminar => v.nu,
-    };
+    let nu = config
+        .viscosity(c, h)
+        .equivalent_nu(config.case.dimensions());
     // Density diffusion as a Laplacian `D lap rho*` in continuity, `D = delta h c` (Brookshaw's
     // form of Molteni's and Fourtakas' sums); `rho* = rho + levelled K_i R / c^2`.
-    let diffusion = match config.density_diffusion.model {
-        DensityDiffusionModel::None => 0.0,
-        _ => config.density_diffusion.delta * h * c,
+    let diffusion = if config.density_diffusion.model.diffuses() {
+        config.density_diffusion.delta * h * c
+    } else {
+        0.0
     };
     let linear = Linear {
         k,
@@ -433,7 +426,7 @@ mod tests {
     #[test]
     fn paper_gains_lose_stability_near_h_over_h_50() {
         let mut config = Config::defaults("hydrostatic").expect("defaults");
-        config.viscosity.model = ViscosityModel::None;
+        config.viscosity.model = crate::config::ViscosityModel::named("none").expect("listed");
         let stable_at = |ratio: f64| {
             let mut c = config.clone();
             if let CaseConfig::Hydrostatic(h) = &mut c.case {

@@ -9,7 +9,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use crate::cases::dambreak::probe_points;
+use crate::cases::instruments::probe::probe_points;
 use crate::config::{CaseConfig, Config};
 use crate::error::{Error, Result};
 use crate::input_error;

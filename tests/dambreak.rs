@@ -1,7 +1,7 @@
 //! The dam break at a coarse (CI-sized) resolution against experiments, Ritter's bound and the
 //! paper's Tait-versus-PID claims.
 
-use pidsph::cases::dambreak::surge_front;
+use pidsph::cases::instruments::front::surge_front;
 use pidsph::cases::measured::martin_moyce_front;
 use pidsph::config::{Config, Setting};
 use pidsph::run::run;

@@ -179,7 +179,7 @@ fn probe_reads_the_hydrostatic_pressure_and_pid_settles_under_the_papers_scheme(
     let kernel = pidsph::sph::WendlandC2::new(config.h());
     let (rho0, g, height) = (1000.0, 9.81, 1.0);
     for y in [0.2, 0.5, 0.8] {
-        let p = pidsph::cases::dambreak::probe_pressure(&sim, &kernel, [0.1, y]);
+        let p = pidsph::cases::instruments::probe::probe_pressure(&sim, &kernel, [0.1, y]);
         let exact = rho0 * g * (height - y);
         assert!(
             (p - exact).abs() < 0.03 * rho0 * g * height,

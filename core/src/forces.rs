@@ -4,7 +4,9 @@
 
 use rayon::prelude::*;
 
-use super::diffusion;
+use super::diffusion::{
+    DensityDiffusion, DiffusionModel, NoDiffusion, Pair as DiffusionPair, WithDiffusion,
+};
 use super::kernel::WendlandC2;
 use super::lanes::{lane_sum, transpose4, Lanes, LANES};
 use super::neighbours::{MinImage, NeighbourIndex, NeighbourList, Neighbours};
@@ -143,7 +145,7 @@ impl<const D: usize> Sums<D> {
 /// - `FORCE`: acceleration (eq. 8)
 ///   `a_i = -sum_j m_j (p_i/rho_i^2 + p_j/rho_j^2) grad_i W_ij + viscosity + g` for fluid
 ///   particles (walls stay at zero);
-/// - `DIFFUSION` (with `DENSITY`, a [`super::diffusion`] constant): the density diffusion term
+/// - `Df` (with `DENSITY`, a [`DiffusionModel`]): the density diffusion term
 ///   added to the fluid's `drho_i` (not to `div_i`, which stays the velocity divergence).
 ///
 /// A neighbour group shorter than `LANES` is padded with `i` itself, whose contribution is
@@ -159,7 +161,7 @@ pub(super) fn interact<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const D: usize,
 >(
     ctx: &PairContext<V, D>,
@@ -186,125 +188,127 @@ pub(super) fn interact<
     // ([`WendlandC2::grad_shape_or_zero`]).
     let mass_grad = mass * ctx.kernel.grad_scale();
     let self_weight = ctx.kernel.value(0.0);
-    let max_a2 =
-        div.par_chunks_mut(CHUNK)
-            .zip(drho.par_chunks_mut(CHUNK))
-            .zip(axis_chunks_mut(acc, CHUNK))
-            .zip(completeness.par_chunks_mut(CHUNK))
-            .enumerate()
-            .with_max_len(CHUNKS_PER_TASK)
-            .map(|(chunk, (((div_c, drho_c), mut acc_c), completeness_c))| {
-                let mut max_a2: f64 = 0.0;
-                let base = chunk * CHUNK;
-                for k in 0..div_c.len() {
-                    let i = base + k;
-                    let active = DENSITY || (FORCE && fluid[i]);
-                    if !active {
+    let max_a2 = div
+        .par_chunks_mut(CHUNK)
+        .zip(drho.par_chunks_mut(CHUNK))
+        .zip(axis_chunks_mut(acc, CHUNK))
+        .zip(completeness.par_chunks_mut(CHUNK))
+        .enumerate()
+        .with_max_len(CHUNKS_PER_TASK)
+        .map(|(chunk, (((div_c, drho_c), mut acc_c), completeness_c))| {
+            let mut max_a2: f64 = 0.0;
+            let base = chunk * CHUNK;
+            for k in 0..div_c.len() {
+                let i = base + k;
+                let active = DENSITY || (FORCE && fluid[i]);
+                if !active {
+                    for a in &mut acc_c {
+                        a[k] = 0.0;
+                    }
+                    continue;
+                }
+                let own = Own::new(&packed[i]);
+                let neighbours = list.of(i);
+                // A wall's acceleration stays zero: it needs the density sum, and the kernel
+                // sum of its (fluid) neighbours to tell whether it is wet.
+                let sums = if fluid[i] || !DENSITY {
+                    let mut sums = neighbour_sums::<V, DENSITY, FORCE, SHEPARD, Df, false, D>(
+                        ctx, &own, packed, i, neighbours, 0.0,
+                    );
+                    // Only fluid reaches here: walls take the density-only sums below, or
+                    // are skipped without `DENSITY`.
+                    if let Some(floor) = ctx.mirror_floor {
+                        if own.height - floor < ctx.kernel.support() {
+                            let ghosts = neighbour_sums::<V, DENSITY, FORCE, SHEPARD, Df, true, D>(
+                                ctx, &own, packed, i, neighbours, floor,
+                            );
+                            sums.add(&ghosts);
+                        }
+                    }
+                    sums
+                } else {
+                    neighbour_sums::<V, true, false, true, NoDiffusion, false, D>(
+                        ctx, &own, packed, i, neighbours, 0.0,
+                    )
+                };
+                // The padding lanes added W(0) / rho_i each.
+                let pads = (LANES - neighbours.len() % LANES) % LANES;
+                if DENSITY {
+                    // (v_j - v_i) = -dv
+                    let d = -mass_grad * lane_sum(sums.div);
+                    div_c[k] = d;
+                    drho_c[k] = -own.rho * d;
+                    if Df::ACTIVE && fluid[i] {
+                        drho_c[k] += ctx.delta_h_c * mass_grad * lane_sum(sums.diffusion);
+                    }
+                }
+                if DENSITY && SHEPARD && fluid[i] {
+                    // i itself counts once.
+                    completeness_c[k] = mass
+                        * (lane_sum(sums.kernel) + (1.0 - pads as f64) * self_weight / own.rho);
+                }
+                if DENSITY && !fluid[i] {
+                    // 1 for a wet wall, 0 for a dry one (no fluid inside its support).
+                    let fluid_sum =
+                        mass * (lane_sum(sums.kernel) - pads as f64 * self_weight / own.rho);
+                    completeness_c[k] = if fluid_sum > DRY_SUM { 1.0 } else { 0.0 };
+                }
+                if FORCE {
+                    if fluid[i] {
+                        let a: [f64; D] = std::array::from_fn(|d| {
+                            mass_grad * lane_sum(sums.acc[d]) + ctx.gravity[d]
+                        });
+                        for (acc, a) in acc_c.iter_mut().zip(a) {
+                            acc[k] = a;
+                        }
+                        max_a2 = max_a2.max(norm2(a));
+                    } else {
                         for a in &mut acc_c {
                             a[k] = 0.0;
                         }
-                        continue;
-                    }
-                    let own = Own::new(&packed[i]);
-                    let neighbours = list.of(i);
-                    // A wall's acceleration stays zero: it needs the density sum, and the kernel
-                    // sum of its (fluid) neighbours to tell whether it is wet.
-                    let sums = if fluid[i] || !DENSITY {
-                        let mut sums =
-                            neighbour_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, D>(
-                                ctx, &own, packed, i, neighbours, 0.0,
-                            );
-                        // Only fluid reaches here: walls take the density-only sums below, or
-                        // are skipped without `DENSITY`.
-                        if let Some(floor) = ctx.mirror_floor {
-                            if own.height - floor < ctx.kernel.support() {
-                                let ghosts = neighbour_sums::<
-                                    V,
-                                    DENSITY,
-                                    FORCE,
-                                    SHEPARD,
-                                    DIFFUSION,
-                                    true,
-                                    D,
-                                >(
-                                    ctx, &own, packed, i, neighbours, floor
-                                );
-                                sums.add(&ghosts);
-                            }
-                        }
-                        sums
-                    } else {
-                        neighbour_sums::<V, true, false, true, { diffusion::NONE }, false, D>(
-                            ctx, &own, packed, i, neighbours, 0.0,
-                        )
-                    };
-                    // The padding lanes added W(0) / rho_i each.
-                    let pads = (LANES - neighbours.len() % LANES) % LANES;
-                    if DENSITY {
-                        // (v_j - v_i) = -dv
-                        let d = -mass_grad * lane_sum(sums.div);
-                        div_c[k] = d;
-                        drho_c[k] = -own.rho * d;
-                        if DIFFUSION != diffusion::NONE && fluid[i] {
-                            drho_c[k] += ctx.delta_h_c * mass_grad * lane_sum(sums.diffusion);
-                        }
-                    }
-                    if DENSITY && SHEPARD && fluid[i] {
-                        // i itself counts once.
-                        completeness_c[k] = mass
-                            * (lane_sum(sums.kernel) + (1.0 - pads as f64) * self_weight / own.rho);
-                    }
-                    if DENSITY && !fluid[i] {
-                        // 1 for a wet wall, 0 for a dry one (no fluid inside its support).
-                        let fluid_sum =
-                            mass * (lane_sum(sums.kernel) - pads as f64 * self_weight / own.rho);
-                        completeness_c[k] = if fluid_sum > DRY_SUM { 1.0 } else { 0.0 };
-                    }
-                    if FORCE {
-                        if fluid[i] {
-                            let a: [f64; D] = std::array::from_fn(|d| {
-                                mass_grad * lane_sum(sums.acc[d]) + ctx.gravity[d]
-                            });
-                            for (acc, a) in acc_c.iter_mut().zip(a) {
-                                acc[k] = a;
-                            }
-                            max_a2 = max_a2.max(norm2(a));
-                        } else {
-                            for a in &mut acc_c {
-                                a[k] = 0.0;
-                            }
-                        }
                     }
                 }
-                max_a2
-            })
-            .reduce(|| 0.0, f64::max);
+            }
+            max_a2
+        })
+        .reduce(|| 0.0, f64::max);
     max_a2.sqrt()
 }
 
-/// [`interact`] with `DENSITY`, compiled once per density-diffusion model (`kind`, a
-/// [`super::diffusion`] constant): the default (none) pays nothing for the others.
+/// [`interact`] with `DENSITY`, compiled once per density diffusion model (the run's
+/// `diffusion`, [`DensityDiffusion::visit`]): the default (none) pays nothing for the others.
 pub(super) fn interact_density<
     V: PairViscosity,
     const FORCE: bool,
     const SHEPARD: bool,
     const D: usize,
 >(
-    kind: u8,
+    diffusion: &DensityDiffusion,
     ctx: &PairContext<V, D>,
     list: &NeighbourList<D>,
     p: &mut Particles<D>,
     packed: &[Packed<D>],
 ) -> f64 {
-    match kind {
-        diffusion::MOLTENI => {
-            interact::<V, true, FORCE, SHEPARD, { diffusion::MOLTENI }, D>(ctx, list, p, packed)
-        }
-        diffusion::FOURTAKAS => {
-            interact::<V, true, FORCE, SHEPARD, { diffusion::FOURTAKAS }, D>(ctx, list, p, packed)
-        }
-        _ => interact::<V, true, FORCE, SHEPARD, { diffusion::NONE }, D>(ctx, list, p, packed),
+    struct DensityPass<'a, V, const FORCE: bool, const SHEPARD: bool, const D: usize> {
+        ctx: &'a PairContext<V, D>,
+        list: &'a NeighbourList<D>,
+        p: &'a mut Particles<D>,
+        packed: &'a [Packed<D>],
     }
+    impl<V: PairViscosity, const FORCE: bool, const SHEPARD: bool, const D: usize> WithDiffusion
+        for DensityPass<'_, V, FORCE, SHEPARD, D>
+    {
+        type Output = f64;
+        fn with<Df: DiffusionModel>(self, _: Df) -> f64 {
+            interact::<V, true, FORCE, SHEPARD, Df, D>(self.ctx, self.list, self.p, self.packed)
+        }
+    }
+    diffusion.visit(DensityPass::<V, FORCE, SHEPARD, D> {
+        ctx,
+        list,
+        p,
+        packed,
+    })
 }
 
 /// The state of particle i, broadcast to all lanes.
@@ -342,7 +346,7 @@ fn neighbour_sums<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const MIRROR: bool,
     const D: usize,
 >(
@@ -358,22 +362,18 @@ fn neighbour_sums<
     // constant: each instance keeps one branch).
     match neighbours {
         Neighbours::Narrow { base, offsets } if MIRROR => {
-            ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, D, _>(
+            ghosts::<V, DENSITY, FORCE, SHEPARD, Df, D, _>(
                 ctx, own, packed, i, base, offsets, floor,
             )
         }
         Neighbours::Wide(indices) if MIRROR => {
-            ghosts::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, D, _>(
-                ctx, own, packed, i, 0, indices, floor,
-            )
+            ghosts::<V, DENSITY, FORCE, SHEPARD, Df, D, _>(ctx, own, packed, i, 0, indices, floor)
         }
         // Both axes closed (the dam break): no minimum image, nor its test in each group.
-        _ if closed => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, false, D>(
-            ctx, own, packed, i, neighbours,
-        ),
-        _ => list_sums::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, D>(
-            ctx, own, packed, i, neighbours,
-        ),
+        _ if closed => {
+            list_sums::<V, DENSITY, FORCE, SHEPARD, Df, false, D>(ctx, own, packed, i, neighbours)
+        }
+        _ => list_sums::<V, DENSITY, FORCE, SHEPARD, Df, true, D>(ctx, own, packed, i, neighbours),
     }
 }
 
@@ -384,7 +384,7 @@ fn list_sums<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const PERIODIC: bool,
     const D: usize,
 >(
@@ -396,15 +396,13 @@ fn list_sums<
 ) -> Sums<D> {
     match neighbours {
         Neighbours::Narrow { base, offsets } => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D, _>(
+            sums_over::<V, DENSITY, FORCE, SHEPARD, Df, PERIODIC, D, _>(
                 ctx, own, packed, i, base, offsets,
             )
         }
-        Neighbours::Wide(indices) => {
-            sums_over::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D, _>(
-                ctx, own, packed, i, 0, indices,
-            )
-        }
+        Neighbours::Wide(indices) => sums_over::<V, DENSITY, FORCE, SHEPARD, Df, PERIODIC, D, _>(
+            ctx, own, packed, i, 0, indices,
+        ),
     }
 }
 
@@ -415,7 +413,7 @@ fn sums_over<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const PERIODIC: bool,
     const D: usize,
     N: NeighbourIndex,
@@ -435,17 +433,13 @@ fn sums_over<
     let rest = groups.remainder();
     for group in groups {
         let js = std::array::from_fn(|l| base + group[l].get());
-        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D>(
-            ctx, own, packed, js, &mut sums,
-        );
+        accumulate::<V, DENSITY, FORCE, SHEPARD, Df, PERIODIC, D>(ctx, own, packed, js, &mut sums);
     }
     if !rest.is_empty() {
         // Lanes past the end of the list point at the particle itself, whose contribution is
         // exactly zero.
         let js = std::array::from_fn(|l| rest.get(l).map_or(i, |j| base + j.get()));
-        accumulate::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, D>(
-            ctx, own, packed, js, &mut sums,
-        );
+        accumulate::<V, DENSITY, FORCE, SHEPARD, Df, PERIODIC, D>(ctx, own, packed, js, &mut sums);
     }
     sums
 }
@@ -457,7 +451,7 @@ fn accumulate<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const PERIODIC: bool,
     const D: usize,
 >(
@@ -472,7 +466,7 @@ fn accumulate<
     // count, the length of `packed` (`interact` checks that the list and the packed copy
     // describe the same store).
     let nb: [&Packed<D>; LANES] = std::array::from_fn(|l| unsafe { packed.get_unchecked(js[l]) });
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, PERIODIC, false, D>(
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, Df, PERIODIC, false, D>(
         ctx, own, nb, 0.0, sums,
     );
 }
@@ -490,7 +484,7 @@ pub(super) fn accumulate_records<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const PERIODIC: bool,
     const MIRROR: bool,
     const D: usize,
@@ -548,22 +542,17 @@ pub(super) fn accumulate_records<
     if DENSITY && SHEPARD {
         sums.kernel = ctx.kernel.value_or_zero(r).mul_add(inv_rho_j, sums.kernel);
     }
-    if DENSITY && DIFFUSION != diffusion::NONE {
-        let gradient = if DIFFUSION == diffusion::FOURTAKAS {
-            Lanes::splat(ctx.hydrostatic_gradient)
-        } else {
-            Lanes::ZERO
-        };
-        sums.diffusion += diffusion::pair_term(
-            own.rho4,
+    if DENSITY && Df::ACTIVE {
+        let pair = DiffusionPair {
+            rho_i: own.rho4,
             rho_j,
             inv_rho_j,
-            dz_source,
-            r2 * rho_sum * inv_den,
+            dy: dz_source,
+            regularised: r2 * rho_sum * inv_den,
             f,
-            gradient,
             fluid_j,
-        );
+        };
+        sums.diffusion += Df::pair(ctx.hydrostatic_gradient, &pair);
     }
     if FORCE {
         let p_terms = own.p_term + p_term_j;
@@ -612,7 +601,7 @@ pub(super) fn ghosts<
     const DENSITY: bool,
     const FORCE: bool,
     const SHEPARD: bool,
-    const DIFFUSION: u8,
+    Df: DiffusionModel,
     const D: usize,
     N: NeighbourIndex,
 >(
@@ -631,13 +620,13 @@ pub(super) fn ghosts<
     for group in neighbours.chunks(LANES) {
         let nb: [&Packed<D>; LANES] =
             std::array::from_fn(|l| group.get(l).map_or(&far, |j| record(base + j.get())));
-        accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
+        accumulate_records::<V, DENSITY, FORCE, SHEPARD, Df, true, true, D>(
             ctx, own, nb, floor, &mut sums,
         );
     }
     // Its own ghost, at 2 (z_i - floor) below it.
     let nb = [record(i), &far, &far, &far];
-    accumulate_records::<V, DENSITY, FORCE, SHEPARD, DIFFUSION, true, true, D>(
+    accumulate_records::<V, DENSITY, FORCE, SHEPARD, Df, true, true, D>(
         ctx, own, nb, floor, &mut sums,
     );
     sums

@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
-use super::diffusion;
+use super::diffusion::NoDiffusion;
 use super::eos::EquationOfState;
 use super::forces::{interact, interact_density, PairContext};
 use super::kernel::WendlandC2;
@@ -19,7 +19,7 @@ pub use super::step_stats::StepStats;
 use super::step_stats::{PartialStats, StatsContext};
 use super::time_step::{self, DtBranchCounts, LatticeSpectrum};
 use super::vector::vertical;
-use super::viscosity::{Inviscid, PairViscosity, Viscosity};
+use super::viscosity::{PairViscosity, Viscosity, WithViscosity};
 
 mod integrators;
 mod stages;
@@ -283,11 +283,8 @@ impl<const D: usize> Simulation<D> {
     fn evaluate(&mut self, t: f64) -> f64 {
         self.evaluations += 1;
         let gravity = self.gravity_at(t);
-        match self.viscosity {
-            Viscosity::None => self.evaluate_with(Inviscid, gravity),
-            Viscosity::Artificial(v) => self.evaluate_with(v, gravity),
-            Viscosity::Laminar(v) => self.evaluate_with(v, gravity),
-        }
+        let viscosity = self.viscosity;
+        viscosity.visit(Evaluation { sim: self, gravity })
     }
 
     fn evaluate_with<V: PairViscosity>(&mut self, visc: V, gravity: [f64; D]) -> f64 {
@@ -306,7 +303,6 @@ impl<const D: usize> Simulation<D> {
             eta2: super::viscosity::ETA2_PER_H2 * self.params.h * self.params.h,
             mirror_floor: self.params.mirror_floor,
         };
-        let kind = self.params.diffusion.kind();
         let start = Instant::now();
         let density_first = separate_density_pass(eos, &self.params);
         let packing = packing(eos, &self.params);
@@ -321,28 +317,47 @@ impl<const D: usize> Simulation<D> {
         if density_first {
             // The pressure needs drho/dt: density pass, EOS, then the force pass.
             if shepard {
-                interact_density::<V, false, true, D>(kind, &ctx, list, p, &self.packed);
+                interact_density::<V, false, true, D>(
+                    &self.params.diffusion,
+                    &ctx,
+                    list,
+                    p,
+                    &self.packed,
+                );
             } else {
-                interact_density::<V, false, false, D>(kind, &ctx, list, p, &self.packed);
+                interact_density::<V, false, false, D>(
+                    &self.params.diffusion,
+                    &ctx,
+                    list,
+                    p,
+                    &self.packed,
+                );
             }
             let mid = Instant::now();
             self.times.density_pass += mid - start;
             pack_pressures(&mut self.packed, p, eos, self.params.walls);
-            let a = interact::<V, false, true, false, { diffusion::NONE }, D>(
-                &ctx,
-                list,
-                p,
-                &self.packed,
-            );
+            let a = interact::<V, false, true, false, NoDiffusion, D>(&ctx, list, p, &self.packed);
             self.times.force_pass += mid.elapsed();
             a
         } else {
             // Tait, or PID with the previous evaluation's drho/dt: EOS while packing, then one
             // fused pair pass.
             let a = if shepard {
-                interact_density::<V, true, true, D>(kind, &ctx, list, p, &self.packed)
+                interact_density::<V, true, true, D>(
+                    &self.params.diffusion,
+                    &ctx,
+                    list,
+                    p,
+                    &self.packed,
+                )
             } else {
-                interact_density::<V, true, false, D>(kind, &ctx, list, p, &self.packed)
+                interact_density::<V, true, false, D>(
+                    &self.params.diffusion,
+                    &ctx,
+                    list,
+                    p,
+                    &self.packed,
+                )
             };
             self.times.force_pass += start.elapsed();
             a
@@ -376,6 +391,20 @@ impl<const D: usize> Simulation<D> {
             .fold(PartialStats::default(), |a, c| a.combine(c));
         self.skin_overrun = t.skin_overrun;
         t.finish(self.params.mass)
+    }
+}
+
+/// A force evaluation at `gravity`, done with the run's viscosity model's own type
+/// ([`Viscosity::visit`]).
+struct Evaluation<'a, const D: usize> {
+    sim: &'a mut Simulation<D>,
+    gravity: [f64; D],
+}
+
+impl<const D: usize> WithViscosity for Evaluation<'_, D> {
+    type Output = f64;
+    fn with<V: PairViscosity>(self, visc: V) -> f64 {
+        self.sim.evaluate_with(visc, self.gravity)
     }
 }
 
@@ -486,7 +515,7 @@ mod tests {
             max_skin: 0.5 * h,
             integrator: Integrator::Symplectic,
             walls: WallPressure::Tait,
-            diffusion: DensityDiffusion::None,
+            diffusion: DensityDiffusion::None(crate::diffusion::NoDiffusion),
             lagged_density_rate: false,
             mirror_floor: None,
             periodicity: Periodicity::default(),

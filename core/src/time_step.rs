@@ -203,7 +203,7 @@ mod tests {
         let s = LatticeSpectrum::of(&WendlandC2::new(h), dp);
         let viscosity = Viscosity::Artificial(crate::viscosity::Artificial::new(0.02, c, h));
         let (kd, delta_h_c) = (0.3 * c * h, 0.1 * h * c);
-        let none = Viscosity::None;
+        let none = Viscosity::None(crate::viscosity::Inviscid);
         let alone = [
             grid_damping_rate(&s, h, kd, &none, 0.0),
             grid_damping_rate(&s, h, 0.0, &viscosity, 0.0),

@@ -1,6 +1,7 @@
 //! Conservation and stability of the SPH core on periodic boxes (no walls, no gravity), and the
 //! pair pass against brute force, in two dimensions and, where marked, three.
 
+use pidsph_core::diffusion::{Fourtakas, Molteni};
 use pidsph_core::eos::{pid, Pid, Tait};
 use pidsph_core::lattice;
 use pidsph_core::viscosity::Artificial;
@@ -253,8 +254,8 @@ fn wave_peaks(
     wave_peaks_with(
         integrator,
         eos,
-        Viscosity::None,
-        DensityDiffusion::None,
+        Viscosity::None(pidsph_core::viscosity::Inviscid),
+        DensityDiffusion::None(pidsph_core::diffusion::NoDiffusion),
         lagged_density_rate,
         periods,
     )
@@ -723,7 +724,12 @@ fn noise_grows_in<const D: usize>(
         0.0,
         kd_factor * pid::default_kd(c, h),
     ));
-    let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+    let mut sim = Simulation::new(
+        params,
+        particles,
+        eos,
+        Viscosity::None(pidsph_core::viscosity::Inviscid),
+    );
     let first = sim.step().div_rms;
     let mut last = first;
     for _ in 0..600 {
@@ -882,7 +888,7 @@ fn integral_settles_at_the_linear_theorys_slow_root() {
         c,
         Integrator::Symplectic,
         eos,
-        Viscosity::None,
+        Viscosity::None(pidsph_core::viscosity::Inviscid),
         |x, _, _| {
             let r = r0 * (k * x).cos();
             [0.0, 0.0, RHO0 - ki * r / (c * c), r]
@@ -1013,7 +1019,7 @@ fn artificial_viscosity_damps_an_acoustic_mode_at_its_continuum_rate() {
             integrator,
             Box::new(Tait::new(RHO0, c, 7.0)),
             Viscosity::Artificial(Artificial::new(alpha, c, h)),
-            DensityDiffusion::None,
+            DensityDiffusion::None(pidsph_core::diffusion::NoDiffusion),
             false,
             periods,
         );
@@ -1047,10 +1053,10 @@ fn density_diffusion_damps_an_acoustic_mode_at_its_analytic_rate() {
         let peaks = wave_peaks_with(
             integrator,
             Box::new(Tait::new(RHO0, c, 7.0)),
-            Viscosity::None,
-            DensityDiffusion::Molteni {
+            Viscosity::None(pidsph_core::viscosity::Inviscid),
+            DensityDiffusion::Molteni(Molteni {
                 delta_h_c: delta * h * c,
-            },
+            }),
             false,
             periods,
         );
@@ -1091,7 +1097,12 @@ fn fourtakas_leaves_the_column_alone(mirror: bool) {
         params.diffusion = diffusion;
         params.mirror_floor = mirror.then_some(0.0);
         let eos = Box::new(Tait::new(RHO0, c, 7.0));
-        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+        let mut sim = Simulation::new(
+            params,
+            particles,
+            eos,
+            Viscosity::None(pidsph_core::viscosity::Inviscid),
+        );
         sim.refresh_forces();
         sim.particles()
             .drho
@@ -1099,11 +1110,11 @@ fn fourtakas_leaves_the_column_alone(mirror: bool) {
             .fold(0.0, |m: f64, d| m.max(d.abs()))
     };
     let delta_h_c = 0.1 * h * c;
-    let molteni = largest_rate(DensityDiffusion::Molteni { delta_h_c });
-    let fourtakas = largest_rate(DensityDiffusion::Fourtakas {
+    let molteni = largest_rate(DensityDiffusion::Molteni(Molteni { delta_h_c }));
+    let fourtakas = largest_rate(DensityDiffusion::Fourtakas(Fourtakas {
         delta_h_c,
         rho0_over_c2: RHO0 / (c * c),
-    });
+    }));
     eprintln!("mirror {mirror}: largest density rate: Molteni {molteni:e}, Fourtakas {fourtakas:e} kg/m^3/s");
     assert!(
         molteni > 1e-3,
@@ -1188,9 +1199,9 @@ fn forces_above_the_floor(
 #[test]
 fn mirror_floor_matches_explicitly_stored_ghosts() {
     let (h, c) = (std::f64::consts::SQRT_2 * 0.01, 10.0);
-    let diffusion = DensityDiffusion::Molteni {
+    let diffusion = DensityDiffusion::Molteni(Molteni {
         delta_h_c: 0.1 * h * c,
-    };
+    });
     for floor in [0.0, 0.37] {
         for completeness_eos in [false, true] {
             check_mirror_floor_at(floor, diffusion, completeness_eos);
@@ -1245,12 +1256,12 @@ fn density_noise_grows(integrator: Integrator, delta: f64) -> bool {
         c,
         integrator,
         Box::new(Tait::new(RHO0, c, 7.0)),
-        Viscosity::None,
+        Viscosity::None(pidsph_core::viscosity::Inviscid),
         |_, _, k| [0.0, 0.0, RHO0 * (1.0 + 1e-5 * noise(k, 7)), 0.0],
     );
-    sim.params.diffusion = DensityDiffusion::Molteni {
+    sim.params.diffusion = DensityDiffusion::Molteni(Molteni {
         delta_h_c: delta * h * c,
-    };
+    });
     let first = sim.step().density_error_max;
     let mut last = first;
     for _ in 0..600 {
@@ -1401,12 +1412,12 @@ fn check_pair_pass<const D: usize>(
     params.gravity = gravity;
     let delta_h_c = 0.1 * h * c;
     params.diffusion = if fourtakas {
-        DensityDiffusion::Fourtakas {
+        DensityDiffusion::Fourtakas(Fourtakas {
             delta_h_c,
             rho0_over_c2: RHO0 / (c * c),
-        }
+        })
     } else {
-        DensityDiffusion::Molteni { delta_h_c }
+        DensityDiffusion::Molteni(Molteni { delta_h_c })
     };
     // `rho^H_j - rho^H_i = gradient (y_i - y_j)`, the hydrostatic part Fourtakas' discounts.
     let gradient = if fourtakas {
@@ -1525,7 +1536,7 @@ fn equations_of_state_report_their_derivative_gain_and_scale() {
             c,
             Integrator::Symplectic,
             eos,
-            Viscosity::None,
+            Viscosity::None(pidsph_core::viscosity::Inviscid),
             |_, _, _| [0.0, 0.0, RHO0, 0.0],
             |params, _| params.diffusive_cfl = 0.5,
         );
@@ -1546,7 +1557,7 @@ fn lone_particle(dp: f64, c: f64, integrator: Integrator, g: f64, ramp: f64) -> 
         params,
         particles,
         Box::new(Tait::new(RHO0, c, 7.0)),
-        Viscosity::None,
+        Viscosity::None(pidsph_core::viscosity::Inviscid),
     )
 }
 
@@ -1610,7 +1621,12 @@ fn the_schemes_converge_at_their_order_on_a_head_on_meeting() {
         let mut params = box_params(dp, c, integrator, Periodicity::default());
         params.cfl = cfl;
         let eos = Box::new(Tait::new(RHO0, c, 7.0));
-        let mut sim = Simulation::new(params, particles, eos, Viscosity::None);
+        let mut sim = Simulation::new(
+            params,
+            particles,
+            eos,
+            Viscosity::None(pidsph_core::viscosity::Inviscid),
+        );
         let steps = (end / (cfl * h / c)).round() as usize;
         for _ in 0..steps {
             sim.step();

@@ -9,20 +9,22 @@
 
 use std::path::Path;
 
+use super::instruments::{self, Instrument};
 use super::lobovsky::Lobovsky;
 use super::measured::{koshizuka_oka_front, martin_moyce_front};
-use super::setup::{push_with_state, run_params, simulation, CaseObserver, Domain, Setup};
+use super::setup::{
+    case_axis, push_with_state, run_params, simulation, CaseObserver, Domain, Setup,
+};
 use super::spheric2;
 #[cfg(test)]
 use crate::config::CaseConfig;
-use crate::config::{Config, DambreakCase, Obstacle, Probe, WallsName};
+use crate::config::{Config, DambreakCase, Obstacle, WallsName};
 use crate::error::Result;
 use crate::output::fields::{field_path, write_fields};
 use crate::scores::series::front_error;
 use crate::scores::Scores;
 use crate::sph::lattice;
-use crate::sph::vector::norm2;
-use crate::sph::{Bounds, Particles, Periodicity, Simulation, WendlandC2};
+use crate::sph::{Bounds, Particles, Periodicity, Simulation};
 
 /// The tank's inner length as built (m): `case.tank_length` to the nearest particle spacing.
 pub fn inner_length(case: &DambreakCase) -> f64 {
@@ -176,136 +178,34 @@ fn domain<const D: usize>(config: &Config, case: &DambreakCase) -> Domain<D> {
     }
 }
 
-/// The case's observer: the front, the probes at their sampling points, the gauges' lines,
-/// the field snapshots' times, and the experiment the tank is, if any (SPHERIC test 2's P1
-/// and H2, Lobovsky's sensor 1).
+/// The case's observer: its instruments ([`instruments::of_dambreak`]), the field
+/// snapshots' times, and the experiment the tank is, if any (SPHERIC test 2's P1 and H2,
+/// Lobovsky's sensor 1), which reads its instruments' columns.
 fn observer<const D: usize>(config: &Config, case: &DambreakCase) -> DambreakObserver<D> {
     let mut field_times = case.field_times.clone();
     field_times.sort_by(f64::total_cmp);
-    let middle = middle_across(config, case);
-    let gauges = case
-        .gauges
-        .iter()
-        .map(|gauge| {
-            let mut r = [0.0; D];
-            r[0] = gauge.x;
-            if D == 3 {
-                r[1] = gauge.across.unwrap_or(middle);
-            }
-            r
-        })
-        .collect();
+    let instruments = instruments::of_dambreak::<D>(config, case);
+    let columns: Vec<String> = instruments.iter().flat_map(|i| i.columns()).collect();
+    let column = |name: &str| columns.iter().position(|c| c == name);
     DambreakObserver {
         case: case.clone(),
         tank_length: inner_length(case),
-        kernel: WendlandC2::<D>::in_dimensions(config.h()),
-        probes: probe_points::<D>(config, case),
-        gauges,
-        spheric2: spheric2::Record::of(case),
+        front_column: column("front_x").expect("a dam break's instruments read its front"),
+        spheric2: spheric2::Record::of(case, &columns),
         pressure_scale: config.pressure_scale(),
-        experiment: Lobovsky::sensor1_probe(case).map(|probe| SensorRecord {
-            lobovsky: Lobovsky::load(),
-            probe,
-            history: Vec::new(),
+        experiment: Lobovsky::sensor1_probe(case).and_then(|probe| {
+            Some(SensorRecord {
+                lobovsky: Lobovsky::load(),
+                column: column(&format!("probe_{}", case.probes[probe].name))?,
+                history: Vec::new(),
+            })
         }),
+        instruments,
+        columns,
         front: Vec::new(),
         field_times,
         next_field: 0,
-        band: Vec::new(),
-        near: Vec::new(),
     }
-}
-
-/// The surge front (m from the upstream wall): the right edge of the fluid body along the
-/// bottom. Fluid particles below `3 dp` are taken in order of x; the front is the last one
-/// before a gap wider than the kernel support `2h` (so isolated spray ahead of the body is
-/// ignored), plus half a spacing.
-pub fn surge_front<const D: usize>(sim: &Simulation<D>, dp: f64, band: &mut Vec<f64>) -> f64 {
-    let p = &sim.particles();
-    band.clear();
-    band.extend(
-        (0..p.len())
-            .filter(|&i| p.fluid[i] && p.height(i) < 3.0 * dp)
-            .map(|i| p.pos[0][i]),
-    );
-    band.sort_by(f64::total_cmp);
-    let gap = sim.kernel.support();
-    let Some(&first) = band.first() else {
-        return 0.0;
-    };
-    let mut front = first;
-    for &x in &band[1..] {
-        if x - front > gap {
-            break;
-        }
-        front = x;
-    }
-    front + 0.5 * dp
-}
-
-/// Pressure at a point (Pa): the Shepard-normalised kernel interpolation of fluid pressure,
-/// `sum_j V_j p_j W_j / sum_j V_j W_j`, as DualSPHysics' MeasureTool; zero where the kernel sum
-/// is below 0.1 (no fluid near).
-pub fn probe_pressure<const D: usize>(
-    sim: &Simulation<D>,
-    kernel: &WendlandC2<D>,
-    at: [f64; D],
-) -> f64 {
-    let p = &sim.particles();
-    let support_sq = kernel.support_sq();
-    let (mut sum_w, mut sum_pw) = (0.0, 0.0);
-    for i in 0..p.len() {
-        if !p.fluid[i] {
-            continue;
-        }
-        let r2 = norm2::<D>(std::array::from_fn(|d| p.pos[d][i] - at[d]));
-        if r2 < support_sq {
-            let vw = sim.params.mass / p.rho[i] * kernel.value(r2.sqrt());
-            sum_w += vw;
-            sum_pw += vw * p.p[i];
-        }
-    }
-    if sum_w < 0.1 {
-        0.0
-    } else {
-        sum_pw / sum_w
-    }
-}
-
-/// The case's axis (0: x along, 1: y up, 2: across, as the keys of probes, gauges and boxes
-/// name them) of the particles' axis `d`: the particles' are (x, y) in 2D and (x, y across,
-/// z up) in 3D.
-fn case_axis<const D: usize>(d: usize) -> usize {
-    match d {
-        0 => 0,
-        _ if d == D - 1 => 1,
-        _ => 2,
-    }
-}
-
-/// The middle plane across the tank (m, 3D), where probes and gauges stand unless given
-/// ([`DambreakCase::middle_across`]; 0 in 2D, where nothing is across).
-pub fn middle_across(config: &Config, case: &DambreakCase) -> f64 {
-    if config.case.dimensions() == 3 {
-        case.middle_across()
-    } else {
-        0.0
-    }
-}
-
-/// Where each of the case's probes samples (m, the particles' axes), in `case.probes` order.
-pub fn probe_points<const D: usize>(config: &Config, case: &DambreakCase) -> Vec<[f64; D]> {
-    let middle = middle_across(config, case);
-    case.probes
-        .iter()
-        .map(|probe| sampling_point::<D>(probe, middle, config.h()))
-        .collect()
-}
-
-/// Where a probe samples (m, the particles' axes): [`Probe::sampled_at`] in the case's axes.
-pub fn sampling_point<const D: usize>(probe: &Probe, middle: f64, h: f64) -> [f64; D] {
-    let at = probe.sampled_at(middle, h);
-    std::array::from_fn(|d| at[case_axis::<D>(d)])
 }
 
 /// Fills a box with wall particles at rest on a lattice of spacing `dp` from its lower corner
@@ -321,116 +221,21 @@ fn push_box<const D: usize>(particles: &mut Particles<D>, b: &Obstacle, dp: f64,
     }
 }
 
-/// What a gauge reads on the vertical line through its point, m.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GaugeReading {
-    /// The highest point of the line where the fluid's kernel sum is at least 1/2: the depth
-    /// of the water, a splash sheet over the line counted with the air below it.
-    pub top: f64,
-    /// The wetted length: `top` less the dry stretches of the line below it (where the kernel
-    /// sum is under 1/2 between wet ones), so a sheet in the air adds its own thickness, not the
-    /// gap under it; the line's lowest `h` counts as wet under water (the walls hold the fluid
-    /// about 1.5 dp off the floor), a higher dry stretch at the floor is dry.
-    pub wetted: f64,
-}
-
-/// The gauge's readings over the vertical line through `at` (its vertical component ignored):
-/// the fluid's kernel sum `sum_j V_j W(|r - r_j|)` (a point on a flat free surface has half its
-/// support filled) sampled every quarter of `dp` from above the highest fluid particle near the
-/// line down to the floor, crossings of 1/2 interpolated linearly between samples; 0 where the
-/// line holds no such point. `top` is DualSPHysics' MeasureTool `-height` (its kclimit 0.5);
-/// `wetted` is what a wire gauge of the experiment reads, the length of it under water
-/// (docs/spheric2.md, "The instruments").
-pub fn gauge_reading<const D: usize>(
-    p: &Particles<D>,
-    mass: f64,
-    kernel: &WendlandC2<D>,
-    at: [f64; D],
-    dp: f64,
-    near: &mut Vec<(usize, f64)>,
-) -> GaugeReading {
-    let up = D - 1;
-    let support = kernel.support();
-    let dry = GaugeReading {
-        top: 0.0,
-        wetted: 0.0,
-    };
-    // The fluid within the support of the line, and its horizontal distances squared.
-    near.clear();
-    near.extend((0..p.len()).filter(|&i| p.fluid[i]).filter_map(|i| {
-        let across_sq: f64 = (0..up).map(|d| (p.pos[d][i] - at[d]).powi(2)).sum();
-        (across_sq < support * support).then_some((i, across_sq))
-    }));
-    let Some(highest) = near.iter().map(|&(i, _)| p.pos[up][i]).reduce(f64::max) else {
-        return dry;
-    };
-    let completeness = |z: f64| -> f64 {
-        near.iter()
-            .map(|&(i, across_sq)| {
-                let r2 = across_sq + (p.pos[up][i] - z).powi(2);
-                if r2 < support * support {
-                    mass / p.rho[i] * kernel.value(r2.sqrt())
-                } else {
-                    0.0
-                }
-            })
-            .sum()
-    };
-    // Where the sum crosses 1/2 between the samples at `z` (sum `above`) and `below_z`, one
-    // of them at least 1/2 and the other under it (so they differ).
-    let crossing = |z: f64, above: f64, below_z: f64, below: f64| {
-        below_z + (z - below_z) * (below - 0.5) / (below - above)
-    };
-    // From above the highest particle down to the floor: the first wet sample sets the top;
-    // each dry stretch below it, once wet again under it, is taken off.
-    let step = 0.25 * dp;
-    let mut z = highest + support;
-    let mut above = completeness(z);
-    let mut reading: Option<GaugeReading> = None;
-    let mut dry_from: Option<f64> = None;
-    while z > 0.0 {
-        let below_z = (z - step).max(0.0);
-        let below = completeness(below_z);
-        let wet = below >= 0.5;
-        match (&mut reading, wet, above >= 0.5) {
-            (None, true, _) => {
-                let top = crossing(z, above, below_z, below);
-                reading = Some(GaugeReading { top, wetted: top });
-            }
-            (Some(_), false, true) => dry_from = Some(crossing(z, above, below_z, below)),
-            (Some(r), true, false) => {
-                let wet_from = crossing(z, above, below_z, below);
-                r.wetted -= dry_from.take().unwrap_or(wet_from) - wet_from;
-            }
-            _ => {}
-        }
-        (z, above) = (below_z, below);
-    }
-    match (reading, dry_from) {
-        (None, _) => dry,
-        // A dry stretch reaching the floor: water held off it, or a sheet with air under it.
-        (Some(r), Some(from)) if from > kernel.h => GaugeReading {
-            wetted: r.wetted - from,
-            ..r
-        },
-        (Some(r), _) => r,
-    }
-}
-
-/// The experiment a probe is compared with, the probe's index and its history (t, p).
+/// The experiment a probe is compared with, the probe's column and its history (t, p).
 struct SensorRecord {
     lobovsky: Lobovsky,
-    probe: usize,
+    column: usize,
     history: Vec<(f64, f64)>,
 }
 
 struct DambreakObserver<const D: usize> {
     case: DambreakCase,
     tank_length: f64,
-    /// The probes' positions.
-    probes: Vec<[f64; D]>,
-    /// The gauges' vertical lines (a point of each, at height 0).
-    gauges: Vec<[f64; D]>,
+    instruments: Vec<Box<dyn Instrument<D>>>,
+    /// The instruments' columns, in order.
+    columns: Vec<String>,
+    /// The column of the surge front, whose history the front's scores read.
+    front_column: usize,
     /// SPHERIC test 2's measurement and the histories of its probe and gauge, when the case is
     /// its tank.
     spheric2: Option<spheric2::Record>,
@@ -438,68 +243,29 @@ struct DambreakObserver<const D: usize> {
     pressure_scale: f64,
     /// The Lobovsky experiment and its sensor 1's probe, when the case is its tank.
     experiment: Option<SensorRecord>,
-    kernel: WendlandC2<D>,
     /// Sampled front history (t, x).
     front: Vec<(f64, f64)>,
     field_times: Vec<f64>,
     next_field: usize,
-    band: Vec<f64>,
-    /// Scratch of the gauges: the fluid near a line.
-    near: Vec<(usize, f64)>,
 }
 
 impl<const D: usize> CaseObserver<D> for DambreakObserver<D> {
     fn columns(&self) -> Vec<String> {
-        std::iter::once("front_x".to_string())
-            .chain(self.case.probes.iter().map(|p| format!("probe_{}", p.name)))
-            .chain(
-                self.case
-                    .gauges
-                    .iter()
-                    .map(|g| format!("height_{}", g.name)),
-            )
-            .chain(
-                self.case
-                    .gauges
-                    .iter()
-                    .map(|g| format!("wetted_{}", g.name)),
-            )
-            .collect()
+        self.columns.clone()
     }
 
     fn sample(&mut self, sim: &Simulation<D>, row: &mut Vec<f64>) {
-        let front = surge_front(sim, self.case.dp, &mut self.band);
-        self.front.push((sim.time, front));
-        row.push(front);
-        let first_probe = row.len();
-        for &at in &self.probes {
-            row.push(probe_pressure(sim, &self.kernel, at));
+        let first = row.len();
+        for instrument in &mut self.instruments {
+            instrument.sample(sim, row);
         }
-        let first_gauge = row.len();
-        let readings: Vec<GaugeReading> = self
-            .gauges
-            .iter()
-            .map(|&at| {
-                let p = sim.particles();
-                let mass = sim.params.mass;
-                gauge_reading(p, mass, &self.kernel, at, self.case.dp, &mut self.near)
-            })
-            .collect();
-        row.extend(readings.iter().map(|r| r.top));
-        let first_wetted = row.len();
-        row.extend(readings.iter().map(|r| r.wetted));
+        let readings = &row[first..];
+        self.front.push((sim.time, readings[self.front_column]));
         if let Some(sensor) = &mut self.experiment {
-            sensor
-                .history
-                .push((sim.time, row[first_probe + sensor.probe]));
+            sensor.history.push((sim.time, readings[sensor.column]));
         }
         if let Some(record) = &mut self.spheric2 {
-            record.sample(
-                sim.time,
-                &row[first_probe..first_gauge],
-                &row[first_gauge..first_wetted],
-                &row[first_wetted..],
-            );
+            record.sample(sim.time, readings);
         }
     }
 
@@ -551,77 +317,6 @@ mod tests {
     use super::*;
     use crate::config::Inward;
     use crate::config::Setting;
-
-    /// A probe on a face samples a smoothing length into the fluid along the face's case axis
-    /// (x along, y up, across), mapped to the particles' axes (in 3D y across, z up); a probe
-    /// off any face samples at its point, across on the middle plane unless given.
-    #[test]
-    fn a_probe_on_a_face_samples_h_into_the_fluid() {
-        let probe = |face| Probe {
-            name: "p".into(),
-            x: 2.0,
-            y: 0.1,
-            across: Some(0.3),
-            face,
-        };
-        let h = 0.05;
-        let at = |face| sampling_point::<3>(&probe(face), 0.5, h);
-        assert_eq!(at(None), [2.0, 0.3, 0.1]);
-        assert_eq!(at(Some(Inward::MinusX)), [2.0 - h, 0.3, 0.1]);
-        assert_eq!(at(Some(Inward::PlusY)), [2.0, 0.3, 0.1 + h]);
-        assert_eq!(at(Some(Inward::PlusAcross)), [2.0, 0.3 + h, 0.1]);
-        assert_eq!(at(Some(Inward::MinusAcross)), [2.0, 0.3 - h, 0.1]);
-        let middle = Probe {
-            across: None,
-            ..probe(None)
-        };
-        assert_eq!(sampling_point::<3>(&middle, 0.5, h), [2.0, 0.5, 0.1]);
-        assert_eq!(
-            sampling_point::<2>(&probe(Some(Inward::MinusY)), 0.0, h),
-            [2.0, 0.1 - h]
-        );
-        assert_eq!(
-            sampling_point::<2>(&probe(Some(Inward::PlusX)), 0.0, h),
-            [2.0 + h, 0.1]
-        );
-    }
-
-    /// A wire gauge reads the length of it under water: over a resting 2D column both readings
-    /// are its depth; a sheet of four layers flying over it with air between adds its top to
-    /// `top` and only its thickness to `wetted`; the sheet alone is wet over its thickness. The
-    /// references are the lattices' own extents (within a spacing).
-    #[test]
-    fn a_gauge_reads_the_wetted_length_not_the_air_under_a_sheet() {
-        let (dp, rho0) = (0.01, 1000.0);
-        let kernel = WendlandC2::<2>::in_dimensions(1.2 * 2f64.sqrt() * dp);
-        let layers = |p: &mut Particles<2>, from: f64, count: usize| {
-            for j in 0..count {
-                for i in 0..100 {
-                    let x = (i as f64 + 0.5) * dp;
-                    p.push([x, from + (j as f64 + 0.5) * dp], rho0, true);
-                }
-            }
-        };
-        let read = |p: &Particles<2>| {
-            gauge_reading(p, rho0 * dp * dp, &kernel, [0.5, 0.0], dp, &mut Vec::new())
-        };
-        let mut column = Particles::<2>::default();
-        layers(&mut column, 0.0, 30);
-        let rest = read(&column);
-        assert!((rest.top - 0.3).abs() < 0.5 * dp, "{rest:?}");
-        assert_eq!(rest.wetted, rest.top);
-        let mut sheet_over = column.clone();
-        layers(&mut sheet_over, 0.5, 4);
-        let r = read(&sheet_over);
-        assert!((r.top - 0.54).abs() < 0.5 * dp, "{r:?}");
-        assert!((r.wetted - 0.34).abs() < dp, "{r:?}");
-        let mut sheet = Particles::<2>::default();
-        layers(&mut sheet, 0.5, 4);
-        let alone = read(&sheet);
-        assert!((alone.top - 0.54).abs() < 0.5 * dp, "{alone:?}");
-        assert!((alone.wetted - 0.04).abs() < dp, "{alone:?}");
-        assert_eq!(read(&Particles::<2>::default()).wetted, 0.0);
-    }
 
     /// The shipped SPHERIC test 2 configuration builds the experiment's tank (mirrored: the
     /// column against x = 0): a column of 31 x 25 x 14 fluid particles at dp = 0.04 m, the box

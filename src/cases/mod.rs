@@ -5,6 +5,7 @@
 
 pub mod dambreak;
 pub mod hydrostatic;
+pub mod instruments;
 pub mod lobovsky;
 pub mod measured;
 mod setup;

@@ -108,3 +108,14 @@ pub fn simulation<const D: usize>(
     let viscosity = config.viscosity(c, h);
     Simulation::new(params, particles, eos, viscosity)
 }
+
+/// The case's axis (0: x along, 1: y up, 2: across, as the keys of probes, gauges and boxes
+/// name them) of the particles' axis `d`: the particles' are (x, y) in 2D and (x, y across,
+/// z up) in 3D.
+pub fn case_axis<const D: usize>(d: usize) -> usize {
+    match d {
+        0 => 0,
+        _ if d == D - 1 => 1,
+        _ => 2,
+    }
+}

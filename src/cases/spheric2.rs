@@ -124,7 +124,9 @@ pub const LOAD_SPAN: [f64; 2] = [0.7, 1.7];
 
 /// A run's histories at P1 and H2 and the measurement they are scored against.
 pub struct Record {
-    instruments: Instruments,
+    /// The time series' columns of P1's pressure and H2's height and wetted length.
+    p1_column: Option<usize>,
+    h2_columns: Option<[usize; 2]>,
     measurement: Measurement,
     pressure: Vec<(f64, f64)>,
     height: Vec<(f64, f64)>,
@@ -132,11 +134,24 @@ pub struct Record {
 }
 
 impl Record {
-    /// The record of a case that is the experiment with P1 or H2 among its instruments.
-    pub fn of(case: &DambreakCase) -> Option<Self> {
+    /// The record of a case that is the experiment with P1 or H2 among its instruments, whose
+    /// readings are the time series' `columns`.
+    pub fn of(case: &DambreakCase, columns: &[String]) -> Option<Self> {
         let instruments = instruments(case)?;
-        (instruments.p1.is_some() || instruments.h2.is_some()).then(|| Self {
-            instruments,
+        let column = |name: String| columns.iter().position(|c| *c == name);
+        let p1_column = instruments
+            .p1
+            .and_then(|k| column(format!("probe_{}", case.probes[k].name)));
+        let h2_columns = instruments.h2.and_then(|k| {
+            let name = &case.gauges[k].name;
+            Some([
+                column(format!("height_{name}"))?,
+                column(format!("wetted_{name}"))?,
+            ])
+        });
+        (p1_column.is_some() || h2_columns.is_some()).then(|| Self {
+            p1_column,
+            h2_columns,
             measurement: Measurement::load(),
             pressure: Vec::new(),
             height: Vec::new(),
@@ -144,15 +159,15 @@ impl Record {
         })
     }
 
-    /// Keeps a sample of the probes' pressures and the gauges' heights and wetted lengths at
-    /// time `t`.
-    pub fn sample(&mut self, t: f64, pressures: &[f64], heights: &[f64], wetted: &[f64]) {
-        if let Some(k) = self.instruments.p1 {
-            self.pressure.push((t, pressures[k]));
+    /// Keeps a sample of P1's pressure and H2's height and wetted length at time `t` from the
+    /// instruments' `readings` (one a column).
+    pub fn sample(&mut self, t: f64, readings: &[f64]) {
+        if let Some(k) = self.p1_column {
+            self.pressure.push((t, readings[k]));
         }
-        if let Some(k) = self.instruments.h2 {
-            self.height.push((t, heights[k]));
-            self.wetted.push((t, wetted[k]));
+        if let Some([height, wetted]) = self.h2_columns {
+            self.height.push((t, readings[height]));
+            self.wetted.push((t, readings[wetted]));
         }
     }
 
@@ -160,7 +175,7 @@ impl Record {
     /// `pressure_scale = rho0 g H`) and `exp_peak_error`; H2 in the `exp_height_*` columns and
     /// its wetted length in `exp_wetted_rms` (over the column's height `height`).
     pub fn score(&self, pressure_scale: f64, height: f64, scores: &mut Scores) {
-        if self.instruments.p1.is_some() {
+        if self.p1_column.is_some() {
             let MeasuredScores {
                 arrival_error,
                 peak_error,
@@ -182,7 +197,7 @@ impl Record {
                 LOAD_SPAN[1],
             );
         }
-        if self.instruments.h2.is_some() {
+        if self.h2_columns.is_some() {
             let s = against_measurement(
                 &self.height,
                 &self.measurement.height,
@@ -286,10 +301,18 @@ mod tests {
     #[test]
     fn the_scores_measure_lateness_and_height() {
         let case = case_of(&[]);
-        let mut record = Record::of(&case).expect("the experiment");
+        let found = instruments(&case).expect("the experiment");
+        let (p1, h2) = (found.p1.expect("P1"), found.h2.expect("H2"));
+        // The time series' columns: P1's, then H2's height and wetted length.
+        let columns = [
+            format!("probe_{}", case.probes[p1].name),
+            format!("height_{}", case.gauges[h2].name),
+            format!("wetted_{}", case.gauges[h2].name),
+        ];
+        let mut record = Record::of(&case, &columns).expect("the experiment");
         let m = Measurement::load();
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0, &[p.1], &[h.1], &[h.1]);
+            record.sample(p.0, &[p.1, h.1, h.1]);
         }
         let scale = 1000.0 * 9.81 * 0.55;
         let mut s = Scores::empty();
@@ -306,9 +329,9 @@ mod tests {
         ] {
             assert_eq!(v, Some(0.0));
         }
-        let mut record = Record::of(&case).expect("the experiment");
+        let mut record = Record::of(&case, &columns).expect("the experiment");
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0 + 0.05, &[1.2 * p.1], &[1.2 * h.1], &[h.1]);
+            record.sample(p.0 + 0.05, &[1.2 * p.1, 1.2 * h.1, h.1]);
         }
         record.score(scale, 0.55, &mut s);
         let arrival = s.exp_arrival_error.expect("arrives");
@@ -320,23 +343,23 @@ mod tests {
         assert!(s.exp_probe_rms.expect("rms") > 0.05);
         // The load is a mean over a second: a run 20% high reads it 20% high, and one that
         // ends inside the span has none.
-        let mut record = Record::of(&case).expect("the experiment");
+        let mut record = Record::of(&case, &columns).expect("the experiment");
         for (p, h) in m.pressure.iter().zip(&m.height) {
-            record.sample(p.0, &[1.2 * p.1], &[h.1], &[1.2 * h.1]);
+            record.sample(p.0, &[1.2 * p.1, h.1, 1.2 * h.1]);
         }
         record.score(scale, 0.55, &mut s);
         assert!((s.exp_load_error.expect("load") - 0.2).abs() < 1e-9);
         // The wetted length is scored from its own series, apart from the height.
         assert_eq!(s.exp_height_rms, Some(0.0));
         assert!(s.exp_wetted_rms.expect("rms") > 0.01);
-        let mut record = Record::of(&case).expect("the experiment");
+        let mut record = Record::of(&case, &columns).expect("the experiment");
         for (p, h) in m
             .pressure
             .iter()
             .zip(&m.height)
             .take_while(|(p, _)| p.0 < 1.5)
         {
-            record.sample(p.0, &[p.1], &[h.1], &[h.1]);
+            record.sample(p.0, &[p.1, h.1, h.1]);
         }
         record.score(scale, 0.55, &mut s);
         assert_eq!(s.exp_load_error, None);

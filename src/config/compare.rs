@@ -6,7 +6,8 @@
 
 use std::collections::BTreeMap;
 
-use super::{leaf_paths, Config};
+use super::paths::leaf_paths;
+use super::types::Config;
 
 /// One parameter at which two configurations differ: its dotted path and each side's value as
 /// TOML text (`None`: the path is absent on that side).
@@ -251,7 +252,7 @@ mod tests {
         let resolve = |settings: &[&str]| {
             let settings: Vec<_> = settings
                 .iter()
-                .map(|s| super::super::parse_setting(s).expect("setting"))
+                .map(|s| super::super::paths::parse_setting(s).expect("setting"))
                 .collect();
             Config::resolve("spheric2", &settings).expect("valid")
         };

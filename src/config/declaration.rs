@@ -2,7 +2,7 @@
 //! meaning), shared by the table of every parameter (`config/params.rs`) and the equations of
 //! state that declare their own (`config/eos_models.rs`).
 
-use super::Config;
+use super::types::Config;
 use crate::error::Result;
 use crate::input_error;
 

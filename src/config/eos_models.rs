@@ -7,10 +7,9 @@
 //! docs/parameters.md, the parameter table and the stability prediction all read it
 //! (docs/extending.md walks through adding one).
 
-use serde::{Deserialize, Deserializer, Serialize, Serializer};
-
 use super::declaration::{above, at_least, closed, open_closed, param, same, Param, Reader};
-use super::{Config, DensityDiffusionModel};
+use super::model_name::{ModelList, ModelName};
+use super::types::{Config, EosModel, EosModels};
 use crate::sph::eos::self_tuning::TuningLaw;
 use crate::sph::eos::{
     Clamped, Conditional, EquationOfState, Leaky, Levelled, Pid, Scheduled, SelfTuning, Tait,
@@ -114,14 +113,6 @@ const PID: EosEntry = EosEntry {
     linear: as_pid,
 };
 
-/// `eos.clamp.*` (core/src/eos/clamped.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ClampConfig {
-    /// Bound on `|K_i R|` as a fraction of `rho0 c^2` (-).
-    pub limit: f64,
-}
-
 const CLAMPED: EosEntry = EosEntry {
     name: "pid-clamped",
     meaning:
@@ -139,16 +130,6 @@ const CLAMPED: EosEntry = EosEntry {
     build: |config, b| Box::new(Clamped::new(b.pid, config.eos.clamp.limit, b.c)),
     linear: as_pid,
 };
-
-/// `eos.conditional.*` (core/src/eos/conditional.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ConditionalConfig {
-    /// Kernel completeness below which the integral stops accumulating (-).
-    pub threshold: f64,
-    /// Decay rate of the integral while it does not accumulate (c/h).
-    pub release_rate: f64,
-}
 
 const CONDITIONAL: EosEntry = EosEntry {
     name: "pid-conditional",
@@ -186,14 +167,6 @@ const CONDITIONAL: EosEntry = EosEntry {
     linear: as_pid,
 };
 
-/// `eos.leak.*` (core/src/eos/leaky.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct LeakConfig {
-    /// Time constant of the integral's forgetting (h/c).
-    pub time: f64,
-}
-
 const LEAKY: EosEntry = EosEntry {
     name: "pid-leaky",
     meaning: "PID with a forgetting integral (core/src/eos/leaky.rs)",
@@ -214,14 +187,6 @@ const LEAKY: EosEntry = EosEntry {
     },
 };
 
-/// `eos.schedule.*` (core/src/eos/scheduled.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScheduleConfig {
-    /// Exponent n of the weight `min(s, 1)^n` of the control terms (-).
-    pub exponent: f64,
-}
-
 const SCHEDULED: EosEntry = EosEntry {
     name: "pid-scheduled",
     meaning: "PID with gains weighted by kernel completeness (core/src/eos/scheduled.rs)",
@@ -238,22 +203,6 @@ const SCHEDULED: EosEntry = EosEntry {
     build: |config, b| Box::new(Scheduled::new(b.pid, config.eos.schedule.exponent)),
     linear: as_pid,
 };
-
-/// `eos.tuning.*` (core/src/eos/self_tuning.rs).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct TuningConfig {
-    /// Adaptation rate a of `ln g` (1/s).
-    pub rate: f64,
-    /// Time constant of the offset and oscillation filters (s).
-    pub filter_time: f64,
-    /// Error scale e_ref of the adaptation law (-).
-    pub error_scale: f64,
-    /// Smallest multiplier g of the integral gain (-).
-    pub min: f64,
-    /// Largest multiplier g of the integral gain (-).
-    pub max: f64,
-}
 
 const SELF_TUNING: EosEntry = EosEntry {
     name: "pid-self-tuning",
@@ -333,7 +282,7 @@ const LEVELLED: EosEntry = EosEntry {
     starts_at_equilibrium: true,
     parameters: &[],
     build: |config, b| {
-        let diffused = config.density_diffusion.model != DensityDiffusionModel::None;
+        let diffused = config.density_diffusion.model.diffuses();
         Box::new(Levelled::new(b.pid, b.c, diffused))
     },
     linear: |_, _| LinearLaw {
@@ -342,65 +291,30 @@ const LEVELLED: EosEntry = EosEntry {
     },
 };
 
-/// `eos.model`: one of [`EQUATIONS_OF_STATE`], written as its name.
-#[derive(Clone, Copy)]
-pub struct EosModel(&'static EosEntry);
+impl ModelList for EosModels {
+    const NAMES: &'static [&'static str] = EOS_NAMES;
+}
 
-impl EosModel {
-    /// The model named `name`, if it is listed.
-    pub fn named(name: &str) -> Option<Self> {
-        EQUATIONS_OF_STATE
-            .iter()
-            .find(|e| e.name == name)
-            .map(EosModel)
-    }
-
+/// `eos.model` ([`EosModel`]): one of [`EQUATIONS_OF_STATE`], written as its name.
+impl ModelName<EosModels> {
     /// Eq. 19-20 as they are (`pid`).
     pub fn pid() -> Self {
-        EosModel(&EQUATIONS_OF_STATE[1])
-    }
-
-    /// The name by which `eos.model` selects it.
-    pub fn name(self) -> &'static str {
-        self.0.name
+        EosModel::named(EQUATIONS_OF_STATE[1].name).expect("listed")
     }
 
     /// Its entry in the list.
     pub fn entry(self) -> &'static EosEntry {
-        self.0
-    }
-}
-
-impl PartialEq for EosModel {
-    fn eq(&self, other: &Self) -> bool {
-        self.name() == other.name()
-    }
-}
-
-impl Eq for EosModel {}
-
-impl std::fmt::Debug for EosModel {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "EosModel({})", self.name())
-    }
-}
-
-impl Serialize for EosModel {
-    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
-    }
-}
-
-impl<'de> Deserialize<'de> for EosModel {
-    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        EosModel::named(&name).ok_or_else(|| serde::de::Error::unknown_variant(&name, EOS_NAMES))
+        EQUATIONS_OF_STATE
+            .iter()
+            .find(|e| e.name == self.name())
+            .expect("a name is checked against the list when it is read")
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use serde::{Deserialize, Serialize};
 
     /// Names are unique, `pid` is where [`EosModel::pid`] takes it, and every model's own
     /// parameter lies under `eos.` and belongs to it alone.

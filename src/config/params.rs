@@ -10,7 +10,8 @@ use super::declaration::{
     above, at_least, closed, open, open_closed, param, per_case, same, Bound, Param, Reader,
 };
 use super::eos_models::EQUATIONS_OF_STATE;
-use super::{Config, DensityDiffusionModel, ViscosityModel};
+use super::paths::leaf_paths;
+use super::types::{BottomName, CaseConfig, Config};
 use crate::error::Result;
 
 /// A parameter's readers are answered here, beside the list of every parameter: an
@@ -55,21 +56,21 @@ const PID: Reader = Reader::Runs {
 };
 const ARTIFICIAL: Reader = Reader::Runs {
     words: "viscosity.model = artificial",
-    reads: |c| c.viscosity.model == ViscosityModel::Artificial,
+    reads: |c| c.viscosity.model.name() == "artificial",
 };
 const LAMINAR: Reader = Reader::Runs {
     words: "viscosity.model = laminar",
-    reads: |c| c.viscosity.model == ViscosityModel::Laminar,
+    reads: |c| c.viscosity.model.name() == "laminar",
 };
 const DIFFUSION: Reader = Reader::Runs {
-    words: "density_diffusion.model molteni or fourtakas",
-    reads: |c| c.density_diffusion.model != DensityDiffusionModel::None,
+    words: "density_diffusion.model other than none",
+    reads: |c| c.density_diffusion.model.diffuses(),
 };
 const C_FACTOR: Reader = Reader::Runs {
     words: "case.sound_speed = 0",
     reads: |c| match &c.case {
-        super::CaseConfig::Hydrostatic(h) => h.sound_speed == 0.0,
-        super::CaseConfig::Dambreak(d) => d.sound_speed == 0.0,
+        CaseConfig::Hydrostatic(h) => h.sound_speed == 0.0,
+        CaseConfig::Dambreak(d) => d.sound_speed == 0.0,
     },
 };
 const VTK: Reader = Reader::Runs {
@@ -79,8 +80,8 @@ const VTK: Reader = Reader::Runs {
 const WALLS: Reader = Reader::Runs {
     words: "case.bottom = walls",
     reads: |c| match &c.case {
-        super::CaseConfig::Hydrostatic(h) => h.bottom == super::BottomName::Walls,
-        super::CaseConfig::Dambreak(_) => true,
+        CaseConfig::Hydrostatic(h) => h.bottom == BottomName::Walls,
+        CaseConfig::Dambreak(_) => true,
     },
 };
 const THREE_D: Reader = Reader::Runs {
@@ -165,7 +166,7 @@ const COMMON: &[Param] = &[
         same("\"artificial\""),
         Bound::FREE,
         EVERY_RUN,
-        "none, artificial (Monaghan 1992) or laminar (Morris et al. 1997)",
+        "the viscosity model: one of those `pidsph list` names, with their meaning (one file each in core/src/viscosity/)",
     ),
     param(
         "viscosity.alpha",
@@ -189,7 +190,7 @@ const COMMON: &[Param] = &[
         same("\"none\""),
         Bound::FREE,
         EVERY_RUN,
-        "density diffusion in the continuity equation, fluid-fluid pairs: none, molteni (Molteni & Colagrossi 2009) or fourtakas (Fourtakas et al. 2019: less the hydrostatic density difference, DualSPHysics' DensityDT = 2)",
+        "density diffusion in the continuity equation, fluid-fluid pairs: one of the models `pidsph list` names, with their meaning (one file each in core/src/diffusion/)",
     ),
     param(
         "density_diffusion.delta",
@@ -640,7 +641,7 @@ pub fn ignored(config: &Config) -> Vec<&'static Param> {
 
 /// Every parameter of `config` with a range of its own, checked.
 pub fn check_bounds(config: &Config) -> Result<()> {
-    for (path, value) in super::leaf_paths(&config.to_table()) {
+    for (path, value) in leaf_paths(&config.to_table()) {
         let number = match value {
             toml::Value::Float(v) => v,
             toml::Value::Integer(i) => i as f64,
@@ -701,7 +702,7 @@ pub fn markdown() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::{leaf_paths, CASE_NAMES};
+    use crate::config::shipped::CASE_NAMES;
 
     #[test]
     fn every_parameter_is_declared_and_every_declaration_exists() {

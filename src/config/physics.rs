@@ -4,13 +4,10 @@
 //! and scores all read these here, so none of them needs another.
 
 use super::eos_models::Base;
-use super::{
-    CaseConfig, Config, DensityDiffusionModel, DensityRateName, GainScaling, IntegratorName,
-    StartName, ViscosityModel,
-};
+use super::types::{CaseConfig, Config, DensityRateName, GainScaling, IntegratorName, StartName};
 use crate::sph::eos::{pid, EquationOfState, Pid, Tait};
 use crate::sph::integrator_choice::{Choice, RunNumerics};
-use crate::sph::viscosity::{Artificial, Laminar};
+use crate::sph::viscosity::ViscosityParameters;
 use crate::sph::{DensityDiffusion, Integrator, Viscosity};
 
 /// `H/h` at which the `body` gain scaling equals the paper's: its reference smoothing length is
@@ -154,24 +151,18 @@ impl Config {
     pub fn density_diffusion(&self, c: f64, h: f64) -> DensityDiffusion {
         let d = &self.density_diffusion;
         let delta_h_c = d.delta * h * c;
-        match d.model {
-            DensityDiffusionModel::None => DensityDiffusion::None,
-            DensityDiffusionModel::Molteni => DensityDiffusion::Molteni { delta_h_c },
-            DensityDiffusionModel::Fourtakas => DensityDiffusion::Fourtakas {
-                delta_h_c,
-                rho0_over_c2: self.eos.rho0 / (c * c),
-            },
-        }
+        d.model.build(delta_h_c, self.eos.rho0 / (c * c))
     }
 
     /// The viscosity model of a run, with speed of sound `c` (m/s) and smoothing length `h`.
     pub fn viscosity(&self, c: f64, h: f64) -> Viscosity {
         let v = &self.viscosity;
-        match v.model {
-            ViscosityModel::None => Viscosity::None,
-            ViscosityModel::Artificial => Viscosity::Artificial(Artificial::new(v.alpha, c, h)),
-            ViscosityModel::Laminar => Viscosity::Laminar(Laminar::new(v.nu)),
-        }
+        v.model.build(&ViscosityParameters {
+            alpha: v.alpha,
+            nu: v.nu,
+            c,
+            h,
+        })
     }
 
     /// What the integrator's choice and limits read of the run.
@@ -248,7 +239,7 @@ mod tests {
         for &integrator in Integrator::ALL {
             let spelled = toml::Value::try_from(IntegratorName::Scheme(integrator)).unwrap();
             assert_eq!(spelled.as_str(), Some(integrator.name()));
-            assert!(super::super::INTEGRATOR_NAMES.contains(&integrator.name()));
+            assert!(super::super::types::INTEGRATOR_NAMES.contains(&integrator.name()));
             let read: IntegratorName = spelled.try_into().unwrap();
             assert_eq!(read, IntegratorName::Scheme(integrator));
         }

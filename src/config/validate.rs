@@ -4,7 +4,8 @@
 
 use super::declaration::short;
 use super::eos_models::EQUATIONS_OF_STATE;
-use super::{shown, CaseConfig, Config, StartName};
+use super::names::shown;
+use super::types::{CaseConfig, Config, StartName};
 use crate::error::Result;
 use crate::input_error;
 
@@ -482,7 +483,7 @@ fn wall_layers(layers: i64, dp: f64, h: f64) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::super::Inward;
+    use super::super::types::Inward;
 
     /// The face names the messages list are the ones a configuration writes.
     #[test]

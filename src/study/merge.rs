@@ -7,7 +7,7 @@ use std::collections::BTreeMap;
 use std::fs;
 use std::path::{Path, PathBuf};
 
-use super::orchestrate::read_existing;
+use super::table::{read_existing, Lock};
 use crate::error::Result;
 use crate::input_error;
 use crate::output::write_csv_atomic;
@@ -80,7 +80,7 @@ pub fn merge(folder: &Path) -> Result<MergeReport> {
         )
     })?;
     // A study running in the folder rewrites runs.csv itself: wait for it, never race it.
-    let _lock = super::orchestrate::Lock::take(folder, ".lock")?;
+    let _lock = Lock::take(folder, ".lock")?;
     let expected: Vec<&str> = ids_text.lines().filter(|l| !l.is_empty()).collect();
     let merged_path = folder.join("runs.csv");
     let mut tables = shard_tables(folder);

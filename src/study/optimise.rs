@@ -25,15 +25,18 @@ use rand::SeedableRng;
 use super::definition::{Optimise, SampleRange, Scale, SolverName, Study, UnstableRank};
 use super::expand::{base_settings, RunSpec};
 use super::orchestrate::{
-    append_row, cells_of, in_order_on_every_worker, longest_first, open_table, prepare_folder,
-    read_existing, retrying, run_scored, scores_from_cells, table_header, thread_pool, Options,
+    in_order_on_every_worker, longest_first, prepare_folder, retrying, run_scored, Options,
 };
 use super::progress::Reporter;
 use super::reference::{self, Reference};
+use super::table::{
+    append_row, cells_of, open_table, read_existing, scores_from_cells, table_header,
+};
 use crate::config::{fnv_hex, Config, Setting};
 use crate::error::{Error, Result};
 use crate::input_error;
 use crate::output::write_text_atomic;
+use crate::run::thread_pool;
 use crate::scores::columns::{self, Group};
 
 /// The objective of a run that did not finish `ok` when the scoring sets no penalty: above

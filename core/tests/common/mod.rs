@@ -27,7 +27,7 @@ pub fn box_params<const D: usize>(
         max_skin: 0.5 * h,
         integrator,
         walls: pidsph_core::WallPressure::Tait,
-        diffusion: DensityDiffusion::None,
+        diffusion: DensityDiffusion::None(pidsph_core::diffusion::NoDiffusion),
         lagged_density_rate: false,
         mirror_floor: None,
         periodicity,
