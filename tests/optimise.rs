@@ -136,7 +136,6 @@ fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
         path.to_str().unwrap(),
         "--out",
         out.to_str().unwrap(),
-        "--quiet",
     ];
     let (code, stdout, stderr) = pidsph(&args);
     assert_eq!(code, 0, "{stderr}");
@@ -144,6 +143,10 @@ fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
         stdout.contains("8 evaluations at the cheaper fidelity, 2 confirmed"),
         "{stdout}"
     );
+    // The progress names each evaluation's fidelity.
+    let progress = |f: &str| stderr.lines().filter(|l| l.contains(f)).count();
+    assert_eq!(progress(": [screen] objective"), 8, "{stderr}");
+    assert_eq!(progress(": [target] objective"), 2, "{stderr}");
     let h = history(&out);
     let col = |name: &str| h[0].iter().position(|c| c == name).unwrap();
     assert_eq!(h[0][..3], ["evaluation", "iteration", "fidelity"]);
@@ -186,6 +189,12 @@ fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
         "the screening fidelity scores better here"
     );
     assert!(best_toml.contains(&best_row[ids]), "{best_toml}");
+    // The best so far is of the row's own fidelity: the confirmations' is the best confirmed,
+    // not the screening's better objective.
+    let best_so_far = |r: &Vec<String>| r[col("best_so_far")].parse::<f64>().unwrap();
+    assert_eq!(best_so_far(&h[8]), best_screened);
+    assert_eq!(best_so_far(&h[9]), objective(&h[9]));
+    assert_eq!(best_so_far(&h[10]), objective(&h[9]).min(objective(&h[10])));
     let (code, stdout, _) = pidsph(&args);
     assert_eq!(code, 0);
     assert!(stdout.contains("(10 runs from the table)"), "{stdout}");

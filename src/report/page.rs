@@ -214,8 +214,20 @@ fn status_badge(status: &str) -> String {
     format!("<span class=\"status {class}\">{}</span>", escape(status))
 }
 
+/// The summary: the runs by verdict, the ranking, the best runs, what separates compared runs,
+/// the optimiser's progress and the stability prediction's verdicts.
 fn summary(h: &mut String, report: &Report) {
     h.push_str("<h2 id=summary>Summary</h2>\n");
+    status_counts(h, report);
+    ranking_line(h, report);
+    best_runs(h, report);
+    comparison_lines(h, report);
+    optimiser_line(h, report);
+    stability_table(h, report);
+}
+
+/// The count of runs by verdict.
+fn status_counts(h: &mut String, report: &Report) {
     if let Some(table) = &report.table {
         let mut counts: std::collections::BTreeMap<&str, usize> = Default::default();
         if let Some(k) = table.index("status") {
@@ -229,9 +241,17 @@ fn summary(h: &mut String, report: &Report) {
             .collect();
         let _ = writeln!(h, "<p>{} runs: {}</p>", table.rows.len(), parts.join(", "));
     }
+}
+
+/// The study's ranking, in words.
+fn ranking_line(h: &mut String, report: &Report) {
     if let Some(ranking) = &report.ranking {
         let _ = writeln!(h, "<p>Ranking: {}.</p>", escape(ranking));
     }
+}
+
+/// The best runs with their objective, settings and ranking columns.
+fn best_runs(h: &mut String, report: &Report) {
     if !report.best.is_empty() {
         h.push_str("<table id=best><thead><tr><th class=t>best runs</th><th>objective</th>");
         for p in &report.parameters {
@@ -270,6 +290,10 @@ fn summary(h: &mut String, report: &Report) {
         }
         h.push_str("</tbody></table>\n");
     }
+}
+
+/// What separates the runs a study sets against each other (issue 44).
+fn comparison_lines(h: &mut String, report: &Report) {
     if !report.comparisons.is_empty() {
         h.push_str("<ul id=comparisons>\n");
         for line in &report.comparisons {
@@ -277,12 +301,20 @@ fn summary(h: &mut String, report: &Report) {
         }
         h.push_str("</ul>\n");
     }
+}
+
+/// How far the optimiser came.
+fn optimiser_line(h: &mut String, report: &Report) {
     if let Some((evaluations, best, at)) = report.history {
         let _ = writeln!(
             h,
             "<p>Optimiser: {evaluations} evaluations, the best objective {best:.6e} reached at evaluation {at} (figure <em>convergence</em> below).</p>"
         );
     }
+}
+
+/// The runs' verdicts against the linear prediction of their stability.
+fn stability_table(h: &mut String, report: &Report) {
     if !report.stability.is_empty() {
         h.push_str("<table id=stability><thead><tr><th class=t>predicted stable (docs/stability.md)</th><th class=t>verdict</th><th>runs</th></tr></thead><tbody>\n");
         for (predicted, status, n) in &report.stability {

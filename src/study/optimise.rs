@@ -371,8 +371,11 @@ impl Problem<'_> {
             screened,
         };
         let mut history = lock(&self.history);
+        // The best so far at this evaluation's fidelity: a screened objective is not comparable
+        // with one at the study's own.
         let best = history
             .iter()
+            .filter(|e| e.screened == screened)
             .map(|e| e.objective)
             .fold(f64::INFINITY, f64::min)
             .min(total);
@@ -380,21 +383,26 @@ impl Problem<'_> {
             (history.len() + 1).to_string(),
             self.iteration.load(Ordering::SeqCst).to_string(),
         ];
-        if self.spec.screen.is_some() {
-            row.push(if screened { "screen" } else { "target" }.to_string());
-        }
+        // Which fidelity the evaluation ran at, only when the study screens.
+        let fidelity = self
+            .spec
+            .screen
+            .as_ref()
+            .map(|_| if screened { "screen" } else { "target" });
+        row.extend(fidelity.map(String::from));
         row.extend(eval.values.iter().map(|x| format!("{x:e}")));
         row.extend(case_scores);
         row.push(format!("{total:e}"));
         row.push(format!("{best:e}"));
         row.push(eval.run_ids.join(" "));
         append_row(&self.history_table, &self.history_path, &row)?;
+        let at = fidelity.map_or(String::new(), |f| format!("[{f}] "));
         self.reporter.advance(
             &format!(
-                "objective {total:.4e}, best {best:.4e}  {}",
+                "{at}objective {total:.4e}, best {best:.4e}  {}",
                 super::expand::describe(&specs_varied(&eval.values, self.spec))
             ),
-            &format!("best {best:.4e}"),
+            &format!("{at}best {best:.4e}"),
         );
         history.push(eval);
         Ok(total)
