@@ -187,6 +187,7 @@ parameters = [{ path = "eos.ki_factor", min = 0.1, max = 10.0, scale = "log" }]
     ]);
     assert_eq!(code, 0, "{err}");
     assert_figure(&out.join("figures/convergence.png"));
+    assert_figure(&out.join("figures/convergence-time.png"));
 
     // --no-plots leaves the figures out.
     let bare = dir.join("bare");

@@ -127,7 +127,7 @@ pub fn draw_lines<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, c: &LineCha
     let log = c.log_y;
     let y_format = move |v: &f64| {
         if log {
-            format!("{:.0e}", 10f64.powf(*v))
+            log_tick(*v)
         } else {
             format_tick(*v)
         }
@@ -233,6 +233,17 @@ fn emptiest_corner(
         2 => SeriesLabelPosition::LowerRight,
         3 => SeriesLabelPosition::LowerLeft,
         _ => SeriesLabelPosition::UpperRight,
+    }
+}
+
+/// The label of a tick at `log10 y = v` on a log axis: `1e5` at a whole decade, otherwise the
+/// value to two significant digits (`2.5e5`), so that a tick between decades reads as where it
+/// stands (one digit labelled 10^5.4 as `3e5`).
+pub fn log_tick(v: f64) -> String {
+    if (v - v.round()).abs() < 1e-9 {
+        format!("1e{}", v.round() as i64)
+    } else {
+        format!("{:.1e}", 10f64.powf(v))
     }
 }
 
@@ -354,7 +365,7 @@ pub fn colour_bar<DB: DrawingBackend>(
         .map_err(err)?;
     let format = move |v: &f64| {
         if log {
-            format!("{:.0e}", 10f64.powf(*v))
+            log_tick(*v)
         } else {
             format_tick(*v)
         }
@@ -515,4 +526,23 @@ pub fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heatm
         .map_err(err)?;
     colour_bar(&bar, &h.value_label, (lo, hi), h.log)?;
     root.present().map_err(err)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A log axis' tick reads as the value where it stands: decades as `1eN`, others to two
+    /// significant digits (10^5.4 is 2.5e5, not the one digit's 3e5).
+    #[test]
+    fn log_ticks_read_as_their_values() {
+        assert_eq!(log_tick(5.0), "1e5");
+        assert_eq!(log_tick(-3.0), "1e-3");
+        assert_eq!(log_tick(5.4), "2.5e5");
+        assert_eq!(log_tick(5.5), "3.2e5");
+        for v in [-2.7, 0.3, 5.4, 6.9] {
+            let shown: f64 = log_tick(v).parse().unwrap();
+            assert!((shown.log10() - v).abs() < 0.01, "{v}: {}", log_tick(v));
+        }
+    }
 }

@@ -132,7 +132,7 @@ pub fn plot(folder: &Path) -> Result<Vec<PathBuf>> {
     let mut written = Vec::new();
     let history = folder.join("history.csv");
     if history.is_file() {
-        written.extend(convergence(&history, &out)?);
+        written.extend(convergence(&history, &folder.join("runs.csv"), &out)?);
     }
     if !folder.join("runs.csv").is_file() {
         return Ok(written);
@@ -145,32 +145,132 @@ pub fn plot(folder: &Path) -> Result<Vec<PathBuf>> {
     Ok(written)
 }
 
-/// Objective and best so far against evaluation.
-fn convergence(history: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+/// An optimisation's history in two figures. `convergence`: each evaluation's objective and the
+/// best so far against the evaluation number, on the scale of the evaluations within every
+/// bound (an evaluation past a bound or not `ok`, whose objective is the penalty
+/// `CONSTRAINT_PENALTY (1 + excess)`, is marked on a row of its own above them instead of
+/// stretching the axis over twenty decades). `convergence-time`: the best so far against the
+/// compute time spent, the sum of the evaluations' runs' `wall_s` from `runs.csv` in the
+/// history's order (one core's seconds, whatever the parallelism).
+fn convergence(history: &Path, runs: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let table = Csv::read(history)?;
-    let (Some(objective), Some(best)) = (
-        table.pairs("evaluation", "objective"),
-        table.pairs("evaluation", "best_so_far"),
-    ) else {
+    let Some(evaluations) = table.pairs("evaluation", "objective") else {
         return Ok(Vec::new());
     };
+    let points = Convergence::of(&evaluations);
+    let mut series = vec![Series {
+        label: "objective of an evaluation within every bound".into(),
+        points: points.within.clone(),
+        dashed: false,
+        marks: true,
+        faint: false,
+    }];
+    if !points.past.is_empty() {
+        series.push(Series {
+            label: "past a bound or not ok (drawn at the top)".into(),
+            points: points.past.clone(),
+            dashed: false,
+            marks: true,
+            faint: false,
+        });
+    }
+    series.push(Series::line(
+        "best so far within every bound",
+        points.best.clone(),
+    ));
     let chart = LineChart {
         title: "optimisation convergence".into(),
         x_label: "evaluation (-)".into(),
         y_label: "objective (-, log scale)".into(),
-        series: vec![
-            Series {
-                label: "objective of the evaluation".into(),
-                points: objective,
-                dashed: false,
-                marks: true,
-                faint: false,
-            },
-            Series::line("best so far", best),
-        ],
+        series,
         log_y: true,
     };
-    Ok(vec![save(&Figure::Lines(chart), out, "convergence")?])
+    let mut written = vec![save(&Figure::Lines(chart), out, "convergence")?];
+    if let Some(spent) = compute_time(&table, runs) {
+        let best_in_time: Vec<(f64, f64)> = points
+            .best
+            .iter()
+            .map(|&(evaluation, best)| (spent[evaluation as usize - 1], best))
+            .collect();
+        let chart = LineChart {
+            title: "best so far against compute time".into(),
+            x_label: "compute time spent (s, the runs' wall seconds summed)".into(),
+            y_label: "best objective within every bound (-, log scale)".into(),
+            series: vec![Series::line("best so far", best_in_time)],
+            log_y: true,
+        };
+        written.push(save(&Figure::Lines(chart), out, "convergence-time")?);
+    }
+    Ok(written)
+}
+
+/// The points of the convergence figure.
+#[derive(Debug, Clone, PartialEq)]
+struct Convergence {
+    /// `(evaluation, objective)` of the evaluations within every bound.
+    within: Vec<(f64, f64)>,
+    /// `(evaluation, y)` of the others, at a height `y` above every evaluation within bounds.
+    past: Vec<(f64, f64)>,
+    /// `(evaluation, best so far)` within every bound, from the first such evaluation.
+    best: Vec<(f64, f64)>,
+}
+
+impl Convergence {
+    fn of(evaluations: &[(f64, f64)]) -> Self {
+        let penalty = crate::study::definition::CONSTRAINT_PENALTY;
+        let within_bounds = |y: f64| y.is_finite() && y < penalty;
+        let within: Vec<(f64, f64)> = evaluations
+            .iter()
+            .copied()
+            .filter(|&(_, y)| within_bounds(y))
+            .collect();
+        let highest = within.iter().map(|p| p.1.abs()).fold(0.0, f64::max);
+        let row = if highest > 0.0 { 3.0 * highest } else { 1.0 };
+        let past = evaluations
+            .iter()
+            .filter(|&&(_, y)| !within_bounds(y))
+            .map(|&(x, _)| (x, row))
+            .collect();
+        let mut best = Vec::new();
+        let mut lowest = f64::INFINITY;
+        for &(x, y) in evaluations {
+            if within_bounds(y) {
+                lowest = lowest.min(y);
+            }
+            if lowest.is_finite() {
+                best.push((x, lowest));
+            }
+        }
+        Self { within, past, best }
+    }
+}
+
+/// The compute time spent by the end of each evaluation (s): the running sum of its runs'
+/// `wall_s` in `runs.csv` (an evaluation's `run_ids`, space-separated; a run that is not in
+/// the table counts 0). `None` without both columns.
+fn compute_time(history: &Csv, runs: &Path) -> Option<Vec<f64>> {
+    let runs = Csv::read(runs).ok()?;
+    let (id, wall) = (runs.index("run_id")?, runs.index("wall_s")?);
+    let seconds: BTreeMap<&str, f64> = runs
+        .rows
+        .iter()
+        .map(|r| (r[id].as_str(), r[wall].parse().unwrap_or(0.0)))
+        .collect();
+    let ids = history.index("run_ids")?;
+    let mut spent = 0.0;
+    Some(
+        history
+            .rows
+            .iter()
+            .map(|r| {
+                spent += r[ids]
+                    .split_whitespace()
+                    .map(|run| seconds.get(run).copied().unwrap_or(0.0))
+                    .sum::<f64>();
+                spent
+            })
+            .collect(),
+    )
 }
 
 /// Per-run curves overlaid, per case with at most [`OVERLAY_MAX_RUNS`] runs: every time-series
@@ -782,4 +882,28 @@ fn predicted_boundary(
         }
     }
     ("predicted stability limit".to_string(), line)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The convergence figure's points: the penalised evaluations (past a bound, not `ok`) sit
+    /// on a row above the others and take no part in the scale or the best so far, which
+    /// starts at the first evaluation within every bound.
+    #[test]
+    fn penalised_evaluations_leave_the_scale_and_the_best_alone() {
+        let penalty = crate::study::definition::CONSTRAINT_PENALTY;
+        let history = [
+            (1.0, 2.0 * penalty),
+            (2.0, 5.0),
+            (3.0, 1.5 * penalty),
+            (4.0, 2.0),
+            (5.0, 3.0),
+        ];
+        let c = Convergence::of(&history);
+        assert_eq!(c.within, [(2.0, 5.0), (4.0, 2.0), (5.0, 3.0)]);
+        assert_eq!(c.past, [(1.0, 15.0), (3.0, 15.0)]);
+        assert_eq!(c.best, [(2.0, 5.0), (3.0, 5.0), (4.0, 2.0), (5.0, 2.0)]);
+    }
 }
