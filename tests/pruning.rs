@@ -120,6 +120,25 @@ prune = true
         pid, "ok",
         "PID removes the compression (1.9e-3 over 2 s): {reason}"
     );
+    // The report's summary says when and why the pruned run was stopped, and only it.
+    let (code, _, stderr) = pidsph(&["report", out.to_str().unwrap()]);
+    assert_eq!(code, 0, "{stderr}");
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let tait_row = table
+        .rows
+        .iter()
+        .find(|r| r[at("eos.model")] == "tait")
+        .unwrap();
+    let line = format!(
+        "{}</a> at t = {} s: ",
+        tait_row[at("run_id")],
+        tait_row[at("status_time")]
+    );
+    assert!(
+        page.contains("1 pruned"),
+        "the summary counts the pruned run"
+    );
+    assert!(page.contains(&line), "{line} in the report");
 
     // Only constraints that cannot prune: refused, naming the key and the prunable scores.
     let text = std::fs::read_to_string(&study)

@@ -215,13 +215,15 @@ fn status_badge(status: &str) -> String {
 }
 
 /// The summary: the runs by verdict, the ranking, the best runs, what separates compared runs,
-/// the optimiser's progress and the stability prediction's verdicts.
+/// when and why each pruned run was stopped, the optimiser's progress and the stability
+/// prediction's verdicts.
 fn summary(h: &mut String, report: &Report) {
     h.push_str("<h2 id=summary>Summary</h2>\n");
     status_counts(h, report);
     ranking_line(h, report);
     best_runs(h, report);
     comparison_lines(h, report);
+    pruned_runs(h, report);
     optimiser_line(h, report);
     stability_table(h, report);
 }
@@ -301,6 +303,42 @@ fn comparison_lines(h: &mut String, report: &Report) {
         }
         h.push_str("</ul>\n");
     }
+}
+
+/// Each pruned run (issue 46, docs/pruning.md): when it was stopped (`status_time`, the
+/// simulated time) and why (`status_reason`, the bound its scores broke for good).
+fn pruned_runs(h: &mut String, report: &Report) {
+    let Some(table) = &report.table else {
+        return;
+    };
+    let (Some(id), Some(status)) = (table.index("run_id"), table.index("status")) else {
+        return;
+    };
+    let pruned: Vec<&Vec<String>> = table
+        .rows
+        .iter()
+        .filter(|row| row.get(status).map(String::as_str) == Some("pruned"))
+        .collect();
+    if pruned.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        h,
+        "<p>{} pruned (stopped once their scores broke a bound for good):</p>\n<ul id=pruned>",
+        pruned.len()
+    );
+    for row in pruned {
+        let run_id = &row[id];
+        let _ = writeln!(
+            h,
+            "<li><a href=\"#{}\">{}</a> at t = {} s: {}</li>",
+            anchor(run_id),
+            escape(run_id),
+            escape(table.cell(row, "status_time").unwrap_or_default()),
+            escape(table.cell(row, "status_reason").unwrap_or_default())
+        );
+    }
+    h.push_str("</ul>\n");
 }
 
 /// How far the optimiser came.
