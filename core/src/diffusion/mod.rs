@@ -10,13 +10,6 @@
 
 use super::lanes::Lanes;
 
-mod fourtakas;
-mod molteni;
-mod none;
-pub use fourtakas::Fourtakas;
-pub use molteni::Molteni;
-pub use none::NoDiffusion;
-
 /// A density diffusion model: one file of this folder, and its line in [`with_diffusions`].
 pub trait DiffusionModel: Copy + Send + Sync {
     /// The value of `density_diffusion.model` that selects it.
@@ -51,7 +44,8 @@ pub trait WithDiffusion {
 }
 
 /// The one list of density diffusion models: `Variant: module::Type`, in the order `pidsph
-/// list` shows them. Adding a model is writing its file and its line here.
+/// list` shows them (the module is the model's file, its type public here). Adding a model is
+/// writing its file and its line here.
 macro_rules! with_diffusions {
     ($then:ident) => {
         $then! {
@@ -64,6 +58,9 @@ macro_rules! with_diffusions {
 
 macro_rules! diffusion_enum {
     ($($variant:ident: $module:ident::$model:ident,)*) => {
+        $(mod $module;
+        pub use $module::$model;)*
+
         /// The density diffusion of a run: one of [`with_diffusions`]' models.
         #[derive(Debug, Clone, Copy, PartialEq)]
         pub enum DensityDiffusion {

@@ -9,7 +9,7 @@ pub struct NoDiffusion;
 
 impl DiffusionModel for NoDiffusion {
     const NAME: &'static str = "none";
-    const MEANING: &'static str = "no density diffusion: the continuity equation of eq. 8";
+    const MEANING: &'static str = "no density diffusion: the continuity equation of eq. 8 (core/src/diffusion/none.rs)";
     const ACTIVE: bool = false;
 
     fn new(_delta_h_c: f64, _rho0_over_c2: f64) -> Self {

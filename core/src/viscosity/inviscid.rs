@@ -10,7 +10,7 @@ pub struct Inviscid;
 
 impl PairViscosity for Inviscid {
     const NAME: &'static str = "none";
-    const MEANING: &'static str = "no viscosity: the pressure gradient of eq. 8 alone";
+    const MEANING: &'static str = "no viscosity: the pressure gradient of eq. 8 alone (core/src/viscosity/inviscid.rs)";
     const ALONG_DV: bool = false;
 
     fn new(_: &ViscosityParameters) -> Self {

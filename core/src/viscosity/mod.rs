@@ -9,13 +9,6 @@
 use super::lanes::Lanes;
 use super::lattice::LatticeSpectrum;
 
-mod artificial;
-mod inviscid;
-mod laminar;
-pub use artificial::Artificial;
-pub use inviscid::Inviscid;
-pub use laminar::Laminar;
-
 /// What a viscosity model may be built from: the configuration's `viscosity.alpha` (-) and
 /// `viscosity.nu` (m^2/s), and the run's speed of sound `c` (m/s) and smoothing length `h` (m).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -81,20 +74,24 @@ pub trait WithViscosity {
     fn with<V: PairViscosity>(self, model: V) -> Self::Output;
 }
 
-/// The one list of viscosity models: `Variant: Type`, in the order `pidsph list` shows them.
-/// Adding a model is writing its file and its line here.
+/// The one list of viscosity models: `Variant: module::Type`, in the order `pidsph list` shows
+/// them (the module is the model's file, its type public here). Adding a model is writing its
+/// file and its line here.
 macro_rules! with_viscosities {
     ($then:ident) => {
         $then! {
-            None: Inviscid,
-            Artificial: Artificial,
-            Laminar: Laminar,
+            None: inviscid::Inviscid,
+            Artificial: artificial::Artificial,
+            Laminar: laminar::Laminar,
         }
     };
 }
 
 macro_rules! viscosity_enum {
-    ($($variant:ident: $model:ident,)*) => {
+    ($($variant:ident: $module:ident::$model:ident,)*) => {
+        $(mod $module;
+        pub use $module::$model;)*
+
         /// The viscosity model of a run: one of [`with_viscosities`]' models.
         #[derive(Debug, Clone, Copy)]
         pub enum Viscosity {
