@@ -185,22 +185,22 @@ impl Config {
     /// The integrator of the run: the named one, or `auto`'s choice
     /// ([`RunNumerics::choose`]).
     pub fn integrator(&self) -> Integrator {
-        match self.numerics.integrator {
-            IntegratorName::Auto => self.run_numerics().choose().integrator,
-            IntegratorName::Scheme(integrator) => integrator,
+        match self.numerics.integrator.scheme() {
+            None => self.run_numerics().choose().integrator,
+            Some(integrator) => integrator,
         }
     }
 
     /// Replaces `numerics.integrator = auto` with the scheme it takes, so that `config.toml`,
     /// the run id and the summary name what ran; keeps the reason for the run's messages.
     pub(super) fn resolve_integrator(&mut self) {
-        if self.numerics.integrator == IntegratorName::Auto {
+        if self.numerics.integrator.scheme().is_none() {
             let Choice {
                 integrator,
                 stable,
                 reason,
             } = self.run_numerics().choose();
-            self.numerics.integrator = IntegratorName::Scheme(integrator);
+            self.numerics.integrator = IntegratorName::of(integrator);
             let warning = if stable { "" } else { "warning: " };
             self.numerics.integrator_note = Some(format!("{warning}{reason}"));
         }
@@ -237,14 +237,15 @@ mod tests {
     #[test]
     fn a_schemes_name_is_its_configuration_spelling() {
         for &integrator in Integrator::ALL {
-            let spelled = toml::Value::try_from(IntegratorName::Scheme(integrator)).unwrap();
+            let spelled = toml::Value::try_from(IntegratorName::of(integrator)).unwrap();
             assert_eq!(spelled.as_str(), Some(integrator.name()));
             assert!(super::super::types::INTEGRATOR_NAMES.contains(&integrator.name()));
             let read: IntegratorName = spelled.try_into().unwrap();
-            assert_eq!(read, IntegratorName::Scheme(integrator));
+            assert_eq!(read.scheme(), Some(integrator));
         }
         let auto: IntegratorName = toml::Value::from("auto").try_into().unwrap();
-        assert_eq!(auto, IntegratorName::Auto);
+        assert_eq!(auto, IntegratorName::auto());
+        assert_eq!(auto.scheme(), None);
         let e = IntegratorName::deserialize(toml::Value::from("rk4")).unwrap_err();
         assert!(e.to_string().contains("`kick-drift-kick`"), "{e}");
     }

@@ -524,41 +524,33 @@ pub struct NumericsConfig {
     pub integrator_note: Option<String>,
 }
 
+/// The values of `numerics.integrator` ([`INTEGRATOR_NAMES`]).
+pub struct IntegratorNames;
+
+impl ModelList for IntegratorNames {
+    const NAMES: &'static [&'static str] = INTEGRATOR_NAMES;
+}
+
 /// `numerics.integrator`: a scheme of the core's list by name (`Integrator::NAMES`), or `auto`
 /// (the default), which [`Config::resolve`] replaces with the cheapest scheme inside its
 /// stability limits at the run's settings ([`crate::sph::integrator_choice`]). Written as its
 /// name.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum IntegratorName {
-    Auto,
-    Scheme(Integrator),
-}
+pub type IntegratorName = ModelName<IntegratorNames>;
 
 impl IntegratorName {
-    /// Its spelling in a configuration.
-    pub fn name(self) -> &'static str {
-        match self {
-            IntegratorName::Auto => "auto",
-            IntegratorName::Scheme(integrator) => integrator.name(),
-        }
+    /// `auto`.
+    pub fn auto() -> Self {
+        Self::named(INTEGRATOR_NAMES[0]).expect("listed")
     }
-}
 
-impl Serialize for IntegratorName {
-    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
-        s.serialize_str(self.name())
+    /// The name of the core's scheme `integrator`.
+    pub fn of(integrator: Integrator) -> Self {
+        Self::named(integrator.name()).expect("the core's schemes are listed")
     }
-}
 
-impl<'de> Deserialize<'de> for IntegratorName {
-    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
-        let name = String::deserialize(d)?;
-        match name.as_str() {
-            "auto" => Ok(IntegratorName::Auto),
-            _ => Integrator::named(&name)
-                .map(IntegratorName::Scheme)
-                .ok_or_else(|| serde::de::Error::unknown_variant(&name, INTEGRATOR_NAMES)),
-        }
+    /// The scheme it names; `None` for `auto`.
+    pub fn scheme(self) -> Option<Integrator> {
+        Integrator::named(self.name())
     }
 }
 
