@@ -625,6 +625,81 @@ mod tests {
         }
     }
 
+    /// The statistics a step sums chunk by chunk, in lanes with the walls selected out, are
+    /// a plain loop's over the fluid alone, bit for bit, and so is the skin's overrun that
+    /// decides each rebuild: a dam break (walls interleaved with the fluid in the store) and a
+    /// sloshing column (periodic, its displacements taken by the minimum image), each through
+    /// several rebuilds.
+    #[test]
+    fn step_statistics_are_the_plain_loops_over_the_fluid() {
+        for (name, mut sim) in [
+            ("dam break", dam_break(0.04)),
+            ("mirror floor", sloshing_column_on_a_mirror(0.02)),
+        ] {
+            let mut overruns = 0;
+            for _ in 0..300 {
+                let stats = sim.step();
+                let (expected, overrun) = plain_statistics(&sim);
+                assert_eq!(stats, expected, "{name} at step {}", sim.steps);
+                assert_eq!(sim.skin_overrun, overrun, "{name} at step {}", sim.steps);
+                overruns += usize::from(overrun > 0.0);
+            }
+            assert!(overruns > 2, "{name}: only {overruns} overruns");
+        }
+    }
+
+    /// [`super::StepStats`] and the skin's overrun of `sim`'s state (a symplectic run's: no
+    /// acceleration bounds its reach), one fluid particle after another.
+    fn plain_statistics(sim: &Simulation) -> (super::StepStats, f64) {
+        let p = sim.particles();
+        let rule = crate::skin::SkinRule::of(&sim.params, sim.reach()).at_acceleration(None);
+        let min_image = sim.params.periodicity.min_images();
+        let periodic = sim.params.periodicity.axes.map(|a| a.is_some());
+        let (mut n, mut rho, mut err, mut compressed, mut expanded) = (0, 0.0, 0.0, 0.0, 0.0);
+        let (mut max_err, mut div2, mut v2, mut max_v2, mut overrun) =
+            (0.0_f64, 0.0, 0.0, 0.0_f64, 0.0_f64);
+        let (mut breached, mut escaped) = (0, 0);
+        for i in (0..p.len()).filter(|&i| p.fluid[i]) {
+            n += 1;
+            let ratio = p.rho[i] * (1.0 / sim.params.rho0);
+            rho += ratio;
+            err += (ratio - 1.0).abs();
+            compressed += (ratio - 1.0).max(0.0);
+            expanded += (1.0 - ratio).max(0.0);
+            max_err = max_err.max((ratio - 1.0).abs());
+            div2 += p.div[i] * p.div[i];
+            let speed2 = p.vel[0][i] * p.vel[0][i] + p.vel[1][i] * p.vel[1][i];
+            v2 += speed2;
+            max_v2 = max_v2.max(speed2);
+            let moved: [f64; 2] =
+                std::array::from_fn(|d| min_image[d].wrap(p.pos[d][i] - sim.build_pos[d][i]));
+            let moved = (moved[0] * moved[0] + moved[1] * moved[1]).sqrt();
+            let share = sim.neighbours.shares()[i];
+            overrun = overrun.max(rule.overrun(moved, speed2.sqrt(), share));
+            match sim.params.bounds.place(p.position(i), periodic) {
+                Place::Inside => {}
+                Place::Escaped => escaped += 1,
+                Place::Breached => breached += 1,
+            }
+        }
+        let nf = n as f64;
+        let stats = super::StepStats {
+            mean_density: rho / nf,
+            density_error_mean: err / nf,
+            density_error_max: max_err,
+            density_compression_mean: compressed / nf,
+            density_expansion_mean: expanded / nf,
+            div_rms: (div2 / nf).sqrt(),
+            kinetic_energy: 0.5 * sim.params.mass * v2,
+            velocity_rms: (v2 / nf).sqrt(),
+            max_speed: max_v2.sqrt(),
+            breached,
+            escaped,
+            non_finite: false,
+        };
+        (stats, overrun)
+    }
+
     /// Fluid thrown over a wall leaves the run, counted; fluid through a wall is a breach. The
     /// top of a coarse dam-break column is lifted 0.9 m clear of it and thrown up at 5 m/s and
     /// left at 3 m/s: it clears the 3 m left wall and is removed, every other particle stays,

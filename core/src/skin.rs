@@ -12,6 +12,7 @@
 use super::params::SimParams;
 use super::particles::Particles;
 use super::vector::norm2;
+use crate::lanes::Lanes;
 
 /// Steps a neighbour list should last at a particle's current speed, when its share of the skin
 /// allows (the cost balance of rebuilds against longer lists, measured on the dam break).
@@ -153,6 +154,21 @@ impl SkinRule {
         displacement + self.reach(speed) - f64::from(share)
     }
 
+    /// Whether each lane's fluid particle surely has not overrun its share ([`SkinRule::overrun`]
+    /// not positive), as a lane mask, from the squares of its displacement and speed, without a
+    /// square root: with `a` the reach per speed and `S` the share less the reach's constant
+    /// part, `m + a v <= S` whenever `S >= 0` and `2 (m^2 + a^2 v^2) <= S^2` (Cauchy-Schwarz).
+    /// The bound is off by at most `sqrt(2)`, and a particle it does not clear is measured
+    /// exactly; taking `S` a billionth of the share short keeps the clearance true through the
+    /// rounding of either side (a few parts in 1e16 of the share).
+    #[inline]
+    pub fn surely_covered(&self, displacement2: Lanes, speed2: Lanes, share: Lanes) -> Lanes {
+        let room = share * Lanes::splat(1.0 - 1e-9) - Lanes::splat(self.reach_extra);
+        let a2 = Lanes::splat(self.reach_per_speed * self.reach_per_speed);
+        let bound = Lanes::splat(2.0) * (displacement2 + a2 * speed2);
+        room.simd_ge(Lanes::splat(0.0)) & bound.simd_le(room * room)
+    }
+
     /// How far the widest share falls short of a particle's reach right after a build (m), the
     /// largest over the fluid; positive only where the grid caps the share (a periodic axis
     /// shorter than the step's reach needs), and then the list cannot cover the step.
@@ -164,5 +180,58 @@ impl SkinRule {
                 self.overrun(0.0, speed, shares[i])
             })
             .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute force over displacements and speeds around a share's edge: the square-root-free
+    /// clearance never clears a particle whose exact overrun is positive, and clears every one
+    /// whose displacement and reach together stay within `1/sqrt(2)` of its share less the
+    /// reach's constant part (the bound's worst case, `m = a v`).
+    #[test]
+    fn surely_covered_never_clears_an_overrun_and_clears_the_well_covered() {
+        let rule = SkinRule {
+            reach_per_speed: 2.0e-4,
+            reach_extra: 3.0e-5,
+            ..SkinRule::uniform(0.0)
+        };
+        let share = 1.2e-3_f32;
+        let room = f64::from(share) - rule.reach_extra;
+        let (mut cleared, mut well_covered) = (0, 0);
+        for a in 0..=200 {
+            for b in 0..=200 {
+                let displacement = 1.5 * room * f64::from(a) / 200.0;
+                let speed = 1.5 * room / rule.reach_per_speed * f64::from(b) / 200.0;
+                let covered = rule
+                    .surely_covered(
+                        Lanes::splat(displacement * displacement),
+                        Lanes::splat(speed * speed),
+                        Lanes::splat(f64::from(share)),
+                    )
+                    .to_bitmask()
+                    == 0b1111;
+                let overrun = rule.overrun(displacement, speed, share);
+                assert!(
+                    !covered || overrun <= 0.0,
+                    "cleared an overrun of {overrun:e} m (displacement {displacement:e} m, speed {speed:e} m/s)"
+                );
+                let reach = displacement + rule.reach_per_speed * speed;
+                if reach < 0.999 * room / std::f64::consts::SQRT_2 {
+                    well_covered += 1;
+                    assert!(
+                        covered,
+                        "left a particle at {reach:e} m of {room:e} m unclear"
+                    );
+                }
+                cleared += usize::from(covered);
+            }
+        }
+        assert!(
+            well_covered > 4000 && cleared >= well_covered,
+            "{well_covered} well covered, {cleared} cleared"
+        );
     }
 }

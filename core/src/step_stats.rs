@@ -9,7 +9,8 @@ use super::neighbours::MinImage;
 use super::params::{Bounds, Place, SimParams};
 use super::particles::axis_chunks;
 use super::skin::{Reach, SkinRule};
-use super::vector::norm2;
+use super::vector::norm2_lanes;
+use crate::lanes::{Lanes, LANES};
 
 /// Reductions over the particles after a step, computed in the step's last pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -97,39 +98,99 @@ impl<const D: usize> StatsContext<D> {
     }
 
     /// The sums and extremes of one chunk; `built` is its part of the last neighbour build.
+    ///
+    /// Particles go in blocks of [`LANES`], the terms of a block computed in lanes with a
+    /// wall's selected to zero (walls and fluid interleave in the cell-sorted store, so a
+    /// branch on them mispredicts), then added to the sums one particle after another: adding
+    /// an exact zero leaves a sum unchanged, so every sum is the one a loop over the fluid
+    /// alone gives, bit for bit. The skin's overrun takes its two square roots only for a
+    /// particle [`SkinRule::surely_covered`] does not clear (near a rebuild): the others cannot
+    /// raise the chunk's overrun above its start, 0. The rare particle outside the domain or
+    /// not finite is told apart after the block.
     pub(super) fn chunk(&self, k: &ChunkState<D>, built: &Built<D>) -> PartialStats {
         let mut s = PartialStats::default();
-        for i in 0..k.rho.len() {
-            if !k.fluid[i] {
+        let n = k.rho.len();
+        let (zero, one) = (Lanes::splat(0.0), Lanes::splat(1.0));
+        for start in (0..n).step_by(LANES) {
+            let len = LANES.min(n - start);
+            // A whole block loads as one vector (a gather of scalars would stall on its stores).
+            let lanes = |x: &[f64], fill: f64| match x.get(start..start + LANES) {
+                Some(x) => Lanes::new(std::array::from_fn(|l| x[l])),
+                None => Lanes::new(std::array::from_fn(|l| {
+                    x.get(start + l).map_or(fill, |&v| v)
+                })),
+            };
+            let fluid_bits = (0..len).fold(0u32, |b, l| b | u32::from(k.fluid[start + l]) << l);
+            let fluid =
+                Lanes::new(std::array::from_fn(|l| f64::from((fluid_bits >> l) & 1))).simd_eq(one);
+            let r: [Lanes; D] = std::array::from_fn(|d| lanes(k.pos[d], 0.0));
+            let vel: [Lanes; D] = std::array::from_fn(|d| lanes(k.vel[d], 0.0));
+            let moved: [Lanes; D] = std::array::from_fn(|d| {
+                self.min_image[d].wrap_lanes(r[d] - lanes(built.pos[d], 0.0))
+            });
+            let share = match built.shares.get(start..start + LANES) {
+                Some(x) => Lanes::new(std::array::from_fn(|l| f64::from(x[l]))),
+                None => Lanes::new(std::array::from_fn(|l| {
+                    built.shares.get(start + l).map_or(0.0, |&s| f64::from(s))
+                })),
+            };
+            let ratio = lanes(k.rho, 1.0 / self.inv_rho0) * Lanes::splat(self.inv_rho0);
+            let excess = ratio - one;
+            let div = lanes(k.div, 0.0);
+            let (v2, moved2) = (norm2_lanes(vel), norm2_lanes(moved));
+            let only = |x: Lanes| fluid.select(x, zero).to_array();
+            let err = only(excess.abs());
+            let terms = [
+                only(ratio),
+                err,
+                only(excess.max(zero)),
+                only((one - ratio).max(zero)),
+                only(div * div),
+                only(v2),
+            ];
+            for l in 0..LANES {
+                s.sum_rho += terms[0][l];
+                s.sum_err += terms[1][l];
+                s.sum_compression += terms[2][l];
+                s.sum_expansion += terms[3][l];
+                s.sum_div2 += terms[4][l];
+                s.sum_v2 += terms[5][l];
+                // The extremes start at 0 and their terms are not negative: a wall's 0 is none.
+                s.max_err = s.max_err.max(err[l]);
+                s.max_v2 = s.max_v2.max(terms[5][l]);
+            }
+            s.n += fluid_bits.count_ones() as usize;
+            let bits = |mask: Lanes| mask.to_bitmask() & fluid_bits;
+            let overrun = fluid_bits & !self.skin.surely_covered(moved2, v2, share).to_bitmask();
+            let mut inside = fluid;
+            for d in 0..D {
+                if !self.periodic[d] {
+                    let (min, max) = (self.bounds.min[d], self.bounds.max[d]);
+                    inside =
+                        inside & r[d].simd_ge(Lanes::splat(min)) & r[d].simd_le(Lanes::splat(max));
+                }
+            }
+            let outside = fluid_bits & !bits(inside);
+            let finite = r.iter().fold(v2.is_finite() & ratio.is_finite(), |all, c| {
+                all & c.is_finite()
+            });
+            s.non_finite |= fluid_bits & !bits(finite) != 0;
+            if overrun | outside == 0 {
                 continue;
             }
-            s.n += 1;
-            let ratio = k.rho[i] * self.inv_rho0;
-            s.sum_rho += ratio;
-            let err = (ratio - 1.0).abs();
-            s.sum_err += err;
-            s.sum_compression += (ratio - 1.0).max(0.0);
-            s.sum_expansion += (1.0 - ratio).max(0.0);
-            s.max_err = s.max_err.max(err);
-            s.sum_div2 += k.div[i] * k.div[i];
-            let v2 = norm2::<D>(std::array::from_fn(|d| k.vel[d][i]));
-            s.sum_v2 += v2;
-            s.max_v2 = s.max_v2.max(v2);
-            let r: [f64; D] = std::array::from_fn(|d| k.pos[d][i]);
-            let moved: [f64; D] =
-                std::array::from_fn(|d| self.min_image[d].wrap(r[d] - built.pos[d][i]));
-            let overrun = self
-                .skin
-                .overrun(norm2(moved).sqrt(), v2.sqrt(), built.shares[i]);
-            s.skin_overrun = s.skin_overrun.max(overrun);
-            match self.place(r) {
-                Place::Inside => {}
-                Place::Escaped => s.escaped += 1,
-                Place::Breached => s.breached += 1,
+            let (v2, moved2, share) = (v2.to_array(), moved2.to_array(), share.to_array());
+            for l in (0..len).filter(|l| overrun >> l & 1 == 1) {
+                let exact = self
+                    .skin
+                    .overrun(moved2[l].sqrt(), v2[l].sqrt(), share[l] as f32);
+                s.skin_overrun = s.skin_overrun.max(exact);
             }
-            let finite = r.iter().all(|c| c.is_finite());
-            if !(finite && v2.is_finite() && ratio.is_finite()) {
-                s.non_finite = true;
+            for l in (0..len).filter(|l| outside >> l & 1 == 1) {
+                match self.place(std::array::from_fn(|d| k.pos[d][start + l])) {
+                    Place::Inside => {}
+                    Place::Escaped => s.escaped += 1,
+                    Place::Breached => s.breached += 1,
+                }
             }
         }
         s
