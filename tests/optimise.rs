@@ -85,6 +85,17 @@ fn every_evaluation_stays_in_bounds_and_reruns_come_from_the_cache() {
             "scores in the history"
         );
         assert_eq!(h.len(), 11);
+        // What the search learnt, mapped over its one pair of parameters and drawn.
+        let maps = std::fs::read_to_string(out.join("surrogate.csv")).unwrap();
+        assert_eq!(maps.lines().count(), 1 + 21 * 21, "{solver}");
+        let points = std::fs::read_to_string(out.join("surrogate-points.csv")).unwrap();
+        assert_eq!(points.lines().count(), 1 + 10 + 1, "{solver}: {points}");
+        for what in ["objective", "feasibility"] {
+            let figure = out.join(format!("figures/surrogate-{what}-1.png"));
+            assert!(figure.is_file(), "{solver}: no {}", figure.display());
+        }
+        let report = std::fs::read_to_string(out.join("report.html")).unwrap();
+        assert!(report.contains("What the search learnt"), "{solver}");
         let mut best = f64::INFINITY;
         for row in &h[1..] {
             let ki: f64 = row[2].parse().unwrap();

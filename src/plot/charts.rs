@@ -418,6 +418,52 @@ pub struct Heatmap {
     /// A predicted boundary in cell coordinates (cell `i` spans `i - 0.5 .. i + 0.5`), drawn as a
     /// line, with its legend label.
     pub boundary: Option<(String, Vec<(f64, f64)>)>,
+    /// Points drawn on top, in cell coordinates.
+    pub points: Vec<Marked>,
+}
+
+/// A point on a heatmap, in cell coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marked {
+    pub x: f64,
+    pub y: f64,
+    pub mark: Mark,
+}
+
+/// What a point on a heatmap was.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Mark {
+    /// An evaluation within every bound (a white disc).
+    Feasible,
+    /// An evaluation past a bound (a black ring).
+    Infeasible,
+    /// An evaluation whose run did not finish `ok` (a red ring).
+    NotOk,
+    /// The best evaluation (a large magenta disc).
+    Best,
+}
+
+impl Mark {
+    const ALL: [Mark; 4] = [Mark::Feasible, Mark::Infeasible, Mark::NotOk, Mark::Best];
+
+    /// The two circles (radius in pixels, style) the mark is drawn as.
+    fn circles(self) -> [(i32, ShapeStyle); 2] {
+        match self {
+            Mark::Feasible => [(5, WHITE.filled()), (5, BLACK.into())],
+            Mark::Infeasible => [(5, BLACK.stroke_width(2)), (1, BLACK.filled())],
+            Mark::NotOk => [(6, RED.stroke_width(3)), (1, RED.filled())],
+            Mark::Best => [(9, MAGENTA.filled()), (9, BLACK.stroke_width(2))],
+        }
+    }
+
+    fn label(self) -> &'static str {
+        match self {
+            Mark::Feasible => "evaluated, within every bound",
+            Mark::Infeasible => "evaluated, past a bound",
+            Mark::NotOk => "evaluated, not ok",
+            Mark::Best => "the best (the map's other parameters)",
+        }
+    }
 }
 
 /// Draws a heatmap: the chart builder, the cells, the boundary line and the colour bar in the
@@ -515,6 +561,30 @@ pub fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heatm
             .map_err(err)?
             .label(label)
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 22, y)], BLACK.stroke_width(2)));
+    }
+    for mark in Mark::ALL {
+        let at: Vec<(f64, f64)> = h
+            .points
+            .iter()
+            .filter(|p| p.mark == mark)
+            .map(|p| (p.x, p.y))
+            .collect();
+        if at.is_empty() {
+            continue;
+        }
+        let [(r0, s0), (r1, s1)] = mark.circles();
+        let shape = move |c: (f64, f64)| {
+            EmptyElement::at(c) + Circle::new((0, 0), r0, s0) + Circle::new((0, 0), r1, s1)
+        };
+        chart
+            .draw_series(at.into_iter().map(shape))
+            .map_err(err)?
+            .label(mark.label())
+            .legend(move |(x, y)| {
+                EmptyElement::at((x + 6, y))
+                    + Circle::new((0, 0), r0, s0)
+                    + Circle::new((0, 0), r1, s1)
+            });
     }
     chart
         .configure_series_labels()

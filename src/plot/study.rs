@@ -4,6 +4,7 @@
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+use super::charts::{Mark, Marked};
 use super::run::{
     config, experiment_window, field_figures, field_files, measured_series, profile_chart,
     profile_series, series_columns, time_series_chart, Profile,
@@ -134,6 +135,9 @@ pub fn plot(folder: &Path) -> Result<Vec<PathBuf>> {
     if history.is_file() {
         written.extend(convergence(&history, &folder.join("runs.csv"), &out)?);
     }
+    if folder.join("surrogate.csv").is_file() {
+        written.extend(surrogate_maps(folder, &out)?);
+    }
     if !folder.join("runs.csv").is_file() {
         return Ok(written);
     }
@@ -200,6 +204,134 @@ fn convergence(history: &Path, runs: &Path, out: &Path) -> Result<Vec<PathBuf>> 
             log_y: true,
         };
         written.push(save(&Figure::Lines(chart), out, "convergence-time")?);
+    }
+    Ok(written)
+}
+
+/// What an optimisation's search learnt (`surrogate.csv` and `surrogate-points.csv`, written by
+/// the study engine's `surrogate` models): for each pair of parameters, the predicted objective
+/// (`surrogate-objective-<k>`) and the predicted feasibility (`surrogate-feasibility-<k>`) over
+/// the pair's square, the other parameters at the best evaluation's values, with the searched
+/// evaluations on top by what they were and the best. Axes run in the search's unit
+/// coordinates (log-scaled parameters evenly in their logarithm), labelled in the parameters'
+/// values.
+fn surrogate_maps(folder: &Path, out: &Path) -> Result<Vec<PathBuf>> {
+    let maps = Csv::read(&folder.join("surrogate.csv"))?;
+    let points = Csv::read(&folder.join("surrogate-points.csv"))?;
+    let column = |table: &Csv, name: &str| {
+        table.index(name).ok_or_else(|| {
+            input_error!(
+                "{}: no column `{name}`",
+                folder.join("surrogate.csv").display()
+            )
+        })
+    };
+    let [xp, yp, xu, yu, xv, yv, objective, feasibility] = [
+        "x_parameter",
+        "y_parameter",
+        "x_unit",
+        "y_unit",
+        "x",
+        "y",
+        "objective",
+        "feasibility",
+    ]
+    .map(|c| column(&maps, c));
+    let (xp, yp, xu, yu, xv, yv) = (xp?, yp?, xu?, yu?, xv?, yv?);
+    let (objective, feasibility) = (objective?, feasibility?);
+    let outcome = column(&points, "outcome")?;
+    let number = |row: &[String], k: usize| row.get(k).and_then(|v| v.parse::<f64>().ok());
+    let mut pairs: Vec<(String, String)> = Vec::new();
+    for row in &maps.rows {
+        let pair = (row[xp].clone(), row[yp].clone());
+        if !pairs.contains(&pair) {
+            pairs.push(pair);
+        }
+    }
+    let mut written = Vec::new();
+    for (k, (x_name, y_name)) in pairs.iter().enumerate() {
+        let rows: Vec<&Vec<String>> = maps
+            .rows
+            .iter()
+            .filter(|r| (&r[xp], &r[yp]) == (x_name, y_name))
+            .collect();
+        let side = (rows.len() as f64).sqrt().round() as usize;
+        if side < 2 || side * side != rows.len() {
+            continue;
+        }
+        let cell = |u: f64| ((u * side as f64).floor() as usize).min(side - 1);
+        let ticks = |unit: usize, value: usize| {
+            let mut ticks = vec![String::new(); side];
+            for r in &rows {
+                if let (Some(u), Some(v)) = (number(r, unit), number(r, value)) {
+                    let c = cell(u);
+                    if c % 5 == 0 || c == side - 1 {
+                        ticks[c] = format_tick(v);
+                    }
+                }
+            }
+            ticks
+        };
+        let (x_ticks, y_ticks) = (ticks(xu, xv), ticks(yu, yv));
+        let marked: Vec<Marked> = points
+            .rows
+            .iter()
+            .filter_map(|r| {
+                let (ux, uy) = (
+                    number(r, column(&points, x_name).ok()?)?,
+                    number(r, column(&points, y_name).ok()?)?,
+                );
+                let mark = match r.get(outcome).map(String::as_str) {
+                    Some("feasible") => Mark::Feasible,
+                    Some("infeasible") => Mark::Infeasible,
+                    Some("best") => Mark::Best,
+                    _ => Mark::NotOk,
+                };
+                let at = |u: f64| u * side as f64 - 0.5;
+                Some(Marked {
+                    x: at(ux),
+                    y: at(uy),
+                    mark,
+                })
+            })
+            .collect();
+        for (what, value, log) in [
+            ("objective", objective, true),
+            ("feasibility", feasibility, false),
+        ] {
+            let cells = rows
+                .iter()
+                .filter_map(|r| {
+                    Some(Cell {
+                        x: cell(number(r, xu)?),
+                        y: cell(number(r, yu)?),
+                        value: number(r, value),
+                        unstable: false,
+                    })
+                })
+                .collect();
+            let heat = Heatmap {
+                title: format!("predicted {what}: the rest at the best, evaluations projected"),
+                x_label: x_name.clone(),
+                y_label: y_name.clone(),
+                x_ticks: x_ticks.clone(),
+                y_ticks: y_ticks.clone(),
+                value_label: if log {
+                    "predicted objective (log scale)".into()
+                } else {
+                    "probability ok within every bound".into()
+                },
+                cells,
+                log,
+                boundary: None,
+                points: marked.clone(),
+            };
+            written.push(save(
+                &Figure::Heat(heat),
+                out,
+                &format!("surrogate-{what}-{}", k + 1),
+            )?);
+        }
     }
     Ok(written)
 }
@@ -678,6 +810,7 @@ impl Grid<'_> {
                 cells,
                 log,
                 boundary: self.boundary.clone(),
+                points: Vec::new(),
             };
             written.push(save(&Figure::Heat(heat), out, &file)?);
         }

@@ -348,6 +348,13 @@ fn optimiser_line(h: &mut String, report: &Report) {
             h,
             "<p>Optimiser: {evaluations} evaluations, the best objective {best:.6e} reached at evaluation {at} (figure <em>convergence</em> below).</p>"
         );
+        if report
+            .figures
+            .iter()
+            .any(|(name, _)| name.starts_with("surrogate-"))
+        {
+            h.push_str("<p>What the search learnt: figures <em>surrogate-objective-k</em> and <em>surrogate-feasibility-k</em> below, the predicted objective and the probability that a run finishes ok within every bound over each pair k of parameters (the rest at the best), from Gaussian processes refitted to the search's evaluations, which are drawn on top, projected (docs/pruning.md).</p>\n");
+        }
     }
 }
 

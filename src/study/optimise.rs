@@ -510,6 +510,47 @@ impl<'a> Problem<'a> {
         Some((total, margins))
     }
 
+    /// The surrogate maps of the search (`surrogate.csv`, `surrogate-points.csv`;
+    /// [`super::surrogate`]): the evaluations at the search's fidelity (the screening one when
+    /// the study screens), mapped through the best evaluation at the study's fidelity. Nothing
+    /// is written with too few finished evaluations to learn from; a map that cannot be
+    /// written is said on standard error, as the search's results stand without it.
+    fn write_surrogate(&self, spec: &Optimise) {
+        use super::surrogate::{Sample, Surrogate};
+        let history = lock(&self.history).clone();
+        let unit = |values: &[f64]| -> Vec<f64> {
+            spec.parameters
+                .iter()
+                .zip(values)
+                .map(|(r, &v)| to_unit(r, v))
+                .collect()
+        };
+        let searched: Vec<(usize, Sample)> = history
+            .iter()
+            .enumerate()
+            .filter(|(_, e)| e.screened == spec.screen.is_some())
+            .map(|(k, e)| {
+                let sample = Sample {
+                    unit: unit(&e.values),
+                    outcome: self.parts_of(&e.run_ids),
+                };
+                (k + 1, sample)
+            })
+            .collect();
+        let best = history
+            .iter()
+            .filter(|e| !e.screened)
+            .min_by(|a, b| a.objective.total_cmp(&b.objective));
+        let samples: Vec<Sample> = searched.iter().map(|(_, s)| s.clone()).collect();
+        let (Some(best), Some(surrogate)) = (best, Surrogate::fit(&samples)) else {
+            return;
+        };
+        let through = unit(&best.values);
+        if let Err(e) = write_maps(&self.out, spec, &surrogate, &searched, &through) {
+            eprintln!("warning: the surrogate maps were not written: {e}");
+        }
+    }
+
     /// The objective of a run's table cells: the study's, or its rank for a run that did not
     /// finish `ok`.
     fn objective_of(&self, cells: &[String]) -> f64 {
@@ -649,6 +690,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     solve(&problem, &pool)?;
     problem.confirm()?;
     let baseline = problem.baseline()?;
+    problem.write_surrogate(&spec);
     let cached_runs = *lock(&problem.cached_runs);
     let history = problem
         .history
@@ -671,6 +713,63 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         baseline,
         cached_runs,
     })
+}
+
+/// `surrogate.csv` (each pair of parameters' map: the cells' unit coordinates and parameter
+/// values, the predicted objective and feasibility) and `surrogate-points.csv` (each searched
+/// evaluation's unit coordinates and what it was: `feasible`, `infeasible` or `not ok`; the
+/// through point, the best, last as `best`).
+fn write_maps(
+    out: &Path,
+    spec: &Optimise,
+    surrogate: &super::surrogate::Surrogate,
+    searched: &[(usize, super::surrogate::Sample)],
+    through: &[f64],
+) -> Result<()> {
+    let ranges = &spec.parameters;
+    let mut maps =
+        String::from("x_parameter,y_parameter,x_unit,y_unit,x,y,objective,feasibility\n");
+    for x in 0..ranges.len() {
+        for y in x + 1..ranges.len() {
+            let cells = surrogate
+                .map(x, y, through)
+                .ok_or_else(|| input_error!("the surrogate cannot predict"))?;
+            for ((ux, uy), p) in cells {
+                maps.push_str(&format!(
+                    "{},{},{ux},{uy},{},{},{:e},{}\n",
+                    ranges[x].path,
+                    ranges[y].path,
+                    to_value(&ranges[x], ux),
+                    to_value(&ranges[y], uy),
+                    p.objective,
+                    p.feasibility
+                ));
+            }
+        }
+    }
+    write_text_atomic(&out.join("surrogate.csv"), &maps)?;
+    let mut points = String::from("evaluation,outcome");
+    for r in ranges {
+        points.push_str(&format!(",{}", r.path));
+    }
+    points.push('\n');
+    let row = |evaluation: &str, outcome: &str, unit: &[f64]| {
+        let mut line = format!("{evaluation},{outcome}");
+        for u in unit {
+            line.push_str(&format!(",{u}"));
+        }
+        line + "\n"
+    };
+    for (evaluation, sample) in searched {
+        let outcome = match &sample.outcome {
+            None => "not ok",
+            Some((_, margins)) if margins.iter().all(|&m| m <= 0.0) => "feasible",
+            Some(_) => "infeasible",
+        };
+        points.push_str(&row(&evaluation.to_string(), outcome, &sample.unit));
+    }
+    points.push_str(&row("", "best", through));
+    write_text_atomic(&out.join("surrogate-points.csv"), &points)
 }
 
 /// The study's `[optimise]` section.
