@@ -73,6 +73,9 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
     }
     // The first error of `evaluate` (egobox only sees its message).
     let failure: std::sync::Mutex<Option<crate::error::Error>> = std::sync::Mutex::new(None);
+    // Whether any point finished `ok`: egobox cannot go on from an initial design that failed
+    // everywhere (a smoke run's truncated runs, bounds that are unstable throughout).
+    let finished_any = std::sync::atomic::AtomicBool::new(false);
     let objective = |x: &ArrayView2<f64>| -> std::result::Result<Array2<f64>, String> {
         let points: Vec<Vec<f64>> = x.rows().into_iter().map(|r| r.to_vec()).collect();
         let outcomes = evaluate(&points).map_err(|e| {
@@ -83,6 +86,9 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
                 .get_or_insert(e);
             message
         })?;
+        if outcomes.iter().any(Option::is_some) {
+            finished_any.store(true, std::sync::atomic::Ordering::SeqCst);
+        }
         let mut y = Array2::from_elem((points.len(), 1 + plan.constraints), f64::NAN);
         for (mut row, outcome) in y.rows_mut().into_iter().zip(outcomes) {
             if let Some((objective, margins)) = outcome {
@@ -112,6 +118,13 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
         .and_then(|egor| egor.run());
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
+    }
+    if result.is_err() && !finished_any.load(std::sync::atomic::Ordering::SeqCst) {
+        eprintln!(
+            "warning: solver \"bayesian\": no run of the initial design of {} points finished `ok`, so there is nothing to model: the search ends after it (its runs are in the history)",
+            plan.initial_points()
+        );
+        return Ok(());
     }
     result
         .map(|_| ())
@@ -174,6 +187,26 @@ mod tests {
             points(&again),
             "the same seed, the same points"
         );
+    }
+
+    /// An initial design that fails everywhere ends the search after it, without an error:
+    /// its evaluations are spent and recorded, and nothing more is asked.
+    #[test]
+    fn an_initial_design_that_fails_everywhere_ends_the_search() {
+        let plan = Plan {
+            dimensions: 2,
+            constraints: 1,
+            evaluations: 9,
+            batch: 2,
+            seed: 2,
+        };
+        let calls = std::sync::Mutex::new(0);
+        let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
+            *calls.lock().unwrap() += points.len();
+            Ok(vec![None; points.len()])
+        };
+        minimise(plan, &evaluate).expect("no error");
+        assert_eq!(calls.into_inner().unwrap(), plan.initial_points());
     }
 
     /// A budget that leaves no batch after the initial design is refused, naming the least.
