@@ -420,6 +420,9 @@ pub struct Heatmap {
     pub boundary: Option<(String, Vec<(f64, f64)>)>,
     /// Points drawn on top, in cell coordinates.
     pub points: Vec<Marked>,
+    /// The colour scale's range (of the values, before `log`); `None`: the values' own. A
+    /// probability is drawn on [0, 1], so that its colours read the same in every figure.
+    pub range: Option<(f64, f64)>,
 }
 
 /// A point on a heatmap, in cell coordinates.
@@ -516,12 +519,18 @@ pub fn draw_heatmap<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, h: &Heatm
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
             (a.min(v), b.max(v))
         });
-    let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (0.0, 1.0) };
+    let (lo, hi) = match h.range {
+        Some((lo, hi)) => (transform(lo), transform(hi)),
+        None if lo.is_finite() => (lo, hi),
+        None => (0.0, 1.0),
+    };
     chart
         .draw_series(h.cells.iter().map(|c| {
             let (x, y) = (c.x as f64, c.y as f64);
             let fill = match c.value.map(transform).filter(|v| v.is_finite()) {
-                Some(v) if hi > lo => ViridisRGB::get_color_normalized(v, lo, hi).filled(),
+                Some(v) if hi > lo => {
+                    ViridisRGB::get_color_normalized(v.clamp(lo, hi), lo, hi).filled()
+                }
                 Some(_) => ViridisRGB::get_color(0.5).filled(),
                 None => RGBColor(200, 200, 200).filled(),
             };

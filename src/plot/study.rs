@@ -325,6 +325,7 @@ fn surrogate_maps(folder: &Path, out: &Path) -> Result<Vec<PathBuf>> {
                 log,
                 boundary: None,
                 points: marked.clone(),
+                range: (!log).then_some((0.0, 1.0)),
             };
             written.push(save(
                 &Figure::Heat(heat),
@@ -811,6 +812,7 @@ impl Grid<'_> {
                 log,
                 boundary: self.boundary.clone(),
                 points: Vec::new(),
+                range: None,
             };
             written.push(save(&Figure::Heat(heat), out, &file)?);
         }
