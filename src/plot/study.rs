@@ -218,14 +218,13 @@ fn convergence(history: &Path, runs: &Path, out: &Path) -> Result<Vec<PathBuf>> 
 fn surrogate_maps(folder: &Path, out: &Path) -> Result<Vec<PathBuf>> {
     let maps = Csv::read(&folder.join("surrogate.csv"))?;
     let points = Csv::read(&folder.join("surrogate-points.csv"))?;
-    let column = |table: &Csv, name: &str| {
-        table.index(name).ok_or_else(|| {
-            input_error!(
-                "{}: no column `{name}`",
-                folder.join("surrogate.csv").display()
-            )
-        })
+    let column_of = |table: &Csv, file: &str, name: &str| {
+        table
+            .index(name)
+            .ok_or_else(|| input_error!("{}: no column `{name}`", folder.join(file).display()))
     };
+    let column = |name: &str| column_of(&maps, "surrogate.csv", name);
+    let point_column = |name: &str| column_of(&points, "surrogate-points.csv", name);
     let [xp, yp, xu, yu, xv, yv, objective, feasibility] = [
         "x_parameter",
         "y_parameter",
@@ -236,10 +235,10 @@ fn surrogate_maps(folder: &Path, out: &Path) -> Result<Vec<PathBuf>> {
         "objective",
         "feasibility",
     ]
-    .map(|c| column(&maps, c));
+    .map(column);
     let (xp, yp, xu, yu, xv, yv) = (xp?, yp?, xu?, yu?, xv?, yv?);
     let (objective, feasibility) = (objective?, feasibility?);
-    let outcome = column(&points, "outcome")?;
+    let outcome = point_column("outcome")?;
     let number = |row: &[String], k: usize| row.get(k).and_then(|v| v.parse::<f64>().ok());
     let mut pairs: Vec<(String, String)> = Vec::new();
     for row in &maps.rows {
@@ -273,14 +272,12 @@ fn surrogate_maps(folder: &Path, out: &Path) -> Result<Vec<PathBuf>> {
             ticks
         };
         let (x_ticks, y_ticks) = (ticks(xu, xv), ticks(yu, yv));
+        let (px, py) = (point_column(x_name)?, point_column(y_name)?);
         let marked: Vec<Marked> = points
             .rows
             .iter()
             .filter_map(|r| {
-                let (ux, uy) = (
-                    number(r, column(&points, x_name).ok()?)?,
-                    number(r, column(&points, y_name).ok()?)?,
-                );
+                let (ux, uy) = (number(r, px)?, number(r, py)?);
                 let mark = match r.get(outcome).map(String::as_str) {
                     Some("feasible") => Mark::Feasible,
                     Some("infeasible") => Mark::Infeasible,

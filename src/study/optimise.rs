@@ -537,15 +537,11 @@ impl<'a> Problem<'a> {
                 (k + 1, sample)
             })
             .collect();
-        let best = history
-            .iter()
-            .filter(|e| !e.screened)
-            .min_by(|a, b| a.objective.total_cmp(&b.objective));
         let samples: Vec<Sample> = searched.iter().map(|(_, s)| s.clone()).collect();
-        let (Some(best), Some(surrogate)) = (best, Surrogate::fit(&samples)) else {
+        let (Some(best), Some(surrogate)) = (best_of(&history), Surrogate::fit(&samples)) else {
             return;
         };
-        let through = unit(&best.values);
+        let through = unit(&history[best].values);
         if let Err(e) = write_maps(&self.out, spec, &surrogate, &searched, &through) {
             eprintln!("warning: the surrogate maps were not written: {e}");
         }
@@ -696,13 +692,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         .history
         .into_inner()
         .unwrap_or_else(|p| p.into_inner());
-    // With screening, the best reported is always one run at the study's own fidelity.
-    let best = history
-        .iter()
-        .enumerate()
-        .filter(|(_, e)| !e.screened)
-        .min_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)))
-        .map(|(k, _)| k)
+    let best = best_of(&history)
         .ok_or_else(|| input_error!("{}: no evaluation was made", study.path.display()))?;
     write_best(&out, study, &problem.cases, &spec, &history[best])?;
     Ok(Outcome {
@@ -713,6 +703,18 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         baseline,
         cached_runs,
     })
+}
+
+/// The index of the best evaluation: the lowest objective (the earlier on a tie) among those
+/// at the study's own fidelity, so that with screening the best reported is always one run at
+/// the study's fidelity.
+fn best_of(history: &[Evaluation]) -> Option<usize> {
+    history
+        .iter()
+        .enumerate()
+        .filter(|(_, e)| !e.screened)
+        .min_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)))
+        .map(|(k, _)| k)
 }
 
 /// `surrogate.csv` (each pair of parameters' map: the cells' unit coordinates and parameter
