@@ -2,8 +2,11 @@
 //! numerical parameters (`SimParams`) and the choice of integrator. Below every model that reads
 //! them, so that a model never climbs up to the simulation for its parameters.
 
+use std::ops::Range;
+
 use super::boundary::WallPressure;
 use super::diffusion::DensityDiffusion;
+use super::lanes::Lanes;
 use super::periodic::Periodicity;
 use super::vector::vertical;
 
@@ -35,10 +38,11 @@ pub(crate) enum Place {
 impl<const D: usize> Bounds<D> {
     /// Where a fluid particle at `r` is; `periodic` axes have no bounds.
     pub(crate) fn place(&self, r: [f64; D], periodic: [bool; D]) -> Place {
-        let inside = |d: usize| periodic[d] || (r[d] >= self.min[d] && r[d] <= self.max[d]);
+        let lanes = r.map(Lanes::splat);
+        let inside = |axes| self.within(&lanes, periodic, axes).to_bitmask() & 1 == 1;
         let up = vertical(D);
-        let inside_horizontally = (0..up).all(inside);
-        if inside_horizontally && inside(up) {
+        let inside_horizontally = inside(0..up);
+        if inside_horizontally && inside(up..D) {
             Place::Inside
         } else if self.wall_top.is_finite()
             && !periodic[up]
@@ -48,6 +52,19 @@ impl<const D: usize> Bounds<D> {
         } else {
             Place::Breached
         }
+    }
+
+    /// The lanes whose coordinates on `axes` lie within the box (closed), as a mask; a
+    /// `periodic` axis has no bounds. The one test of [`Bounds::place`] and of the step's
+    /// statistics, which run it on a block of particles at once.
+    #[inline(always)]
+    pub(crate) fn within(&self, r: &[Lanes; D], periodic: [bool; D], axes: Range<usize>) -> Lanes {
+        let every = Lanes::ZERO.simd_eq(Lanes::ZERO);
+        axes.filter(|&d| !periodic[d]).fold(every, |inside, d| {
+            inside
+                & r[d].simd_ge(Lanes::splat(self.min[d]))
+                & r[d].simd_le(Lanes::splat(self.max[d]))
+        })
     }
 }
 

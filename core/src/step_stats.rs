@@ -113,13 +113,7 @@ impl<const D: usize> StatsContext<D> {
         let (zero, one) = (Lanes::splat(0.0), Lanes::splat(1.0));
         for start in (0..n).step_by(LANES) {
             let len = LANES.min(n - start);
-            // A whole block loads as one vector (a gather of scalars would stall on its stores).
-            let lanes = |x: &[f64], fill: f64| match x.get(start..start + LANES) {
-                Some(x) => Lanes::new(std::array::from_fn(|l| x[l])),
-                None => Lanes::new(std::array::from_fn(|l| {
-                    x.get(start + l).map_or(fill, |&v| v)
-                })),
-            };
+            let lanes = |x: &[f64], fill: f64| block(x, start, fill);
             let fluid_bits = (0..len).fold(0u32, |b, l| b | u32::from(k.fluid[start + l]) << l);
             let fluid =
                 Lanes::new(std::array::from_fn(|l| f64::from((fluid_bits >> l) & 1))).simd_eq(one);
@@ -128,12 +122,7 @@ impl<const D: usize> StatsContext<D> {
             let moved: [Lanes; D] = std::array::from_fn(|d| {
                 self.min_image[d].wrap_lanes(r[d] - lanes(built.pos[d], 0.0))
             });
-            let share = match built.shares.get(start..start + LANES) {
-                Some(x) => Lanes::new(std::array::from_fn(|l| f64::from(x[l]))),
-                None => Lanes::new(std::array::from_fn(|l| {
-                    built.shares.get(start + l).map_or(0.0, |&s| f64::from(s))
-                })),
-            };
+            let share = block(&built.shares, start, 0.0);
             let ratio = lanes(k.rho, 1.0 / self.inv_rho0) * Lanes::splat(self.inv_rho0);
             let excess = ratio - one;
             let div = lanes(k.div, 0.0);
@@ -162,15 +151,7 @@ impl<const D: usize> StatsContext<D> {
             s.n += fluid_bits.count_ones() as usize;
             let bits = |mask: Lanes| mask.to_bitmask() & fluid_bits;
             let overrun = fluid_bits & !self.skin.surely_covered(moved2, v2, share).to_bitmask();
-            let mut inside = fluid;
-            for d in 0..D {
-                if !self.periodic[d] {
-                    let (min, max) = (self.bounds.min[d], self.bounds.max[d]);
-                    inside =
-                        inside & r[d].simd_ge(Lanes::splat(min)) & r[d].simd_le(Lanes::splat(max));
-                }
-            }
-            let outside = fluid_bits & !bits(inside);
+            let outside = fluid_bits & !bits(self.bounds.within(&r, self.periodic, 0..D));
             let finite = r.iter().fold(v2.is_finite() & ratio.is_finite(), |all, c| {
                 all & c.is_finite()
             });
@@ -194,6 +175,18 @@ impl<const D: usize> StatsContext<D> {
             }
         }
         s
+    }
+}
+
+/// The [`LANES`] values of `x` from `start` as one vector, `fill` past its end. A whole block
+/// loads as one vector: a gather of scalars into lanes would stall on its stores.
+#[inline(always)]
+fn block<T: Copy + Into<f64>>(x: &[T], start: usize, fill: f64) -> Lanes {
+    match x.get(start..start + LANES) {
+        Some(x) => Lanes::new(std::array::from_fn(|l| x[l].into())),
+        None => Lanes::new(std::array::from_fn(|l| {
+            x.get(start + l).map_or(fill, |&v| v.into())
+        })),
     }
 }
 
