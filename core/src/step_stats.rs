@@ -122,7 +122,7 @@ impl<const D: usize> StatsContext<D> {
             let moved: [Lanes; D] = std::array::from_fn(|d| {
                 self.min_image[d].wrap_lanes(r[d] - lanes(built.pos[d], 0.0))
             });
-            let share = block(&built.shares, start, 0.0);
+            let share = block(built.shares, start, 0.0);
             let ratio = lanes(k.rho, 1.0 / self.inv_rho0) * Lanes::splat(self.inv_rho0);
             let excess = ratio - one;
             let div = lanes(k.div, 0.0);
