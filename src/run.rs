@@ -189,9 +189,10 @@ fn step_to_end<const D: usize>(
         }
         window.add(sim.time, sim.dt, &stats);
         if pruning {
-            if let Some(reason) = prune_verdict(config, window, sim) {
+            if let Some(verdict) = prune_verdict(config, window, sim) {
                 scores.status = Status::Pruned;
-                scores.status_reason = reason;
+                scores.status_reason = verdict.reason;
+                scores.pruned_excess = Some(verdict.excess);
                 scores.status_time = Some(sim.time);
                 record.row(sim, &stats, observer)?;
                 break;

@@ -62,6 +62,13 @@ fn a_bound_the_run_cannot_keep_stops_it_and_one_it_keeps_changes_nothing() {
     // half-way (the compression is there from the start).
     assert!(at > 0.2 && at < 0.8, "pruned at {at} s of 1 s");
     assert!(broken.steps < free.steps);
+    // Its excess is the floor's as it crossed the bound: past it, by less than a step's share
+    // of the error, and below the excess the whole run ends at (1, twice the bound).
+    let excess = broken
+        .pruned_excess
+        .expect("a pruned run records its excess");
+    assert!(excess > 0.0 && excess < 1e-2, "excess {excess}");
+    assert_eq!(free.pruned_excess, None);
 }
 
 #[test]

@@ -193,6 +193,10 @@ score_columns! {
     status_reason: String => (Run, "text", Plain),
     /// Simulated time at which the status was decided.
     status_time: Option<f64> => (Run, "s", Exp),
+    /// A pruned run's least excess over the bound it was stopped on: the floor of that score
+    /// past the bound, relative to the bound (a study's constraint margin); it ranks by it
+    /// (docs/pruning.md). Empty for every other run.
+    pruned_excess: Option<f64> => (Run, "-", Exp),
     /// The time integrator that ran (`numerics.integrator`, `auto` resolved).
     integrator: String => (Run, "text", Plain),
     /// Over the scoring window, the mean of `mean_i |rho_i/rho0 - 1|` over fluid particles.

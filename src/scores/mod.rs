@@ -173,23 +173,41 @@ impl WindowStats {
     }
 }
 
+/// How far `v` lies past its upper bound `limit`, relative to the bound (negative inside it); a
+/// bound of zero (e.g. `particles_left = 0`) has no scale, so its excess counts as it is. The
+/// one measure of a bound's excess: a study's ranking and solvers, and a pruned run's
+/// `pruned_excess`.
+pub fn margin(v: f64, limit: f64) -> f64 {
+    let scale = if limit == 0.0 { 1.0 } else { limit.abs() };
+    (v - limit) / scale
+}
+
+/// Why a run was pruned, and the [`margin`] of the floor it was stopped on past its bound.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PruneVerdict {
+    pub reason: String,
+    /// The least excess the score could have ended at: `margin(floor, bound)`, positive.
+    pub excess: f64,
+}
+
 /// The pruning verdict after a step: why the run cannot keep one of `scoring.prune`'s bounds
 /// whatever the rest of it does, if so.
 pub fn prune_verdict<const D: usize>(
     config: &Config,
     window: &WindowStats,
     sim: &Simulation<D>,
-) -> Option<String> {
+) -> Option<PruneVerdict> {
     // The last step may end past `end_time`, by at most one step.
     let longest_step = sim.dt_cap();
     let horizon = config.numerics.end_time + longest_step;
     config.scoring.prune.iter().find_map(|b| {
         let floor = window.floor(&b.score, horizon, longest_step, sim.escaped as u64)?;
-        (floor > b.bound).then(|| {
-            format!(
+        (floor > b.bound).then(|| PruneVerdict {
+            reason: format!(
                 "pruned: {} is at least {floor:.4e} whatever follows, past its bound {} (scoring.prune)",
                 b.score, b.bound
-            )
+            ),
+            excess: margin(floor, b.bound),
         })
     })
 }

@@ -44,6 +44,7 @@ use toml::Spanned;
 
 use crate::error::Result;
 use crate::input_error;
+use crate::scores::margin;
 
 /// A study file as written.
 #[derive(Debug, Clone, Deserialize)]
@@ -697,13 +698,6 @@ pub fn axis_len(a: &Axis) -> usize {
         .unwrap_or(0)
 }
 
-/// How far `v` lies past its upper bound `limit`, relative to the bound (negative inside it); a
-/// bound of zero (e.g. `particles_left = 0`) has no scale, so its excess counts as it is.
-fn margin(v: f64, limit: f64) -> f64 {
-    let scale = if limit == 0.0 { 1.0 } else { limit.abs() };
-    (v - limit) / scale
-}
-
 impl ScoringSpec {
     /// The constraints a run can be stopped on (`scoring.prune` of each run when `prune`).
     pub fn prune_bounds(&self) -> Vec<(String, f64)> {
@@ -739,8 +733,15 @@ impl ScoringSpec {
     }
 
     /// The objective of a run (lower is better): the weighted sum of its score columns, `None`
-    /// when a weighted score is missing. Runs that did not finish `ok` get the penalty or `None`.
+    /// when a weighted score is missing. A run past a bound ranks after every run within all
+    /// of them, by its excess; a pruned run so too, by the least excess its floor shows (what
+    /// it would have ranked at, at best, had it run on). Other runs that did not finish `ok`
+    /// get the penalty or `None`.
     pub fn objective(&self, scores: &crate::scores::Scores) -> Option<f64> {
+        if let (crate::scores::Status::Pruned, Some(excess)) = (scores.status, scores.pruned_excess)
+        {
+            return Some(CONSTRAINT_PENALTY * (1.0 + excess));
+        }
         if scores.status != crate::scores::Status::Ok {
             return match self.unstable {
                 UnstableRank::Penalty(p) => Some(p),
@@ -806,6 +807,34 @@ mod tests {
         let (few, many) = (past(3, 5e-4), past(30, 5e-4));
         assert_eq!(few, CONSTRAINT_PENALTY * 4.0);
         assert!(many > few && many.is_finite());
+    }
+
+    /// A pruned run ranks where a finished run of its floor's excess would: after every run
+    /// within the bounds, level with a finished run past its bound by as much, before one
+    /// further past; a pruned run of a table written before its excess was recorded, and an
+    /// unstable run, rank as the study's rule for runs that did not finish says.
+    #[test]
+    fn a_pruned_run_ranks_by_the_excess_its_floor_shows() {
+        let (spec, ok) = bounded(1.0);
+        let finished_past = |error: f64| {
+            let mut s = ok.clone();
+            s.density_error_run = Some(error);
+            spec.objective(&s).expect("ranked")
+        };
+        let mut pruned = ok.clone();
+        pruned.status = Status::Pruned;
+        pruned.density_error_run = Some(4e-4);
+        pruned.pruned_excess = Some(1.0);
+        let rank = spec.objective(&pruned).expect("a pruned run ranks");
+        assert!(rank > spec.objective(&ok).expect("ok"));
+        assert_eq!(rank, finished_past(2e-3));
+        assert!(rank < finished_past(3e-3));
+        pruned.pruned_excess = None;
+        assert_eq!(spec.objective(&pruned), None);
+        let mut unstable = ok.clone();
+        unstable.status = Status::Unstable;
+        unstable.pruned_excess = Some(1.0);
+        assert_eq!(spec.objective(&unstable), None);
     }
 
     /// A constrained solver sees what the ranking sees: the weighted sum and each bound's
