@@ -59,6 +59,9 @@ impl Plan {
     }
 }
 
+/// The fewest runs of the initial design that must finish `ok` for the surrogates to be fitted.
+const LEAST_FINISHED: usize = 2;
+
 /// Minimises over the unit cube with `plan`'s budget, calling `evaluate` for the initial design
 /// and for each batch; stops early only on an error of `evaluate` (returned as it is).
 pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
@@ -71,11 +74,14 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
             Plan::least_evaluations(plan.dimensions, plan.batch)
         ));
     }
+    use std::sync::atomic::{AtomicUsize, Ordering::SeqCst};
     // The first error of `evaluate` (egobox only sees its message).
     let failure: std::sync::Mutex<Option<crate::error::Error>> = std::sync::Mutex::new(None);
-    // Whether any point finished `ok`: egobox cannot go on from an initial design that failed
-    // everywhere (a smoke run's truncated runs, bounds that are unstable throughout).
-    let finished_any = std::sync::atomic::AtomicBool::new(false);
+    // The points evaluated and those that finished `ok`: egobox cannot model an initial
+    // design with fewer than [`LEAST_FINISHED`] of them (a smoke run's truncated runs, bounds
+    // that are unstable throughout; with one it panics inside its Gaussian process), so the
+    // search then ends after the design.
+    let (evaluated, finished) = (AtomicUsize::new(0), AtomicUsize::new(0));
     let objective = |x: &ArrayView2<f64>| -> std::result::Result<Array2<f64>, String> {
         let points: Vec<Vec<f64>> = x.rows().into_iter().map(|r| r.to_vec()).collect();
         let outcomes = evaluate(&points).map_err(|e| {
@@ -86,8 +92,11 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
                 .get_or_insert(e);
             message
         })?;
-        if outcomes.iter().any(Option::is_some) {
-            finished_any.store(true, std::sync::atomic::Ordering::SeqCst);
+        let ok = outcomes.iter().filter(|o| o.is_some()).count();
+        finished.fetch_add(ok, SeqCst);
+        let designed = evaluated.fetch_add(points.len(), SeqCst) + points.len();
+        if designed >= plan.initial_points() && finished.load(SeqCst) < LEAST_FINISHED {
+            return Err("too few runs of the initial design finished `ok`".into());
         }
         let mut y = Array2::from_elem((points.len(), 1 + plan.constraints), f64::NAN);
         for (mut row, outcome) in y.rows_mut().into_iter().zip(outcomes) {
@@ -119,9 +128,10 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
     if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(e);
     }
-    if result.is_err() && !finished_any.load(std::sync::atomic::Ordering::SeqCst) {
+    let finished = finished.into_inner();
+    if result.is_err() && finished < LEAST_FINISHED {
         eprintln!(
-            "warning: solver \"bayesian\": no run of the initial design of {} points finished `ok`, so there is nothing to model: the search ends after it (its runs are in the history)",
+            "warning: solver \"bayesian\": {finished} of the {} runs of the initial design finished `ok`, too few to model (at least {LEAST_FINISHED}): the search ends after it (its runs are in the history)",
             plan.initial_points()
         );
         return Ok(());
@@ -189,24 +199,37 @@ mod tests {
         );
     }
 
-    /// An initial design that fails everywhere ends the search after it, without an error:
-    /// its evaluations are spent and recorded, and nothing more is asked.
+    /// An initial design that fails everywhere, or but for one run (where egobox's Gaussian
+    /// process panics), ends the search after it, without an error: its evaluations are spent
+    /// and recorded, and nothing more is asked. With two runs that finish, the search goes on
+    /// and spends its budget.
     #[test]
-    fn an_initial_design_that_fails_everywhere_ends_the_search() {
+    fn an_initial_design_that_fails_all_but_once_ends_the_search() {
         let plan = Plan {
-            dimensions: 2,
-            constraints: 1,
-            evaluations: 9,
+            dimensions: 4,
+            constraints: 4,
+            evaluations: 16,
             batch: 2,
-            seed: 2,
+            seed: 46,
         };
-        let calls = std::sync::Mutex::new(0);
-        let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
-            *calls.lock().unwrap() += points.len();
-            Ok(vec![None; points.len()])
+        let calls = |finishing: usize| {
+            let calls = std::sync::Mutex::new(0);
+            let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
+                let mut n = calls.lock().unwrap();
+                Ok(points
+                    .iter()
+                    .map(|x| {
+                        *n += 1;
+                        (*n <= finishing).then(|| (x[0], vec![1.0 - x[1], 0.5 - x[2], x[3], 1.0]))
+                    })
+                    .collect())
+            };
+            minimise(plan, &evaluate).expect("no error");
+            calls.into_inner().unwrap()
         };
-        minimise(plan, &evaluate).expect("no error");
-        assert_eq!(calls.into_inner().unwrap(), plan.initial_points());
+        assert_eq!(calls(0), plan.initial_points());
+        assert_eq!(calls(1), plan.initial_points());
+        assert_eq!(calls(2), plan.evaluations);
     }
 
     /// A budget that leaves no batch after the initial design is refused, naming the least.
