@@ -75,7 +75,7 @@ fn the_runs_table_has_the_contract_layout() {
     // Snapshot of the layout: run_id, the varied parameters in file order, then the scores.
     assert_eq!(
         lines.next().unwrap(),
-        "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,integrator,\
+        "run_id,eos.ki_factor,eos.kd_factor,status,status_reason,status_time,pruned_excess,integrator,\
 density_error_mean,density_error_max,density_error_compression,density_error_expansion,\
 density_error_run,mean_density_offset,div_rms,density_oscillation,grid_noise,pressure_noise,\
 pressure_error,front_error,front_error_mm,exp_arrival_error,exp_probe_rms,exp_peak_error,exp_load_error,exp_band_share,\
