@@ -166,11 +166,29 @@ fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
         fidelities,
         [["screen"; 8].as_slice(), &["target"; 2]].concat()
     );
-    // The confirmed are the two best distinct screened settings, in that order.
+    // The confirmed are the two best distinct screened settings, in that order: more than 5%
+    // of a range apart in a parameter's unit coordinate (ki_factor's logarithmic).
     let objective = |r: &Vec<String>| r[col("objective")].parse::<f64>().unwrap();
-    let mut screened: Vec<&Vec<String>> = h[1..9].iter().collect();
-    screened.sort_by(|a, b| objective(a).total_cmp(&objective(b)));
-    screened.dedup_by(|a, b| a[2..4] == b[2..4]);
+    let unit = |r: &Vec<String>| {
+        let v = |name: &str| r[col(name)].parse::<f64>().unwrap();
+        [
+            (v("eos.ki_factor") / 0.1).ln() / 100f64.ln(),
+            (v("eos.kd_factor") - 0.5) / 1.5,
+        ]
+    };
+    let mut ranked: Vec<&Vec<String>> = h[1..9].iter().collect();
+    ranked.sort_by(|a, b| objective(a).total_cmp(&objective(b)));
+    let mut screened: Vec<&Vec<String>> = Vec::new();
+    for r in ranked {
+        let apart = |c: &&Vec<String>| {
+            let (a, b) = (unit(c), unit(r));
+            (a[0] - b[0]).abs() > 0.05 || (a[1] - b[1]).abs() > 0.05
+        };
+        if screened.iter().all(apart) {
+            screened.push(r);
+        }
+    }
+    assert_eq!(h[0][3..5], ["eos.ki_factor", "eos.kd_factor"]);
     for (confirmed, screened) in h[9..].iter().zip(&screened) {
         assert_eq!(
             confirmed[3..5],
@@ -287,6 +305,7 @@ fn bad_optimisations_exit_2_naming_the_problem() {
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"eos.ki_factor\" = 1.0 }}\nconfirm = 1\n"), vec!["optimise.screen", "eos.ki_factor", "tunes"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dp\" = 0.04 }}\nconfirm = 6\n"), vec!["confirm", "max_evaluations"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dq\" = 0.04 }}\nconfirm = 1\n"), vec!["case.dq", "no parameter"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dp\" = 0.04 }}\nconfirm = 1\nseparation = 1.5\n"), vec!["separation", "below 1"]),
     ];
     common::assert_studies_refused(&dir, &cases);
 }

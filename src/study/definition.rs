@@ -121,9 +121,23 @@ pub struct Screen {
     /// How many of the best screened settings (distinct, lowest objective first) are run again
     /// at the study's fidelity; the best reported is the best of those.
     pub confirm: usize,
+    /// How far apart two confirmed settings must be to count as distinct: more than this in
+    /// at least one parameter's unit coordinate (its range mapped onto [0, 1], logarithmically
+    /// for `scale = "log"`). 0 confirms any two settings that differ at all, so a search that
+    /// proposes near-twins confirms one point twice.
+    #[serde(default = "Screen::default_separation")]
+    pub separation: f64,
 }
 
 impl Screen {
+    /// 5% of a parameter's range: twins a search's batch proposes side by side (0.1% apart in
+    /// `spheric2-cheapest`) are one setting; the points of a six-point design are not.
+    pub const DEFAULT_SEPARATION: f64 = 0.05;
+
+    fn default_separation() -> f64 {
+        Self::DEFAULT_SEPARATION
+    }
+
     /// The screening settings as settings.
     pub fn settings(&self) -> Vec<crate::config::Setting> {
         self.settings
@@ -585,6 +599,12 @@ fn check_screen(here: &str, o: &Optimise, screen: &Screen) -> Result<()> {
             "{here}: optimise.screen `confirm` = {} must be from 1 to max_evaluations ({})",
             screen.confirm,
             o.max_evaluations
+        ));
+    }
+    if !(0.0..1.0).contains(&screen.separation) {
+        return Err(input_error!(
+            "{here}: optimise.screen `separation` = {} must be at least 0 and below 1 (a fraction of each parameter's range)",
+            screen.separation
         ));
     }
     for path in screen.settings.keys() {

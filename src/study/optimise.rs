@@ -89,6 +89,30 @@ pub fn to_unit(range: &SampleRange, v: f64) -> f64 {
     }
 }
 
+/// The indices of the `count` best points (lowest objective first, the earlier on a tie), each
+/// more than `separation` from every one chosen before it in at least one unit coordinate.
+/// Fewer when fewer points are that far apart.
+fn distinct_best(
+    objectives: &[f64],
+    units: &[Vec<f64>],
+    count: usize,
+    separation: f64,
+) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..objectives.len()).collect();
+    order.sort_by(|&a, &b| objectives[a].total_cmp(&objectives[b]).then(a.cmp(&b)));
+    let apart = |a: &[f64], b: &[f64]| a.iter().zip(b).any(|(x, y)| (x - y).abs() > separation);
+    let mut chosen: Vec<usize> = Vec::new();
+    for k in order {
+        if chosen.len() == count {
+            break;
+        }
+        if chosen.iter().all(|&c| apart(&units[c], &units[k])) {
+            chosen.push(k);
+        }
+    }
+    chosen
+}
+
 struct Case {
     name: String,
     weight: f64,
@@ -250,18 +274,24 @@ impl Problem<'_> {
         let Some(screen) = &self.spec.screen else {
             return Ok(());
         };
-        let mut screened: Vec<(usize, Evaluation)> =
-            lock(&self.history).iter().cloned().enumerate().collect();
-        screened.sort_by(|a, b| a.1.objective.total_cmp(&b.1.objective).then(a.0.cmp(&b.0)));
-        let mut chosen: Vec<Vec<f64>> = Vec::new();
-        for (_, e) in screened {
-            if chosen.len() == screen.confirm {
-                break;
-            }
-            if !chosen.contains(&e.values) {
-                chosen.push(e.values);
-            }
-        }
+        let screened: Vec<Evaluation> = lock(&self.history).clone();
+        let objectives: Vec<f64> = screened.iter().map(|e| e.objective).collect();
+        let units: Vec<Vec<f64>> = screened
+            .iter()
+            .map(|e| {
+                self.spec
+                    .parameters
+                    .iter()
+                    .zip(&e.values)
+                    .map(|(r, &v)| to_unit(r, v))
+                    .collect()
+            })
+            .collect();
+        let chosen: Vec<Vec<f64>> =
+            distinct_best(&objectives, &units, screen.confirm, screen.separation)
+                .into_iter()
+                .map(|k| screened[k].values.clone())
+                .collect();
         self.screening.store(false, Ordering::SeqCst);
         self.iteration.fetch_add(1, Ordering::SeqCst);
         let specs: Vec<Vec<RunSpec>> = chosen
@@ -1014,4 +1044,38 @@ fn write_best(
         text.push_str(&format!("\"{}\" = {v:?}\n", r.path));
     }
     write_text_atomic(&out.join("best.toml"), &text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::distinct_best;
+
+    /// The twins `spheric2-cheapest`'s batch proposed (0.1-0.2% of each range apart) are one
+    /// setting at the default separation; the next best point far enough away is confirmed
+    /// instead, and with no separation the twin is.
+    #[test]
+    fn near_twins_are_confirmed_once() {
+        let separation = crate::study::definition::Screen::DEFAULT_SEPARATION;
+        let objectives = [3.0, 1.0, 1.1, 2.0, 1.0];
+        let units = vec![
+            vec![0.9, 0.9],
+            vec![0.500, 0.300],
+            vec![0.501, 0.302],
+            vec![0.52, 0.36],
+            vec![0.500, 0.300],
+        ];
+        // Lowest first; the exact duplicate (index 4, tied) and the twin (2) are skipped; 3 is
+        // 0.06 away in the second coordinate.
+        assert_eq!(distinct_best(&objectives, &units, 2, separation), [1, 3]);
+        assert_eq!(distinct_best(&objectives, &units, 3, separation), [1, 3, 0]);
+        // Fewer than asked when the rest are twins.
+        assert_eq!(distinct_best(&objectives, &units, 5, separation), [1, 3, 0]);
+        // Without a separation any difference counts, an exact duplicate never does.
+        assert_eq!(distinct_best(&objectives, &units, 3, 0.0), [1, 2, 3]);
+        // The earlier of two equal objectives first.
+        assert_eq!(
+            distinct_best(&[1.0, 1.0], &[vec![0.0], vec![1.0]], 2, 0.05),
+            [0, 1]
+        );
+    }
 }
