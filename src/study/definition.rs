@@ -125,7 +125,12 @@ pub struct Screen {
     /// at least one parameter's unit coordinate (its range mapped onto [0, 1], logarithmically
     /// for `scale = "log"`). 0 confirms any two settings that differ at all, so a search that
     /// proposes near-twins confirms one point twice.
-    #[serde(default = "Screen::default_separation")]
+    /// Left out of the serialised definition at its default, so that a search defined before
+    /// the key existed resumes (the resume key serialises the definition).
+    #[serde(
+        default = "Screen::default_separation",
+        skip_serializing_if = "Screen::is_default_separation"
+    )]
     pub separation: f64,
 }
 
@@ -136,6 +141,10 @@ impl Screen {
 
     fn default_separation() -> f64 {
         Self::DEFAULT_SEPARATION
+    }
+
+    fn is_default_separation(separation: &f64) -> bool {
+        *separation == Self::DEFAULT_SEPARATION
     }
 
     /// The screening settings as settings.
