@@ -71,12 +71,25 @@ pub fn folder_differences(
     Some(differences(&folder_config(left)?, &folder_config(right)?))
 }
 
-/// A run folder's resolved `config.toml` as a table; `None` when missing or unreadable.
+/// A run folder's resolved `config.toml` as a table ([`with_defaults`]); `None` when missing or
+/// unreadable.
 pub fn folder_config(dir: &std::path::Path) -> Option<toml::Table> {
-    std::fs::read_to_string(dir.join("config.toml"))
+    let table = std::fs::read_to_string(dir.join("config.toml"))
         .ok()?
         .parse()
-        .ok()
+        .ok()?;
+    Some(with_defaults(table))
+}
+
+/// A resolved configuration with every parameter it leaves out at its default, as [`Config`]
+/// reads and writes it: a run folder written before a parameter existed lacks it, and the
+/// comparison would list it as differing (`scoring.prune = [] / (absent)`) though the runs
+/// share its value (their run ids agree). A table that no longer reads is kept as it is.
+pub fn with_defaults(table: toml::Table) -> toml::Table {
+    match table.clone().try_into::<Config>() {
+        Ok(config) => config.to_table(),
+        Err(_) => table,
+    }
 }
 
 /// Runs that differ only in parameters none of them reads (`params.rs`, each parameter's
@@ -243,6 +256,25 @@ mod tests {
         let renamed = [run("tait", "none", 10.0), run("pid", "none", 7.0)];
         assert_eq!(covarying(&renamed), [vec!["case.c_factor", "eos.model"]]);
         assert!(covarying(&[run("pid", "none", 7.0)]).is_empty());
+    }
+
+    /// A run folder written before `scoring.prune` existed (its resolved table without the key)
+    /// is the same configuration as one with the default written out, and stays different
+    /// where it differs.
+    #[test]
+    fn a_parameter_left_out_at_its_default_is_no_difference() {
+        let config = Config::resolve("spheric2", &[]).expect("valid");
+        let mut old = config.to_table();
+        let scoring = old.get_mut("scoring").and_then(|s| s.as_table_mut());
+        assert!(scoring.expect("a scoring table").remove("prune").is_some());
+        assert_eq!(differences(&old, &config.to_table()).len(), 1);
+        assert!(differences(&with_defaults(old.clone()), &config.to_table()).is_empty());
+        old["eos"]["ki_factor"] = toml::Value::Float(2.0);
+        let paths: Vec<String> = differences(&with_defaults(old), &config.to_table())
+            .into_iter()
+            .map(|d| d.path)
+            .collect();
+        assert_eq!(paths, ["eos.ki_factor"]);
     }
 
     /// The resolved configurations of the shipped validation pair differ in exactly the EOS and

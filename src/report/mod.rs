@@ -660,7 +660,9 @@ fn folder_config(reader: &mut Folder, dir: &Path) -> Option<toml::Table> {
     if !path.is_file() {
         return None;
     }
-    reader.read_text(&path)?.parse().ok()
+    Some(compare::with_defaults(
+        reader.read_text(&path)?.parse().ok()?,
+    ))
 }
 
 /// `history.csv`: evaluations, the best objective and the evaluation that reached it.
