@@ -347,8 +347,8 @@ struct Convergence {
 
 impl Convergence {
     fn of(evaluations: &[(f64, f64)]) -> Self {
-        let penalty = crate::study::definition::CONSTRAINT_PENALTY;
-        let within_bounds = |y: f64| y.is_finite() && y < penalty;
+        let within_bounds =
+            |y: f64| y.is_finite() && crate::study::definition::excess_past_bounds(y).is_none();
         let within: Vec<(f64, f64)> = evaluations
             .iter()
             .copied()

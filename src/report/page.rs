@@ -264,15 +264,10 @@ fn best_runs(h: &mut String, report: &Report) {
         }
         h.push_str("</tr></thead><tbody>\n");
         for (k, (run_id, objective)) in report.best.iter().enumerate() {
-            // A run past a bound carries the penalty (definition::CONSTRAINT_PENALTY): say so.
-            let penalty = crate::study::definition::CONSTRAINT_PENALTY;
-            let shown = if *objective >= penalty {
-                format!(
-                    "past a bound by {:.1}%",
-                    100.0 * (objective / penalty - 1.0)
-                )
-            } else {
-                format!("{objective:.6e}")
+            // A run past a bound carries the penalty (definition::past_bounds): say so.
+            let shown = match crate::study::definition::excess_past_bounds(*objective) {
+                Some(excess) => format!("past a bound by {:.1}%", 100.0 * excess),
+                None => format!("{objective:.6e}"),
             };
             let _ = write!(
                 h,

@@ -274,6 +274,18 @@ pub struct ScoringSpec {
 /// objective of a run that keeps them.
 pub const CONSTRAINT_PENALTY: f64 = 1e20;
 
+/// The objective of a run past its bounds by `excess` (the sum of its relative excesses):
+/// `CONSTRAINT_PENALTY (1 + excess)`.
+pub fn past_bounds(excess: f64) -> f64 {
+    CONSTRAINT_PENALTY * (1.0 + excess)
+}
+
+/// The excess an objective carries past the bounds ([`past_bounds`] undone); `None` for the
+/// objective of a run within them.
+pub fn excess_past_bounds(objective: f64) -> Option<f64> {
+    (objective >= CONSTRAINT_PENALTY).then(|| objective / CONSTRAINT_PENALTY - 1.0)
+}
+
 /// Where runs that did not finish `ok` rank.
 #[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq)]
 #[serde(rename_all = "lowercase", tag = "rank", content = "value")]
@@ -769,7 +781,7 @@ impl ScoringSpec {
     pub fn objective(&self, scores: &crate::scores::Scores) -> Option<f64> {
         if let (crate::scores::Status::Pruned, Some(excess)) = (scores.status, scores.pruned_excess)
         {
-            return Some(CONSTRAINT_PENALTY * (1.0 + excess));
+            return Some(past_bounds(excess));
         }
         if scores.status != crate::scores::Status::Ok {
             return match self.unstable {
@@ -785,7 +797,7 @@ impl ScoringSpec {
             }
         }
         if excess > 0.0 {
-            return Some(CONSTRAINT_PENALTY * (1.0 + excess));
+            return Some(past_bounds(excess));
         }
         let mut total = 0.0;
         for (column, w) in &self.weights {
