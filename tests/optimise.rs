@@ -306,6 +306,9 @@ fn bad_optimisations_exit_2_naming_the_problem() {
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dp\" = 0.04 }}\nconfirm = 6\n"), vec!["confirm", "max_evaluations"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dq\" = 0.04 }}\nconfirm = 1\n"), vec!["case.dq", "no parameter"]),
         (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\n{range}[optimise.screen]\nsettings = {{ \"case.dp\" = 0.04 }}\nconfirm = 1\nseparation = 1.5\n"), vec!["separation", "below 1"]),
+        (format!("{head}solver = \"particle-swarm\"\nmax_evaluations = 5\nbatch_belief = \"pessimistic\"\n{range}"), vec!["batch_belief", "bayesian", "particle-swarm"]),
+        (format!("{head}solver = \"nelder-mead\"\nmax_evaluations = 5\nbatch = 2\n{range}"), vec!["batch", "bayesian", "nelder-mead"]),
+        (format!("{head}solver = \"bayesian\"\nmax_evaluations = 5\nunfinished = \"ignored\"\n{range}"), vec!["ignored", "floor", "weighted"]),
     ];
     common::assert_studies_refused(&dir, &cases);
 }

@@ -10,6 +10,7 @@
 //! This file knows nothing of runs: it minimises whatever [`Evaluate`] returns.
 
 use ndarray::{Array2, ArrayView2};
+use serde::{Deserialize, Serialize};
 
 use crate::error::Result;
 use crate::input_error;
@@ -33,6 +34,44 @@ pub struct Plan {
     /// Points a batch (the workers).
     pub batch: usize,
     pub seed: u64,
+    pub strategy: Strategy,
+}
+
+/// How the search proposes: the two choices egobox leaves open that bear on a batch and on
+/// runs that do not finish (docs/pruning.md, "The Bayesian search's two choices").
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Strategy {
+    pub batch_belief: BatchBelief,
+    pub unfinished: Unfinished,
+}
+
+/// What a batch's later points assume of its earlier ones, which are not run yet (egobox's
+/// `QEiStrategy`, Ginsbourger et al. 2010).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BatchBelief {
+    /// Each earlier point comes out at the surrogate's mean (the Kriging believer): where the
+    /// mean is already the best, the next point is proposed beside it.
+    #[default]
+    Mean,
+    /// Each earlier point comes out three standard deviations worse than the mean (the upper
+    /// bound): the improvement expected near it falls, so the next point goes elsewhere.
+    Pessimistic,
+}
+
+/// How the predicted probability that a run finishes `ok` (the viability surrogate, fitted to
+/// the runs that did and did not) enters a proposal.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Unfinished {
+    /// A floor: a proposal needs at least 25% (egobox's `MIN_PROBA_OF_VIABILITY`), and the log
+    /// of the expected improvement is maximised above it.
+    #[default]
+    Floor,
+    /// A weight: the expected improvement times that probability (EFI_P, Tfaily et al. 2024),
+    /// on top of the floor. egobox offers it on the expected improvement itself, not its log,
+    /// so this choice also changes the criterion from log EI to EI.
+    Weighted,
 }
 
 impl Plan {
@@ -65,7 +104,7 @@ const LEAST_FINISHED: usize = 2;
 /// Minimises over the unit cube with `plan`'s budget, calling `evaluate` for the initial design
 /// and for each batch; stops early only on an error of `evaluate` (returned as it is).
 pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
-    use egobox_ego::{EgorBuilder, FailsafeStrategy, QEiStrategy};
+    use egobox_ego::{EgorBuilder, FailsafeStrategy, FeasibleInfillStrategy, QEiStrategy};
     if plan.iterations() == 0 {
         return Err(input_error!(
             "solver \"bayesian\": max_evaluations = {} leaves no batch after the initial design of {} points (need at least {})",
@@ -110,18 +149,26 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
         Ok(y)
     };
     let cube = Array2::from_shape_fn((plan.dimensions, 2), |(_, j)| j as f64);
+    let belief = match plan.strategy.batch_belief {
+        BatchBelief::Mean => QEiStrategy::KrigingBeliever,
+        BatchBelief::Pessimistic => QEiStrategy::KrigingBelieverUpperBound,
+    };
     let result = EgorBuilder::optimize(objective)
         .configure(|c| {
-            c.n_doe(plan.initial_points())
+            let c = c
+                .n_doe(plan.initial_points())
                 .max_iters(plan.iterations())
                 .n_cstr(plan.constraints)
-                .configure_qei(|q| {
-                    q.batch(plan.batch.max(1))
-                        .strategy(QEiStrategy::KrigingBeliever)
-                })
+                .configure_qei(|q| q.batch(plan.batch.max(1)).strategy(belief))
                 .failsafe_strategy(FailsafeStrategy::Viability)
                 .stop_on_error(true)
-                .seed(plan.seed)
+                .seed(plan.seed);
+            match plan.strategy.unfinished {
+                Unfinished::Floor => c,
+                Unfinished::Weighted => c
+                    .infill_criterion(Box::new(egobox_ego::criteria::EI))
+                    .feasible_infill_strategy(FeasibleInfillStrategy::EfiP),
+            }
         })
         .min_within(&cube)
         .and_then(|egor| egor.run());
@@ -158,6 +205,7 @@ mod tests {
             evaluations: 23,
             batch: 2,
             seed: 7,
+            strategy: Strategy::default(),
         };
         let search = || {
             let seen = std::sync::Mutex::new(Vec::<(Vec<f64>, Outcome)>::new());
@@ -211,6 +259,7 @@ mod tests {
             evaluations: 16,
             batch: 2,
             seed: 46,
+            strategy: Strategy::default(),
         };
         let calls = |finishing: usize| {
             let calls = std::sync::Mutex::new(0);
@@ -232,6 +281,88 @@ mod tests {
         assert_eq!(calls(2), plan.evaluations);
     }
 
+    /// The batches a search of `plan` proposes after its initial design on `outcome`, each as
+    /// its points.
+    fn batches(plan: Plan, outcome: impl Fn(&[f64]) -> Outcome + Sync) -> Vec<Vec<Vec<f64>>> {
+        let calls = std::sync::Mutex::new(Vec::new());
+        let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
+            calls.lock().unwrap().push(points.to_vec());
+            Ok(points.iter().map(|x| outcome(x)).collect())
+        };
+        minimise(plan, &evaluate).expect("the search runs");
+        let mut calls = calls.into_inner().unwrap();
+        calls.remove(0);
+        calls
+    }
+
+    /// On the constrained bowl, believing each batch's first point at its upper bound instead
+    /// of the surrogate's mean reaches egobox (the same seed proposes other points) and still
+    /// finds the constrained optimum. Whether it spreads a batch is a question for a real
+    /// search: on this bowl both beliefs converge on the optimum and propose twins there
+    /// (docs/pruning.md).
+    #[test]
+    fn a_pessimistic_belief_proposes_otherwise_and_still_converges() {
+        let plan = |batch_belief| Plan {
+            dimensions: 2,
+            constraints: 1,
+            evaluations: 19,
+            batch: 2,
+            seed: 7,
+            strategy: Strategy {
+                batch_belief,
+                ..Strategy::default()
+            },
+        };
+        let bowl = |x: &[f64]| -> Outcome {
+            let f = (x[0] - 0.3).powi(2) + (x[1] - 0.3).powi(2);
+            Some((f, vec![1.0 - x[0] - x[1]]))
+        };
+        let (mean, pessimistic) = (
+            batches(plan(BatchBelief::Mean), bowl),
+            batches(plan(BatchBelief::Pessimistic), bowl),
+        );
+        assert_ne!(mean, pessimistic);
+        let best = pessimistic
+            .iter()
+            .flatten()
+            .filter_map(|x| bowl(x).filter(|(_, m)| m[0] <= 1e-3))
+            .map(|(f, _)| f)
+            .fold(f64::INFINITY, f64::min);
+        assert!((best - 0.08).abs() < 0.02, "best feasible {best}");
+    }
+
+    /// A cost that falls towards a corner where no run finishes: weighting the expected
+    /// improvement by the probability of finishing proposes fewer points inside the corner
+    /// than the floor alone.
+    #[test]
+    fn a_weighted_search_spends_less_on_runs_that_do_not_finish() {
+        let plan = |unfinished| Plan {
+            dimensions: 2,
+            constraints: 0,
+            evaluations: 24,
+            batch: 2,
+            seed: 11,
+            strategy: Strategy {
+                unfinished,
+                ..Strategy::default()
+            },
+        };
+        let corner = |x: &[f64]| x[0] > 0.75 && x[1] > 0.75;
+        let falling = |x: &[f64]| -> Outcome { (!corner(x)).then(|| (2.0 - x[0] - x[1], vec![])) };
+        let in_corner = |unfinished| {
+            batches(plan(unfinished), falling)
+                .iter()
+                .flatten()
+                .filter(|x| corner(x))
+                .count()
+        };
+        let (floor, weighted) = (
+            in_corner(Unfinished::Floor),
+            in_corner(Unfinished::Weighted),
+        );
+        assert!(weighted < floor, "floor {floor}, weighted {weighted}");
+    }
+
     /// A budget that leaves no batch after the initial design is refused, naming the least.
     #[test]
     fn a_budget_without_room_is_refused() {
@@ -241,6 +372,7 @@ mod tests {
             evaluations: 6,
             batch: 2,
             seed: 1,
+            strategy: Strategy::default(),
         };
         let e = minimise(plan, &|_: &[Vec<f64>]| Ok(vec![])).expect_err("refused");
         assert!(e.to_string().contains("at least 7"), "{e}");

@@ -42,6 +42,7 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
+use super::bayesian::{BatchBelief, Unfinished};
 use crate::error::Result;
 use crate::input_error;
 use crate::scores::margin;
@@ -102,6 +103,15 @@ pub struct Optimise {
     /// Bayesian optimisation: points proposed a batch (default 2), whatever the threads.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub batch: Option<usize>,
+    /// Bayesian optimisation: what a batch's later points assume of its earlier ones, `"mean"`
+    /// (default) or `"pessimistic"` (study/bayesian.rs, [`BatchBelief`]). Left out of the
+    /// serialised definition when not given, so that a search defined before the key resumes.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub batch_belief: Option<BatchBelief>,
+    /// Bayesian optimisation: how the probability of finishing `ok` enters a proposal,
+    /// `"floor"` (default) or `"weighted"` ([`Unfinished`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unfinished: Option<Unfinished>,
     /// Several cases in one objective; each adds its settings to the base.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cases: Vec<ObjectiveCase>,
@@ -170,6 +180,17 @@ pub enum SolverName {
     ParticleSwarm,
     /// Constrained Bayesian optimisation (egobox's `Egor`; `study/bayesian.rs`).
     Bayesian,
+}
+
+impl SolverName {
+    /// The name a study file gives the solver.
+    pub fn name(self) -> &'static str {
+        match self {
+            SolverName::NelderMead => "nelder-mead",
+            SolverName::ParticleSwarm => "particle-swarm",
+            SolverName::Bayesian => "bayesian",
+        }
+    }
 }
 
 /// One case of a multi-case objective.
@@ -663,6 +684,19 @@ fn check_optimise(here: &str, o: &Optimise) -> Result<()> {
     }
     if o.batch.is_some_and(|n| n < 1) {
         return Err(input_error!("{here}: optimise `batch` must be at least 1"));
+    }
+    if o.solver != SolverName::Bayesian {
+        let only_bayesian = [
+            ("batch", o.batch.is_some()),
+            ("batch_belief", o.batch_belief.is_some()),
+            ("unfinished", o.unfinished.is_some()),
+        ];
+        if let Some((key, _)) = only_bayesian.iter().find(|(_, given)| *given) {
+            return Err(input_error!(
+                "{here}: optimise `{key}` belongs to solver \"bayesian\", not \"{}\"; remove it or set solver = \"bayesian\"",
+                o.solver.name()
+            ));
+        }
     }
     if o.solver == SolverName::Bayesian {
         let least = super::bayesian::Plan::least_evaluations(o.parameters.len(), o.batch_size());

@@ -975,6 +975,10 @@ fn search_bayesian(problem: &Problem) -> Result<()> {
         evaluations: spec.max_evaluations,
         batch: spec.batch_size(),
         seed: spec.seed,
+        strategy: super::bayesian::Strategy {
+            batch_belief: spec.batch_belief.unwrap_or_default(),
+            unfinished: spec.unfinished.unwrap_or_default(),
+        },
     };
     // The initial design is iteration 0 (its first call), each batch after it the next.
     let calls = AtomicU64::new(0);
