@@ -995,6 +995,9 @@ fn run_study(study: &std::path::Path, options: Options) -> anyhow::Result<Option
     for line in &outcome.same_physics {
         println!("same physics: {line}");
     }
+    for line in &outcome.unscored {
+        println!("unscored: {line}: a constraint of [scoring] those runs cannot be ranked on, so they rank last");
+    }
     Ok(Some(outcome.out))
 }
 

@@ -807,6 +807,21 @@ impl ScoringSpec {
         (total.is_finite() && margins.iter().all(|m| m.is_finite())).then_some((total, margins))
     }
 
+    /// The constraints whose score a run that finished `ok` lacks (a score its case or fidelity
+    /// cannot read: a sensor's arrival on a grid too coarse to wet the sensor, say). Such a run
+    /// has no objective and ranks with the runs that did not finish, so a search learns nothing
+    /// from it but that; empty for a run that did not finish `ok`.
+    pub fn unscored_constraints(&self, scores: &crate::scores::Scores) -> Vec<&str> {
+        if scores.status != crate::scores::Status::Ok {
+            return Vec::new();
+        }
+        self.constraints
+            .keys()
+            .filter(|c| crate::scores::columns::value(scores, c).is_none())
+            .map(String::as_str)
+            .collect()
+    }
+
     /// The objective of a run (lower is better): the weighted sum of its score columns, `None`
     /// when a weighted score is missing. A run past a bound ranks after every run within all
     /// of them, by its excess; a pruned run so too, by the least excess its floor shows (what
@@ -882,6 +897,20 @@ mod tests {
         let (few, many) = (past(3, 5e-4), past(30, 5e-4));
         assert_eq!(few, CONSTRAINT_PENALTY * 4.0);
         assert!(many > few && many.is_finite());
+    }
+
+    /// A run that finished `ok` without a constraint's score is named with that constraint
+    /// and has no objective (it ranks with the unfinished); with the score it is named with
+    /// none, and a run that did not finish is not named whatever it lacks.
+    #[test]
+    fn an_ok_run_without_a_constraints_score_is_named_unscored() {
+        let (spec, mut s) = bounded(1.0);
+        assert!(spec.unscored_constraints(&s).is_empty());
+        s.density_error_run = None;
+        assert_eq!(spec.unscored_constraints(&s), vec!["density_error_run"]);
+        assert_eq!(spec.objective(&s), None);
+        s.status = Status::Unstable;
+        assert!(spec.unscored_constraints(&s).is_empty());
     }
 
     /// A pruned run ranks where a finished run of its floor's excess would: after every run

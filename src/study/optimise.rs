@@ -148,6 +148,8 @@ struct Problem<'a> {
     /// Whether evaluations run at the screening fidelity now (during the search, when the
     /// study screens).
     screening: AtomicBool,
+    /// The constraints already warned of as missing from a finished run's scores.
+    unscored: Mutex<std::collections::BTreeSet<String>>,
 }
 
 impl Problem<'_> {
@@ -341,6 +343,32 @@ impl Problem<'_> {
         Ok(objectives)
     }
 
+    /// Says, once a search for each constraint, that a run finished `ok` without the
+    /// constraint's score ([`super::definition::ScoringSpec::unscored_constraints`]): the search ranks it with
+    /// the runs that did not finish. At the screening fidelity that is the sign of a screen too
+    /// coarse for the instrument the constraint reads (measured: docs/pruning.md, "What a
+    /// screen is worth").
+    fn warn_unscored(&self, run_id: &str, cells: &[String]) {
+        let scores = scores_from_cells(&self.header, cells);
+        let missing = self.study.scoring.unscored_constraints(&scores);
+        let mut warned = lock(&self.unscored);
+        for column in missing {
+            if !warned.insert(column.to_string()) {
+                continue;
+            }
+            let hint = match &self.spec.screen {
+                Some(screen) if self.screening.load(Ordering::SeqCst) => format!(
+                    " at the screening fidelity ({}), which may not resolve what it reads: a finer [optimise.screen] would",
+                    super::expand::describe(&screen.settings())
+                ),
+                _ => String::new(),
+            };
+            self.reporter.warn(&format!(
+                "warning: run {run_id} finished `ok` without `{column}`, a constraint of [scoring], so it ranks with the runs that did not finish{hint}"
+            ));
+        }
+    }
+
     /// Runs every run of `specs` not in the table yet, once, in parallel; each run's row goes
     /// into the table and the cache as it finishes.
     fn run_pending(&self, specs: &[Vec<RunSpec>]) -> Result<()> {
@@ -392,6 +420,7 @@ impl Problem<'_> {
                 case_scores.push(k.and_then(|k| cells.get(k)).cloned().unwrap_or_default());
             }
             total += case.weight * self.objective_of(&cells);
+            self.warn_unscored(&spec.run_id, &cells);
         }
         let screened = self.screening.load(Ordering::SeqCst);
         let eval = Evaluation {
@@ -518,6 +547,7 @@ impl<'a> Problem<'a> {
             iteration: Arc::new(AtomicU64::new(0)),
             environment: Mutex::new(None),
             screening: AtomicBool::new(spec.screen.is_some()),
+            unscored: Mutex::new(Default::default()),
         })
     }
 

@@ -178,6 +178,9 @@ pub struct Outcome {
     /// The runs that differ only in parameters none of them reads, one line a group
     /// (`config::compare::same_physics`): the same physics under several run ids.
     pub same_physics: Vec<String>,
+    /// The constraints some runs that finished `ok` have no score for, one line each with how
+    /// many (`ScoringSpec::unscored_constraints`): those runs rank with the unfinished.
+    pub unscored: Vec<String>,
 }
 
 /// The fingerprint of a study's expansion: its name, columns and run ids in order. A folder
@@ -504,6 +507,7 @@ impl<'a> Plan<'a> {
             resumed: 0,
             rows: Vec::new(),
             header: self.header,
+            unscored: Vec::new(),
         })
     }
 
@@ -719,9 +723,15 @@ impl<'a> Plan<'a> {
             by_id.insert(self.runs[index].run_id.clone(), cells);
         }
         let mut rows = Vec::with_capacity(schedule.runs_here.len());
+        let mut unscored: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut finished = 0;
         for spec in &schedule.runs_here {
             if let Some(cells) = by_id.get(&spec.run_id) {
                 let scores = scores_from_cells(&self.header, cells);
+                finished += usize::from(scores.status == Status::Ok);
+                for column in self.study.scoring.unscored_constraints(&scores) {
+                    *unscored.entry(column).or_default() += 1;
+                }
                 rows.push(Row {
                     index: spec.index,
                     run_id: spec.run_id.clone(),
@@ -744,6 +754,12 @@ impl<'a> Plan<'a> {
             header: self.header.clone(),
             confounded: self.confounded(),
             same_physics: self.same_physics(),
+            unscored: unscored
+                .into_iter()
+                .map(|(column, n)| {
+                    format!("`{column}` missing in {n} of the {finished} runs that finished `ok`")
+                })
+                .collect(),
         })
     }
 }

@@ -117,6 +117,16 @@ impl Reporter {
         ));
     }
 
+    /// Prints a warning above the bars (or plainly), quiet or not.
+    pub fn warn(&self, line: &str) {
+        match &self.mode {
+            Mode::Bars { multi, .. } => {
+                let _ = multi.println(line);
+            }
+            Mode::Plain { .. } | Mode::Quiet => eprintln!("{line}"),
+        }
+    }
+
     /// Prints a line above the bars (or plainly).
     fn say(&self, line: &str) {
         match &self.mode {
