@@ -230,6 +230,71 @@ fn a_screened_search_confirms_its_best_at_the_studys_fidelity() {
     assert_eq!(history(&out), h);
 }
 
+/// A screened search with a reference sets each screened run against the reference at the
+/// screening fidelity (`reference-screen/`, the screen's settings on top of `[reference]`'s),
+/// the confirmations against the study's (`reference/`). Every run here is the reference's
+/// physics at its fidelity (Tait, which does not read the tuned K_d factor), so each run's
+/// `front_deviation` is 0 against its own fidelity's reference, and not 0 against the other's.
+#[test]
+fn a_screened_run_is_set_against_the_reference_at_its_fidelity() {
+    let dir = common::fresh("opt-screen-reference");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("study.toml");
+    std::fs::write(
+        &path,
+        r#"name = "opt-screen-reference"
+description = "test"
+case = "dambreak"
+[base]
+"eos.model" = "tait"
+"case.dp" = 0.04
+"numerics.end_time" = 0.3
+[reference]
+"eos.model" = "tait"
+"case.dp" = 0.04
+"numerics.end_time" = 0.3
+[optimise]
+solver = "nelder-mead"
+max_evaluations = 2
+seed = 1
+parameters = [{ path = "eos.kd_factor", min = 0.5, max = 2.0 }]
+[optimise.screen]
+settings = { "case.dp" = 0.06 }
+confirm = 1
+[scoring]
+weights = { steps = 1.0 }
+"#,
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let (code, _, stderr) = pidsph(&[
+        "run",
+        path.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    let dp = |folder: &str| -> f64 {
+        let text = std::fs::read_to_string(out.join(folder).join("config.toml")).unwrap();
+        let config: toml::Table = text.parse().unwrap();
+        config["case"]["dp"].as_float().unwrap()
+    };
+    assert_eq!(dp("reference"), 0.04);
+    assert_eq!(dp("reference-screen"), 0.06);
+    let h = history(&out);
+    let column = |name: &str| h[0].iter().position(|c| c == name).unwrap();
+    let (fidelity, deviation) = (column("fidelity"), column("front_deviation"));
+    assert_eq!(h.len(), 4, "two screened evaluations and one confirmed");
+    for row in &h[1..] {
+        let value: f64 = row[deviation].parse().unwrap();
+        assert_eq!(
+            value, 0.0,
+            "{} run against its own fidelity's reference",
+            row[fidelity]
+        );
+    }
+}
+
 #[test]
 fn a_killed_optimisation_resumes_to_the_same_history_and_best() {
     for solver in ["particle-swarm", "bayesian"] {

@@ -138,6 +138,9 @@ struct Problem<'a> {
     max_steps: Option<u64>,
     /// The study's reference run, if it has one.
     reference: Option<Reference>,
+    /// The reference at the screening fidelity, when the study screens and has a reference:
+    /// what a screened run is set against.
+    screen_reference: Option<Reference>,
     /// The score columns of `history.csv`: [`HISTORY_SCORES`], and the reference's.
     history_scores: Vec<&'static str>,
     /// The solver iteration under way (0: the initial simplex or swarm), set by [`Iterations`].
@@ -369,6 +372,16 @@ impl Problem<'_> {
         }
     }
 
+    /// The reference the runs under way are set against: the one at the screening fidelity
+    /// while screening, the study's otherwise.
+    fn reference_now(&self) -> Option<&Reference> {
+        if self.screening.load(Ordering::SeqCst) {
+            self.screen_reference.as_ref().or(self.reference.as_ref())
+        } else {
+            self.reference.as_ref()
+        }
+    }
+
     /// Runs every run of `specs` not in the table yet, once, in parallel; each run's row goes
     /// into the table and the cache as it finishes.
     fn run_pending(&self, specs: &[Vec<RunSpec>]) -> Result<()> {
@@ -391,7 +404,7 @@ impl Problem<'_> {
                 .reporter
                 .start(&spec.run_id, spec.config.numerics.end_time);
             let report = |t: f64| line.update(t);
-            let scores = run_scored(&self.out, spec, self.reference.as_ref(), Some(&report));
+            let scores = run_scored(&self.out, spec, self.reference_now(), Some(&report));
             line.close();
             let scores = scores.map_err(|e| self.environment_failure(e))?;
             let cells = cells_of(spec, &scores, self.reference.is_some());
@@ -478,6 +491,7 @@ impl<'a> Problem<'a> {
         cases: Vec<Case>,
         out: &Path,
         reference_config: Option<Config>,
+        screen_reference_config: Option<Config>,
         options: &Options,
         pool: &rayon::ThreadPool,
     ) -> Result<Self> {
@@ -521,6 +535,12 @@ impl<'a> Problem<'a> {
             })?),
             None => None,
         };
+        let screen_reference = match screen_reference_config {
+            Some(config) => Some(pool.install(|| {
+                Reference::prepare(config, &Reference::screen_folder(out), options.quiet)
+            })?),
+            None => None,
+        };
         Ok(Problem {
             study,
             spec,
@@ -543,6 +563,7 @@ impl<'a> Problem<'a> {
             ),
             max_steps: options.max_steps,
             reference,
+            screen_reference,
             history_scores,
             iteration: Arc::new(AtomicU64::new(0)),
             environment: Mutex::new(None),
@@ -710,6 +731,10 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let cases = cases_of(&spec);
     let parameters: Vec<String> = spec.parameters.iter().map(|r| r.path.clone()).collect();
     let reference_config = reference::config(study, text, options.max_steps)?;
+    let screen_reference_config = match &spec.screen {
+        Some(screen) => reference::config_at(study, text, options.max_steps, &screen.settings())?,
+        None => None,
+    };
     check_before_running(study, &spec, &cases, options.max_steps)?;
     if options.dry_run {
         println!(
@@ -732,7 +757,12 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
-        &fnv_hex(&resume_key(study, &spec, reference_config.as_ref())),
+        &fnv_hex(&resume_key(
+            study,
+            &spec,
+            reference_config.as_ref(),
+            screen_reference_config.as_ref(),
+        )),
         &format!(
             "# The optimisation as run by pidsph {}.\n{text}",
             env!("CARGO_PKG_VERSION")
@@ -742,7 +772,16 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         options.force,
     )?;
     let pool = thread_pool(options.threads)?;
-    let problem = Problem::open(study, &spec, cases, &out, reference_config, options, &pool)?;
+    let problem = Problem::open(
+        study,
+        &spec,
+        cases,
+        &out,
+        reference_config,
+        screen_reference_config,
+        options,
+        &pool,
+    )?;
     solve(&problem, &pool)?;
     problem.confirm()?;
     let baseline = problem.baseline()?;
@@ -869,7 +908,12 @@ fn cases_of(spec: &Optimise) -> Vec<Case> {
 }
 
 /// The definition, canonical: what must match for a folder to be resumed.
-fn resume_key(study: &Study, spec: &Optimise, reference: Option<&Config>) -> String {
+fn resume_key(
+    study: &Study,
+    spec: &Optimise,
+    reference: Option<&Config>,
+    screen_reference: Option<&Config>,
+) -> String {
     let mut definition = format!(
         "{}|{:?}|{:?}|{}",
         study.file.name.get_ref(),
@@ -879,6 +923,10 @@ fn resume_key(study: &Study, spec: &Optimise, reference: Option<&Config>) -> Str
     );
     if let Some(config) = reference {
         definition.push_str("|reference ");
+        definition.push_str(&config.run_id());
+    }
+    if let Some(config) = screen_reference {
+        definition.push_str("|screened reference ");
         definition.push_str(&config.run_id());
     }
     definition

@@ -39,6 +39,20 @@ pub struct Reference {
 /// The reference's configuration: the study's case with the `[reference]` settings, stopped
 /// after `max_steps` steps in smoke mode. `None` when the study has no reference.
 pub fn config(study: &Study, text: &str, max_steps: Option<u64>) -> Result<Option<Config>> {
+    config_at(study, text, max_steps, &[])
+}
+
+/// The reference's configuration at a search's screening fidelity: [`config`]'s with
+/// `fidelity` (`[optimise.screen]`'s settings) on top, so that a screened run is set against
+/// the conventional run at its own resolution and length, not at the study's. (Against the
+/// study's, a coarse run is judged for the resolution as well as its settings: measured in
+/// docs/pruning.md, "What a screen is worth".)
+pub fn config_at(
+    study: &Study,
+    text: &str,
+    max_steps: Option<u64>,
+    fidelity: &[Setting],
+) -> Result<Option<Config>> {
     let Some(section) = &study.file.reference else {
         return Ok(None);
     };
@@ -50,8 +64,14 @@ pub fn config(study: &Study, text: &str, max_steps: Option<u64>) -> Result<Optio
     for (path, value) in section.get_ref() {
         settings.push(Setting::new(path.clone(), value.clone()));
     }
+    settings.extend(fidelity.iter().cloned());
+    let screened = if fidelity.is_empty() {
+        ""
+    } else {
+        " with [optimise.screen]'s settings"
+    };
     let mut config = Config::resolve("hydrostatic", &settings)
-        .map_err(|e| input_error!("{here}: [reference]: {e}"))?;
+        .map_err(|e| input_error!("{here}: [reference]{screened}: {e}"))?;
     if !matches!(config.case, CaseConfig::Dambreak(_)) {
         return Err(input_error!(
             "{here}: [reference] compares surge fronts and probe pressures, which only a dam break has (the study's case is `{}`; give `case = \"dambreak\"` or `\"lobovsky\"`)",
@@ -106,6 +126,11 @@ fn probe_column(config: &Config) -> Option<String> {
 impl Reference {
     /// Where a study keeps its reference run (a shard its own, so shards never write one
     /// folder at once).
+    /// Where a screened search keeps the reference at its screening fidelity ([`config_at`]).
+    pub fn screen_folder(out: &Path) -> PathBuf {
+        out.join("reference-screen")
+    }
+
     pub fn folder(out: &Path, shard: Option<&str>) -> PathBuf {
         match shard {
             Some(tag) => out.join("shards").join(format!("reference-{tag}")),
