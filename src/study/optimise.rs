@@ -481,6 +481,13 @@ impl Problem<'_> {
     }
 }
 
+/// The reference run's configurations: at the study's fidelity, and at the screening one when
+/// the study screens ([`reference::config_at`]); both `None` without `[reference]`.
+struct ReferenceConfigs {
+    target: Option<Config>,
+    screen: Option<Config>,
+}
+
 impl<'a> Problem<'a> {
     /// The problem of a claimed folder: the runs table (its rows the cache), `history.csv`
     /// started anew (it is replayed from the cache on every invocation), the reference run
@@ -490,8 +497,7 @@ impl<'a> Problem<'a> {
         spec: &'a Optimise,
         cases: Vec<Case>,
         out: &Path,
-        reference_config: Option<Config>,
-        screen_reference_config: Option<Config>,
+        references: ReferenceConfigs,
         options: &Options,
         pool: &rayon::ThreadPool,
     ) -> Result<Self> {
@@ -500,7 +506,7 @@ impl<'a> Problem<'a> {
         if cases.len() > 1 {
             columns.push("objective_case".into());
         }
-        let header = table_header(&columns, reference_config.is_some());
+        let header = table_header(&columns, references.target.is_some());
         let table_path = out.join("runs.csv");
         let cache = retrying(
             read_existing(&table_path, &header)?,
@@ -511,7 +517,7 @@ impl<'a> Problem<'a> {
         let history_path = out.join("history.csv");
         let _ = std::fs::remove_file(&history_path);
         let mut history_scores = HISTORY_SCORES.to_vec();
-        if reference_config.is_some() {
+        if references.target.is_some() {
             history_scores.extend(columns::names(Group::Reference));
         }
         let mut history_header = vec!["evaluation".to_string(), "iteration".to_string()];
@@ -529,13 +535,13 @@ impl<'a> Problem<'a> {
         }
         history_header.extend(["objective", "best_so_far", "run_ids"].map(String::from));
         let history_table = open_table(&history_path, &history_header)?;
-        let reference = match reference_config {
+        let reference = match references.target {
             Some(config) => Some(pool.install(|| {
                 Reference::prepare(config, &Reference::folder(out, None), options.quiet)
             })?),
             None => None,
         };
-        let screen_reference = match screen_reference_config {
+        let screen_reference = match references.screen {
             Some(config) => Some(pool.install(|| {
                 Reference::prepare(config, &Reference::screen_folder(out), options.quiet)
             })?),
@@ -730,10 +736,14 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         .unwrap_or_else(|| PathBuf::from("results").join(study.file.name.get_ref()));
     let cases = cases_of(&spec);
     let parameters: Vec<String> = spec.parameters.iter().map(|r| r.path.clone()).collect();
-    let reference_config = reference::config(study, text, options.max_steps)?;
-    let screen_reference_config = match &spec.screen {
-        Some(screen) => reference::config_at(study, text, options.max_steps, &screen.settings())?,
-        None => None,
+    let references = ReferenceConfigs {
+        target: reference::config(study, text, options.max_steps)?,
+        screen: match &spec.screen {
+            Some(screen) => {
+                reference::config_at(study, text, options.max_steps, &screen.settings())?
+            }
+            None => None,
+        },
     };
     check_before_running(study, &spec, &cases, options.max_steps)?;
     if options.dry_run {
@@ -757,12 +767,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
     let _lock = prepare_folder(
         &out,
         study.file.name.get_ref(),
-        &fnv_hex(&resume_key(
-            study,
-            &spec,
-            reference_config.as_ref(),
-            screen_reference_config.as_ref(),
-        )),
+        &fnv_hex(&resume_key(study, &spec, &references)),
         &format!(
             "# The optimisation as run by pidsph {}.\n{text}",
             env!("CARGO_PKG_VERSION")
@@ -772,16 +777,7 @@ pub fn run_optimisation(study: &Study, text: &str, options: &Options) -> Result<
         options.force,
     )?;
     let pool = thread_pool(options.threads)?;
-    let problem = Problem::open(
-        study,
-        &spec,
-        cases,
-        &out,
-        reference_config,
-        screen_reference_config,
-        options,
-        &pool,
-    )?;
+    let problem = Problem::open(study, &spec, cases, &out, references, options, &pool)?;
     solve(&problem, &pool)?;
     problem.confirm()?;
     let baseline = problem.baseline()?;
@@ -908,12 +904,7 @@ fn cases_of(spec: &Optimise) -> Vec<Case> {
 }
 
 /// The definition, canonical: what must match for a folder to be resumed.
-fn resume_key(
-    study: &Study,
-    spec: &Optimise,
-    reference: Option<&Config>,
-    screen_reference: Option<&Config>,
-) -> String {
+fn resume_key(study: &Study, spec: &Optimise, references: &ReferenceConfigs) -> String {
     let mut definition = format!(
         "{}|{:?}|{:?}|{}",
         study.file.name.get_ref(),
@@ -921,11 +912,11 @@ fn resume_key(
         study.scoring,
         toml::to_string(spec).unwrap_or_default()
     );
-    if let Some(config) = reference {
+    if let Some(config) = &references.target {
         definition.push_str("|reference ");
         definition.push_str(&config.run_id());
     }
-    if let Some(config) = screen_reference {
+    if let Some(config) = &references.screen {
         definition.push_str("|screened reference ");
         definition.push_str(&config.run_id());
     }
