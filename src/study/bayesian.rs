@@ -101,9 +101,21 @@ impl Plan {
 /// The fewest runs of the initial design that must finish `ok` for the surrogates to be fitted.
 const LEAST_FINISHED: usize = 2;
 
+/// How a search that did not fail ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Ended {
+    /// Its budget spent, or its initial design too unfinished to model (warned of).
+    Budget,
+    /// Early, after `evaluated` points: three batches running, every point egobox proposed lay
+    /// too close to one already evaluated, which it takes for convergence (its
+    /// `TerminationReason::SolverConverged`; its budget is an upper bound for that reason).
+    Converged { evaluated: usize },
+}
+
 /// Minimises over the unit cube with `plan`'s budget, calling `evaluate` for the initial design
-/// and for each batch; stops early only on an error of `evaluate` (returned as it is).
-pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
+/// and for each batch; stops early on an error of `evaluate` (returned as it is) or when egobox
+/// finds nothing new to propose ([`Ended::Converged`]).
+pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<Ended> {
     use egobox_ego::{EgorBuilder, FailsafeStrategy, FeasibleInfillStrategy, QEiStrategy};
     if plan.iterations() == 0 {
         return Err(input_error!(
@@ -181,11 +193,19 @@ pub fn minimise(plan: Plan, evaluate: &Evaluate<'_>) -> Result<()> {
             "warning: solver \"bayesian\": {finished} of the {} runs of the initial design finished `ok`, too few to model (at least {LEAST_FINISHED}): the search ends after it (its runs are in the history)",
             plan.initial_points()
         );
-        return Ok(());
+        return Ok(Ended::Budget);
     }
-    result
-        .map(|_| ())
-        .map_err(|e| input_error!("solver \"bayesian\" stopped: {e}"))
+    let result = result.map_err(|e| input_error!("solver \"bayesian\" stopped: {e}"))?;
+    let evaluated = evaluated.into_inner();
+    let converged = matches!(
+        result.state.get_termination_reason(),
+        Some(egobox_ego::TerminationReason::SolverConverged)
+    );
+    Ok(if converged && evaluated < plan.evaluations {
+        Ended::Converged { evaluated }
+    } else {
+        Ended::Budget
+    })
 }
 
 #[cfg(test)]
@@ -245,6 +265,33 @@ mod tests {
             points(&again),
             "the same seed, the same points"
         );
+    }
+
+    /// On a smooth bowl with a budget far larger than it needs, the search runs out of new
+    /// points: egobox rejects proposals too close to evaluated ones and, three batches
+    /// running, ends; `minimise` says so with the count of the points it evaluated.
+    #[test]
+    fn a_search_with_nothing_new_to_propose_says_it_converged() {
+        let plan = Plan {
+            dimensions: 2,
+            constraints: 0,
+            evaluations: 200,
+            batch: 2,
+            seed: 7,
+            strategy: Strategy::default(),
+        };
+        let count = std::sync::atomic::AtomicUsize::new(0);
+        let evaluate = |points: &[Vec<f64>]| -> Result<Vec<Outcome>> {
+            count.fetch_add(points.len(), std::sync::atomic::Ordering::SeqCst);
+            Ok(points
+                .iter()
+                .map(|x| Some(((x[0] - 0.3).powi(2) + (x[1] - 0.6).powi(2), vec![])))
+                .collect())
+        };
+        let ended = minimise(plan, &evaluate).expect("the search runs");
+        let evaluated = count.into_inner();
+        assert!(evaluated < plan.evaluations, "{evaluated} evaluated");
+        assert_eq!(ended, Ended::Converged { evaluated });
     }
 
     /// An initial design that fails everywhere, or but for one run (where egobox's Gaussian

@@ -1063,7 +1063,14 @@ fn search_bayesian(problem: &Problem) -> Result<()> {
     if let Some(e) = lock(&problem.environment).take() {
         return Err(e);
     }
-    result.map_err(|e| input_error!("{}: {e}", problem.study.path.display()))
+    let ended = result.map_err(|e| input_error!("{}: {e}", problem.study.path.display()))?;
+    if let super::bayesian::Ended::Converged { evaluated } = ended {
+        problem.reporter.warn(&format!(
+            "note: solver \"bayesian\" ended after {evaluated} of max_evaluations = {}: three batches running it proposed only points too close to ones evaluated, which egobox takes for convergence; a new seed, a larger `batch` or `batch_belief = \"pessimistic\"` look further",
+            spec.max_evaluations
+        ));
+    }
+    Ok(())
 }
 
 /// `best.toml`: the best parameters as `"path" = value`, with the command line per case.
