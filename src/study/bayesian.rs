@@ -68,7 +68,7 @@ pub enum Unfinished {
     /// of the expected improvement is maximised above it.
     #[default]
     Floor,
-    /// A weight: the expected improvement times that probability (EFI_P, Tfaily et al. 2024),
+    /// A weight: the expected improvement times that probability (egobox's EFI_P),
     /// on top of the floor. egobox offers it on the expected improvement itself, not its log,
     /// so this choice also changes the criterion from log EI to EI.
     Weighted,
