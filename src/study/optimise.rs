@@ -373,10 +373,10 @@ impl Problem<'_> {
     }
 
     /// The reference the runs under way are set against: the one at the screening fidelity
-    /// while screening, the study's otherwise.
+    /// while screening (there whenever the study has a reference), the study's otherwise.
     fn reference_now(&self) -> Option<&Reference> {
         if self.screening.load(Ordering::SeqCst) {
-            self.screen_reference.as_ref().or(self.reference.as_ref())
+            self.screen_reference.as_ref()
         } else {
             self.reference.as_ref()
         }
